@@ -1,0 +1,5 @@
+"""Allow ``python -m robustjump``."""
+
+from robustjump.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""Sub-commands of the ``robustjump`` CLI, one module each (see :mod:`robustjump.cli`)."""

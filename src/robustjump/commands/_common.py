@@ -1,0 +1,24 @@
+"""Arguments and helpers shared by the sub-commands."""
+
+from __future__ import annotations
+
+import argparse
+
+from robustjump.scenario import Scenario
+
+
+def add_config_arg(parser: argparse.ArgumentParser) -> None:
+    """Add ``--config FILE`` (the embedded paper scenario when omitted)."""
+    parser.add_argument(
+        "--config",
+        metavar="FILE",
+        default=None,
+        help="scenario TOML file (default: the embedded paper scenario)",
+    )
+
+
+def load_scenario(args: argparse.Namespace) -> Scenario:
+    """The scenario named by ``--config``, or the paper preset."""
+    if getattr(args, "config", None):
+        return Scenario.from_toml(args.config)
+    return Scenario.paper()

@@ -1,0 +1,76 @@
+"""Exception hierarchy of robustjump.
+
+Every error raised on purpose by the package derives from :class:`RobustJumpError`
+and from the builtin exception that matches its meaning, so callers can catch either.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "RobustJumpError",
+    "ConfigError",
+    "DimensionError",
+    "RegionError",
+    "InfeasibleError",
+    "UnreachableError",
+    "CertificationError",
+    "PlanningError",
+    "DependencyError",
+]
+
+
+class RobustJumpError(Exception):
+    """Root of every error raised by robustjump."""
+
+
+class ConfigError(RobustJumpError, ValueError):
+    """A scenario parameter or configuration file is invalid; the message names the field."""
+
+
+class DimensionError(RobustJumpError, ValueError):
+    """An array has the wrong shape; the message names the argument."""
+
+
+class RegionError(RobustJumpError, ValueError):
+    """A polytope is empty, unbounded or otherwise unusable for the requested operation."""
+
+
+class InfeasibleError(RobustJumpError, RuntimeError):
+    """A synthesis problem has no solution.
+
+    Parameters
+    ----------
+    message : str
+        Human-readable reason.
+    reason : str
+        Short machine-readable reason, e.g. ``"empty_region"``, ``"no_one_step"``,
+        ``"input_bounds"``.
+    longest_feasible : int or None
+        Longest number of steps found feasible (``None`` when not applicable).
+    """
+
+    def __init__(self, message: str, reason: str = "infeasible", longest_feasible: int | None = None):
+        super().__init__(message)
+        self.reason = reason
+        self.longest_feasible = longest_feasible
+
+
+class UnreachableError(RobustJumpError, ValueError):
+    """A target (peg, nominal state) cannot be reached; the message says what is closest."""
+
+
+class CertificationError(RobustJumpError, ValueError):
+    """A region could not be certified to lie inside the goal preimage."""
+
+
+class PlanningError(RobustJumpError, RuntimeError):
+    """A planner failed; carries the closest approach it found when available."""
+
+    def __init__(self, message: str, closest_state=None, closest_distance: float | None = None):
+        super().__init__(message)
+        self.closest_state = closest_state
+        self.closest_distance = closest_distance
+
+
+class DependencyError(RobustJumpError, ImportError):
+    """An optional or required third-party package is missing or broken."""

@@ -1,0 +1,188 @@
+r"""The climbing robot: swing dynamics while attached, free flight, catch test.
+
+Conventions
+-----------
+Peg A is the origin.  The state is :math:`x = (\theta, \dot\theta)`; :math:`\theta` is
+the direction from the attached end (end 1, on peg A) to the other end (end 2),
+counter-clockwise from the horizontal, so :math:`\theta = -\pi/2` hangs straight down.
+
+Swing (eq. 8 of the paper).  End 1 sits on the pivot, so only the mass of end 2 swings:
+:math:`mL^2\ddot\theta = -mgL\cos\theta + \tau`.
+
+Free flight (derived here; eq. 2 of the paper has a sign error).  At detach, end 1 is at
+rest at the origin and end 2 at :math:`L u(\theta_0)` with velocity
+:math:`L\dot\theta_0 u^\perp(\theta_0)`, where :math:`u(\phi) = (\cos\phi, \sin\phi)` and
+:math:`u^\perp(\phi) = (-\sin\phi, \cos\phi)`.  The centre of mass is at
+:math:`\tfrac L2 u(\theta_0)` moving with :math:`\tfrac L2\dot\theta_0 u^\perp(\theta_0)`;
+afterwards it follows a parabola under gravity while the link spins at the constant rate
+:math:`\dot\theta_0` (gravity exerts no torque about the centre of mass).  Hence
+
+.. math::
+
+   c(t) = \tfrac L2 u(\theta_0) + \tfrac L2 \dot\theta_0 t\, u^\perp(\theta_0)
+          - \tfrac12 g t^2 e_y, \qquad
+   p_{2}(t) = c(t) + \tfrac L2 u(\theta_0 + \dot\theta_0 t), \qquad
+   p_{1}(t) = c(t) - \tfrac L2 u(\theta_0 + \dot\theta_0 t).
+
+In components, :math:`y_2(t) = \tfrac L2\sin\theta_0 - \tfrac12 g t^2 +
+\tfrac L2(\sin(\theta_0+\dot\theta_0 t) + \dot\theta_0 t\cos\theta_0)`: the printed eq. 2
+has :math:`-\dot\theta_0 t\cos\theta_0`, which does not match the velocity at detach.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robustjump.errors import ConfigError, DimensionError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from robustjump.scenario import Scenario
+
+__all__ = ["ClimbingRobot"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ClimbingRobot:
+    """Physical model of the climbing robot and of one jump to peg B.
+
+    Parameters
+    ----------
+    length, mass, gravity, torque_limit : float
+        See :class:`robustjump.scenario.RobotParams`.
+    peg_offset : tuple of float
+        Peg B relative to peg A, m.
+    catch_radius : float
+        Catch radius epsilon, m.
+    catch_end : int
+        End that must catch peg B (1 or 2).
+    """
+
+    length: float = 1.0
+    mass: float = 1.0
+    gravity: float = 1.62
+    torque_limit: float = 5.0
+    peg_offset: tuple[float, float] = (2.0, -2.0)
+    catch_radius: float = 0.1
+    catch_end: int = 2
+
+    def __post_init__(self) -> None:
+        for name in ("length", "mass", "gravity", "torque_limit", "catch_radius"):
+            v = float(getattr(self, name))
+            if not np.isfinite(v) or v <= 0:
+                raise ConfigError(f"{name} must be a finite number > 0, got {v}")
+        if self.catch_end not in (1, 2):
+            raise ConfigError(f"catch_end must be 1 or 2, got {self.catch_end!r}")
+        peg = tuple(float(v) for v in self.peg_offset)
+        if len(peg) != 2 or not all(np.isfinite(peg)):
+            raise ConfigError(f"peg_offset must be two finite numbers, got {self.peg_offset!r}")
+        object.__setattr__(self, "peg_offset", peg)
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> ClimbingRobot:
+        """The robot and jump of a :class:`~robustjump.scenario.Scenario`."""
+        r, j = scenario.robot, scenario.jump
+        return cls(
+            length=r.length,
+            mass=r.mass,
+            gravity=r.gravity,
+            torque_limit=r.torque_limit,
+            peg_offset=j.peg_offset,
+            catch_radius=j.catch_radius,
+            catch_end=j.catch_end,
+        )
+
+    # ------------------------------------------------------------------ swing
+    @property
+    def inertia(self) -> float:
+        """Moment of inertia about peg A, :math:`mL^2`."""
+        return self.mass * self.length**2
+
+    def swing_rhs(self, x: ArrayLike, tau: ArrayLike = 0.0) -> FloatArray:
+        r"""Continuous-time swing dynamics :math:`\dot x = f(x, \tau)` (eq. 8).
+
+        Parameters
+        ----------
+        x : array_like, shape (..., 2)
+            States :math:`(\theta, \dot\theta)`.
+        tau : array_like, broadcastable to ``x[..., 0]``
+            Torque, N m.
+
+        Returns
+        -------
+        ndarray, shape (..., 2)
+        """
+        x = np.asarray(x, dtype=float)
+        if x.shape[-1:] != (2,):
+            raise DimensionError(f"x must have last dimension 2, got shape {x.shape}")
+        th, om = x[..., 0], x[..., 1]
+        acc = -(self.gravity / self.length) * np.cos(th) + np.asarray(tau, float) / self.inertia
+        return np.stack(np.broadcast_arrays(om, acc), axis=-1)
+
+    def swing_jacobians(self, x: ArrayLike, tau: ArrayLike = 0.0) -> tuple[FloatArray, FloatArray]:
+        r"""Jacobians :math:`\partial f/\partial x` (2x2) and :math:`\partial f/\partial\tau` (2x1).
+
+        At a single state ``x`` of shape (2,), eqs. 10 and 11 of the paper.
+        """
+        x = np.asarray(x, dtype=float)
+        if x.shape != (2,):
+            raise DimensionError(f"x must have shape (2,), got {x.shape}")
+        A = np.array([[0.0, 1.0], [(self.gravity / self.length) * np.sin(x[0]), 0.0]])
+        B = np.array([[0.0], [1.0 / self.inertia]])
+        return A, B
+
+    def end_positions_attached(self, theta: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Positions of end 1 (on peg A) and end 2 while attached, each shape (..., 2)."""
+        th = np.asarray(theta, float)
+        p1 = np.zeros(th.shape + (2,))
+        p2 = self.length * np.stack([np.cos(th), np.sin(th)], axis=-1)
+        return p1, p2
+
+    # ------------------------------------------------------------------ flight
+    def flight_com(self, theta0: ArrayLike, thetadot0: ArrayLike, t: ArrayLike) -> FloatArray:
+        """Centre of mass during free flight, relative to peg A, shape (..., 2)."""
+        th, om, t = np.broadcast_arrays(
+            np.asarray(theta0, float), np.asarray(thetadot0, float), np.asarray(t, float)
+        )
+        h = 0.5 * self.length
+        cx = h * np.cos(th) - h * om * t * np.sin(th)
+        cy = h * np.sin(th) + h * om * t * np.cos(th) - 0.5 * self.gravity * t * t
+        return np.stack([cx, cy], axis=-1)
+
+    def flight_end(
+        self, theta0: ArrayLike, thetadot0: ArrayLike, t: ArrayLike, end: int | None = None
+    ) -> FloatArray:
+        """Position of one end during free flight, relative to peg A, shape (..., 2).
+
+        Parameters
+        ----------
+        theta0, thetadot0 : array_like
+            Detach state.
+        t : array_like
+            Time since detach, s (broadcast against the detach state).
+        end : {1, 2}, optional
+            Which end; defaults to :attr:`catch_end`.
+        """
+        end = self.catch_end if end is None else end
+        if end not in (1, 2):
+            raise ConfigError(f"end must be 1 or 2, got {end!r}")
+        th, om, t = np.broadcast_arrays(
+            np.asarray(theta0, float), np.asarray(thetadot0, float), np.asarray(t, float)
+        )
+        c = self.flight_com(th, om, t)
+        phi = th + om * t
+        s = 0.5 * self.length * (1.0 if end == 2 else -1.0)
+        return c + s * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+
+    def catch_test(
+        self, theta0: ArrayLike, thetadot0: ArrayLike, t: ArrayLike, end: int | None = None
+    ) -> NDArray[np.bool_]:
+        """Eq. 3: is the catching end within ``catch_radius`` of peg B at time ``t``?"""
+        p = self.flight_end(theta0, thetadot0, t, end)
+        d = np.hypot(p[..., 0] - self.peg_offset[0], p[..., 1] - self.peg_offset[1])
+        return d <= self.catch_radius

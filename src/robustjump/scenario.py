@@ -1,0 +1,359 @@
+"""Validated scenario parameters, the embedded paper preset and TOML input/output.
+
+A :class:`Scenario` is a frozen value object grouping one frozen dataclass per TOML
+section.  Every field is checked when the object is built, and every error names the
+field as ``section.key``.  Keys missing from a user file take the paper preset's value;
+unknown keys are rejected.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robustjump.errors import ConfigError
+
+__all__ = [
+    "RobotParams",
+    "JumpParams",
+    "NominalParams",
+    "StartParams",
+    "SynthesisParams",
+    "PreimageParams",
+    "Scenario",
+]
+
+
+# --------------------------------------------------------------------------- checks
+def _finite_float(value: Any, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ConfigError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    out = float(value)
+    if not math.isfinite(out):
+        raise ConfigError(f"{name} must be finite, got {out}")
+    return out
+
+
+def _positive(value: Any, name: str) -> float:
+    out = _finite_float(value, name)
+    if out <= 0.0:
+        raise ConfigError(f"{name} must be > 0, got {out}")
+    return out
+
+
+def _vector(value: Any, name: str, size: int) -> tuple[float, ...]:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise ConfigError(f"{name} must be a list of {size} numbers, got {value!r}")
+    if len(value) != size:
+        raise ConfigError(f"{name} must have {size} entries, got {len(value)}")
+    return tuple(_finite_float(v, f"{name}[{i}]") for i, v in enumerate(value))
+
+
+def _range(value: Any, name: str) -> tuple[float, float]:
+    lo, hi = _vector(value, name, 2)
+    if not lo < hi:
+        raise ConfigError(f"{name} must have minimum < maximum, got [{lo}, {hi}]")
+    return lo, hi
+
+
+# --------------------------------------------------------------------------- sections
+@dataclass(frozen=True)
+class RobotParams:
+    """The climbing robot: a massless link of ``length`` between two equal ``mass`` es.
+
+    Attributes
+    ----------
+    length : float
+        Distance between the two end masses, m.
+    mass : float
+        Mass of each end, kg.
+    gravity : float
+        Gravitational acceleration, m/s^2.
+    torque_limit : float
+        Bound on the torque magnitude while attached, N m.
+    """
+
+    length: float = 1.0
+    mass: float = 1.0
+    gravity: float = 1.62
+    torque_limit: float = 5.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, _positive(getattr(self, f.name), f"robot.{f.name}"))
+
+
+@dataclass(frozen=True)
+class JumpParams:
+    """The jump: where peg B is, how close the catching end must come, which end catches.
+
+    Attributes
+    ----------
+    peg_offset : tuple of float
+        Peg B relative to peg A, m.
+    catch_radius : float
+        The paper's epsilon, m.
+    catch_end : int
+        2 for the free end, 1 for the end that lets go of peg A.
+    """
+
+    peg_offset: tuple[float, float] = (2.0, -2.0)
+    catch_radius: float = 0.1
+    catch_end: int = 2
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "peg_offset", _vector(self.peg_offset, "jump.peg_offset", 2))
+        object.__setattr__(
+            self, "catch_radius", _positive(self.catch_radius, "jump.catch_radius")
+        )
+        ce = self.catch_end
+        if isinstance(ce, bool) or not isinstance(ce, (int, np.integer)) or ce not in (1, 2):
+            raise ConfigError(f"jump.catch_end must be 1 or 2, got {ce!r}")
+        object.__setattr__(self, "catch_end", int(ce))
+
+
+@dataclass(frozen=True)
+class NominalParams:
+    """The nominal detach state.
+
+    Attributes
+    ----------
+    theta0 : float
+        Detach angle, rad.
+    thetadot0 : float or "auto"
+        Detach rate, rad/s; ``"auto"`` takes the rate on the epsilon = 0 centre curve
+        nearest ``thetadot0_hint`` (see :meth:`Scenario.nominal_state`).
+    thetadot0_hint : float
+        Starting guess for ``"auto"``, rad/s.
+    """
+
+    theta0: float = 1.3
+    thetadot0: float | str = "auto"
+    thetadot0_hint: float = -3.2
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "theta0", _finite_float(self.theta0, "nominal.theta0"))
+        if isinstance(self.thetadot0, str):
+            if self.thetadot0 != "auto":
+                raise ConfigError(
+                    f'nominal.thetadot0 must be a number or "auto", got {self.thetadot0!r}'
+                )
+        else:
+            object.__setattr__(
+                self, "thetadot0", _finite_float(self.thetadot0, "nominal.thetadot0")
+            )
+        object.__setattr__(
+            self, "thetadot0_hint", _finite_float(self.thetadot0_hint, "nominal.thetadot0_hint")
+        )
+
+
+@dataclass(frozen=True)
+class StartParams:
+    """Start state of the swing, ``(theta, thetadot)``, rad and rad/s."""
+
+    state: tuple[float, float] = (-math.pi / 2, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "state", _vector(self.state, "start.state", 2))
+
+
+@dataclass(frozen=True)
+class SynthesisParams:
+    """Discretisation of the synthesis.
+
+    Attributes
+    ----------
+    dt : float
+        Control and discretisation step, s.
+    max_window : float
+        Longest window any synthesis may search, s.
+    """
+
+    dt: float = 0.01
+    max_window: float = 2.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "dt", _positive(self.dt, "synthesis.dt"))
+        object.__setattr__(self, "max_window", _positive(self.max_window, "synthesis.max_window"))
+        if self.max_window < self.dt:
+            raise ConfigError(
+                f"synthesis.max_window must be at least synthesis.dt = {self.dt}, "
+                f"got {self.max_window}"
+            )
+
+    @property
+    def max_steps(self) -> int:
+        """Largest number of steps of length ``dt`` that fits in ``max_window``."""
+        return int(math.floor(self.max_window / self.dt + 1e-9))
+
+
+@dataclass(frozen=True)
+class PreimageParams:
+    """The window of detach states in which the goal preimage is drawn and searched."""
+
+    theta0_range: tuple[float, float] = (-math.pi, math.pi)
+    thetadot0_range: tuple[float, float] = (-12.0, 12.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "theta0_range", _range(self.theta0_range, "preimage.theta0_range"))
+        object.__setattr__(
+            self, "thetadot0_range", _range(self.thetadot0_range, "preimage.thetadot0_range")
+        )
+
+
+_SECTIONS: dict[str, type] = {
+    "robot": RobotParams,
+    "jump": JumpParams,
+    "nominal": NominalParams,
+    "start": StartParams,
+    "synthesis": SynthesisParams,
+    "preimage": PreimageParams,
+}
+
+
+def _to_plain(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [_to_plain(v) for v in value]
+    return value
+
+
+# --------------------------------------------------------------------------- scenario
+@dataclass(frozen=True)
+class Scenario:
+    """A complete, validated problem description.
+
+    Build one with :meth:`paper`, :meth:`from_toml`, :meth:`from_dict`, or directly from
+    its sections.  Instances are immutable; use :meth:`replace` to derive variants.
+    """
+
+    robot: RobotParams = field(default_factory=RobotParams)
+    jump: JumpParams = field(default_factory=JumpParams)
+    nominal: NominalParams = field(default_factory=NominalParams)
+    start: StartParams = field(default_factory=StartParams)
+    synthesis: SynthesisParams = field(default_factory=SynthesisParams)
+    preimage: PreimageParams = field(default_factory=PreimageParams)
+
+    def __post_init__(self) -> None:
+        for name, cls in _SECTIONS.items():
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(f"{name} must be a {cls.__name__}")
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def paper(cls) -> Scenario:
+        """The embedded scenario of the paper (``robustjump/data/paper.toml``)."""
+        text = resources.files("robustjump").joinpath("data/paper.toml").read_text("utf-8")
+        return cls.from_dict(tomllib.loads(text))
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Scenario:
+        """Read a scenario from a TOML file; missing keys take the paper preset's values.
+
+        Raises
+        ------
+        ConfigError
+            If the file cannot be read or parsed, or any value is invalid.
+        """
+        path = Path(path)
+        try:
+            text = path.read_text("utf-8")
+        except OSError as err:
+            raise ConfigError(f"cannot read config file {str(path)!r}: {err.strerror}") from err
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as err:
+            raise ConfigError(f"config file {str(path)!r} is not valid TOML: {err}") from err
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Scenario:
+        """Build a scenario from nested mappings (the TOML structure)."""
+        if not isinstance(data, dict):
+            raise ConfigError(f"scenario must be a table, got {type(data).__name__}")
+        unknown = sorted(set(data) - set(_SECTIONS))
+        if unknown:
+            raise ConfigError(
+                f"unknown section [{unknown[0]}]; expected one of {sorted(_SECTIONS)}"
+            )
+        sections: dict[str, Any] = {}
+        for name, sec_cls in _SECTIONS.items():
+            raw = data.get(name, {})
+            if not isinstance(raw, dict):
+                raise ConfigError(f"[{name}] must be a table, got {type(raw).__name__}")
+            known = {f.name for f in fields(sec_cls)}
+            bad = sorted(set(raw) - known)
+            if bad:
+                raise ConfigError(
+                    f"unknown key {name}.{bad[0]}; expected one of {sorted(known)}"
+                )
+            try:
+                sections[name] = sec_cls(**raw)
+            except ConfigError:
+                raise
+            except (TypeError, ValueError) as err:  # pragma: no cover - defensive
+                raise ConfigError(f"[{name}]: {err}") from err
+        return cls(**sections)
+
+    def replace(self, **changes: Any) -> Scenario:
+        """Return a copy with ``section={...}`` changes merged into the named sections.
+
+        Examples
+        --------
+        >>> Scenario.paper().replace(robot={"gravity": 1.7}).robot.gravity
+        1.7
+        """
+        data = self.to_dict()
+        for name, upd in changes.items():
+            if name not in _SECTIONS:
+                raise ConfigError(f"unknown section [{name}]")
+            data[name].update(upd)
+        return Scenario.from_dict(data)
+
+    # ------------------------------------------------------------------ output
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """Plain nested dict (JSON and TOML serialisable) of every parameter."""
+        return {
+            name: {f.name: _to_plain(getattr(getattr(self, name), f.name)) for f in fields(sec)}
+            for name, sec in _SECTIONS.items()
+        }
+
+    def to_toml(self) -> str:
+        """The scenario as TOML text that :meth:`from_toml` reads back identically."""
+        lines: list[str] = []
+        for name, values in self.to_dict().items():
+            lines.append(f"[{name}]")
+            for key, val in values.items():
+                lines.append(f"{key} = {_toml_value(val)}")
+            lines.append("")
+        return "\n".join(lines)
+
+    # ------------------------------------------------------------------ conveniences
+    @property
+    def robot_model(self):
+        """The :class:`robustjump.robot.ClimbingRobot` of this scenario."""
+        from robustjump.robot import ClimbingRobot
+
+        return ClimbingRobot.from_scenario(self)
+
+    def with_sections(self, **sections: Any) -> Scenario:
+        """Return a copy with whole section objects replaced."""
+        return dataclasses.replace(self, **sections)
+
+
+def _toml_value(val: Any) -> str:
+    if isinstance(val, str):
+        return f'"{val}"'
+    if isinstance(val, bool):
+        return "true" if val else "false"
+    if isinstance(val, list):
+        return "[" + ", ".join(_toml_value(v) for v in val) + "]"
+    if isinstance(val, float):
+        return repr(val)
+    return str(val)
