@@ -27,6 +27,7 @@ __all__ = [
     "StartParams",
     "SynthesisParams",
     "PreimageParams",
+    "ValidateParams",
     "Scenario",
 ]
 
@@ -208,6 +209,103 @@ class PreimageParams:
         )
 
 
+def _count(value: Any, name: str, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise ConfigError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _list(value: Any, name: str, positive: bool) -> tuple[float, ...]:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) < 1:
+        raise ConfigError(f"{name} must be a non-empty list of numbers, got {value!r}")
+    out = tuple(_finite_float(v, f"{name}[{i}]") for i, v in enumerate(value))
+    bad = [v for v in out if (v <= 0 if positive else v < 0)]
+    if bad:
+        raise ConfigError(f"{name} must hold numbers {'> 0' if positive else '>= 0'}, got {bad[0]}")
+    return out
+
+
+@dataclass(frozen=True)
+class ValidateParams:
+    """Monte-Carlo validation and closed-loop execution (``robustjump validate``).
+
+    Attributes
+    ----------
+    samples, seed : int
+        Monte-Carlo samples per point; root seed.
+    jitter : tuple of float
+        Half-widths J, s, of the uniform detach-time error about the window's middle.
+    controller_rates : tuple of float
+        Rates f, Hz, of a digital controller that commands the detach (+-1/(2f)).
+    torque_noise : float
+        Std of the white torque noise per control step, N m (noisy curves).
+    torque_noise_levels : tuple of float
+        Torque-noise stds of the torque-noise sweep, N m.
+    initial_error, measurement_noise : tuple of float
+        Stds (theta rad, thetadot rad/s) of the start-state error and of the state the
+        closed-loop controller measures at each step.
+    measurement_noise_scales : tuple of float
+        Multipliers of ``measurement_noise`` in the measurement-noise sweep.
+    noise_jitter : float
+        Detach jitter J of the two noise sweeps, s.
+    lqr_q, lqr_r, lqr_qf : float
+        Time-varying LQR weights: state (theta, thetadot), torque, terminal state.
+    substeps : int
+        Runge-Kutta steps per control step.
+    confidence : float
+        Level of the confidence intervals.
+    ci_method : str
+        ``"wilson"`` or ``"clopper-pearson"``.
+    """
+
+    samples: int = 10000
+    seed: int = 0
+    jitter: tuple[float, ...] = tuple(round(0.01 * i, 10) for i in range(21))
+    controller_rates: tuple[float, ...] = (5.0, 10.0, 20.0, 50.0)
+    torque_noise: float = 0.2
+    torque_noise_levels: tuple[float, ...] = (0.0, 0.1, 0.2, 0.5, 1.0)
+    initial_error: tuple[float, float] = (0.005, 0.02)
+    measurement_noise: tuple[float, float] = (0.002, 0.01)
+    measurement_noise_scales: tuple[float, ...] = (0.0, 1.0, 2.0, 5.0, 10.0)
+    noise_jitter: float = 0.05
+    lqr_q: tuple[float, float] = (2500.0, 100.0)
+    lqr_r: float = 1.0
+    lqr_qf: tuple[float, float] = (2500.0, 100.0)
+    substeps: int = 2
+    confidence: float = 0.95
+    ci_method: str = "wilson"
+
+    def __post_init__(self) -> None:
+        def put(key: str, value: Any) -> None:
+            object.__setattr__(self, key, value)
+
+        put("samples", _count(self.samples, "validate.samples", 1))
+        put("seed", _count(self.seed, "validate.seed", 0))
+        put("substeps", _count(self.substeps, "validate.substeps", 1))
+        for key in ("jitter", "torque_noise_levels", "measurement_noise_scales"):
+            put(key, _list(getattr(self, key), f"validate.{key}", positive=False))
+        put("controller_rates", _list(self.controller_rates, "validate.controller_rates", True))
+        for key in ("initial_error", "measurement_noise", "lqr_q", "lqr_qf"):
+            vals = _vector(getattr(self, key), f"validate.{key}", 2)
+            if min(vals) < 0:
+                raise ConfigError(f"validate.{key} must be >= 0, got {list(vals)}")
+            put(key, vals)
+        for key in ("torque_noise", "noise_jitter"):
+            v = _finite_float(getattr(self, key), f"validate.{key}")
+            if v < 0:
+                raise ConfigError(f"validate.{key} must be >= 0, got {v}")
+            put(key, v)
+        put("lqr_r", _positive(self.lqr_r, "validate.lqr_r"))
+        c = _finite_float(self.confidence, "validate.confidence")
+        if not 0.0 < c < 1.0:
+            raise ConfigError(f"validate.confidence must be in (0, 1), got {c}")
+        put("confidence", c)
+        if self.ci_method not in ("wilson", "clopper-pearson"):
+            raise ConfigError(
+                f'validate.ci_method must be "wilson" or "clopper-pearson", got {self.ci_method!r}'
+            )
+
+
 _SECTIONS: dict[str, type] = {
     "robot": RobotParams,
     "jump": JumpParams,
@@ -215,6 +313,7 @@ _SECTIONS: dict[str, type] = {
     "start": StartParams,
     "synthesis": SynthesisParams,
     "preimage": PreimageParams,
+    "validate": ValidateParams,
 }
 
 
@@ -239,6 +338,7 @@ class Scenario:
     start: StartParams = field(default_factory=StartParams)
     synthesis: SynthesisParams = field(default_factory=SynthesisParams)
     preimage: PreimageParams = field(default_factory=PreimageParams)
+    validate: ValidateParams = field(default_factory=ValidateParams)
 
     def __post_init__(self) -> None:
         for name, cls in _SECTIONS.items():
