@@ -28,6 +28,7 @@ __all__ = [
     "SynthesisParams",
     "PreimageParams",
     "ValidateParams",
+    "PlannerParams",
     "Scenario",
 ]
 
@@ -306,6 +307,71 @@ class ValidateParams:
             )
 
 
+@dataclass(frozen=True)
+class PlannerParams:
+    """The randomized swing planner (``robustjump plan``, :mod:`robustjump.planner`).
+
+    Attributes
+    ----------
+    algorithm : str
+        OMPL control planner: ``"RRT"``, ``"KPIECE1"`` or ``"SST"`` (SST only where the
+        installed ompl bindings can construct it).
+    time_limit : float
+        Wall-time budget of the randomized search, s.
+    goal_tolerance : tuple of float
+        Semi-axes (theta rad, thetadot rad/s) of the goal ellipse around the nominal state
+        that ends the search; an exact-arrival steering step then removes the remainder.
+    seed : int
+        Seed of OMPL's random generator (same seed, same trajectory).
+    thetadot_limit : float
+        Bound on ``|thetadot|`` of the planner's state space, rad/s.
+    control_steps : tuple of int
+        Fewest and most control steps of length ``synthesis.dt`` one sampled torque is held.
+    substeps : int
+        RK4 steps per ``synthesis.dt`` in the planner's propagator.
+    steer_steps : int
+        Trailing torques the exact-arrival steering changes first (doubled when needed).
+    """
+
+    algorithm: str = "RRT"
+    time_limit: float = 5.0
+    goal_tolerance: tuple[float, float] = (0.05, 0.2)
+    seed: int = 0
+    thetadot_limit: float = 10.0
+    control_steps: tuple[int, int] = (1, 20)
+    substeps: int = 2
+    steer_steps: int = 40
+
+    def __post_init__(self) -> None:
+        def put(key: str, value: Any) -> None:
+            object.__setattr__(self, key, value)
+
+        if self.algorithm not in ("RRT", "KPIECE1", "SST"):
+            raise ConfigError(
+                f'planner.algorithm must be "RRT", "KPIECE1" or "SST", got {self.algorithm!r}'
+            )
+        put("time_limit", _positive(self.time_limit, "planner.time_limit"))
+        tol = _vector(self.goal_tolerance, "planner.goal_tolerance", 2)
+        if min(tol) <= 0:
+            raise ConfigError(f"planner.goal_tolerance must be > 0, got {list(tol)}")
+        put("goal_tolerance", tol)
+        seed = _count(self.seed, "planner.seed", 0)
+        if seed >= 2**32 - 1:
+            raise ConfigError(f"planner.seed must be < 2**32 - 1, got {seed}")
+        put("seed", seed)
+        put("thetadot_limit", _positive(self.thetadot_limit, "planner.thetadot_limit"))
+        cs = self.control_steps
+        if isinstance(cs, (str, bytes)) or not hasattr(cs, "__len__") or len(cs) != 2:
+            raise ConfigError(f"planner.control_steps must be a list of 2 integers, got {cs!r}")
+        lo = _count(cs[0], "planner.control_steps[0]", 1)
+        hi = _count(cs[1], "planner.control_steps[1]", 1)
+        if hi < lo:
+            raise ConfigError(f"planner.control_steps must have minimum <= maximum, got {[lo, hi]}")
+        put("control_steps", (lo, hi))
+        put("substeps", _count(self.substeps, "planner.substeps", 1))
+        put("steer_steps", _count(self.steer_steps, "planner.steer_steps", 1))
+
+
 _SECTIONS: dict[str, type] = {
     "robot": RobotParams,
     "jump": JumpParams,
@@ -314,6 +380,7 @@ _SECTIONS: dict[str, type] = {
     "synthesis": SynthesisParams,
     "preimage": PreimageParams,
     "validate": ValidateParams,
+    "planner": PlannerParams,
 }
 
 
@@ -339,6 +406,7 @@ class Scenario:
     synthesis: SynthesisParams = field(default_factory=SynthesisParams)
     preimage: PreimageParams = field(default_factory=PreimageParams)
     validate: ValidateParams = field(default_factory=ValidateParams)
+    planner: PlannerParams = field(default_factory=PlannerParams)
 
     def __post_init__(self) -> None:
         for name, cls in _SECTIONS.items():
