@@ -1,0 +1,203 @@
+"""Figures 5-9: the synthesised trajectories drawn over the convex subset and preimage.
+
+Every function takes ``ax=None`` (a new figure is made when omitted) and returns a dict of
+the artists it drew.  Polytopes are anything with ``vertices()`` returning a (k, 2) array of
+counter-clockwise vertices (:class:`robustjump.polytope.Polytope`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
+
+__all__ = [
+    "draw_polytope",
+    "draw_states",
+    "plot_most_robust",
+    "plot_linear_vs_nonlinear",
+    "plot_full_trajectories",
+    "plot_most_precise",
+    "plot_tradeoff",
+]
+
+
+def _ax(ax):
+    if ax is None:
+        _, ax = plt.subplots(figsize=(6.4, 4.8))
+    return ax
+
+
+def draw_polytope(poly, ax=None, **kw: Any) -> MplPolygon:
+    """Draw a 2-D polytope as a closed polygon."""
+    ax = _ax(ax)
+    V = np.asarray(poly.vertices())
+    style = {"fill": False, "lw": 1.5, "ec": "k"}
+    style.update(kw)
+    patch = MplPolygon(V, closed=True, **style)
+    ax.add_patch(patch)
+    return patch
+
+
+def draw_states(states, ax=None, *, marker: str = ".", label: str | None = None, **kw: Any):
+    """Draw a trajectory of (theta, thetadot) states as a line with markers."""
+    ax = _ax(ax)
+    s = np.asarray(states, float)
+    (line,) = ax.plot(s[:, 0], s[:, 1], marker=marker, ms=3, label=label, **kw)
+    return line
+
+
+def plot_most_robust(
+    subset,
+    states,
+    *,
+    entry_set=None,
+    nominal: Sequence[float] | None = None,
+    dt: float,
+    ax=None,
+) -> dict[str, Any]:
+    """Figure 5: the most-robust window inside the convex subset.
+
+    Parameters
+    ----------
+    subset : Polytope
+        Convex subset of the goal preimage.
+    states : array_like, shape (steps + 1, 2)
+        The most-robust window on the linear model.
+    entry_set : Polytope, optional
+        Set of entry states from which a window of the same length exists (exact planar
+        backward recursion); drawn shaded.
+    nominal : (2,) array_like, optional
+        Nominal detach state.
+    dt : float
+        Step, s (for the legend).
+    """
+    ax = _ax(ax)
+    out: dict[str, Any] = {}
+    out["subset"] = draw_polytope(subset, ax, ec="k", label="convex subset")
+    if entry_set is not None and not entry_set.is_empty():
+        out["entry"] = draw_polytope(
+            entry_set, ax, fill=True, fc="tab:orange", alpha=0.35, ec="tab:orange",
+            label="robust entry set (exact)",
+        )
+    s = np.asarray(states)
+    steps = s.shape[0] - 1
+    out["traj"] = draw_states(s, ax, color="tab:blue", label=f"most robust: {steps * dt:.2f} s")
+    out["x0"] = ax.plot(*s[0], "o", color="tab:green", label="x0 (window start)")[0]
+    out["xT"] = ax.plot(*s[-1], "s", color="tab:red", label="window end")[0]
+    if nominal is not None:
+        out["nominal"] = ax.plot(*nominal, "k*", ms=10, label="nominal")[0]
+    ax.set_xlabel(r"$\theta_0$ [rad]")
+    ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
+    ax.legend(loc="best", fontsize=8)
+    return out
+
+
+def plot_linear_vs_nonlinear(
+    t_linear, linear, t_nonlinear, nonlinear, *, subset=None, axes=None
+) -> dict[str, Any]:
+    """Figure 6: the most-robust window on the linear and on the nonlinear model.
+
+    Left: both trajectories in the phase plane (with the subset).  Right: their difference
+    against time.
+    """
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    ax0, ax1 = axes
+    out: dict[str, Any] = {}
+    if subset is not None:
+        out["subset"] = draw_polytope(subset, ax0, label="convex subset")
+    lin = np.asarray(linear)
+    non = np.asarray(nonlinear)
+    out["linear"] = draw_states(lin, ax0, color="tab:blue", label="linear model")
+    out["nonlinear"] = ax0.plot(non[:, 0], non[:, 1], "-", color="tab:red", lw=1,
+                                label="nonlinear model")[0]
+    ax0.set_xlabel(r"$\theta$ [rad]")
+    ax0.set_ylabel(r"$\dot\theta$ [rad/s]")
+    ax0.legend(fontsize=8)
+    # deviation at the control instants
+    tl = np.asarray(t_linear)
+    tn = np.asarray(t_nonlinear)
+    th = np.interp(tl, tn, non[:, 0]) - lin[:, 0]
+    om = np.interp(tl, tn, non[:, 1]) - lin[:, 1]
+    out["dtheta"] = ax1.plot(tl, th, label=r"$\theta_{nl} - \theta_{lin}$ [rad]")[0]
+    out["domega"] = ax1.plot(tl, om, label=r"$\dot\theta_{nl} - \dot\theta_{lin}$ [rad/s]")[0]
+    ax1.set_xlabel("t [s]")
+    ax1.set_title("nonlinear minus linear")
+    ax1.legend(fontsize=8)
+    return out
+
+
+def plot_full_trajectories(
+    arbitrary, full, *, nominal=None, x0=None, window=None, ax=None
+) -> dict[str, Any]:
+    """Figure 7: arbitrary and most-robust full swings from the start state."""
+    ax = _ax(ax)
+    out: dict[str, Any] = {}
+    a = np.asarray(arbitrary)
+    f = np.asarray(full)
+    out["arbitrary"] = ax.plot(a[:, 0], a[:, 1], "-", color="tab:gray", lw=1.5,
+                               label="arbitrary (planner)")[0]
+    out["full"] = ax.plot(f[:, 0], f[:, 1], "-", color="tab:blue", lw=1.2,
+                          label="most robust (full)")[0]
+    if window is not None:
+        w = np.asarray(window)
+        out["window"] = ax.plot(w[:, 0], w[:, 1], "-", color="tab:orange", lw=3,
+                                label="robust window")[0]
+    out["start"] = ax.plot(*a[0], "ko", label="start")[0]
+    if nominal is not None:
+        out["nominal"] = ax.plot(*nominal, "k*", ms=10, label="nominal")[0]
+    if x0 is not None:
+        out["x0"] = ax.plot(*x0, "o", color="tab:green", label="x0")[0]
+    ax.set_xlabel(r"$\theta$ [rad]")
+    ax.set_ylabel(r"$\dot\theta$ [rad/s]")
+    ax.legend(fontsize=8)
+    return out
+
+
+def plot_most_precise(
+    subset, scaled, states, *, nominal=None, gamma: float, dt: float, ax=None
+) -> dict[str, Any]:
+    """Figure 8: most-precise trajectory and the smallest scaled region that holds it."""
+    ax = _ax(ax)
+    out: dict[str, Any] = {}
+    out["subset"] = draw_polytope(subset, ax, label="convex subset")
+    out["scaled"] = draw_polytope(
+        scaled, ax, fill=True, fc="tab:purple", alpha=0.3, ec="tab:purple",
+        label=rf"scaled region, $\gamma$ = {gamma:.3f}",
+    )
+    s = np.asarray(states)
+    out["traj"] = draw_states(s, ax, color="tab:blue",
+                              label=f"most precise, T = {(s.shape[0] - 1) * dt:.2f} s")
+    if nominal is not None:
+        out["nominal"] = ax.plot(*nominal, "k*", ms=10, label="nominal")[0]
+    ax.set_xlabel(r"$\theta_0$ [rad]")
+    ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
+    ax.legend(fontsize=8)
+    return out
+
+
+def plot_tradeoff(window, min_input_norm, min_gamma, *, axes=None) -> dict[str, Any]:
+    """Figure 9: minimum input norm and minimum gamma against the required window T."""
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    ax0, ax1 = axes
+    w = np.asarray(window)
+    out = {
+        "norm": ax0.plot(w, min_input_norm, "o-", ms=3)[0],
+        "gamma": ax1.plot(w, min_gamma, "o-", ms=3, color="tab:purple")[0],
+    }
+    ax0.set_xlabel("required window T [s]")
+    ax0.set_ylabel(r"minimum $\|u\|_2$ [N m]")
+    ax1.set_xlabel("required window T [s]")
+    ax1.set_ylabel(r"minimum $\gamma$")
+    ax1.axhline(1.0, color="k", lw=0.8, ls=":")
+    for a in axes:
+        a.grid(alpha=0.3)
+    return out
