@@ -21,7 +21,12 @@ def traj() -> SwingTrajectory:
     rng = np.random.default_rng(7)
     u = rng.uniform(-5, 5, 37)
     return SwingTrajectory.from_torque(
-        ROBOT, (-math.pi / 2, 0.0), u, 0.01, detach_index=30, label="test, run 1",
+        ROBOT,
+        (-math.pi / 2, 0.0),
+        u,
+        0.01,
+        detach_index=30,
+        label="test, run 1",
         metadata={"seed": 7},
     )
 

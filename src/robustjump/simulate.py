@@ -350,9 +350,7 @@ def _members(member: Member, x: FloatArray) -> NDArray[np.bool_]:
     return out
 
 
-def _bisect(
-    member: Member, sol: Any, s_in: float, s_out: float, tol: float
-) -> float:
+def _bisect(member: Member, sol: Any, s_in: float, s_out: float, tol: float) -> float:
     """Boundary between ``s_in`` (inside) and ``s_out`` (outside) of one interval."""
     while abs(s_out - s_in) > tol:
         mid = 0.5 * (s_in + s_out)

@@ -203,7 +203,12 @@ class SwingTrajectory:
 
         states = simulate_swing(robot, self.start, self.torque, self.dt).states
         return SwingTrajectory(
-            self.dt, self.start, self.torque, states, self.detach_index, self.label,
+            self.dt,
+            self.start,
+            self.torque,
+            states,
+            self.detach_index,
+            self.label,
             dict(self.metadata),
         )
 
@@ -214,8 +219,13 @@ class SwingTrajectory:
                 f"n_steps must be in [{self.detach_index}, {self.n_steps}], got {n_steps}"
             )
         return SwingTrajectory(
-            self.dt, self.start, self.torque[:n_steps], self.states[: n_steps + 1],
-            self.detach_index, self.label, dict(self.metadata),
+            self.dt,
+            self.start,
+            self.torque[:n_steps],
+            self.states[: n_steps + 1],
+            self.detach_index,
+            self.label,
+            dict(self.metadata),
         )
 
     # ------------------------------------------------------------------ JSON
@@ -306,9 +316,7 @@ class SwingTrajectory:
                 meta[key] = val
         rows = list(csv.reader(lines))
         if not rows or [c.strip() for c in rows[0]] != ["t", "theta", "thetadot", "torque"]:
-            raise ConfigError(
-                f"{str(path)!r}: expected the header t,theta,thetadot,torque"
-            )
+            raise ConfigError(f"{str(path)!r}: expected the header t,theta,thetadot,torque")
         body = [r for r in rows[1:] if r]
         if not body:
             raise ConfigError(f"{str(path)!r}: no data rows")
@@ -352,6 +360,11 @@ class SwingTrajectory:
         sim = simulate_swing(robot, start, torque, dt)
         n = sim.torque.size
         return cls(
-            dt, sim.states[0], sim.torque, sim.states, n if detach_index is None else detach_index,
-            label, dict(metadata or {}),
+            dt,
+            sim.states[0],
+            sim.torque,
+            sim.states,
+            n if detach_index is None else detach_index,
+            label,
+            dict(metadata or {}),
         )

@@ -1,0 +1,672 @@
+r"""Randomized kinodynamic planner for the swing phase (the paper's "arbitrary" trajectory).
+
+:func:`plan_swing` finds a swing from the scenario's start state to the nominal detach
+state in two stages.
+
+1. **Randomized search** with one of OMPL's control-space planners (RRT, KPIECE1; SST when
+   the installed bindings expose it).  The state space is :math:`(\theta, \dot\theta)` with
+   :math:`\theta` real (not wrapped) in
+   :math:`[\min(\theta_s, \theta_n) - \pi, \max(\theta_s, \theta_n) + \pi]`, so a trajectory
+   never jumps by :math:`2\pi` and the detach state is reached with the nominal angle
+   itself, and :math:`|\dot\theta| \le` ``planner.thetadot_limit``.  The control is the
+   torque in ``[-torque_limit, torque_limit]``, held for whole multiples of ``dt``
+   (``planner.control_steps`` gives the fewest and most steps per control); the propagator
+   integrates eq. 8 with ``planner.substeps`` RK4 steps per ``dt``.  The goal is the
+   ellipse with semi-axes ``planner.goal_tolerance`` around the nominal state (the planner
+   works in the coordinates :math:`(\theta, \dot\theta\, r_\theta / r_{\dot\theta})`, where
+   that ellipse is a disc).  OMPL's random generator is seeded, so the same seed gives the
+   same trajectory.
+2. **Exact arrival**: a Gauss-Newton shooting step on the nonlinear dynamics changes the
+   last ``planner.steer_steps`` torques (more when needed) so that the state at the end of
+   the swing equals the nominal state; the Jacobian comes from the variational equations,
+   each step is a bound-constrained least-squares problem (torque bounds enforced), and
+   the residual is measured with the adaptive integrator of
+   :func:`robustjump.simulate.simulate_swing`.
+
+The returned trajectory continues past the detach instant with its last torque held, up
+to ``synthesis.max_window`` (see :meth:`SwingTrajectory.extended`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import lsq_linear
+
+from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
+from robustjump.simulate import simulate_swing
+from robustjump.trajectory import SwingTrajectory
+
+if TYPE_CHECKING:  # pragma: no cover
+    from robustjump.robot import ClimbingRobot
+    from robustjump.scenario import Scenario
+
+__all__ = [
+    "ALGORITHMS",
+    "PlanResult",
+    "SteeringResult",
+    "plan_swing",
+    "steer_arrival",
+    "load_ompl",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: Planner names accepted by ``planner.algorithm``.
+ALGORITHMS: tuple[str, ...] = ("RRT", "KPIECE1", "SST")
+
+
+# --------------------------------------------------------------------------- OMPL
+def load_ompl() -> tuple[Any, Any, Any]:
+    """Import OMPL's Python bindings: ``(ompl.base, ompl.control, ompl.util)``.
+
+    Raises
+    ------
+    DependencyError
+        If the ``ompl`` package is missing or cannot be imported.
+    """
+    try:
+        from ompl import base as ob
+        from ompl import control as oc
+        from ompl import util as ou
+    except Exception as err:  # ImportError, or a broken binary install
+        raise DependencyError(
+            "the swing planner needs OMPL's Python bindings (ompl >= 2.0); install them with "
+            f"`pip install ompl` (importing ompl failed: {type(err).__name__}: {err})"
+        ) from err
+    return ob, oc, ou
+
+
+def _make_planner(oc: Any, si: Any, algorithm: str) -> Any:
+    cls = getattr(oc, algorithm, None)
+    if cls is None:
+        raise DependencyError(
+            f"planner.algorithm = {algorithm!r}: the installed ompl bindings have no "
+            f"ompl.control.{algorithm}; use one of RRT, KPIECE1 or upgrade with "
+            "`pip install -U ompl`"
+        )
+    try:
+        return cls(si)
+    except TypeError as err:
+        raise DependencyError(
+            f"planner.algorithm = {algorithm!r}: the installed ompl bindings cannot construct "
+            f"ompl.control.{algorithm} ({err}); use RRT or KPIECE1, or upgrade with "
+            "`pip install -U ompl`"
+        ) from err
+
+
+# --------------------------------------------------------------------------- results
+@dataclass(frozen=True, eq=False)
+class SteeringResult:
+    """Outcome of :func:`steer_arrival`.
+
+    Attributes
+    ----------
+    torque : ndarray, shape (N,)
+        Corrected torques (within the bounds).
+    states : ndarray, shape (N + 1, 2)
+        States under ``torque`` (adaptive integrator).
+    error : float
+        ``max |states[-1] - target|`` over both coordinates.
+    iterations : int
+        Gauss-Newton iterations taken.
+    steps_modified : int
+        Number of trailing torques the final iterations were allowed to change.
+    converged : bool
+        Whether ``error <= tol``.
+    """
+
+    torque: FloatArray
+    states: FloatArray
+    error: float
+    iterations: int
+    steps_modified: int
+    converged: bool
+
+
+@dataclass(frozen=True, eq=False)
+class PlanResult:
+    """A planned swing and how it was found.
+
+    Attributes
+    ----------
+    trajectory : SwingTrajectory
+        The swing, ``states[detach_index]`` = the nominal state, continued with the last
+        torque held up to ``synthesis.max_window`` after the detach instant.
+    algorithm : str
+        OMPL planner used.
+    seed : int
+        Seed of the run (OMPL's generator receives ``seed + 1``; OMPL ignores 0).
+    target : ndarray, shape (2,)
+        The nominal detach state.
+    planning_time : float
+        Wall time of OMPL's search, s.
+    total_time : float
+        Wall time of the whole call (search, steering, verification), s.
+    planner_state : ndarray, shape (2,)
+        Where OMPL's path ended (inside the goal ellipse).
+    planner_goal_distance : float
+        Normalised ellipse distance of ``planner_state`` (<= 1).
+    steering_iterations, steered_steps : int
+        See :class:`SteeringResult`.
+    arrival_error : float
+        ``max |trajectory.detach_state - target|``, re-measured on the returned states.
+    arrival_tolerance : float
+        Required bound on ``arrival_error``.
+    max_abs_torque, torque_limit : float
+        Largest torque magnitude used, and the bound.
+    verified : bool
+        ``arrival_error <= arrival_tolerance`` and ``max_abs_torque <= torque_limit``.
+    """
+
+    trajectory: SwingTrajectory
+    algorithm: str
+    seed: int
+    target: FloatArray
+    planning_time: float
+    total_time: float
+    planner_state: FloatArray
+    planner_goal_distance: float
+    steering_iterations: int
+    steered_steps: int
+    arrival_error: float
+    arrival_tolerance: float
+    max_abs_torque: float
+    torque_limit: float
+    verified: bool
+
+    def summary(self) -> dict[str, Any]:
+        """Everything except the trajectory, JSON-ready."""
+        return {
+            "algorithm": self.algorithm,
+            "seed": self.seed,
+            "target": self.target.tolist(),
+            "planning_time": self.planning_time,
+            "total_time": self.total_time,
+            "planner_state": self.planner_state.tolist(),
+            "planner_goal_distance": self.planner_goal_distance,
+            "steering_iterations": self.steering_iterations,
+            "steered_steps": self.steered_steps,
+            "arrival_error": self.arrival_error,
+            "arrival_tolerance": self.arrival_tolerance,
+            "max_abs_torque": self.max_abs_torque,
+            "torque_limit": self.torque_limit,
+            "verified": self.verified,
+            "n_steps": self.trajectory.detach_index,
+            "swing_duration": self.trajectory.detach_time,
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: :meth:`summary` plus the trajectory."""
+        return {**self.summary(), "trajectory": self.trajectory.to_dict()}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> PlanResult:
+        """Inverse of :meth:`to_dict`."""
+        return cls(
+            trajectory=SwingTrajectory.from_dict(data["trajectory"]),
+            algorithm=str(data["algorithm"]),
+            seed=int(data["seed"]),
+            target=np.asarray(data["target"], float),
+            planning_time=float(data["planning_time"]),
+            total_time=float(data["total_time"]),
+            planner_state=np.asarray(data["planner_state"], float),
+            planner_goal_distance=float(data["planner_goal_distance"]),
+            steering_iterations=int(data["steering_iterations"]),
+            steered_steps=int(data["steered_steps"]),
+            arrival_error=float(data["arrival_error"]),
+            arrival_tolerance=float(data["arrival_tolerance"]),
+            max_abs_torque=float(data["max_abs_torque"]),
+            torque_limit=float(data["torque_limit"]),
+            verified=bool(data["verified"]),
+        )
+
+
+# --------------------------------------------------------------------------- steering
+def _step_sensitivities(
+    robot: ClimbingRobot, states: FloatArray, torque: FloatArray, dt: float, substeps: int
+) -> tuple[FloatArray, FloatArray]:
+    """Per-step Jacobians of the flow map, vectorised over the steps.
+
+    Returns ``A`` (K, 2, 2) = d x_{k+1} / d x_k and ``b`` (K, 2) = d x_{k+1} / d tau_k,
+    from RK4 on the state together with its variational equations.
+    """
+    g_over_l = robot.gravity / robot.length
+    inv_i = 1.0 / robot.inertia
+    k = torque.size
+    y = np.zeros((k, 8))  # theta, thetadot, Phi (row-major 2x2), s (2)
+    y[:, :2] = states
+    y[:, 2] = 1.0
+    y[:, 5] = 1.0
+    acc = torque * inv_i
+
+    def f(y: FloatArray) -> FloatArray:
+        th, om = y[:, 0], y[:, 1]
+        a21 = g_over_l * np.sin(th)
+        d = np.empty_like(y)
+        d[:, 0] = om
+        d[:, 1] = acc - g_over_l * np.cos(th)
+        # Phi' = A Phi with A = [[0, 1], [a21, 0]]
+        d[:, 2] = y[:, 4]
+        d[:, 3] = y[:, 5]
+        d[:, 4] = a21 * y[:, 2]
+        d[:, 5] = a21 * y[:, 3]
+        # s' = A s + B with B = [0, 1/I]
+        d[:, 6] = y[:, 7]
+        d[:, 7] = a21 * y[:, 6] + inv_i
+        return d
+
+    h = dt / substeps
+    for _ in range(substeps):
+        k1 = f(y)
+        k2 = f(y + 0.5 * h * k1)
+        k3 = f(y + 0.5 * h * k2)
+        k4 = f(y + h * k3)
+        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return y[:, 2:6].reshape(k, 2, 2), y[:, 6:8]
+
+
+def _arrival_jacobian(
+    robot: ClimbingRobot, states: FloatArray, torque: FloatArray, dt: float, n_last: int
+) -> FloatArray:
+    """d x_N / d tau_j for the last ``n_last`` steps, shape (2, n_last)."""
+    n = torque.size
+    lo = n - n_last
+    A, b = _step_sensitivities(robot, states[lo:n], torque[lo:n], dt, substeps=8)
+    J = np.empty((2, n_last))
+    M = np.eye(2)
+    for i in range(n_last - 1, -1, -1):
+        J[:, i] = M @ b[i]
+        M = M @ A[i]
+    return J
+
+
+def steer_arrival(
+    robot: ClimbingRobot,
+    start: ArrayLike,
+    torque: ArrayLike,
+    dt: float,
+    target: ArrayLike,
+    *,
+    steer_steps: int = 40,
+    tol: float = 1e-6,
+    max_iterations: int = 30,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+) -> SteeringResult:
+    """Change the last torques so that the swing ends exactly at ``target``.
+
+    Gauss-Newton shooting on the nonlinear dynamics: each iteration linearises the final
+    state in the last ``m`` torques (variational equations) and solves
+    ``min |J du + r|^2 + mu^2 |du|^2`` subject to the torque bounds (a small damping
+    ``mu`` keeps the change near the least-norm one).  ``m`` starts at ``steer_steps`` and
+    doubles, up to all ``N`` torques, whenever an iteration fails to halve the residual.
+
+    Parameters
+    ----------
+    robot : ClimbingRobot
+        Model; ``robot.torque_limit`` bounds the torques.
+    start : array_like, shape (2,)
+        Initial state.
+    torque : array_like, shape (N,)
+        Initial torques (clipped to the bounds first).
+    dt : float
+        Control step, s.
+    target : array_like, shape (2,)
+        Required final state.
+    steer_steps : int
+        Trailing torques modified at first.
+    tol : float
+        Required ``max |x_N - target|``.
+    max_iterations : int
+        Iteration cap.
+    rtol, atol : float
+        Tolerances of the adaptive integrator that measures the residual.
+    """
+    start = np.asarray(start, float)
+    target = np.asarray(target, float)
+    if target.shape != (2,):
+        raise DimensionError(f"target must have shape (2,), got {target.shape}")
+    lim = float(robot.torque_limit)
+    u = np.clip(np.asarray(torque, float).copy(), -lim, lim)
+    n = u.size
+    if n == 0:
+        raise ConfigError("torque must have at least one step to steer")
+    m = int(min(max(1, steer_steps), n))
+    states = simulate_swing(robot, start, u, dt, rtol=rtol, atol=atol).states
+    r = states[-1] - target
+    err = float(np.max(np.abs(r)))
+    it = 0
+    target_err = 0.05 * tol
+    while err > target_err and it < max_iterations:
+        it += 1
+        J = _arrival_jacobian(robot, states, u, dt, m)
+        mu = 1e-4 * max(1.0, float(np.linalg.norm(J, 2)))
+        A = np.vstack([J, mu * np.eye(m)])
+        rhs = np.concatenate([-r, np.zeros(m)])
+        lb = -lim - u[n - m :]
+        ub = lim - u[n - m :]
+        sol = lsq_linear(A, rhs, bounds=(lb, ub))
+        du = sol.x
+        # backtracking on the true residual keeps the iteration monotone
+        step = 1.0
+        accepted = False
+        for _ in range(8):
+            trial = u.copy()
+            trial[n - m :] = np.clip(u[n - m :] + step * du, -lim, lim)
+            tstates = simulate_swing(robot, start, trial, dt, rtol=rtol, atol=atol).states
+            tr = tstates[-1] - target
+            terr = float(np.max(np.abs(tr)))
+            if terr < err:
+                accepted = True
+                break
+            step *= 0.5
+        if accepted:
+            progress = terr / err
+            u, states, r, err = trial, tstates, tr, terr
+        else:
+            progress = 1.0
+        if progress > 0.5 and err > target_err:
+            if m == n and not accepted:
+                break
+            m = min(n, 2 * m)
+    return SteeringResult(u, states, err, it, m, err <= tol)
+
+
+# --------------------------------------------------------------------------- planning
+def _check_target(target: ArrayLike, limit: float) -> FloatArray:
+    x = np.asarray(target, float)
+    if x.shape != (2,):
+        raise DimensionError(f"target must have shape (2,), got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ConfigError(f"target must be finite, got {x}")
+    if abs(x[1]) >= limit:
+        raise ConfigError(
+            f"target thetadot {x[1]} lies outside planner.thetadot_limit = {limit}; "
+            "raise planner.thetadot_limit"
+        )
+    return x
+
+
+def _progress_hook(progress: bool | Callable[[str], None]) -> tuple[Callable[[str], None], Any]:
+    if callable(progress):
+        return progress, None
+    if not progress:
+        return (lambda _msg: None), None
+    from tqdm import tqdm
+
+    bar = tqdm(total=3, desc="plan", unit="stage", leave=False)
+
+    def hook(msg: str) -> None:
+        bar.set_description(msg)
+        bar.update(1)
+
+    return hook, bar
+
+
+def plan_swing(
+    scenario: Scenario,
+    *,
+    seed: int | None = 0,
+    algorithm: str | None = None,
+    time_limit: float | None = None,
+    target: ArrayLike | None = None,
+    progress: bool | Callable[[str], None] = False,
+) -> PlanResult:
+    """Plan a swing from ``scenario.start.state`` to the nominal detach state.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Robot, start state, nominal state, ``dt`` and the ``[planner]`` settings.
+    seed : int or None
+        Seed of OMPL's random generator; ``None`` takes ``planner.seed``.
+    algorithm : {"RRT", "KPIECE1", "SST"}, optional
+        Overrides ``planner.algorithm``.
+    time_limit : float, optional
+        Overrides ``planner.time_limit`` (s) for the randomized search.
+    target : array_like, shape (2,), optional
+        Detach state to reach; defaults to ``scenario.nominal_state()``.
+    progress : bool or callable
+        ``True`` shows a tqdm bar; a callable receives each stage name.
+
+    Returns
+    -------
+    PlanResult
+
+    Raises
+    ------
+    PlanningError
+        If the search does not reach the goal ellipse within the time limit, or the
+        steering cannot reach the nominal state within the torque bounds; carries the
+        closest approach (``closest_state``, ``closest_distance``).
+    DependencyError
+        If OMPL is missing or broken, or the chosen planner is not in its bindings.
+    """
+    t_begin = time.perf_counter()
+    cfg = scenario.planner
+    seed = cfg.seed if seed is None else seed
+    if (
+        isinstance(seed, bool)
+        or not isinstance(seed, (int, np.integer))
+        or not (0 <= seed < 2**32 - 1)
+    ):
+        raise ConfigError(f"seed must be an integer in [0, 2**32 - 2], got {seed!r}")
+    seed = int(seed)
+    algorithm = cfg.algorithm if algorithm is None else algorithm
+    if algorithm not in ALGORITHMS:
+        raise ConfigError(f"algorithm must be one of {list(ALGORITHMS)}, got {algorithm!r}")
+    time_limit = cfg.time_limit if time_limit is None else float(time_limit)
+    if not math.isfinite(time_limit) or time_limit <= 0.0:
+        raise ConfigError(f"time_limit must be a finite number > 0, got {time_limit}")
+    robot = scenario.robot_model
+    dt = scenario.synthesis.dt
+    target = _check_target(
+        scenario.nominal_state() if target is None else target, cfg.thetadot_limit
+    )
+    start = np.asarray(scenario.start.state, float)
+    if abs(start[1]) >= cfg.thetadot_limit:
+        raise ConfigError(
+            f"start.state thetadot {start[1]} lies outside planner.thetadot_limit = "
+            f"{cfg.thetadot_limit}"
+        )
+    tol_th, tol_om = cfg.goal_tolerance
+    scale = tol_th / tol_om  # planner coordinate z = scale * thetadot
+    th_lo = min(start[0], target[0]) - math.pi
+    th_hi = max(start[0], target[0]) + math.pi
+    om_lim = cfg.thetadot_limit
+
+    ob, oc, ou = load_ompl()
+    hook, bar = _progress_hook(progress)
+    try:
+        hook("searching")
+        path_u, path_d, status, exact, t_plan = _search(
+            ob,
+            oc,
+            ou,
+            robot,
+            dt,
+            start,
+            target,
+            seed,
+            algorithm,
+            time_limit,
+            scale,
+            tol_th,
+            (th_lo, th_hi),
+            om_lim,
+            cfg.control_steps,
+            cfg.substeps,
+        )
+        torque = np.repeat(path_u, path_d)
+        if torque.size:
+            planned = simulate_swing(robot, start, torque, dt).states
+        else:
+            planned = start.reshape(1, 2)
+        end = planned[-1]
+        dist = float(math.hypot((end[0] - target[0]) / tol_th, (end[1] - target[1]) / tol_om))
+        if not exact:
+            raise PlanningError(
+                f"{algorithm} did not reach the nominal state ({target[0]:.4g}, "
+                f"{target[1]:.4g}) within {time_limit:g} s (status: {status}); closest "
+                f"approach ({end[0]:.4g}, {end[1]:.4g}), normalised distance {dist:.3g} "
+                f"(1 = the goal tolerance {list(cfg.goal_tolerance)})",
+                closest_state=end.copy(),
+                closest_distance=dist,
+            )
+        hook("steering")
+        steer = steer_arrival(
+            robot, start, torque, dt, target, steer_steps=cfg.steer_steps, tol=1e-6
+        )
+        if not steer.converged:
+            x = steer.states[-1]
+            raise PlanningError(
+                f"steering could not bring the swing from ({end[0]:.4g}, {end[1]:.4g}) onto "
+                f"the nominal state ({target[0]:.4g}, {target[1]:.4g}) within the torque "
+                f"bounds; closest approach ({x[0]:.8g}, {x[1]:.8g}), error {steer.error:.3g}",
+                closest_state=x.copy(),
+                closest_distance=steer.error,
+            )
+        hook("verifying")
+        n = steer.torque.size
+        metadata = {
+            "generator": "robustjump.planner.plan_swing",
+            "algorithm": algorithm,
+            "seed": seed,
+            "target": target.tolist(),
+        }
+        traj = SwingTrajectory(
+            dt, start, steer.torque, steer.states, n, label="arbitrary", metadata=metadata
+        ).extended(robot, scenario.synthesis.max_window)
+        arrival = float(np.max(np.abs(traj.detach_state - target)))
+        max_tau = traj.max_abs_torque()
+        verified = arrival <= 1e-6 and max_tau <= robot.torque_limit * (1 + 1e-12)
+        return PlanResult(
+            trajectory=traj,
+            algorithm=algorithm,
+            seed=seed,
+            target=target,
+            planning_time=t_plan,
+            total_time=time.perf_counter() - t_begin,
+            planner_state=end.copy(),
+            planner_goal_distance=dist,
+            steering_iterations=steer.iterations,
+            steered_steps=steer.steps_modified,
+            arrival_error=arrival,
+            arrival_tolerance=1e-6,
+            max_abs_torque=max_tau,
+            torque_limit=float(robot.torque_limit),
+            verified=verified,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _search(
+    ob: Any,
+    oc: Any,
+    ou: Any,
+    robot: ClimbingRobot,
+    dt: float,
+    start: FloatArray,
+    target: FloatArray,
+    seed: int,
+    algorithm: str,
+    time_limit: float,
+    scale: float,
+    threshold: float,
+    theta_bounds: tuple[float, float],
+    om_lim: float,
+    control_steps: tuple[int, int],
+    substeps: int,
+) -> tuple[FloatArray, NDArray[np.int_], str, bool, float]:
+    """Run OMPL; returns torques and step counts of the path's controls, the status text,
+    whether the solution is exact, and the search wall time."""
+    g_over_l = robot.gravity / robot.length
+    inv_i = 1.0 / robot.inertia
+    lim = float(robot.torque_limit)
+    th_lo, th_hi = float(theta_bounds[0]), float(theta_bounds[1])
+    z_lim = float(om_lim * scale)
+    scale = float(scale)
+    dt = float(dt)
+
+    # The callbacks capture plain floats only: no OMPL object, hence no reference cycle
+    # through C++ that Python's garbage collector could not see.
+    def propagate(state: Any, control: Any, duration: float, result: Any) -> None:
+        th = state[0]
+        om = state[1] / scale
+        a = control[0] * inv_i
+        n = max(1, round(duration / dt)) * substeps
+        h = duration / n
+        for _ in range(n):
+            k1t, k1o = om, a - g_over_l * math.cos(th)
+            k2t = om + 0.5 * h * k1o
+            k2o = a - g_over_l * math.cos(th + 0.5 * h * k1t)
+            k3t = om + 0.5 * h * k2o
+            k3o = a - g_over_l * math.cos(th + 0.5 * h * k2t)
+            k4t = om + h * k3o
+            k4o = a - g_over_l * math.cos(th + h * k3t)
+            th += (h / 6.0) * (k1t + 2.0 * k2t + 2.0 * k3t + k4t)
+            om += (h / 6.0) * (k1o + 2.0 * k2o + 2.0 * k3o + k4o)
+        result[0] = th
+        result[1] = om * scale
+
+    def valid(state: Any) -> bool:
+        return th_lo <= state[0] <= th_hi and -z_lim <= state[1] <= z_lim
+
+    ou.noOutputHandler()
+    try:
+        ou.RNG.setSeed(seed + 1)  # OMPL ignores the seed 0
+        space = ob.RealVectorStateSpace(2)
+        bounds = ob.RealVectorBounds(2)
+        bounds.setLow(0, th_lo)
+        bounds.setHigh(0, th_hi)
+        bounds.setLow(1, -z_lim)
+        bounds.setHigh(1, z_lim)
+        space.setBounds(bounds)
+        cspace = oc.RealVectorControlSpace(space, 1)
+        cbounds = ob.RealVectorBounds(1)
+        cbounds.setLow(-lim)
+        cbounds.setHigh(lim)
+        cspace.setBounds(cbounds)
+        ss = oc.SimpleSetup(cspace)
+        ss.setStatePropagator(propagate)
+        ss.setStateValidityChecker(valid)
+        si = ss.getSpaceInformation()
+        si.setPropagationStepSize(dt)
+        si.setMinMaxControlDuration(int(control_steps[0]), int(control_steps[1]))
+        s0 = space.allocState()
+        s0[0], s0[1] = float(start[0]), float(start[1] * scale)
+        sg = space.allocState()
+        sg[0], sg[1] = float(target[0]), float(target[1] * scale)
+        ss.setStartAndGoalStates(s0, sg, threshold)
+        ss.setPlanner(_make_planner(oc, si, algorithm))
+        ss.setup()
+        ptc = ob.plannerOrTerminationCondition(
+            ob.timedPlannerTerminationCondition(time_limit),
+            ob.exactSolnPlannerTerminationCondition(ss.getProblemDefinition()),
+        )
+        t0 = time.perf_counter()
+        status = ss.solve(ptc)
+        t_plan = time.perf_counter() - t0
+        status_text = str(status)
+        exact = bool(ss.haveExactSolutionPath())
+        if ss.haveSolutionPath():
+            path = ss.getSolutionPath()
+            ncon = path.getControlCount()
+            durations = path.getControlDurations()
+            u = np.array([path.getControl(i)[0] for i in range(ncon)], float)
+            steps = np.array([max(1, round(d / dt)) for d in durations[:ncon]], int)
+        else:
+            u = np.zeros(0)
+            steps = np.zeros(0, int)
+    finally:
+        ou.restorePreviousOutputHandler()
+    return u, steps, status_text, exact, t_plan

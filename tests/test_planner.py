@@ -1,0 +1,157 @@
+"""Randomized swing planner with exact arrival (robustjump.planner)."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
+from robustjump.planner import PlanResult, load_ompl, plan_swing, steer_arrival
+from robustjump.scenario import Scenario
+from robustjump.simulate import rollout_batch, simulate_swing
+
+PAPER = Scenario.paper()
+ROBOT = PAPER.robot_model
+#: Nominal detach state of the paper scenario (the epsilon = 0 curve at theta0 = 1.3).
+NOMINAL = np.array([1.3, -3.056])
+
+
+@pytest.fixture(scope="module")
+def plan() -> PlanResult:
+    return plan_swing(PAPER, seed=3, target=NOMINAL)
+
+
+def test_arrival_within_1e6_checked_by_an_independent_integrator(plan):
+    traj = plan.trajectory
+    assert plan.verified
+    assert plan.arrival_error <= 1e-6
+    assert np.max(np.abs(traj.detach_state - NOMINAL)) <= 1e-6
+    # fixed-step RK4 (a different integrator) from the start under the planned torques
+    n = traj.detach_index
+    rk4 = rollout_batch(ROBOT, traj.start[None], traj.torque[None, :n], traj.dt, substeps=20)[0]
+    assert np.max(np.abs(rk4[-1] - NOMINAL)) <= 1e-6
+    assert np.max(np.abs(rk4 - traj.states[: n + 1])) <= 1e-8
+    assert np.array_equal(traj.start, PAPER.start.state)
+
+
+def test_torque_bounds_respected(plan):
+    assert plan.max_abs_torque <= ROBOT.torque_limit
+    assert np.max(np.abs(plan.trajectory.torque)) <= ROBOT.torque_limit
+
+
+def test_trajectory_continues_with_the_last_torque_held(plan):
+    traj = plan.trajectory
+    n = traj.detach_index
+    assert traj.n_steps == n + PAPER.synthesis.max_steps
+    assert np.all(traj.torque[n:] == traj.torque[n - 1])
+    tail = simulate_swing(ROBOT, traj.states[n], traj.torque[n:], traj.dt).states
+    assert np.array_equal(tail, traj.states[n:])
+
+
+def test_same_seed_same_trajectory_other_seed_other_trajectory(plan):
+    again = plan_swing(PAPER, seed=3, target=NOMINAL)
+    assert again.trajectory == plan.trajectory
+    other = plan_swing(PAPER, seed=4, target=NOMINAL)
+    assert other.trajectory != plan.trajectory
+    assert other.verified
+
+
+def test_plan_result_round_trip_and_summary(plan):
+    back = PlanResult.from_dict(plan.to_dict())
+    assert back.trajectory == plan.trajectory
+    assert back.summary() == plan.summary()
+    assert plan.summary()["n_steps"] == plan.trajectory.detach_index
+    assert plan.trajectory.metadata["seed"] == 3
+
+
+def test_kpiece1_plans_too():
+    res = plan_swing(PAPER, seed=1, algorithm="KPIECE1", target=NOMINAL)
+    assert res.algorithm == "KPIECE1" and res.verified
+
+
+def test_sst_plans_or_says_the_bindings_lack_it():
+    try:
+        res = plan_swing(PAPER, seed=1, algorithm="SST", time_limit=2.0, target=NOMINAL)
+    except DependencyError as err:
+        assert "SST" in str(err) and "pip install" in str(err)
+    else:
+        assert res.verified
+
+
+def test_unreachable_nominal_reports_closest_approach():
+    weak = PAPER.replace(robot={"torque_limit": 0.05})
+    with pytest.raises(PlanningError, match="closest approach") as info:
+        plan_swing(weak, seed=0, time_limit=0.3, target=NOMINAL)
+    err = info.value
+    assert err.closest_state.shape == (2,)
+    assert err.closest_distance > 1.0  # outside the goal ellipse
+    # with |tau| <= 0.05 the swing cannot climb far from the hanging position
+    assert err.closest_state[0] < 0.0
+
+
+def test_missing_ompl_raises_dependency_error(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ompl", None)
+    with pytest.raises(DependencyError, match="pip install ompl"):
+        load_ompl()
+    with pytest.raises(DependencyError, match="pip install ompl"):
+        plan_swing(PAPER, seed=0, target=NOMINAL)
+
+
+def test_bad_arguments():
+    with pytest.raises(ConfigError, match="thetadot_limit"):
+        plan_swing(PAPER, target=(1.3, -30.0))
+    with pytest.raises(DimensionError, match="target must have shape"):
+        plan_swing(PAPER, target=(1.3, -3.0, 0.0))
+    with pytest.raises(ConfigError, match="algorithm must be one of"):
+        plan_swing(PAPER, algorithm="PRM", target=NOMINAL)
+    with pytest.raises(ConfigError, match="seed must be an integer"):
+        plan_swing(PAPER, seed=-1, target=NOMINAL)
+    with pytest.raises(ConfigError, match="time_limit"):
+        plan_swing(PAPER, time_limit=0.0, target=NOMINAL)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"algorithm": "PRM"}, "planner.algorithm"),
+        ({"time_limit": -1.0}, "planner.time_limit"),
+        ({"goal_tolerance": [0.05, 0.0]}, "planner.goal_tolerance"),
+        ({"goal_tolerance": [0.05]}, "planner.goal_tolerance"),
+        ({"seed": -2}, "planner.seed"),
+        ({"control_steps": [5, 2]}, "planner.control_steps"),
+        ({"control_steps": [0, 2]}, r"planner.control_steps\[0\]"),
+        ({"substeps": 0}, "planner.substeps"),
+        ({"steer_steps": 1.5}, "planner.steer_steps"),
+    ],
+)
+def test_planner_section_is_validated(change, message):
+    with pytest.raises(ConfigError, match=message):
+        PAPER.replace(planner=change)
+
+
+# --------------------------------------------------------------------------- steering
+def test_steering_reaches_a_target_with_active_torque_bounds():
+    # A swing of 1.5 s at the torque limit for half of it; ask for a nearby final state.
+    n, dt = 150, 0.01
+    u = np.where(np.arange(n) < 75, ROBOT.torque_limit, 1.0)
+    free_end = simulate_swing(ROBOT, (-math.pi / 2, 0.0), u, dt).states[-1]
+    target = free_end + np.array([0.03, -0.1])
+    res = steer_arrival(ROBOT, (-math.pi / 2, 0.0), u, dt, target, steer_steps=20)
+    assert res.converged and res.error <= 1e-6
+    assert np.max(np.abs(res.torque)) <= ROBOT.torque_limit
+    check = simulate_swing(ROBOT, (-math.pi / 2, 0.0), res.torque, dt).states[-1]
+    assert np.max(np.abs(check - target)) <= 1e-6
+    assert np.array_equal(res.torque[:75], u[:75])  # the early (saturated) steps untouched
+
+
+def test_steering_reports_failure_for_an_unreachable_target():
+    n, dt = 50, 0.01
+    u = np.zeros(n)
+    res = steer_arrival(ROBOT, (-math.pi / 2, 0.0), u, dt, (1.0, 0.0), steer_steps=10)
+    assert not res.converged
+    assert res.error > 0.1
+    assert np.max(np.abs(res.torque)) <= ROBOT.torque_limit
+    assert res.steps_modified == n  # it tried every torque before giving up
