@@ -1,0 +1,87 @@
+"""``robustjump plan``: the randomized "arbitrary" swing to the nominal state (Figure 4)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+
+from robustjump.commands._common import add_config_arg, load_scenario
+from robustjump.io import staged_output
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``plan`` sub-command."""
+    p = subparsers.add_parser(
+        "plan",
+        help="plan a swing to the nominal detach state (randomized planner, Fig. 4)",
+        description="Plan a swing from the start state to the nominal detach state with "
+        "OMPL's control planners, steer it onto the nominal state exactly, measure how long "
+        "it stays in the goal preimage and write DIR/arbitrary.json, DIR/arbitrary.csv and "
+        "DIR/fig4_arbitrary.png.",
+    )
+    add_config_arg(p)
+    p.add_argument("--seed", type=int, default=None, help="planner seed (default: planner.seed)")
+    p.add_argument(
+        "--algorithm",
+        choices=["RRT", "KPIECE1", "SST"],
+        default=None,
+        help="OMPL planner (default: planner.algorithm)",
+    )
+    p.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        metavar="S",
+        help="search time limit, s (default: planner.time_limit)",
+    )
+    p.add_argument(
+        "--out", default="results", metavar="DIR", help="output folder (default: results)"
+    )
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, measure, write the files and print a summary."""
+    from robustjump.planner import plan_swing
+    from robustjump.plots.swing import plot_arbitrary
+    from robustjump.simulate import time_in_preimage
+
+    scenario = load_scenario(args)
+    robot = scenario.robot_model
+    result = plan_swing(
+        scenario, seed=args.seed, algorithm=args.algorithm, time_limit=args.time_limit
+    )
+    stay = time_in_preimage(robot, result.trajectory)
+    traj = dataclasses.replace(
+        result.trajectory,
+        metadata={
+            **result.trajectory.metadata,
+            "plan": result.summary(),
+            "time_in_preimage": stay.to_dict(),
+        },
+    )
+    import matplotlib.pyplot as plt
+
+    with staged_output(args.out) as stage:
+        traj.to_json(stage / "arbitrary.json")
+        traj.to_csv(stage / "arbitrary.csv")
+        drawn = plot_arbitrary(robot, traj, time_in_preimage=stay)
+        fig = drawn["ax"].figure
+        fig.tight_layout()
+        fig.savefig(stage / "fig4_arbitrary.png", dpi=150)
+        plt.close(fig)
+    xd = traj.detach_state
+    print(
+        f"Planned the arbitrary swing with {result.algorithm} (seed {result.seed}) in "
+        f"{result.planning_time:.3f} s of search ({result.total_time:.3f} s with steering): "
+        f"{traj.detach_index} steps of {traj.dt:g} s ({traj.detach_time:.2f} s) from "
+        f"({traj.start[0]:.4f}, {traj.start[1]:.4f}) to the nominal detach state "
+        f"({xd[0]:.4f}, {xd[1]:.4f}), arrival error {result.arrival_error:.1e} after "
+        f"{result.steering_iterations} steering iterations on the last "
+        f"{result.steered_steps} torques, |torque| <= {result.max_abs_torque:.3f} of "
+        f"{result.torque_limit:g} N m.  It stays in the goal preimage for "
+        f"{stay.duration:.4f} s ({stay.t_enter:+.4f} s to {stay.t_exit:+.4f} s about the "
+        f"detach instant{', cut short by the trajectory end' if stay.truncated else ''}).  "
+        f"Wrote arbitrary.json, arbitrary.csv and fig4_arbitrary.png to {args.out}."
+    )
+    return 0
