@@ -1,0 +1,106 @@
+"""``robustjump validate``: Monte-Carlo success rates of a reproduce run's plans."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from robustjump.commands._common import add_config_arg, load_scenario
+from robustjump.errors import ConfigError
+from robustjump.io import staged_output, write_json
+
+DESCRIPTION = """\
+For every plan of a reproduce run (DIR/summary.json), estimate by Monte Carlo the
+probability that the catching end comes within epsilon of peg B when the detach instant
+jitters (uniform in +-J about the middle of the plan's window), when a digital controller
+at f Hz commands the detach (+-1/(2f)), and under torque noise, an initial-state error and
+measurement noise, open loop and with a time-varying LQR along the plan.  Writes
+validation.json and fig10_success_vs_jitter.png.  Settings: the [validate] section of the
+scenario (--config, else the scenario stored in summary.json)."""
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``validate`` sub-command."""
+    p = subparsers.add_parser(
+        "validate",
+        help="Monte-Carlo success rates of the plans, open and closed loop",
+        description=DESCRIPTION,
+    )
+    add_config_arg(p)
+    p.add_argument("--plans", metavar="DIR", default="results",
+                   help="folder holding summary.json from `robustjump reproduce` "
+                        "(default: results)")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="output folder (default: the plans folder)")
+    p.add_argument("--samples", type=int, default=None,
+                   help="Monte-Carlo samples per point (default: validate.samples)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="root random seed (default: validate.seed)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the validation; returns the exit status."""
+    from tqdm import tqdm
+
+    from robustjump.validate import (
+        ValidationSettings,
+        count_points,
+        load_plans,
+        validate_plans,
+    )
+
+    if args.samples is not None and args.samples < 1:
+        raise ConfigError(f"--samples must be >= 1, got {args.samples}")
+    if args.seed is not None and args.seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
+    plans_dir = Path(args.plans)
+    if not plans_dir.is_dir():
+        raise ConfigError(
+            f"--plans: folder {str(plans_dir)!r} does not exist; run `robustjump reproduce "
+            f"--out {plans_dir}` first"
+        )
+    plan_set = load_plans(plans_dir / "summary.json")
+    if args.config:
+        scenario = load_scenario(args)
+        if (scenario.robot, scenario.jump) != (plan_set.scenario.robot, plan_set.scenario.jump):
+            print("robustjump validate: note: the robot or jump of --config differ from those "
+                  "the plans were made for; validating on the --config model", file=sys.stderr)
+    else:
+        scenario = plan_set.scenario
+    settings = ValidationSettings.from_scenario(scenario).with_overrides(args.samples, args.seed)
+    out_dir = Path(args.out) if args.out else plans_dir
+
+    t0 = time.perf_counter()
+    total = count_points(plan_set.plans, settings)
+    with tqdm(total=total, desc="validate", unit="point", file=sys.stderr,
+              mininterval=0.5) as bar:
+        report = validate_plans(scenario, plan_set.plans, settings, progress=bar.update)
+    data = report.to_dict()
+    with staged_output(out_dir) as stage:
+        write_json(stage / "validation.json", data)
+        from robustjump.plots.validation import save_validation_figure
+
+        save_validation_figure(data, stage / "fig10_success_vs_jitter.png")
+    elapsed = time.perf_counter() - t0
+
+    print(f"validated {len(report.plans)} plans, {settings.samples} samples per point, "
+          f"seed {settings.seed}, in {elapsed:.1f} s")
+    for pv in report.plans:
+        d = pv.to_dict()
+        below = d["jitter_below_99"]
+        below_txt = "never below 99%" if below is None else f"below 99% from J = {below:g} s"
+        nj = d["torque_noise"]["jitter"]
+        o = d["noisy_jitter"]["open_loop"]["success_rate"]
+        c = d["noisy_jitter"]["closed_loop"]["success_rate"]
+        try:
+            i = d["jitter"].index(nj)
+            noisy = f"; noisy at J = {nj:g} s: open {100 * o[i]:.2f}%, closed {100 * c[i]:.2f}%"
+        except ValueError:
+            noisy = ""
+        print(f"  {pv.plan.name:18s} half window {d['half_window']:.3f} s, "
+              f"J evaluated up to {max(d['jitter']):g} s: {below_txt}{noisy}")
+    print(f"wrote {out_dir / 'validation.json'} and {out_dir / 'fig10_success_vs_jitter.png'}")
+    return 0
