@@ -155,3 +155,28 @@ def test_steering_reports_failure_for_an_unreachable_target():
     assert res.error > 0.1
     assert np.max(np.abs(res.torque)) <= ROBOT.torque_limit
     assert res.steps_modified == n  # it tried every torque before giving up
+
+
+def test_progress_callback_receives_each_stage():
+    stages: list[str] = []
+    plan_swing(PAPER, seed=2, target=NOMINAL, progress=stages.append)
+    assert stages == ["searching", "steering", "verifying"]
+
+
+# --------------------------------------------------------------------------- Figure 4
+def test_figure4_draws_the_stay_inside_the_preimage(plan):
+    import matplotlib.pyplot as plt
+
+    from robustjump.plots.swing import plot_arbitrary
+    from robustjump.preimage import in_preimage
+    from robustjump.simulate import time_in_preimage
+
+    stay = time_in_preimage(ROBOT, plan.trajectory)
+    assert 0.0 < stay.duration < 1.0 and not stay.truncated
+    drawn = plot_arbitrary(ROBOT, plan.trajectory, time_in_preimage=stay, resolution=41)
+    inside = np.asarray(drawn["inside"].get_xydata())
+    assert np.all(in_preimage(ROBOT, inside[1:-1, 0], inside[1:-1, 1]))
+    assert f"{stay.duration:.3f} s" in drawn["annotation"].get_text()
+    star = np.asarray(drawn["detach"].get_xydata())[0]
+    assert np.allclose(star, NOMINAL, atol=1e-6)
+    plt.close(drawn["ax"].figure)
