@@ -186,3 +186,40 @@ class ClimbingRobot:
         p = self.flight_end(theta0, thetadot0, t, end)
         d = np.hypot(p[..., 0] - self.peg_offset[0], p[..., 1] - self.peg_offset[1])
         return d <= self.catch_radius
+
+    # ------------------------------------------------------------------ linear models
+    def linearize(self, x_op: ArrayLike, tau_op: float = 0.0):
+        r"""Analytic linearisation of the swing about ``(x_op, tau_op)`` (eqs. 9-12).
+
+        The operating point need not be an equilibrium.  The model is returned in absolute
+        coordinates, :math:`\dot x \approx A x + B \tau + c` with :math:`A` of eq. 10,
+        :math:`B` of eq. 11 and :math:`c = f(x_{op}, \tau_{op}) - A x_{op} - B \tau_{op}`
+        (eq. 12's :math:`B_2` is :math:`f(x_{op}, 0)`, the drift at the operating point).
+
+        Parameters
+        ----------
+        x_op : array_like, shape (2,)
+            Operating state :math:`(\theta_0, \dot\theta_0)`.
+        tau_op : float
+            Operating torque, N m.
+
+        Returns
+        -------
+        robustjump.systems.ContinuousAffineSystem
+        """
+        from robustjump.systems import ContinuousAffineSystem
+
+        x_op = np.asarray(x_op, dtype=float)
+        A, B = self.swing_jacobians(x_op, tau_op)
+        f0 = self.swing_rhs(x_op, tau_op)
+        tau = np.array([float(tau_op)])
+        return ContinuousAffineSystem(A, B, f0 - A @ x_op - B @ tau)
+
+    def discrete_linearization(self, x_op: ArrayLike, dt: float, tau_op: float = 0.0):
+        """:meth:`linearize`, then exact zero-order-hold discretisation with step ``dt``.
+
+        Returns
+        -------
+        robustjump.systems.AffineSystem
+        """
+        return self.linearize(x_op, tau_op).discretize(dt)
