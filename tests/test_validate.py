@@ -1,0 +1,295 @@
+"""Monte-Carlo validation of swing plans (robustjump.validate) and `robustjump validate`."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+from scipy.stats import binomtest
+
+from robustjump import ClimbingRobot, ConfigError, DimensionError, Scenario
+from robustjump.cli import main
+from robustjump.preimage import catch_distance
+from robustjump.validate import (
+    NoiseModel,
+    Plan,
+    SwingBatch,
+    ValidationSettings,
+    binomial_ci,
+    detach_states,
+    flight_check,
+    integrate_swing,
+    load_plans,
+    nominal_states,
+    validate_plan,
+    validate_plans,
+)
+
+NOMINAL = np.array([1.3, -3.06])  # inside the paper's goal preimage (checked below)
+
+
+# ----------------------------------------------------------------------------- statistics
+@pytest.mark.parametrize("n", [1, 7, 100, 10000])
+@pytest.mark.parametrize("confidence", [0.9, 0.95, 0.99])
+def test_confidence_intervals_match_scipy(n, confidence):
+    for k in sorted({0, 1, n // 3, n // 2, n - 1, n}):
+        if not 0 <= k <= n:
+            continue
+        res = binomtest(k, n)
+        for method, ref_method in (("wilson", "wilson"), ("clopper-pearson", "exact")):
+            ref = res.proportion_ci(confidence_level=confidence, method=ref_method)
+            lo, hi = binomial_ci(k, n, confidence, method)
+            assert lo == pytest.approx(ref.low, abs=1e-12), (k, n, method)
+            assert hi == pytest.approx(ref.high, abs=1e-12), (k, n, method)
+            assert lo <= k / n <= hi
+
+
+def test_confidence_interval_bad_input():
+    with pytest.raises(ConfigError, match="successes <= samples"):
+        binomial_ci(5, 4)
+    with pytest.raises(ConfigError, match="confidence"):
+        binomial_ci(1, 4, confidence=1.0)
+    with pytest.raises(ConfigError, match="ci method"):
+        binomial_ci(1, 4, method="wald")
+
+
+# ----------------------------------------------------------------------------- integration
+def _reference_swing(robot, x0, torque, dt, t_end):
+    """Adaptive high-accuracy integration of the swing, restarted at every torque step."""
+    x = np.asarray(x0, float)
+    t = 0.0
+    k = 0
+    while t < t_end - 1e-15:
+        h = min(dt, t_end - t)
+        tau = torque[min(k, len(torque) - 1)]
+        sol = solve_ivp(lambda _t, s, tau=tau: robot.swing_rhs(s, tau), (0.0, h), x,
+                        method="DOP853", rtol=1e-12, atol=1e-12)
+        x = sol.y[:, -1]
+        t += h
+        k += 1
+    return x
+
+
+def test_batched_rk4_matches_adaptive_integration():
+    robot = ClimbingRobot()
+    rng = np.random.default_rng(1)
+    plan = Plan("p", 0.01, (-np.pi / 2, 0.0), tuple(rng.uniform(-5, 5, 150)), 0, 0)
+    X = nominal_states(robot, plan, 150, substeps=2)
+    ref = _reference_swing(robot, plan.start, plan.torque, plan.dt, 1.5)
+    assert np.max(np.abs(X[-1] - ref)) < 1e-7
+    # a partial step of a batch, per-sample step length
+    x = rng.uniform([-2, -4], [2, 4], (5, 2))
+    tau = rng.uniform(-5, 5, 5)
+    h = rng.uniform(0, 0.01, 5)
+    out = integrate_swing(robot, x, tau, h, substeps=2)
+    for i in range(5):
+        sol = solve_ivp(lambda _t, s, i=i: robot.swing_rhs(s, tau[i]), (0, h[i]), x[i],
+                        method="DOP853", rtol=1e-13, atol=1e-13)
+        assert np.max(np.abs(out[i] - sol.y[:, -1])) < 1e-10
+
+
+def test_detach_states_interpolate_between_steps_and_hold_the_last_torque():
+    robot = ClimbingRobot()
+    plan = Plan("p", 0.01, (-1.0, 2.0), (1.0, -2.0, 3.0), 0, 0)
+    assert plan.torque_sequence(5).tolist() == [1.0, -2.0, 3.0, 3.0, 3.0]
+    X = nominal_states(robot, plan, 6)
+    tau = plan.torque_sequence(6)
+    b = SwingBatch(0.01, 0, X[None], tau[None], tau[None], 3.0, 0.0)
+    t = np.array([0.0, 0.005, 0.0237, 0.0561, 0.06])
+    got = detach_states(b, robot, t)
+    for ti, xi in zip(t, got, strict=True):
+        np.testing.assert_allclose(xi, _reference_swing(robot, plan.start, plan.torque, 0.01, ti),
+                                   atol=1e-9)
+    with pytest.raises(DimensionError, match="detach_times must lie in"):
+        detach_states(b, robot, np.array([0.07]))
+
+
+# ----------------------------------------------------------------------------- plans
+def _plan_through(robot, x_mid, lead=0.5, tau=1.0, dt=0.01, after=20, name="p"):
+    """A plan under constant torque whose window's middle (at t = lead) is ``x_mid``."""
+    sol = solve_ivp(lambda _t, s: robot.swing_rhs(s, tau), (0.0, -lead), x_mid,
+                    method="DOP853", rtol=1e-12, atol=1e-12)
+    steps = int(round(lead / dt))
+    return Plan(name, dt, tuple(sol.y[:, -1]), tuple([tau] * (steps + after)), steps - 4, 8)
+
+
+def _summary(tmp_path, plans, scenario=None):
+    scenario = Scenario.paper() if scenario is None else scenario
+    entries = {p.name: {k: v for k, v in p.to_dict().items() if k != "name"} for p in plans}
+    path = Path(tmp_path) / "summary.json"
+    path.write_text(json.dumps({"scenario": scenario.to_dict(), "trajectories": entries}))
+    return path
+
+
+def test_plan_validation_and_loading(tmp_path):
+    with pytest.raises(ConfigError, match="dt must be"):
+        Plan("x", 0.0, (0, 0), (1.0,), 0, 0)
+    with pytest.raises(ConfigError, match="window_steps"):
+        Plan("x", 0.01, (0, 0), (1.0,), 0, -1)
+    with pytest.raises(ConfigError, match="torque must be"):
+        Plan("x", 0.01, (0, 0), (), 0, 0)
+    with pytest.raises(ConfigError, match=r"trajectories.x lacks torque"):
+        Plan.from_summary_entry("x", {"dt": 0.01, "start": [0, 0], "window_start_index": 0,
+                                      "window_steps": 0})
+    with pytest.raises(ConfigError, match="cannot read plans file"):
+        load_plans(tmp_path / "nothing.json")
+    (tmp_path / "bad.json").write_text("{")
+    with pytest.raises(ConfigError, match="not valid JSON"):
+        load_plans(tmp_path / "bad.json")
+    robot = Scenario.paper().robot_model
+    p = _plan_through(robot, NOMINAL)
+    path = _summary(tmp_path, [p])
+    ps = load_plans(tmp_path)
+    assert ps.plans == (p,) and ps.scenario == Scenario.paper() and ps.source == str(path)
+    assert p.detach_time == pytest.approx(0.5)
+
+
+# ----------------------------------------------------------------------------- physics
+def test_zero_jitter_catches_iff_the_window_middle_is_in_the_preimage():
+    robot = Scenario.paper().robot_model
+    outside = NOMINAL + [0.0, 0.3]
+    assert catch_distance(robot, *NOMINAL).distance < robot.catch_radius
+    assert catch_distance(robot, *outside).distance > robot.catch_radius
+    s = ValidationSettings(samples=500, jitter=(0.0,), controller_rates=(1000.0,),
+                           torque_noise_levels=(0.0,), measurement_noise_scales=(0.0,))
+    for x_mid, expected in ((NOMINAL, 1.0), (outside, 0.0)):
+        v = validate_plan(robot, _plan_through(robot, x_mid), s)
+        assert v.noise_free[0].rate == expected
+        assert v.noise_free[0].samples == 500
+
+
+def _band_check(lo, hi):
+    """Stand-in flight check: success when theta0 lies in [lo, hi]."""
+    def check(_robot, th, _om):
+        return (th >= lo) & (th <= hi)
+    return check
+
+
+def test_jitter_success_matches_the_exact_fraction_of_time_in_a_set():
+    """With a set {theta in [lo, hi]} the success rate is the fraction of [t_c - J, t_c + J]
+    that the continuous swing spends in it, computed here by root finding on solve_ivp."""
+    robot = ClimbingRobot()
+    plan = Plan("swing", 0.01, (-np.pi / 2, 0.0), tuple([2.0] * 150), 80, 20)  # t_c = 0.9 s
+    sol = solve_ivp(lambda _t, s: robot.swing_rhs(s, 2.0), (0, 1.5), plan.start,
+                    method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True)
+    th = lambda t: sol.sol(t)[0]  # noqa: E731 - increasing on [0.5, 1.3]
+    t_lo, t_hi = 0.83, 1.01
+    check = _band_check(th(t_lo), th(t_hi))
+    s = ValidationSettings(samples=20000, jitter=(0.05, 0.1, 0.2), controller_rates=(5.0,),
+                           torque_noise_levels=(0.0,), measurement_noise_scales=(0.0,))
+    v = validate_plan(robot, plan, s, check=check)
+    for J, est in zip(v.jitter, v.noise_free, strict=True):
+        a, b = 0.9 - J, 0.9 + J
+        expected = max(0.0, min(b, t_hi) - max(a, t_lo)) / (b - a)
+        lo, hi = est.ci_low, est.ci_high
+        widen = 0.5 * (hi - lo)  # a 95 % interval misses 5 % of the time: allow twice it
+        assert lo - widen <= expected <= hi + widen, (J, est.rate, expected)
+    assert v.rate_estimates[0].rate == pytest.approx(v.noise_free[1].rate, abs=0.03)
+    # the band's edge, found by root finding, agrees with the check
+    assert brentq(lambda t: th(t) - th(t_lo), 0.5, 1.3) == pytest.approx(t_lo)
+
+
+def test_window_alone_plans_are_evaluated_only_where_they_are_defined():
+    robot = ClimbingRobot()
+    plan = Plan("alone", 0.01, (-np.pi / 2, 0.0), tuple([2.0] * 20), 0, 10)  # t_c = 0.05
+    s = ValidationSettings(samples=50, jitter=(0.0, 0.04, 0.05, 0.1),
+                           controller_rates=(5.0, 10.0, 50.0), noise_jitter=0.2,
+                           torque_noise_levels=(0.0,), measurement_noise_scales=(0.0,))
+    v = validate_plan(robot, plan, s, check=_band_check(-10, 10))
+    assert v.jitter == (0.0, 0.04, 0.05)
+    assert v.rates == (10.0, 50.0)
+    assert v.noise_jitter == pytest.approx(0.05)
+    assert all(e.rate == 1.0 for e in v.noise_free)
+
+
+# ----------------------------------------------------------------------------- reports
+def _small_settings(**kw):
+    base = dict(samples=300, seed=3, jitter=(0.0, 0.05, 0.1), controller_rates=(10.0,),
+                torque_noise_levels=(0.0, 0.5), measurement_noise_scales=(0.0, 2.0),
+                noise=NoiseModel(0.3, (0.01, 0.05), (0.002, 0.01)))
+    base.update(kw)
+    return ValidationSettings(**base)
+
+
+def test_report_is_deterministic_and_follows_the_schema():
+    sc = Scenario.paper()
+    robot = sc.robot_model
+    plans = [_plan_through(robot, NOMINAL, name="a"), _plan_through(robot, NOMINAL, tau=-1.0,
+                                                                   name="b")]
+    s = _small_settings()
+    d1 = validate_plans(sc, plans, s).to_dict()
+    d2 = validate_plans(sc, plans, s).to_dict()
+    assert json.dumps(d1, sort_keys=True) == json.dumps(d2, sort_keys=True)
+    d3 = validate_plans(sc, plans, _small_settings(seed=4)).to_dict()
+    assert json.dumps(d1, sort_keys=True) != json.dumps(d3, sort_keys=True)
+    # a plan's numbers do not depend on which other plans are validated with it
+    d4 = validate_plans(sc, plans[1:], s).to_dict()
+    assert d4["plans"]["b"] == d1["plans"]["b"]
+
+    for name in ("a", "b"):
+        p = d1["plans"][name]
+        n = len(p["jitter"])
+        assert p["samples"] == 300
+        assert p["jitter"] == [0.0, 0.05, 0.1]
+        for key in ("success_rate", "ci_low", "ci_high"):
+            assert len(p[key]) == n and all(0.0 <= v <= 1.0 for v in p[key])
+        assert all(lo <= r <= hi for lo, r, hi in zip(p["ci_low"], p["success_rate"],
+                                                      p["ci_high"], strict=True))
+        assert p["controller_rate"]["jitter"] == [0.05]
+        for loop in ("open_loop", "closed_loop"):
+            assert len(p["noisy_jitter"][loop]["success_rate"]) == n
+            assert len(p["torque_noise"][loop]["success_rate"]) == 2
+        assert len(p["measurement_noise"]["closed_loop"]["success_rate"]) == 2
+        assert p["tracking"]["closed_loop_max_abs_command"] <= robot.torque_limit
+        # feedback shrinks the tracking error at the detach instant
+        assert np.all(np.array(p["tracking"]["closed_loop_rms"])
+                      < np.array(p["tracking"]["open_loop_rms"]))
+    assert d1["settings"]["seed"] == 3
+    json.dumps(d1, allow_nan=False)
+
+
+def test_flight_check_is_the_exact_catch_distance():
+    robot = Scenario.paper().robot_model
+    rng = np.random.default_rng(0)
+    th = NOMINAL[0] + rng.uniform(-0.3, 0.3, 2000)
+    om = NOMINAL[1] + rng.uniform(-0.5, 0.5, 2000)
+    ok = flight_check(robot, th, om)
+    assert 0 < ok.sum() < ok.size
+    np.testing.assert_array_equal(ok, catch_distance(robot, th, om).distance
+                                  <= robot.catch_radius)
+
+
+# ----------------------------------------------------------------------------- CLI
+def test_cli_missing_plans_dir_is_one_line_and_status_2(tmp_path, capsys):
+    assert main(["validate", "--plans", str(tmp_path / "none")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--plans" in err[0] and "does not exist" in err[0]
+    assert main(["validate", "--plans", str(tmp_path)]) == 2  # folder without summary.json
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "summary.json" in err[0]
+    assert main(["validate", "--plans", str(tmp_path), "--samples", "0"]) == 2
+    assert "--samples" in capsys.readouterr().err
+
+
+def test_cli_writes_identical_files_for_the_same_seed(tmp_path, capsys):
+    robot = Scenario.paper().robot_model
+    sc = Scenario.paper().replace(validate={
+        "jitter": [0.0, 0.1], "controller_rates": [10.0], "torque_noise_levels": [0.2],
+        "measurement_noise_scales": [1.0]})
+    plans_dir = tmp_path / "plans"
+    plans_dir.mkdir()
+    _summary(plans_dir, [_plan_through(robot, NOMINAL, name="arbitrary")], sc)
+    outs = []
+    for out in ("o1", "o2"):
+        code = main(["validate", "--plans", str(plans_dir), "--out", str(tmp_path / out),
+                     "--samples", "200", "--seed", "5"])
+        assert code == 0
+        outs.append((tmp_path / out / "validation.json").read_bytes())
+        assert (tmp_path / out / "fig10_success_vs_jitter.png").stat().st_size > 10000
+    assert outs[0] == outs[1]
+    data = json.loads(outs[0])
+    assert data["settings"]["samples"] == 200 and data["settings"]["seed"] == 5
+    assert data["plans"]["arbitrary"]["jitter"] == [0.0, 0.1]
+    assert "validated 1 plans" in capsys.readouterr().out
