@@ -29,6 +29,7 @@ __all__ = [
     "PreimageParams",
     "ValidateParams",
     "PlannerParams",
+    "RegionParams",
     "Scenario",
 ]
 
@@ -372,6 +373,118 @@ class PlannerParams:
         put("steer_steps", _count(self.steer_steps, "planner.steer_steps", 1))
 
 
+#: Seed-ellipsoid axes of the convex-subset candidates (see :class:`RegionParams`).
+REGION_AXES: tuple[str, ...] = ("preimage", "flow-", "flow0", "flow+")
+
+
+@dataclass(frozen=True)
+class RegionParams:
+    """The convex subset of the goal preimage (:mod:`robustjump.region`).
+
+    Attributes
+    ----------
+    half_widths : tuple of float
+        Half-widths (rad, rad/s) of the neighbourhood box about the nominal state in which
+        the subset is sought.
+    F, g : tuple
+        A user's subset ``F x <= g`` in absolute coordinates ``x = (theta0, thetadot0)``
+        (rows of two numbers, one ``g`` entry per row); both empty (the default) builds
+        the subset automatically.
+    grid : tuple of int
+        Grid points per axis sampling the preimage's complement in the box.
+    obstacle_margin : float
+        States whose catch margin is below this (m) are obstacles for IRIS.
+    metric_axes : tuple of str
+        Long axes of the seed ellipsoids: ``"preimage"`` (principal axis of the preimage
+        inside the box), ``"flow-"``, ``"flow0"``, ``"flow+"`` (the swing vector field at
+        the nominal state under torque ``-torque_limit``, 0, ``+torque_limit``).
+    stretches : tuple of float
+        Aspect ratios (>= 1) of the seed ellipsoids along their axis.
+    seed_shifts : tuple of float
+        Seed centres, as offsets along the preimage's principal axis in units of the box
+        half-widths (each in (-1, 1)).
+    max_iterations : tuple of int
+        IRIS iteration caps tried.
+    shrink : float
+        Factor (in (0, 1)) by which a candidate that fails certification is scaled about
+        the nominal state before it is tried again.
+    max_shrinks : int
+        Most shrink steps before a candidate is dropped.
+    """
+
+    half_widths: tuple[float, float] = (0.6, 1.5)
+    F: tuple[tuple[float, float], ...] = ()
+    g: tuple[float, ...] = ()
+    grid: tuple[int, int] = (121, 151)
+    obstacle_margin: float = 0.002
+    metric_axes: tuple[str, ...] = REGION_AXES
+    stretches: tuple[float, ...] = (3.0, 10.0)
+    seed_shifts: tuple[float, ...] = (-0.1, 0.0, 0.1)
+    max_iterations: tuple[int, ...] = (20,)
+    shrink: float = 0.95
+    max_shrinks: int = 40
+
+    def __post_init__(self) -> None:
+        def put(key: str, value: Any) -> None:
+            object.__setattr__(self, key, value)
+
+        hw = _vector(self.half_widths, "region.half_widths", 2)
+        if min(hw) <= 0:
+            raise ConfigError(f"region.half_widths must be > 0, got {list(hw)}")
+        put("half_widths", hw)
+        F, g = self.F, self.g
+        for key, val in (("F", F), ("g", g)):
+            if isinstance(val, (str, bytes)) or not hasattr(val, "__len__"):
+                raise ConfigError(f"region.{key} must be a list, got {val!r}")
+        rows = tuple(_vector(row, f"region.F[{i}]", 2) for i, row in enumerate(F))
+        gv = tuple(_finite_float(v, f"region.g[{i}]") for i, v in enumerate(g))
+        if len(rows) != len(gv):
+            raise ConfigError(
+                f"region.F has {len(rows)} rows but region.g has {len(gv)} entries; give both "
+                "(one g entry per row of F) or neither"
+            )
+        put("F", rows)
+        put("g", gv)
+        grid = self.grid
+        if isinstance(grid, (str, bytes)) or not hasattr(grid, "__len__") or len(grid) != 2:
+            raise ConfigError(f"region.grid must be a list of 2 integers, got {grid!r}")
+        put("grid", tuple(_count(v, f"region.grid[{i}]", 3) for i, v in enumerate(grid)))
+        om = _finite_float(self.obstacle_margin, "region.obstacle_margin")
+        if om < 0:
+            raise ConfigError(f"region.obstacle_margin must be >= 0, got {om}")
+        put("obstacle_margin", om)
+        axes = self.metric_axes
+        if isinstance(axes, (str, bytes)) or not hasattr(axes, "__len__") or len(axes) < 1:
+            raise ConfigError(f"region.metric_axes must be a non-empty list, got {axes!r}")
+        for a in axes:
+            if a not in REGION_AXES:
+                raise ConfigError(
+                    f"region.metric_axes entries must be one of {list(REGION_AXES)}, got {a!r}"
+                )
+        put("metric_axes", tuple(axes))
+        st = _list(self.stretches, "region.stretches", positive=True)
+        if min(st) < 1:
+            raise ConfigError(f"region.stretches must be >= 1, got {min(st)}")
+        put("stretches", st)
+        sh = self.seed_shifts
+        if isinstance(sh, (str, bytes)) or not hasattr(sh, "__len__") or len(sh) < 1:
+            raise ConfigError(f"region.seed_shifts must be a non-empty list, got {sh!r}")
+        shv = tuple(_finite_float(v, f"region.seed_shifts[{i}]") for i, v in enumerate(sh))
+        if max(abs(v) for v in shv) >= 1:
+            raise ConfigError(f"region.seed_shifts must lie in (-1, 1), got {list(shv)}")
+        put("seed_shifts", shv)
+        it = self.max_iterations
+        if isinstance(it, (str, bytes)) or not hasattr(it, "__len__") or len(it) < 1:
+            raise ConfigError(f"region.max_iterations must be a non-empty list, got {it!r}")
+        put("max_iterations",
+            tuple(_count(v, f"region.max_iterations[{i}]", 1) for i, v in enumerate(it)))
+        sk = _finite_float(self.shrink, "region.shrink")
+        if not 0 < sk < 1:
+            raise ConfigError(f"region.shrink must be in (0, 1), got {sk}")
+        put("shrink", sk)
+        put("max_shrinks", _count(self.max_shrinks, "region.max_shrinks", 0))
+
+
 _SECTIONS: dict[str, type] = {
     "robot": RobotParams,
     "jump": JumpParams,
@@ -381,6 +494,7 @@ _SECTIONS: dict[str, type] = {
     "preimage": PreimageParams,
     "validate": ValidateParams,
     "planner": PlannerParams,
+    "region": RegionParams,
 }
 
 
@@ -407,6 +521,7 @@ class Scenario:
     preimage: PreimageParams = field(default_factory=PreimageParams)
     validate: ValidateParams = field(default_factory=ValidateParams)
     planner: PlannerParams = field(default_factory=PlannerParams)
+    region: RegionParams = field(default_factory=RegionParams)
 
     def __post_init__(self) -> None:
         for name, cls in _SECTIONS.items():
