@@ -30,6 +30,7 @@ __all__ = [
     "ValidateParams",
     "PlannerParams",
     "RegionParams",
+    "NonConvexParams",
     "Scenario",
 ]
 
@@ -485,6 +486,57 @@ class RegionParams:
         put("max_shrinks", _count(self.max_shrinks, "region.max_shrinks", 0))
 
 
+@dataclass(frozen=True)
+class NonConvexParams:
+    """Synthesis over the curved preimage and its grid upper bound (:mod:`robustjump.nonconvex`,
+    :mod:`robustjump.viability`).
+
+    Attributes
+    ----------
+    scp_max_iter : int
+        Sequential-convex-programming iterations per window length.
+    margin : float
+        Catch-distance tightening (m) of the preimage in the convex subproblems.
+    trust_region : float
+        Initial trust radius: the fraction of the torque range by which a torque, and of
+        10 % of the box half-widths by which a state, may move in one iteration.
+    check_resolution : float
+        Sampling step (s) of the continuous-time checks of a window.
+    grid_resolution : tuple of int
+        Cells of the viability grid along theta and thetadot.
+    grid_torque_segments : int
+        Torque sub-ranges that enclose the one-step image of a grid cell.
+    """
+
+    scp_max_iter: int = 30
+    margin: float = 0.002
+    trust_region: float = 0.25
+    check_resolution: float = 1e-4
+    grid_resolution: tuple[int, int] = (1200, 1500)
+    grid_torque_segments: int = 4
+
+    def __post_init__(self) -> None:
+        def put(key: str, value: Any) -> None:
+            object.__setattr__(self, key, value)
+
+        put("scp_max_iter", _count(self.scp_max_iter, "nonconvex.scp_max_iter", 1))
+        m = _finite_float(self.margin, "nonconvex.margin")
+        if m < 0:
+            raise ConfigError(f"nonconvex.margin must be >= 0, got {m}")
+        put("margin", m)
+        put("trust_region", _positive(self.trust_region, "nonconvex.trust_region"))
+        put("check_resolution", _positive(self.check_resolution, "nonconvex.check_resolution"))
+        res = self.grid_resolution
+        if isinstance(res, (str, bytes)) or not hasattr(res, "__len__") or len(res) != 2:
+            raise ConfigError(
+                f"nonconvex.grid_resolution must be a list of 2 integers, got {res!r}"
+            )
+        put("grid_resolution",
+            tuple(_count(v, f"nonconvex.grid_resolution[{i}]", 2) for i, v in enumerate(res)))
+        put("grid_torque_segments",
+            _count(self.grid_torque_segments, "nonconvex.grid_torque_segments", 1))
+
+
 _SECTIONS: dict[str, type] = {
     "robot": RobotParams,
     "jump": JumpParams,
@@ -495,6 +547,7 @@ _SECTIONS: dict[str, type] = {
     "validate": ValidateParams,
     "planner": PlannerParams,
     "region": RegionParams,
+    "nonconvex": NonConvexParams,
 }
 
 
@@ -522,6 +575,7 @@ class Scenario:
     validate: ValidateParams = field(default_factory=ValidateParams)
     planner: PlannerParams = field(default_factory=PlannerParams)
     region: RegionParams = field(default_factory=RegionParams)
+    nonconvex: NonConvexParams = field(default_factory=NonConvexParams)
 
     def __post_init__(self) -> None:
         for name, cls in _SECTIONS.items():
