@@ -15,14 +15,25 @@ from robustjump.errors import (
     ConfigError,
     DependencyError,
     DimensionError,
+    EmptyRegionError,
     InfeasibleError,
     PlanningError,
     RegionError,
     RobustJumpError,
     UnreachableError,
 )
+from robustjump.planar import RobustEntrySets, robust_entry_sets
+from robustjump.polytope import Polytope
 from robustjump.robot import ClimbingRobot
 from robustjump.scenario import Scenario
+from robustjump.synthesis import (
+    SynthesisResult,
+    feasible_trajectory,
+    min_norm_trajectory,
+    most_precise,
+    most_robust,
+)
+from robustjump.systems import AffineSystem, ContinuousAffineSystem, as_affine_system, linearize
 
 try:
     __version__ = version("robustjump")
@@ -38,8 +49,21 @@ __all__ = [
     "DimensionError",
     "RegionError",
     "InfeasibleError",
+    "EmptyRegionError",
     "UnreachableError",
     "CertificationError",
     "PlanningError",
     "DependencyError",
+    "AffineSystem",
+    "ContinuousAffineSystem",
+    "linearize",
+    "as_affine_system",
+    "Polytope",
+    "SynthesisResult",
+    "feasible_trajectory",
+    "min_norm_trajectory",
+    "most_robust",
+    "most_precise",
+    "RobustEntrySets",
+    "robust_entry_sets",
 ]

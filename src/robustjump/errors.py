@@ -12,6 +12,7 @@ __all__ = [
     "DimensionError",
     "RegionError",
     "InfeasibleError",
+    "EmptyRegionError",
     "UnreachableError",
     "CertificationError",
     "PlanningError",
@@ -53,6 +54,16 @@ class InfeasibleError(RobustJumpError, RuntimeError):
         super().__init__(message)
         self.reason = reason
         self.longest_feasible = longest_feasible
+
+
+class EmptyRegionError(RegionError, InfeasibleError):
+    """The synthesis region is empty: both a RegionError and an InfeasibleError.
+
+    ``reason`` is ``"empty_region"`` and ``longest_feasible`` is ``None``.
+    """
+
+    def __init__(self, message: str):
+        InfeasibleError.__init__(self, message, reason="empty_region", longest_feasible=None)
 
 
 class UnreachableError(RobustJumpError, ValueError):

@@ -1,0 +1,791 @@
+r"""Problems 2-5 of the paper for any discrete-time affine system.
+
+For the system :math:`x(t+1) = A x(t) + B u(t) + c` (:class:`~robustjump.systems.AffineSystem`)
+and a bounded region :math:`P = \{x : F x \le g\}` (:class:`~robustjump.polytope.Polytope`):
+
+* :func:`feasible_trajectory` -- Problem 2: find :math:`x_0` and
+  :math:`u(0), \dots, u(N-1)` with :math:`u_{min} \le u(t) \le u_{max}` such that
+  :math:`x(0), \dots, x(N)` all lie in :math:`P`.
+* :func:`min_norm_trajectory` -- Problem 3: the solution of Problem 2 of least
+  :math:`\|u\|_2`.
+* :func:`most_robust` -- Problem 4: the largest :math:`N \le N_{max}` for which Problem 2 is
+  feasible, with the minimum-norm solution at that length.
+* :func:`most_precise` -- Problem 5: the least :math:`\gamma` such that a trajectory stays
+  in :math:`\{x : F (x - x_c) \le \gamma (g - F x_c)\}` for :math:`N` steps.
+
+Convention: a window of ``steps`` steps has states ``x(0..steps)`` (all in the region) and
+inputs ``u(0..steps-1)``; it lasts ``steps * dt`` seconds.
+
+Method
+------
+States are eliminated (eq. 7 of the paper): :math:`x(t) = A^t x_0 + \sum_{k<t} A^{t-1-k}
+B u(k) + d_t` with :math:`d_t = \sum_{j<t} A^j c`, so the decision variables are
+:math:`(x_0, u)` only.  The matrices :math:`F A^t` are computed by repeated squaring and the
+block-Toeplitz input map :math:`F A^{t-1-k} B` is one strided view of a stacked array; both
+are built once for the longest length needed and sliced for shorter ones (the constraint
+matrix of length :math:`N` is the top-left block of that of any longer length).
+
+Problem 4 exploits monotonicity (feasible for :math:`N` implies feasible for every shorter
+length).  Every probe is the Problem 3 QP at one length, solved by DAQP (a dual active-set
+solver for small dense QPs) -- so the last feasible probe already is the answer.  In two
+dimensions a drift bound gives a first guess: if every step moves :math:`w^\top x` by at
+least :math:`\delta > 0` inside :math:`P` for every admissible input, no window is longer
+than :math:`(\max_P w^\top x - \min_P w^\top x)/\delta`.  The search then brackets and
+bisects; correctness never depends on the guess.  Problems 2 and 5 are single LPs solved
+with HiGHS.  Every answer is re-simulated with the system matrices and its largest
+constraint violation is stored in the result (``max_residual``).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import daqp
+import highspy
+import numpy as np
+import scipy.sparse
+from numpy.typing import ArrayLike, NDArray
+
+from robustjump.errors import (
+    ConfigError,
+    DimensionError,
+    EmptyRegionError,
+    InfeasibleError,
+    RegionError,
+    RobustJumpError,
+)
+from robustjump.polytope import Polytope, _new_highs, _solve_lp
+from robustjump.systems import AffineSystem, as_affine_system
+
+__all__ = [
+    "SynthesisResult",
+    "feasible_trajectory",
+    "min_norm_trajectory",
+    "most_robust",
+    "most_precise",
+]
+
+FloatArray = NDArray[np.float64]
+
+_BIG = 1e30  # "infinite" bound for DAQP
+
+
+# --------------------------------------------------------------------------- result
+def _frozen(a: ArrayLike) -> FloatArray:
+    out = np.array(a, dtype=float, copy=True)
+    out.flags.writeable = False
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class SynthesisResult:
+    """Answer of one of Problems 2-5.
+
+    Attributes
+    ----------
+    problem : str
+        ``"feasible"``, ``"min_norm"``, ``"most_robust"`` or ``"most_precise"``.
+    steps : int
+        Window length N: states ``x(0..N)``, inputs ``u(0..N-1)``.
+    x0 : ndarray, shape (nx,)
+        Initial state.
+    u : ndarray, shape (steps, nu)
+        Inputs.
+    states : ndarray, shape (steps + 1, nx)
+        States re-simulated from ``x0`` and ``u`` with the system matrices.
+    objective : float
+        0 for Problem 2, :math:`\\|u\\|_2` for Problems 3 and 4, :math:`\\gamma` for Problem 5.
+    status : str
+        ``"optimal"``; ``"max_steps_reached"`` when Problem 4 is feasible at ``max_steps``
+        (a lower bound, not an optimum); ``"inaccurate"`` when ``max_residual`` exceeds the
+        requested tolerance.
+    max_residual : float
+        Largest violation of the problem's constraints (region rows, scaled region rows for
+        Problem 5, input bounds) by the re-simulated trajectory; <= 0 means all hold.
+    solve_time : float
+        Wall-clock time of the whole call, s.
+    reached_max_steps : bool or None
+        Problem 4 only: whether the window reached ``max_steps``.
+    gamma : float or None
+        Problem 5 only: the smallest scaling of the region.
+    dt : float or None
+        Sample time of the system when known, s.
+    solver : str
+        Back-end that produced the answer (``"daqp"``, ``"highs"`` or ``"none"``).
+    probes : tuple of (int, bool)
+        Problem 4 only: the lengths tested and whether each was feasible, in order.
+    """
+
+    problem: str
+    steps: int
+    x0: FloatArray
+    u: FloatArray
+    states: FloatArray
+    objective: float
+    status: str
+    max_residual: float
+    solve_time: float
+    reached_max_steps: bool | None = None
+    gamma: float | None = None
+    dt: float | None = None
+    solver: str = ""
+    probes: tuple[tuple[int, bool], ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "x0", _frozen(self.x0))
+        u = np.asarray(self.u, float)
+        if u.ndim != 2:
+            u = u.reshape(self.steps, -1) if self.steps else u.reshape(0, 0)
+        object.__setattr__(self, "u", _frozen(u))
+        object.__setattr__(self, "states", _frozen(self.states))
+        object.__setattr__(self, "probes", tuple((int(n), bool(f)) for n, f in self.probes))
+
+    @property
+    def duration(self) -> float | None:
+        """Window length in seconds, ``steps * dt`` (None when dt is unknown)."""
+        return None if self.dt is None else self.steps * self.dt
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-serialisable dict."""
+        return {
+            "problem": self.problem,
+            "steps": self.steps,
+            "x0": self.x0.tolist(),
+            "u": self.u.tolist(),
+            "states": self.states.tolist(),
+            "objective": self.objective,
+            "status": self.status,
+            "max_residual": self.max_residual,
+            "solve_time": self.solve_time,
+            "reached_max_steps": self.reached_max_steps,
+            "gamma": self.gamma,
+            "dt": self.dt,
+            "solver": self.solver,
+            "probes": [list(p) for p in self.probes],
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SynthesisResult:
+        """Inverse of :meth:`to_dict`."""
+        steps = int(data["steps"])
+        u = np.asarray(data["u"], float)
+        nu = u.shape[1] if u.ndim == 2 and u.size else 0
+        return cls(
+            problem=str(data["problem"]),
+            steps=steps,
+            x0=np.asarray(data["x0"], float),
+            u=u.reshape(steps, nu) if steps else np.zeros((0, nu)),
+            states=np.asarray(data["states"], float),
+            objective=float(data["objective"]),
+            status=str(data["status"]),
+            max_residual=float(data["max_residual"]),
+            solve_time=float(data["solve_time"]),
+            reached_max_steps=data.get("reached_max_steps"),
+            gamma=data.get("gamma"),
+            dt=data.get("dt"),
+            solver=str(data.get("solver", "")),
+            probes=tuple(tuple(p) for p in data.get("probes", ())),
+        )
+
+    def to_json(self) -> str:
+        """JSON text of :meth:`to_dict`."""
+        return json.dumps(self.to_dict())
+
+    @classmethod
+    def from_json(cls, text: str) -> SynthesisResult:
+        """Inverse of :meth:`to_json`."""
+        return cls.from_dict(json.loads(text))
+
+
+# --------------------------------------------------------------------------- validation
+def _steps(value: Any, name: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        if isinstance(value, (float, np.floating)) and float(value).is_integer():
+            value = int(value)
+        else:
+            raise ConfigError(f"{name} must be a non-negative integer, got {value!r}")
+    if value < 0:
+        raise ConfigError(f"{name} must be a non-negative integer, got {value}")
+    return int(value)
+
+
+def _bounds(u_min: ArrayLike, u_max: ArrayLike, nu: int) -> tuple[FloatArray, FloatArray]:
+    if isinstance(u_min, (int, float)) and isinstance(u_max, (int, float)):  # fast path
+        lo_f, hi_f = float(u_min), float(u_max)
+        if lo_f <= hi_f and lo_f < np.inf and hi_f > -np.inf:
+            return np.full(nu, lo_f), np.full(nu, hi_f)
+    out = []
+    for name, val in (("u_min", u_min), ("u_max", u_max)):
+        try:
+            arr = np.asarray(val, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise DimensionError(f"{name} must be a number or an array of {nu}") from err
+        if arr.ndim == 0:
+            arr = np.full(nu, float(arr))
+        if arr.shape != (nu,):
+            raise DimensionError(
+                f"{name} must be a scalar or have shape ({nu},) (one bound per input), "
+                f"got shape {arr.shape}"
+            )
+        if np.any(np.isnan(arr)):
+            raise ConfigError(f"{name} must not contain NaN")
+        out.append(arr)
+    lo, hi = out
+    bad = np.flatnonzero(lo > hi)
+    if bad.size:
+        i = int(bad[0])
+        raise ConfigError(
+            f"u_min[{i}] = {lo[i]} exceeds u_max[{i}] = {hi[i]}: the input bounds are empty"
+        )
+    if np.any(lo == np.inf) or np.any(hi == -np.inf):
+        raise ConfigError("u_min must be < +inf and u_max must be > -inf")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """Validated inputs shared by every problem."""
+
+    system: AffineSystem
+    region: Polytope
+    Fn: FloatArray  # unit rows of the region
+    gn: FloatArray
+    u_lo: FloatArray
+    u_hi: FloatArray
+
+
+def _problem(system: Any, region: Any, u_min: ArrayLike, u_max: ArrayLike) -> _Problem:
+    system = as_affine_system(system)
+    if not isinstance(region, Polytope):
+        if hasattr(region, "F") and hasattr(region, "g"):
+            region = Polytope(region.F, region.g)
+        else:
+            raise RegionError(f"region must be a Polytope, got {type(region).__name__}")
+    if region.dim != system.nx:
+        raise DimensionError(
+            f"region has dimension {region.dim} but the system has {system.nx} states"
+        )
+    if region.is_empty():
+        raise EmptyRegionError("the region is empty: no state satisfies F x <= g")
+    if not region.is_bounded():
+        raise RegionError("the region is unbounded; synthesis needs a bounded polytope")
+    u_lo, u_hi = _bounds(u_min, u_max, system.nu)
+    Fn, gn, _ = region._unit_rows
+    return _Problem(system, region, Fn, gn, u_lo, u_hi)
+
+
+# --------------------------------------------------------------------------- prediction
+class _Prediction:
+    """Condensed constraint data ``F x(t) <= g`` over ``t = 0..N`` for ``N <= n_max``.
+
+    ``matrix`` has shape ``((n_max + 1) m, nx + n_max nu)``; the problem of length N uses
+    its top-left ``((N + 1) m, nx + N nu)`` block and the first ``(N + 1) m`` entries of
+    ``rhs``.
+    """
+
+    def __init__(self, system: AffineSystem, F: FloatArray, g: FloatArray, n_max: int):
+        A, B, c = system.A, system.B, system.c
+        m, nx = F.shape
+        nu = B.shape[1]
+        # F A^t for t = 0..n_max by repeated squaring (log2(n_max) batched products)
+        FP = np.empty((n_max + 1, m, nx))
+        FP[0] = F
+        filled, Ak = 1, A
+        while filled < n_max + 1:
+            k = min(filled, n_max + 1 - filled)
+            np.matmul(FP[:k], Ak, out=FP[filled : filled + k])
+            filled += k
+            if filled < n_max + 1:
+                Ak = Ak @ Ak
+        self.m, self.nx, self.nu, self.n_max = m, nx, nu, n_max
+        # e_t = F d_t with d_t = sum_{j<t} A^j c
+        e = np.zeros((n_max + 1, m))
+        M = np.zeros(((n_max + 1) * m, nx + n_max * nu))
+        M[:, :nx] = FP.reshape(-1, nx)
+        if n_max:
+            np.cumsum(FP[:-1] @ c, axis=0, out=e[1:])
+            # R[n_max - 1 - j] = F A^j B; row block t, column block k holds R[n_max - t + k]
+            R = np.zeros((2 * n_max, m, nu))
+            np.matmul(FP[n_max - 1 :: -1], B, out=R[:n_max])
+            s0, s1, s2 = R.strides
+            T = np.lib.stride_tricks.as_strided(
+                R[n_max:], shape=(n_max + 1, m, n_max, nu), strides=(-s0, s1, s0, s2),
+                writeable=False,
+            )
+            M[:, nx:] = T.reshape((n_max + 1) * m, n_max * nu)
+        self.matrix = M
+        self.rhs = (g[None, :] - e).reshape(-1)
+        self.offset = e  # F d_t, shape (n_max + 1, m)
+
+    def rows(self, n: int) -> tuple[FloatArray, FloatArray]:
+        r = (n + 1) * self.m
+        return self.matrix[:r, : self.nx + n * self.nu], self.rhs[:r]
+
+
+class _Workspace:
+    """Prediction data grown on demand (doubling) for one validated problem."""
+
+    def __init__(self, prob: _Problem):
+        self.prob = prob
+        self.pred: _Prediction | None = None
+
+    def rows(self, n: int) -> tuple[FloatArray, FloatArray]:
+        if self.pred is None or self.pred.n_max < n:
+            n_build = n if self.pred is None else max(n, 2 * self.pred.n_max)
+            self.pred = _Prediction(self.prob.system, self.prob.Fn, self.prob.gn, n_build)
+        return self.pred.rows(n)
+
+
+# --------------------------------------------------------------------------- solvers
+def _qp_daqp(
+    ws: _Workspace, n: int, u_lo: FloatArray, u_hi: FloatArray, tol: float
+) -> tuple[str, FloatArray | None]:
+    """Problem 3 at length n with DAQP: ("optimal", z), ("infeasible", None) or ("failed", None).
+
+    Variables ``z = (x0, u)``; objective ``|u|^2 / 2``.  ``x0`` carries no cost, so DAQP's
+    proximal-point iterations handle the semidefinite Hessian.
+    """
+    M, b = ws.rows(n)
+    nx, nu = ws.prob.system.nx, ws.prob.system.nu
+    nz = nx + n * nu
+    H = np.zeros((nz, nz))
+    H.flat[nx * (nz + 1) :: nz + 1] = 1.0
+    upper = np.empty(nz + b.size)
+    lower = np.empty(nz + b.size)
+    upper[:nx] = _BIG
+    lower[:nx] = -_BIG
+    upper[nx:nz].reshape(n, nu)[:] = np.minimum(u_hi, _BIG)
+    lower[nx:nz].reshape(n, nu)[:] = np.maximum(u_lo, -_BIG)
+    upper[nz:] = b
+    lower[nz:] = -_BIG
+    z, _, flag, _ = daqp.solve(H, np.zeros(nz), M, upper, lower, primal_tol=tol)
+    if flag in (1, 2):
+        return "optimal", np.asarray(z, float)
+    if flag == -1:
+        return "infeasible", None
+    return "failed", None
+
+
+def _qp_highs(
+    ws: _Workspace, n: int, u_lo: FloatArray, u_hi: FloatArray
+) -> tuple[str, FloatArray | None]:
+    """Problem 3 at length n with the HiGHS QP solver (fallback)."""
+    M, b = ws.rows(n)
+    nx, nu = ws.prob.system.nx, ws.prob.system.nu
+    nz = nx + n * nu
+    h = _new_highs()
+    h.setOptionValue("primal_feasibility_tolerance", 1e-10)
+    h.setOptionValue("dual_feasibility_tolerance", 1e-10)
+    model = highspy.HighsModel()
+    lp = model.lp_
+    lp.num_col_ = nz
+    lp.num_row_ = b.size
+    lp.col_cost_ = np.zeros(nz)
+    lp.col_lower_ = np.concatenate([np.full(nx, -np.inf), np.tile(u_lo, n)])
+    lp.col_upper_ = np.concatenate([np.full(nx, np.inf), np.tile(u_hi, n)])
+    lp.row_lower_ = np.full(b.size, -np.inf)
+    lp.row_upper_ = b
+    S = scipy.sparse.csc_matrix(M)
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = S.indptr.astype(np.int32)
+    lp.a_matrix_.index_ = S.indices.astype(np.int32)
+    lp.a_matrix_.value_ = S.data.astype(float)
+    hess = model.hessian_
+    hess.dim_ = nz
+    hess.format_ = highspy.HessianFormat.kTriangular
+    hess.start_ = np.concatenate([np.zeros(nx, np.int32), np.arange(n * nu + 1, dtype=np.int32)])
+    hess.index_ = np.arange(nx, nz, dtype=np.int32)
+    hess.value_ = np.ones(n * nu)
+    h.passModel(model)
+    h.run()
+    status = h.getModelStatus()
+    if status == highspy.HighsModelStatus.kOptimal:
+        return "optimal", np.array(h.getSolution().col_value, dtype=float)
+    if status == highspy.HighsModelStatus.kInfeasible:
+        return "infeasible", None
+    return "failed", None
+
+
+@dataclass(frozen=True)
+class _Trajectory:
+    x0: FloatArray
+    u: FloatArray
+    states: FloatArray
+    residual: float
+
+
+def _trajectory(prob: _Problem, z: FloatArray, n: int, region: Polytope | None = None,
+                ) -> _Trajectory:
+    """Re-simulate ``z = (x0, u)`` and measure its largest constraint violation."""
+    sys_ = prob.system
+    x0 = z[: sys_.nx]
+    u_raw = z[sys_.nx : sys_.nx + n * sys_.nu].reshape(n, sys_.nu)
+    u = np.minimum(np.maximum(u_raw, prob.u_lo), prob.u_hi)  # bounds hold exactly
+    states = sys_.simulate(x0, u)
+    reg = prob.region if region is None else region
+    res = float(np.max(states @ reg.F.T - reg.g)) if reg.n_constraints else -np.inf
+    return _Trajectory(x0, u, states, res)
+
+
+def _solve_min_norm(prob: _Problem, ws: _Workspace, n: int, tol: float,
+                    ) -> tuple[str, FloatArray | None, str]:
+    """Problem 3 at length n, unverified: (status, z, solver); DAQP, HiGHS if DAQP fails."""
+    status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol)
+    if status != "failed":
+        return status, z, "daqp"
+    status, z = _qp_highs(ws, n, prob.u_lo, prob.u_hi)
+    if status == "failed":
+        raise RobustJumpError(f"neither DAQP nor HiGHS solved the {n}-step minimum-norm problem")
+    return status, z, "highs"
+
+
+def _verified(prob: _Problem, ws: _Workspace, n: int, z: FloatArray, solver: str, tol: float,
+              ) -> tuple[_Trajectory, str]:
+    """Re-simulate a Problem-3 answer; re-solve with HiGHS if it violates ``tol``."""
+    traj = _trajectory(prob, z, n)
+    if traj.residual > tol and solver != "highs":
+        status, z2 = _qp_highs(ws, n, prob.u_lo, prob.u_hi)
+        if status == "optimal":
+            traj2 = _trajectory(prob, z2, n)
+            if traj2.residual < traj.residual:
+                return traj2, "highs"
+    return traj, solver
+
+
+def _min_norm(prob: _Problem, ws: _Workspace, n: int, tol: float,
+              ) -> tuple[str, _Trajectory | None, str]:
+    """Problem 3 at length n, verified: (status, trajectory, solver)."""
+    if n == 0:
+        center, _ = prob.region.chebyshev_center()
+        return "optimal", _trajectory(prob, center, 0), "highs"
+    status, z, solver = _solve_min_norm(prob, ws, n, tol)
+    if status != "optimal":
+        return status, None, solver
+    traj, solver = _verified(prob, ws, n, z, solver, tol)
+    return status, traj, solver
+
+
+def _feasible(prob: _Problem, ws: _Workspace, n: int, tol: float, free_inputs: bool = False,
+              ) -> bool:
+    """Whether a window of n steps exists (with or without the input bounds)."""
+    if n == 0:
+        return True
+    lo = np.full(prob.system.nu, -np.inf) if free_inputs else prob.u_lo
+    hi = np.full(prob.system.nu, np.inf) if free_inputs else prob.u_hi
+    status, _ = _qp_daqp(ws, n, lo, hi, 1e-2 * tol)
+    if status == "failed":
+        status, _ = _qp_highs(ws, n, lo, hi)
+    return status == "optimal"
+
+
+# --------------------------------------------------------------------------- search
+def _drift_bound(prob: _Problem) -> int | None:
+    """Upper bound on the window length from a monotone drift (2-D regions), or None.
+
+    For a direction w, if every step from a state of the region under an admissible input
+    changes ``w @ x`` by at least ``delta > 0`` (or at most ``-delta``), no window is longer
+    than ``width_w / delta``.  Directions tried: the two axes and the drift at the mean
+    vertex.
+    """
+    sys_ = prob.system
+    if sys_.nx != 2 or not (np.all(np.isfinite(prob.u_lo)) and np.all(np.isfinite(prob.u_hi))):
+        return None
+    V = prob.region._vertices
+    Am = sys_.A - np.eye(2)
+    D = V @ Am.T + sys_.c  # (k, 2) drift at each vertex without input
+    drift = D.mean(axis=0) + sys_.B @ (0.5 * (prob.u_lo + prob.u_hi))
+    W = np.array([[1.0, 0.0], [0.0, 1.0], drift])
+    W /= np.maximum(np.linalg.norm(W, axis=1, keepdims=True), 1e-300)
+    WB = W @ sys_.B  # (3, nu)
+    du = 0.5 * (prob.u_hi - prob.u_lo)
+    um = 0.5 * (prob.u_hi + prob.u_lo)
+    u_mid = WB @ um
+    u_rad = np.abs(WB) @ du
+    prog = D @ W.T  # (k, 3)
+    proj = V @ W.T
+    width = proj.max(axis=0) - proj.min(axis=0)
+    dmin = prog.min(axis=0) + u_mid - u_rad
+    dmax = prog.max(axis=0) + u_mid + u_rad
+    delta = np.maximum(dmin, -dmax)
+    ok = delta > 0
+    if not np.any(ok):
+        return None
+    return int(np.floor(np.min(width[ok] / delta[ok]) * (1 + 1e-9) + 1e-9))
+
+
+def _longest(prob: _Problem, ws: _Workspace, max_steps: int, tol: float, hint: int | None,
+             ) -> tuple[int, _Trajectory | None, str, list[tuple[int, bool]]]:
+    """Largest feasible length <= max_steps, with its verified minimum-norm trajectory."""
+    probes: list[tuple[int, bool]] = []
+    lo, hi = 0, max_steps + 1  # lo feasible, hi infeasible (hi = max_steps + 1: unknown)
+    best: tuple[FloatArray, str] | None = None
+
+    def probe(n: int) -> bool:
+        nonlocal lo, hi, best
+        status, z, solver = _solve_min_norm(prob, ws, n, tol)
+        ok = status == "optimal"
+        probes.append((n, ok))
+        if ok:
+            lo, best = n, (z, solver)
+        else:
+            hi = n
+        return ok
+
+    if max_steps == 0:
+        return 0, None, "none", probes
+    if hint is not None:
+        guess = min(max(hint, 1), max_steps)
+        if probe(guess) and guess < max_steps:
+            probe(guess + 1)  # the hint is an upper bound: this usually settles it
+    else:
+        probe(1)
+    # bracket upwards
+    while hi == max_steps + 1 and lo < max_steps:
+        if not probe(min(2 * lo, max_steps) if lo else 1):
+            break
+    # bisect, leaning towards the upper end
+    while hi - lo > 1:
+        probe(lo + (3 * (hi - lo)) // 4 if hi - lo > 3 else (lo + hi) // 2)
+    if best is None:
+        return 0, None, "none", probes
+    traj, solver = _verified(prob, ws, lo, best[0], best[1], tol)
+    return lo, traj, solver, probes
+
+
+def _diagnose(prob: _Problem, ws: _Workspace, steps: int, tol: float) -> InfeasibleError:
+    """The reason why no window of ``steps`` steps exists."""
+    longest, _, _, _ = _longest(prob, ws, steps - 1, tol, _drift_bound(prob))
+    if longest == 0:
+        if _feasible(prob, ws, 1, tol, free_inputs=True):
+            return InfeasibleError(
+                "the input bounds are too tight: without them some state of the region "
+                "survives one step, within [u_min, u_max] none does",
+                reason="input_bounds", longest_feasible=0,
+            )
+        return InfeasibleError(
+            "no state of the region survives one step: A x + B u + c leaves the region for "
+            "every x in it and every input, even without input bounds",
+            reason="no_one_step", longest_feasible=0,
+        )
+    if _feasible(prob, ws, steps, tol, free_inputs=True):
+        return InfeasibleError(
+            f"the input bounds are too tight for a {steps}-step window (it exists without "
+            f"them); the longest feasible window within [u_min, u_max] is {longest} steps",
+            reason="input_bounds", longest_feasible=longest,
+        )
+    return InfeasibleError(
+        f"no trajectory stays in the region for {steps} steps; the longest feasible window "
+        f"is {longest} steps",
+        reason="too_many_steps", longest_feasible=longest,
+    )
+
+
+def _status(residual: float, tol: float, default: str = "optimal") -> str:
+    return default if residual <= tol else "inaccurate"
+
+
+# --------------------------------------------------------------------------- public API
+def feasible_trajectory(
+    system: Any, region: Polytope, u_min: ArrayLike, u_max: ArrayLike, steps: int,
+    tol: float = 1e-9,
+) -> SynthesisResult:
+    """Problem 2: some ``(x0, u)`` keeping ``x(0..steps)`` in the region (LP, HiGHS).
+
+    Parameters
+    ----------
+    system : AffineSystem or object with ``.A``, ``.B`` (and optionally ``.c``)
+        Discrete-time dynamics.
+    region : Polytope
+        Bounded, non-empty region of dimension ``nx``.
+    u_min, u_max : float or array_like, shape (nu,)
+        Input bounds (infinite values allowed).
+    steps : int
+        Window length N >= 0.
+    tol : float
+        Largest constraint violation accepted as ``status == "optimal"``.
+
+    Returns
+    -------
+    SynthesisResult
+        ``objective`` is 0.
+
+    Raises
+    ------
+    InfeasibleError
+        With ``reason`` ``"no_one_step"``, ``"input_bounds"`` or ``"too_many_steps"`` and
+        ``longest_feasible``; :class:`~robustjump.errors.EmptyRegionError` (reason
+        ``"empty_region"``, also a RegionError) for an empty region.
+    RegionError
+        If the region is unbounded.
+    DimensionError, ConfigError
+        For inconsistent shapes or invalid bounds / steps; the message names the argument.
+    """
+    t0 = time.perf_counter()
+    prob = _problem(system, region, u_min, u_max)
+    steps = _steps(steps, "steps")
+    ws = _Workspace(prob)
+    if steps == 0:
+        center, _ = prob.region.chebyshev_center()
+        traj, solver = _trajectory(prob, center, 0), "highs"
+    else:
+        M, b = ws.rows(steps)
+        nx, nu = prob.system.nx, prob.system.nu
+        res = _solve_lp(
+            np.zeros(nx + steps * nu), M, np.full(b.size, -np.inf), b,
+            np.concatenate([np.full(nx, -np.inf), np.tile(prob.u_lo, steps)]),
+            np.concatenate([np.full(nx, np.inf), np.tile(prob.u_hi, steps)]),
+        )
+        if res.status == "infeasible":
+            raise _diagnose(prob, ws, steps, tol)
+        if res.status != "optimal":
+            status, traj, solver = _min_norm(prob, ws, steps, tol)
+            if traj is None:
+                raise _diagnose(prob, ws, steps, tol)
+        else:
+            traj, solver = _trajectory(prob, res.x, steps), "highs"
+    return SynthesisResult(
+        problem="feasible", steps=steps, x0=traj.x0, u=traj.u, states=traj.states,
+        objective=0.0, status=_status(traj.residual, tol), max_residual=traj.residual,
+        solve_time=time.perf_counter() - t0, dt=prob.system.dt, solver=solver,
+    )
+
+
+def min_norm_trajectory(
+    system: Any, region: Polytope, u_min: ArrayLike, u_max: ArrayLike, steps: int,
+    tol: float = 1e-9,
+) -> SynthesisResult:
+    """Problem 3: the solution of Problem 2 with the least :math:`\\|u\\|_2` (QP, DAQP).
+
+    Parameters and errors as :func:`feasible_trajectory`; ``objective`` is
+    :math:`\\|u\\|_2` (the input sequence is unique, ``x0`` may not be).
+    """
+    t0 = time.perf_counter()
+    prob = _problem(system, region, u_min, u_max)
+    steps = _steps(steps, "steps")
+    ws = _Workspace(prob)
+    status, traj, solver = _min_norm(prob, ws, steps, tol)
+    if traj is None:
+        raise _diagnose(prob, ws, steps, tol)
+    return SynthesisResult(
+        problem="min_norm", steps=steps, x0=traj.x0, u=traj.u, states=traj.states,
+        objective=float(np.linalg.norm(traj.u)), status=_status(traj.residual, tol),
+        max_residual=traj.residual, solve_time=time.perf_counter() - t0, dt=prob.system.dt,
+        solver=solver,
+    )
+
+
+def most_robust(
+    system: Any, region: Polytope, u_min: ArrayLike, u_max: ArrayLike, max_steps: int,
+    tol: float = 1e-9,
+) -> SynthesisResult:
+    """Problem 4: the longest window (at most ``max_steps``) and its minimum-norm solution.
+
+    Parameters
+    ----------
+    system, region, u_min, u_max, tol
+        As :func:`feasible_trajectory`.
+    max_steps : int
+        Longest window searched.
+
+    Returns
+    -------
+    SynthesisResult
+        ``steps`` is the largest feasible length, ``objective`` its least
+        :math:`\\|u\\|_2`.  When ``steps == max_steps`` the window may be longer:
+        ``reached_max_steps`` is True and ``status`` is ``"max_steps_reached"``.
+        ``probes`` lists the lengths tested.
+
+    Raises
+    ------
+    InfeasibleError
+        ``"no_one_step"`` or ``"input_bounds"`` when not even one step is possible (and
+        ``max_steps >= 1``); EmptyRegionError for an empty region.
+    """
+    t0 = time.perf_counter()
+    prob = _problem(system, region, u_min, u_max)
+    max_steps = _steps(max_steps, "max_steps")
+    ws = _Workspace(prob)
+    n, traj, solver, probes = _longest(prob, ws, max_steps, tol, _drift_bound(prob))
+    if n == 0:
+        if max_steps >= 1:
+            raise _diagnose(prob, ws, 1, tol)
+        status, traj, solver = _min_norm(prob, ws, 0, tol)
+    reached = n == max_steps
+    return SynthesisResult(
+        problem="most_robust", steps=n, x0=traj.x0, u=traj.u, states=traj.states,
+        objective=float(np.linalg.norm(traj.u)),
+        status=_status(traj.residual, tol, "max_steps_reached" if reached else "optimal"),
+        max_residual=traj.residual, solve_time=time.perf_counter() - t0,
+        reached_max_steps=reached, dt=prob.system.dt, solver=solver, probes=tuple(probes),
+    )
+
+
+def most_precise(
+    system: Any, region: Polytope, u_min: ArrayLike, u_max: ArrayLike, steps: int,
+    center: ArrayLike, tol: float = 1e-9,
+) -> SynthesisResult:
+    r"""Problem 5: the least :math:`\gamma` keeping a window in the scaled region (LP, HiGHS).
+
+    The region is written about ``center`` as :math:`\{x : F (x - x_c) \le \gamma (g - F
+    x_c)\}` (``gamma = 1`` is the region itself, smaller values shrink it towards
+    ``center``).  The answer may exceed 1 when no window of ``steps`` steps fits in the
+    region.
+
+    Parameters
+    ----------
+    system, region, u_min, u_max, steps, tol
+        As :func:`feasible_trajectory`.
+    center : array_like, shape (nx,)
+        A point in the interior of the region (e.g. the nominal detach state).
+
+    Returns
+    -------
+    SynthesisResult
+        ``gamma`` and ``objective`` hold :math:`\gamma`; ``max_residual`` is measured
+        against the scaled region.
+
+    Raises
+    ------
+    RegionError
+        If ``center`` is not in the interior of the region.
+    """
+    t0 = time.perf_counter()
+    prob = _problem(system, region, u_min, u_max)
+    steps = _steps(steps, "steps")
+    nx, nu = prob.system.nx, prob.system.nu
+    xc = np.asarray(center, dtype=float)
+    if xc.shape != (nx,):
+        raise DimensionError(f"center must have shape ({nx},), got shape {xc.shape}")
+    slack = prob.gn - prob.Fn @ xc
+    if not np.all(slack > 0):
+        i = int(np.argmin(slack))
+        raise RegionError(
+            f"center must lie in the interior of the region; row {i} of F x <= g has slack "
+            f"{slack[i]:.3g}"
+        )
+    ws = _Workspace(prob)
+    M, b = ws.rows(steps)
+    # F x(t) - F xc <= gamma (g - F xc)  <=>  M z - gamma * tile(slack) <= F xc - e_t
+    e = ws.pred.offset[: steps + 1]
+    rhs = (prob.Fn @ xc)[None, :] - e
+    A = np.hstack([M, -np.tile(slack, steps + 1)[:, None]])
+    cost = np.zeros(nx + steps * nu + 1)
+    cost[-1] = 1.0
+    res = _solve_lp(
+        cost, A, np.full(A.shape[0], -np.inf), rhs.reshape(-1),
+        np.concatenate([np.full(nx, -np.inf), np.tile(prob.u_lo, steps), [0.0]]),
+        np.concatenate([np.full(nx, np.inf), np.tile(prob.u_hi, steps), [np.inf]]),
+    )
+    if res.status != "optimal":
+        raise RobustJumpError(f"the most-precise LP did not solve (HiGHS status {res.status!r})")
+    gamma = float(res.x[-1])
+    scaled = prob.region.scale(gamma, xc)
+    traj = _trajectory(prob, res.x[:-1], steps, region=scaled)
+    return SynthesisResult(
+        problem="most_precise", steps=steps, x0=traj.x0, u=traj.u, states=traj.states,
+        objective=gamma, status=_status(traj.residual, tol), max_residual=traj.residual,
+        solve_time=time.perf_counter() - t0, gamma=gamma, dt=prob.system.dt, solver="highs",
+    )
