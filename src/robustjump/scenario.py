@@ -683,6 +683,29 @@ class Scenario:
         """Return a copy with whole section objects replaced."""
         return dataclasses.replace(self, **sections)
 
+    def catch_distance(self, theta0: Any, thetadot0: Any):
+        """Exact minimum distance between the catching end and peg B over the flight.
+
+        See :func:`robustjump.preimage.catch_distance`; returns its ``CatchDistance``
+        (``distance``, ``time``), broadcasting over numpy arrays.
+        """
+        from robustjump.preimage import catch_distance
+
+        return catch_distance(self.robot_model, theta0, thetadot0)
+
+    def nominal_state(self) -> np.ndarray:
+        """The nominal detach state ``(theta0, thetadot0)``, with ``"auto"`` resolved.
+
+        Raises
+        ------
+        UnreachableError
+            If the state is outside the goal preimage (the message names the nearest
+            preimage state) or no rate in the window reaches peg B.
+        """
+        from robustjump.preimage import nominal_state
+
+        return nominal_state(self)
+
 
 def _toml_value(val: Any) -> str:
     if isinstance(val, str):
