@@ -71,6 +71,9 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 _BIG = 1e30  # "infinite" bound for DAQP
+# Stopping tolerance of DAQP's proximal-point iterations (needed because x0 carries no
+# cost); DAQP's default stops early enough to leave 1e-7 errors in the minimum norm.
+_ETA_PROX = 1e-12
 
 
 # --------------------------------------------------------------------------- result
@@ -361,7 +364,9 @@ def _qp_daqp(
     lower[nx:nz].reshape(n, nu)[:] = np.maximum(u_lo, -_BIG)
     upper[nz:] = b
     lower[nz:] = -_BIG
-    z, _, flag, _ = daqp.solve(H, np.zeros(nz), M, upper, lower, primal_tol=tol)
+    z, _, flag, _ = daqp.solve(
+        H, np.zeros(nz), M, upper, lower, primal_tol=tol, eta_prox=_ETA_PROX
+    )
     if flag in (1, 2):
         return "optimal", np.asarray(z, float)
     if flag == -1:
