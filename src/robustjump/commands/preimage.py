@@ -1,0 +1,111 @@
+"""``robustjump preimage``: the exact goal preimage over the scenario's window (Figure 3)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from robustjump.commands._common import add_config_arg, load_scenario
+from robustjump.errors import ConfigError
+from robustjump.io import staged_output
+
+DESCRIPTION = """\
+Compute the exact catch distance (minimum over the whole flight of the distance between the
+catching end and peg B) on an N x N grid of detach states over the scenario's [preimage]
+window, and write DIR/preimage.npz (arrays theta0 (n,), thetadot0 (m,), distance (n, m),
+catch_time (n, m), inside (n, m), catch_radius) and DIR/fig3_preimage.png (the preimage
+shaded, its epsilon = 0 centre curve traced so that thin fast-spinning bands stay continuous,
+and the nominal detach state marked)."""
+
+#: Grids with more states than this show a progress bar.
+_BAR_THRESHOLD = 200_000
+
+
+def _resolution(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if n < 2:
+        raise argparse.ArgumentTypeError(f"must be at least 2, got {n}")
+    return n
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``preimage`` sub-command."""
+    p = subparsers.add_parser(
+        "preimage",
+        help="exact goal preimage on a grid of detach states (Figure 3)",
+        description=DESCRIPTION,
+    )
+    add_config_arg(p)
+    p.add_argument("--out", metavar="DIR", default="results",
+                   help="output folder (default: results)")
+    p.add_argument("--resolution", metavar="N", type=_resolution, default=1000,
+                   help="grid points per axis (default: 1000)")
+    p.add_argument("--no-nominal", action="store_true",
+                   help="do not resolve, check or mark the nominal detach state")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Compute the grid, write the files, print a summary; returns the exit status."""
+    import matplotlib.pyplot as plt
+
+    from robustjump.plots.preimage import plot_preimage
+    from robustjump.preimage import centre_curve, check_reachable, compute_preimage_grid
+
+    scenario = load_scenario(args)
+    robot = scenario.robot_model
+    win = scenario.preimage
+    out_dir = Path(args.out)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ConfigError(f"--out: {str(out_dir)!r} exists and is not a folder")
+
+    t0 = time.perf_counter()
+    check_reachable(robot, win.theta0_range, win.thetadot0_range)
+    nominal = None if args.no_nominal else scenario.nominal_state()
+    n = args.resolution
+    bar = None
+    progress = False
+    if n * n > _BAR_THRESHOLD:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n * n, desc="preimage", unit="state", unit_scale=True,
+                   file=sys.stderr, mininterval=0.5, leave=False)
+        progress = bar.update
+    t_grid = time.perf_counter()
+    try:
+        grid = compute_preimage_grid(robot, win.theta0_range, win.thetadot0_range, (n, n),
+                                     progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    t_grid = time.perf_counter() - t_grid
+    curves = centre_curve(robot, win.theta0_range, win.thetadot0_range)
+
+    with staged_output(out_dir) as stage:
+        grid.save_npz(stage / "preimage.npz")
+        fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
+        drawn = plot_preimage(grid, ax=ax, nominal=nominal, curves=curves)
+        ax.set_title(
+            rf"Goal preimage: peg B at {tuple(robot.peg_offset)} m, "
+            rf"$\varepsilon$ = {robot.catch_radius} m, end {robot.catch_end} catches"
+        )
+        if drawn["nominal"] is not None:
+            ax.legend(loc="upper right", fontsize=8)
+        fig.savefig(stage / "fig3_preimage.png", dpi=150)
+        plt.close(fig)
+    total = time.perf_counter() - t0
+    print(f"wrote {out_dir / 'preimage.npz'} ({n} x {n} states) and "
+          f"{out_dir / 'fig3_preimage.png'}")
+    print(f"inside the preimage: {100.0 * grid.fraction_inside:.3f} % of the window; "
+          f"centre curve: {len(curves)} polylines")
+    if nominal is not None:
+        print(f"nominal detach state: theta0 = {nominal[0]:.6f} rad, "
+              f"thetadot0 = {nominal[1]:.6f} rad/s")
+    print(f"grid {t_grid:.2f} s ({n * n / max(t_grid, 1e-9) / 1e6:.2f} M states/s), "
+          f"total {total:.2f} s")
+    return 0

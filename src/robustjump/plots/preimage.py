@@ -1,0 +1,142 @@
+"""Figure 3: the goal preimage in the plane of detach states, and zoomed backgrounds."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+
+from robustjump.errors import ConfigError, DimensionError  # noqa: E402
+from robustjump.preimage import PreimageGrid, compute_preimage_grid  # noqa: E402
+from robustjump.robot import ClimbingRobot  # noqa: E402
+
+__all__ = ["plot_preimage", "plot_preimage_zoom"]
+
+FILL = "0.72"
+EDGE = "0.35"
+CENTRE = "0.15"
+
+
+def _ax(ax):
+    if ax is None:
+        _, ax = plt.subplots(figsize=(7.0, 5.0), constrained_layout=True)
+    return ax
+
+
+def plot_preimage(
+    grid: PreimageGrid,
+    ax=None,
+    nominal: Sequence[float] | None = None,
+    *,
+    curves: Sequence[np.ndarray] | None = None,
+    fill_color: str = FILL,
+    edge_color: str = EDGE,
+    curve_color: str = CENTRE,
+    curve_width: float = 1.2,
+    labels: bool = True,
+) -> dict[str, Any]:
+    """Shade the goal preimage of a :class:`~robustjump.preimage.PreimageGrid`.
+
+    The region ``distance <= catch_radius`` is filled (``contourf`` of the exact distance
+    field at the catch radius) and outlined.  Parts of the region thinner than the grid
+    spacing (the fast-spinning bands) would come out dotted; the traced epsilon = 0 centre
+    curves (:func:`robustjump.preimage.centre_curve`), drawn as lines ``curve_width``
+    points wide, keep them continuous.
+
+    Parameters
+    ----------
+    grid : PreimageGrid
+    ax : matplotlib Axes, optional
+    nominal : (float, float), optional
+        Nominal detach state to mark.
+    curves : list of (k, 2) arrays, optional
+        Centre-curve polylines to draw.
+    labels : bool
+        Label the axes.
+
+    Returns
+    -------
+    dict
+        ``ax``, ``fill`` and ``edge`` (contour sets, ``None`` when the grid holds no
+        preimage state), ``curves`` (LineCollection or ``None``), ``nominal`` (Line2D or
+        ``None``).
+    """
+    if not isinstance(grid, PreimageGrid):
+        raise ConfigError(f"grid must be a PreimageGrid, got {type(grid).__name__}")
+    ax = _ax(ax)
+    eps = grid.catch_radius
+    X, Y = grid.theta0, grid.thetadot0
+    D = grid.distance.T  # contour wants (rows = thetadot0, cols = theta0)
+    fill = edge = None
+    if np.any(grid.inside):
+        fill = ax.contourf(X, Y, D, levels=[-1.0, eps], colors=[fill_color])
+        if D.min() < eps < D.max():
+            edge = ax.contour(X, Y, D, levels=[eps], colors=[edge_color], linewidths=0.6)
+    lines = None
+    if curves:
+        segs = [np.asarray(c, float) for c in curves if len(c) >= 2]
+        for c in segs:
+            if c.ndim != 2 or c.shape[1] != 2:
+                raise DimensionError(f"each curve must have shape (k, 2), got {c.shape}")
+        if segs:
+            lines = LineCollection(segs, colors=curve_color, linewidths=curve_width,
+                                   capstyle="round", joinstyle="round")
+            ax.add_collection(lines)
+    mark = None
+    if nominal is not None:
+        x = np.asarray(nominal, float).reshape(-1)
+        if x.shape != (2,):
+            raise DimensionError(f"nominal must have shape (2,), got {x.shape}")
+        (mark,) = ax.plot(x[0], x[1], marker="o", ms=6, mfc="tab:red", mec="k", ls="none",
+                          zorder=5, label=f"nominal ({x[0]:.3f}, {x[1]:.3f})")
+    ax.set_xlim(X[0], X[-1])
+    ax.set_ylim(Y[0], Y[-1])
+    if labels:
+        ax.set_xlabel(r"$\theta_0$ (rad)")
+        ax.set_ylabel(r"$\dot\theta_0$ (rad/s)")
+    return {"ax": ax, "fill": fill, "edge": edge, "curves": lines, "nominal": mark}
+
+
+def plot_preimage_zoom(
+    robot: ClimbingRobot,
+    center: Sequence[float],
+    half_widths: Sequence[float],
+    ax=None,
+    resolution: int = 301,
+    *,
+    nominal: Sequence[float] | None = None,
+    end: int | None = None,
+    **style: Any,
+) -> dict[str, Any]:
+    """Shade the goal preimage in the box ``center +- half_widths`` (a figure background).
+
+    Computes an exact ``resolution x resolution`` grid of the box with
+    :func:`robustjump.preimage.compute_preimage_grid` and draws it with
+    :func:`plot_preimage` (extra keyword arguments are passed on).
+
+    Returns
+    -------
+    dict
+        What :func:`plot_preimage` returns, plus ``grid`` (the PreimageGrid).
+    """
+    c = np.asarray(center, float).reshape(-1)
+    hw = np.asarray(half_widths, float).reshape(-1)
+    if c.shape != (2,) or hw.shape != (2,):
+        raise DimensionError(
+            f"center and half_widths must have shape (2,), got {c.shape} and {hw.shape}"
+        )
+    if not np.all(hw > 0) or not np.all(np.isfinite(hw)) or not np.all(np.isfinite(c)):
+        raise ConfigError(f"half_widths must be finite and > 0, got {tuple(hw)}")
+    grid = compute_preimage_grid(
+        robot, (c[0] - hw[0], c[0] + hw[0]), (c[1] - hw[1], c[1] + hw[1]),
+        (int(resolution), int(resolution)), end=end,
+    )
+    drawn = plot_preimage(grid, ax=ax, nominal=nominal, **style)
+    drawn["grid"] = grid
+    return drawn
