@@ -420,7 +420,7 @@ class RegionParams:
     obstacle_margin: float = 0.002
     metric_axes: tuple[str, ...] = REGION_AXES
     stretches: tuple[float, ...] = (3.0, 10.0)
-    seed_shifts: tuple[float, ...] = (-0.1, 0.0, 0.1)
+    seed_shifts: tuple[float, ...] = (-0.2, -0.1, 0.0, 0.1, 0.2)
     max_iterations: tuple[int, ...] = (20,)
     shrink: float = 0.95
     max_shrinks: int = 40
