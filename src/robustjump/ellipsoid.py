@@ -191,6 +191,7 @@ def max_volume_inscribed_ellipsoid(
     start: Ellipsoid | None = None,
     gap_tol: float = 1e-8,
     mu: float = 20.0,
+    t_init: float = 1.0,
     newton_tol: float = 1e-9,
     max_newton: int = 500,
 ) -> InscribedEllipsoid:
@@ -208,6 +209,8 @@ def max_volume_inscribed_ellipsoid(
         Stop when the bound on ``optimal log det - log det`` is below this.
     mu : float
         Factor by which the barrier weight grows between centring steps.
+    t_init : float
+        Initial barrier weight t (larger suits a warm start close to the optimum).
     newton_tol : float
         A centring step ends when the squared Newton decrement, divided by the barrier
         weight t, is below this (its suboptimality in units of log det).
@@ -262,26 +265,19 @@ def max_volume_inscribed_ellipsoid(
         C[iu[1], iu[0]] = z[:p]
         return C, z[p:]
 
-    def feasible(z: FloatArray) -> bool:
-        C, d = unpack(z)
-        s = b - A @ d
-        if np.any(s <= 0.0):
-            return False
-        w = A @ C  # rows C a_i (C symmetric)
-        if np.any(s * s - np.einsum("ij,ij->i", w, w) <= 0.0):
-            return False
-        try:
-            np.linalg.cholesky(C)
-        except np.linalg.LinAlgError:
-            return False
-        return True
-
     def value(z: FloatArray, t: float) -> float:
+        """Barrier objective; +inf outside the domain (C not PD or a cone violated)."""
         C, d = unpack(z)
         s = b - A @ d
-        w = A @ C
+        w = A @ C  # rows C a_i (C symmetric)
         psi = s * s - np.einsum("ij,ij->i", w, w)
-        return float(-t * np.linalg.slogdet(C)[1] - np.sum(np.log(psi)))
+        if np.any(s <= 0.0) or np.any(psi <= 0.0):
+            return math.inf
+        try:
+            L = np.linalg.cholesky(C)
+        except np.linalg.LinAlgError:
+            return math.inf
+        return float(-2.0 * t * np.sum(np.log(np.diag(L))) - np.sum(np.log(psi)))
 
     def derivatives(z: FloatArray, t: float) -> tuple[FloatArray, FloatArray]:
         C, d = unpack(z)
@@ -302,9 +298,9 @@ def max_volume_inscribed_ellipsoid(
         return grad, hess
 
     z = np.concatenate([C0[iu], d0])
-    if not feasible(z):
+    if not math.isfinite(value(z, 1.0)):
         raise RegionError("start ellipsoid is not strictly inside the polytope")
-    t = 1.0
+    t = float(t_init)
     steps = 0
     status = "max_iterations"
     while steps < max_newton:
@@ -323,7 +319,7 @@ def max_volume_inscribed_ellipsoid(
             f0 = value(z, t)
             while step > 1e-9:
                 zn = z + step * dz
-                if feasible(zn) and value(zn, t) <= f0 - 0.25 * step * lam2:
+                if value(zn, t) <= f0 - 0.25 * step * lam2:
                     break
                 step *= 0.5
             else:
