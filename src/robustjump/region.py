@@ -16,10 +16,15 @@ preimage but does not say how to build it.  This module builds it in three stage
    (:func:`robustjump.ellipsoid.max_volume_inscribed_ellipsoid`).  An iterate that no
    longer contains the nominal state is discarded (IRIS's containment rule).
 3. **Certification** (:func:`certify_polytope`) against the exact catch distance, and
-   **selection for robustness** (:func:`convex_subset`): every candidate (seed metric,
-   seed point, iteration cap) is certified -- shrunk about the nominal state until it
-   passes -- and the one with the longest ``most_robust`` window on the model linearised
-   at the nominal state is kept (ties: the larger area).
+   **selection for robustness** (:func:`convex_subset`).  Candidates differ in the seed
+   ellipsoid's long axis (the preimage's principal axis, or the swing vector field at the
+   nominal state under torque -max, 0, +max), its stretch, the seed point and the
+   iteration cap.  Each one's ``most_robust`` window on the model linearised at the
+   nominal state is computed; candidates are certified -- shrunk about the nominal state
+   until they pass -- in decreasing order of (window, area), and the longest certified
+   window is kept (ties: the larger area).  A candidate whose uncertified window and area
+   cannot beat the best certified one is not certified ("dominated"): shrinking never
+   lengthens a window, so the choice is the one certifying every candidate would make.
 
 Certification argument
 ----------------------
@@ -154,8 +159,8 @@ def sample_obstacles(
         bracket is kept, so every returned obstacle has ``margin < level``.
     interior_stride : int
         Obstacle grid states with a free grid neighbour (any of the 3^n - 1 around them)
-        are all kept; the others, which lie behind them as seen from the free set, only on
-        every ``interior_stride``-th grid line of each axis (1 keeps all).
+        are all kept; the others, farther inside the obstacle region, only on every
+        ``interior_stride``-th grid line of each axis (1 keeps all).
 
     Returns
     -------
@@ -490,6 +495,11 @@ class Certificate:
     min_margin: float
     reason: str
 
+    @property
+    def margin(self) -> float:
+        """The certified margin: ``margin_lower_bound`` (m)."""
+        return self.margin_lower_bound
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
         return {
@@ -547,6 +557,9 @@ def _cell_bounds(robot, centres: FloatArray, half: FloatArray) -> tuple[FloatArr
     p = robot.flight_end(th, om, t)
     f = np.hypot(p[:, 0] - robot.peg_offset[0], p[:, 1] - robot.peg_offset[1])
     h = 0.5 * robot.length
+    # cells are closed and tile their parent up to rounding: widen them by a hair so that
+    # the accepted cells cover every point despite floating-point gaps between them
+    half = half * (1.0 + 1e-9) + 1e-12
     l_th = h * (2.0 + (np.abs(om) + half[:, 1]) * t)
     l_om = 2.0 * h * t
     terms = np.stack([l_th * half[:, 0], l_om * half[:, 1]], axis=1)
@@ -626,6 +639,7 @@ def certify_polytope(
         raise RegionError("polytope is unbounded; certification needs a bounded polytope")
     F, g = np.asarray(polytope.F, float), np.asarray(polytope.g, float)
     absF = np.abs(F)
+    g_tol = 1e-12 * (1.0 + np.abs(g))
 
     edge = _boundary_samples(polytope, boundary_spacing)
     edge_margin = robot.catch_radius - np.asarray(
@@ -636,8 +650,11 @@ def certify_polytope(
     worst_margin, worst_point = float(edge_margin[k]), edge[k]
 
     lo, hi = _polytope_bbox(polytope)
-    init_half = np.maximum(hi - lo, 1e-12) / (2.0 * initial_cells)
-    axes = [lo[i] + (2 * np.arange(initial_cells) + 1) * init_half[i] for i in range(2)]
+    # a cover of the bounding box, slightly enlarged so that rounding leaves no gap
+    init_half = (np.maximum(hi - lo, 1e-12) / (2.0 * initial_cells)) * (1.0 + 1e-9) + 1e-12
+    mid = 0.5 * (lo + hi)
+    offsets = 2.0 * (np.arange(initial_cells) - 0.5 * (initial_cells - 1))
+    axes = [mid[i] + offsets * init_half[i] for i in range(2)]
     centres = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
     half = np.tile(init_half, (centres.shape[0], 1))
     lower_min = math.inf
@@ -666,8 +683,8 @@ def certify_polytope(
         return _fail("counterexample")
 
     while centres.shape[0]:
-        # drop cells that one facet separates from the polytope
-        meets = np.all(centres @ F.T - half @ absF.T <= g, axis=1)
+        # drop cells that one facet strictly separates from the polytope
+        meets = np.all(centres @ F.T - half @ absF.T <= g + g_tol, axis=1)
         centres, half = centres[meets], half[meets]
         if not centres.shape[0]:
             break
@@ -926,6 +943,7 @@ def _choose(candidates: list[dict[str, Any]]) -> int:
 def convex_subset(
     scenario,
     *,
+    nominal: ArrayLike | None = None,
     progress: bool = False,
     half_widths: Sequence[float] | None = None,
     grid: Sequence[int] | None = None,
@@ -951,6 +969,8 @@ def convex_subset(
     Parameters
     ----------
     scenario : Scenario
+    nominal : array_like, shape (2,), optional
+        The nominal detach state (default ``scenario.nominal_state()``).
     progress : bool
         Show a progress bar over the candidates on stderr.
     half_widths, grid, obstacle_margin, metric_axes, stretches, seed_shifts, \
@@ -981,7 +1001,8 @@ max_iterations, shrink, max_shrinks
 
     cfg = scenario.region
     if len(cfg.F):
-        return user_subset(scenario, cfg.F, cfg.g, certify_options=certify_options)
+        return user_subset(scenario, cfg.F, cfg.g, nominal=nominal,
+                           certify_options=certify_options)
     half = np.asarray(cfg.half_widths if half_widths is None else half_widths, float)
     grid = tuple(cfg.grid if grid is None else grid)
     level = float(cfg.obstacle_margin if obstacle_margin is None else obstacle_margin)
@@ -996,7 +1017,9 @@ max_iterations, shrink, max_shrinks
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     robot = scenario.robot_model
-    nominal = np.asarray(scenario.nominal_state(), dtype=float)
+    nominal = np.asarray(scenario.nominal_state() if nominal is None else nominal, float)
+    if nominal.shape != (2,):
+        raise DimensionError(f"nominal must have shape (2,), got {nominal.shape}")
     lo, hi = nominal - half, nominal + half
     box = Polytope.from_box(lo, hi)
 
@@ -1138,6 +1161,7 @@ def user_subset(
     F: ArrayLike,
     g: ArrayLike,
     *,
+    nominal: ArrayLike | None = None,
     certify_options: dict[str, Any] | None = None,
 ) -> ConvexSubsetResult:
     """Certify a user's convex subset ``F x <= g`` (absolute coordinates) of the preimage.
@@ -1147,6 +1171,8 @@ def user_subset(
     scenario : Scenario
     F : array_like, shape (m, 2)
     g : array_like, shape (m,)
+    nominal : array_like, shape (2,), optional
+        The nominal detach state (default ``scenario.nominal_state()``).
     certify_options : dict, optional
         Extra keyword arguments of :func:`certify_polytope`.
 
@@ -1171,7 +1197,9 @@ def user_subset(
     if g.size != F.shape[0]:
         raise DimensionError(f"g must have {F.shape[0]} entries (rows of F), got {g.size}")
     robot = scenario.robot_model
-    nominal = np.asarray(scenario.nominal_state(), dtype=float)
+    nominal = np.asarray(scenario.nominal_state() if nominal is None else nominal, float)
+    if nominal.shape != (2,):
+        raise DimensionError(f"nominal must have shape (2,), got {nominal.shape}")
     poly = Polytope(F, g)
     slack = g - F @ nominal
     if np.any(slack <= 0.0):
