@@ -980,16 +980,17 @@ def non_convex_most_robust(
     chk0 = scp.verify(x0_init, u_init)
     init_verified = chk0.verified_steps
     lengths: list[dict[str, Any]] = []
-    best: tuple[FloatArray, FloatArray] | None = None
+    # every verified plan, shortest first (the final check falls back along this list)
+    accepted: list[tuple[FloatArray, FloatArray]] = []
     if init_verified >= 0:
-        best = (x0_init.copy(), u_init[:init_verified].copy())
+        accepted.append((x0_init.copy(), u_init[:init_verified].copy()))
     n0 = u_init.size
     if init_verified < n0 and n0 >= 1:
         ok, x0, u, its = scp.run(x0_init.copy(), u_init.copy())
         lengths.append({"steps": n0, "success": ok, "iterations": its, "warm_start": "init"})
         if ok:
-            best = (x0, u)
-    if best is None:
+            accepted.append((x0, u))
+    if not accepted:
         raise InfeasibleError(
             "the initial plan leaves the goal preimage at its first state and SCP found no "
             "verified window",
@@ -998,8 +999,8 @@ def non_convex_most_robust(
         )
 
     # ---- grow the window one step at a time
-    while best[1].size < max_steps:
-        x0b, ub = best
+    while accepted[-1][1].size < max_steps:
+        x0b, ub = accepted[-1]
         n = ub.size + 1
         last = ub[-1] if ub.size else 0.0
         first = ub[0] if ub.size else 0.0
@@ -1018,7 +1019,7 @@ def non_convex_most_robust(
             ok, x0, u, its = scp.run(xs, us)
             lengths.append({"steps": n, "success": ok, "iterations": its, "warm_start": name})
             if ok:
-                best = (x0, u)
+                accepted.append((x0, u))
                 success = True
                 break
         if not success:
@@ -1028,19 +1029,25 @@ def non_convex_most_robust(
     from robustjump.simulate import simulate_swing
 
     t_v = time.perf_counter()
-    x0, u = best
-    n = u.size
-    sim = simulate_swing(robot, x0, u, dt)
-    X_rk4, _, _ = _rollout(robot, x0, u, dt, jacobian=False)
-    in_box = _time_in(robot, x0, u, dt, n * dt, box, resolution) if n else None
-    final_ok = n == 0 or in_box["t_exit"] >= n * dt - 1e-12
-    chk = scp.verify(x0, u)
-    if not final_ok or not chk.ok:  # pragma: no cover - the two checks agree in practice
-        raise InfeasibleError(
-            "the final window failed the adaptive re-simulation check",
-            reason="verification",
-            longest_feasible=init_verified,
-        )
+    rejected = 0
+    while True:
+        x0, u = accepted[-1]
+        n = u.size
+        sim = simulate_swing(robot, x0, u, dt)
+        X_rk4, _, _ = _rollout(robot, x0, u, dt, jacobian=False)
+        in_box = _time_in(robot, x0, u, dt, n * dt, box, resolution)
+        chk = scp.verify(x0, u)
+        if in_box["t_exit"] >= n * dt - 1e-12 and chk.ok:
+            break
+        # safety net: the RK4 and DOP853 checks agree in practice
+        rejected += 1
+        accepted.pop()
+        if not accepted:
+            raise InfeasibleError(
+                "no window passed the adaptive re-simulation check",
+                reason="verification",
+                longest_feasible=None,
+            )
     max_window = scenario.synthesis.max_window
     t_pre = _time_in(robot, x0, u, dt, max_window, None, resolution)
     init_t = (
@@ -1053,6 +1060,7 @@ def non_convex_most_robust(
         "rk4_vs_dop853": float(np.max(np.abs(sim.states - X_rk4))),
         "window_check": chk.to_dict(),
         "time_in_set": in_box,
+        "rejected_by_final_check": rejected,
         "max_abs_torque": float(np.max(np.abs(u))) if n else 0.0,
         "torque_limit": robot.torque_limit,
     }

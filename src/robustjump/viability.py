@@ -329,9 +329,11 @@ class ViabilityResult:
         Control step, s.
     capped : bool
         The iteration reached ``max_steps`` with a non-empty kernel (then ``bound_steps``
-        is not a bound); ``fixed_point`` says whether the kernel had stopped shrinking.
+        is ``max_steps`` and not a bound); ``fixed_point`` says whether the kernel had
+        stopped shrinking.
     fixed_point : bool
-        ``V_{k+1} = V_k`` was reached: the grid admits arbitrarily long windows.
+        ``V_{k+1} = V_k`` was reached: the grid admits arbitrarily long windows
+        (``bound_steps`` is set to ``max_steps``).
     max_steps : int
         Iteration limit.
     box : ndarray, shape (2, 2)
@@ -650,7 +652,10 @@ def viability_kernel(
         depth[new_idx] = k_steps
         sizes.append(int(new_idx.size))
         if new_idx.size == idx.size:
+            # V_{k+1} = V_k: the kernel is invariant and the grid admits any length
             fixed = True
+            k_steps = max_steps
+            depth[new_idx] = max_steps
         alive[flat_of_cell[idx[~keep]]] = 0
         idx = new_idx
         if fixed or k_steps >= max_steps:

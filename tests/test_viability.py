@@ -1,0 +1,234 @@
+"""Grid viability-kernel bound: the one-step map, a closed-form toy window, soundness."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from robustjump.errors import ConfigError, DimensionError
+from robustjump.preimage import catch_distance
+from robustjump.robot import ClimbingRobot
+from robustjump.scenario import Scenario
+from robustjump.viability import (
+    ViabilityResult,
+    catch_time_bound,
+    neighbourhood_box,
+    preimage_cell_test,
+    step_map,
+    strip_cell_test,
+    viability_bound,
+    viability_kernel,
+)
+
+DT = 0.01
+
+
+@pytest.fixture(scope="module")
+def paper() -> Scenario:
+    return Scenario.paper()
+
+
+@pytest.fixture(scope="module")
+def paper_bound(paper: Scenario) -> ViabilityResult:
+    return viability_bound(paper)
+
+
+# --------------------------------------------------------------------------- step map
+def test_step_map_matches_an_adaptive_integration_of_eq8():
+    robot = ClimbingRobot()
+    rng = np.random.default_rng(1)
+    x = rng.uniform([-3.0, -6.0], [3.0, 6.0], size=(20, 2))
+    tau = rng.uniform(-5.0, 5.0, size=20)
+    nxt = step_map(robot, x, tau, DT)
+    for xi, ti, ni in zip(x, tau, nxt, strict=True):
+        sol = solve_ivp(
+            lambda _t, y, ti=ti: robot.swing_rhs(y, ti), (0.0, DT), xi, method="DOP853",
+            rtol=1e-12, atol=1e-13,
+        )
+        assert np.allclose(sol.y[:, -1], ni, rtol=0.0, atol=1e-11)
+
+
+def test_step_map_jacobians_match_finite_differences():
+    robot = ClimbingRobot()
+    x = np.array([1.1, -3.2])
+    nxt, A, B = step_map(robot, x, 2.0, DT, jacobian=True)
+    assert np.array_equal(nxt, step_map(robot, x, 2.0, DT))
+    e = 1e-6
+    for j in range(2):
+        dx = np.zeros(2)
+        dx[j] = e
+        fd = (step_map(robot, x + dx, 2.0, DT) - step_map(robot, x - dx, 2.0, DT)) / (2 * e)
+        assert np.allclose(A[:, j], fd, atol=1e-8)
+    fd = (step_map(robot, x, 2.0 + e, DT) - step_map(robot, x, 2.0 - e, DT)) / (2 * e)
+    assert np.allclose(B, fd, atol=1e-9)
+    assert np.all(B > 0)  # both coordinates increase with the torque
+
+
+def test_step_map_rejects_bad_input():
+    robot = ClimbingRobot()
+    with pytest.raises(DimensionError, match="last dimension 2"):
+        step_map(robot, np.zeros(3), 0.0, DT)
+    with pytest.raises(ConfigError, match="dt must be"):
+        step_map(robot, np.zeros(2), 0.0, -1.0)
+    with pytest.raises(ConfigError, match="substeps"):
+        step_map(robot, np.zeros(2), 0.0, DT, substeps=0)
+
+
+# --------------------------------------------------------------------------- closed form
+def test_strip_window_of_a_near_double_integrator_is_bounded_tightly():
+    """A horizontal strip -1.1 <= thetadot <= -0.9 in the box 0 <= theta <= 1.
+
+    With negligible gravity the sampled states keep thetadot <= -0.9, so each step moves
+    theta by at least 0.9 dt and the longest window is floor(1 / (0.9 dt)) = 111 steps
+    (reached with thetadot = -0.9 held from theta = 1).  The grid bound must be at least
+    that, and may exceed it by at most the one-cell drift per step of the abstraction.
+    """
+    robot = ClimbingRobot(gravity=1e-6, torque_limit=1.0)
+    box = np.array([[0.0, -1.5], [1.0, -0.5]])
+    exact = math.floor(1.0 / (0.9 * DT))
+    assert exact == 111
+    previous = None
+    for n_theta in (250, 1000, 4000):
+        res = viability_kernel(
+            robot, box, DT, strip_cell_test((-1.1, -0.9)), resolution=(n_theta, 100),
+            n_torque=2, max_steps=400,
+        )
+        d_theta = 1.0 / n_theta
+        slack = math.floor((1.0 + 2 * d_theta) / (0.9 * DT - 1.01 * d_theta))
+        assert exact <= res.bound_steps <= slack, (n_theta, res.bound_steps, slack)
+        assert not res.capped
+        if previous is not None:
+            assert res.bound_steps <= previous
+        previous = res.bound_steps
+    assert previous <= 115
+
+
+def test_an_invariant_kernel_is_reported_as_capped():
+    # theta in [0, 1] with thetadot near 0: the torque limit 5 > g/L * m L^2 holds the bar
+    robot = ClimbingRobot()
+    res = viability_kernel(
+        robot, np.array([[0.0, -0.5], [1.0, 0.5]]), DT, strip_cell_test((-0.2, 0.2)),
+        resolution=(80, 80), max_steps=50,
+    )
+    assert res.fixed_point and res.capped
+    assert res.bound_steps == 50
+
+
+def test_an_empty_target_gives_a_zero_bound():
+    robot = ClimbingRobot()
+    res = viability_kernel(
+        robot, np.array([[0.0, -0.5], [1.0, 0.5]]), DT, strip_cell_test((3.0, 4.0)),
+        resolution=(40, 40),
+    )
+    assert res.bound_steps == 0 and res.kernel_sizes == (0,)
+
+
+# --------------------------------------------------------------------------- soundness
+def test_catch_time_bound_covers_every_catch_time(paper: Scenario):
+    robot = paper.robot_model
+    rng = np.random.default_rng(2)
+    centre = paper.nominal_state()
+    x = centre + rng.uniform([-0.6, -1.5], [0.6, 1.5], size=(4000, 2))
+    cd = catch_distance(robot, x[:, 0], x[:, 1])
+    inside = cd.distance <= robot.catch_radius
+    assert inside.sum() > 100
+    h_th, h_om = 0.01, 0.02
+    th, om = x[:, 0], x[:, 1]
+    bound = catch_time_bound(robot, th - h_th, th + h_th, om - h_om, om + h_om)
+    assert np.all(bound[inside] >= cd.time[inside])
+
+
+def test_every_preimage_state_lies_in_a_kernel_cell(paper: Scenario, paper_bound):
+    """V_0 over-approximates: random preimage states all fall into V_0 cells."""
+    robot = paper.robot_model
+    res = paper_bound
+    box = res.box
+    rng = np.random.default_rng(3)
+    x = rng.uniform(box[0], box[1], size=(60000, 2))
+    inside = catch_distance(robot, x[:, 0], x[:, 1]).distance <= robot.catch_radius
+    assert inside.sum() > 1000
+    depth = res.depth_grid()
+    i = np.minimum(((x[inside, 0] - box[0, 0]) / res.cell_size[0]).astype(int), depth.shape[0] - 1)
+    j = np.minimum(((x[inside, 1] - box[0, 1]) / res.cell_size[1]).astype(int), depth.shape[1] - 1)
+    assert np.all(depth[i, j] >= 0)
+    # and the grid excludes most of the box (the test is not vacuous)
+    assert (depth >= 0).mean() < 0.2
+
+
+def test_random_controllers_never_beat_the_bound(paper: Scenario, paper_bound):
+    """Lower bounds from random piecewise-constant torques stay below the grid bound."""
+    robot = paper.robot_model
+    box = paper_bound.box
+    rng = np.random.default_rng(4)
+    starts = paper_bound.final_cells[rng.integers(0, len(paper_bound.final_cells), 300)]
+    starts = np.concatenate([starts, rng.uniform(box[0], box[1], size=(300, 2))])
+    best = 0
+    for taus in (rng.uniform(-5, 5, size=(600, 1)) * np.ones((1, 60)),
+                 rng.choice([-5.0, 5.0], size=(600, 60))):
+        x = starts.copy()
+        alive = np.ones(len(x), dtype=bool)
+        for k in range(60):
+            ok = catch_distance(robot, x[:, 0], x[:, 1]).distance <= robot.catch_radius
+            ok &= np.all((x >= box[0]) & (x <= box[1]), axis=1)
+            alive &= ok
+            if not alive.any():
+                break
+            best = max(best, k)
+            x = step_map(robot, x, taus[:, k], DT)
+    assert best >= 10
+    assert best <= paper_bound.bound_steps
+
+
+def test_paper_bound_summary_and_json(paper: Scenario, paper_bound):
+    res = paper_bound
+    assert res.resolution == tuple(paper.nonconvex.grid_resolution)
+    assert 20 <= res.bound_steps < 60
+    assert not res.capped
+    assert res.bound_s == pytest.approx(res.bound_steps * DT)
+    assert res.continuous_bound_s == pytest.approx((res.bound_steps + 1) * DT)
+    assert res.kernel_sizes[-1] == 0 and len(res.kernel_sizes) == res.bound_steps + 2
+    assert np.all(np.diff(res.kernel_sizes) <= 0)
+    assert np.allclose(res.box, neighbourhood_box(paper))
+    back = ViabilityResult.from_dict(json.loads(json.dumps(res.to_dict())))
+    assert back.bound_steps == res.bound_steps and back.resolution == res.resolution
+    assert np.allclose(back.final_cells, res.final_cells)
+    with pytest.raises(ConfigError, match="depth_grid needs"):
+        back.depth_grid()
+    assert res.timing["total"] < 20.0
+
+
+def test_preimage_cell_test_is_conservative_at_cell_scale(paper: Scenario):
+    """A cell whose centre is just outside the band but whose corner is inside is kept."""
+    robot = paper.robot_model
+    test = preimage_cell_test(robot)
+    th = 1.3
+    om = np.linspace(-3.3, -2.8, 2001)
+    d = catch_distance(robot, th, om).distance
+    edge = om[np.argmax(d <= robot.catch_radius)]  # lowest rate inside at theta = 1.3
+    h = 0.01
+    centre = np.array([edge - 0.9 * h])  # centre outside, upper part of the cell inside
+    assert catch_distance(robot, th, centre).distance[0] > robot.catch_radius
+    assert test(np.array([th]), centre, 0.001, h)[0]
+
+
+# --------------------------------------------------------------------------- bad input
+def test_bad_arguments_are_rejected(paper: Scenario):
+    robot = paper.robot_model
+    box = neighbourhood_box(paper)
+    test = strip_cell_test((-1.0, 1.0))
+    with pytest.raises(DimensionError, match="box must have shape"):
+        viability_kernel(robot, np.zeros(4), DT, test)
+    with pytest.raises(ConfigError, match="lower < upper"):
+        viability_kernel(robot, box[::-1], DT, test)
+    with pytest.raises(ConfigError, match="resolution"):
+        viability_kernel(robot, box, DT, test, resolution=(10,))
+    with pytest.raises(ConfigError, match="resolution entries"):
+        viability_kernel(robot, box, DT, test, resolution=(10, 1))
+    with pytest.raises(ConfigError, match="n_torque"):
+        viability_kernel(robot, box, DT, test, n_torque=0)
+    with pytest.raises(ConfigError, match=r"sqrt\(g/L\) \* dt < 2"):
+        viability_kernel(ClimbingRobot(gravity=100.0), box, 0.5, test)
