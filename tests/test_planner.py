@@ -16,12 +16,16 @@ from robustjump.simulate import rollout_batch, simulate_swing
 PAPER = Scenario.paper()
 ROBOT = PAPER.robot_model
 #: Nominal detach state of the paper scenario (the epsilon = 0 curve at theta0 = 1.3).
-NOMINAL = np.array([1.3, -3.056])
+NOMINAL = PAPER.nominal_state()
 
 
 @pytest.fixture(scope="module")
 def plan() -> PlanResult:
-    return plan_swing(PAPER, seed=3, target=NOMINAL)
+    return plan_swing(PAPER, seed=3)  # default target: the scenario's nominal state
+
+
+def test_nominal_state_is_the_papers():
+    assert NOMINAL == pytest.approx([1.3, -3.056], abs=1e-3)
 
 
 def test_arrival_within_1e6_checked_by_an_independent_integrator(plan):
@@ -35,6 +39,7 @@ def test_arrival_within_1e6_checked_by_an_independent_integrator(plan):
     assert np.max(np.abs(rk4[-1] - NOMINAL)) <= 1e-6
     assert np.max(np.abs(rk4 - traj.states[: n + 1])) <= 1e-8
     assert np.array_equal(traj.start, PAPER.start.state)
+    assert np.array_equal(plan.target, NOMINAL)
 
 
 def test_torque_bounds_respected(plan):
@@ -180,3 +185,32 @@ def test_figure4_draws_the_stay_inside_the_preimage(plan):
     star = np.asarray(drawn["detach"].get_xydata())[0]
     assert np.allclose(star, NOMINAL, atol=1e-6)
     plt.close(drawn["ax"].figure)
+
+
+# --------------------------------------------------------------------------- command
+def test_plan_command_writes_trajectory_and_figure(tmp_path, capsys):
+    from robustjump.cli import main
+    from robustjump.trajectory import SwingTrajectory
+
+    out = tmp_path / "out"
+    assert main(["plan", "--seed", "3", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "RRT (seed 3)" in text and "stays in the goal preimage for" in text
+    traj = SwingTrajectory.from_json(out / "arbitrary.json")
+    assert SwingTrajectory.from_csv(out / "arbitrary.csv") == traj
+    assert np.max(np.abs(traj.detach_state - NOMINAL)) <= 1e-6
+    stay = traj.metadata["time_in_preimage"]
+    assert f"{stay['duration']:.4f} s" in text
+    assert traj.metadata["plan"]["seed"] == 3
+    assert (out / "fig4_arbitrary.png").stat().st_size > 10_000
+
+
+def test_plan_command_failure_leaves_no_files(tmp_path, capsys):
+    from robustjump.cli import main
+
+    cfg = tmp_path / "weak.toml"
+    cfg.write_text("[robot]\ntorque_limit = 0.05\n[planner]\ntime_limit = 0.2\n")
+    out = tmp_path / "out"
+    assert main(["plan", "--config", str(cfg), "--out", str(out)]) == 2
+    assert "closest approach" in capsys.readouterr().err
+    assert not out.exists()

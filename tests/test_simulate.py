@@ -202,3 +202,38 @@ def test_time_in_set_outside_truncated_and_errors():
         time_in_set(ROTOR, (0.0, 1.0), np.zeros(n), dt, 0, band(0, 1), resolution=0.0)
     with pytest.raises(DimensionError, match="member must return one bool per state"):
         time_in_set(ROTOR, (0.0, 1.0), np.zeros(n), dt, 0, lambda th, om: True)
+
+
+# --------------------------------------------------------------------------- goal preimage
+def test_time_in_preimage_against_dense_sampling_and_extension():
+    from robustjump.preimage import in_preimage
+    from robustjump.scenario import Scenario
+    from robustjump.simulate import time_in_preimage
+    from robustjump.trajectory import SwingTrajectory
+
+    sc = Scenario.paper()
+    nominal = sc.nominal_state()
+    # 0.2 s of free swing *into* the nominal state: integrate backwards by reversing time
+    # (theta(t) -> theta(-t), thetadot -> -thetadot solves the same unforced dynamics).
+    back = simulate_swing(ROBOT, (nominal[0], -nominal[1]), np.zeros(20), 0.01).states[-1]
+    start = (back[0], -back[1])
+    traj = SwingTrajectory.from_torque(ROBOT, start, np.zeros(20), 0.01)
+    assert np.allclose(traj.detach_state, nominal, atol=1e-9)
+
+    cut = time_in_preimage(ROBOT, traj)
+    assert cut.truncated_end and cut.t_exit == 0.0
+    full = time_in_preimage(ROBOT, traj, max_window=0.5)
+    assert not full.truncated
+    # oracle: membership sampled every 1e-5 s along the dense solution
+    ext = traj.extended(ROBOT, 0.5)
+    sim = simulate_swing(ROBOT, ext.start, ext.torque, ext.dt, dense=True)
+    t = np.arange(0.0, ext.duration, 1e-5)
+    x = sim.dense(t)
+    inside = in_preimage(ROBOT, x[:, 0], x[:, 1])
+    k = int(round(0.2 / 1e-5))
+    assert inside[k]
+    lo = k - np.argmin(inside[k::-1])  # first outside sample going back
+    hi = k + np.argmin(inside[k:])
+    assert full.t_enter == pytest.approx(t[lo] - 0.2, abs=2e-5)
+    assert full.t_exit == pytest.approx(t[hi] - 0.2, abs=2e-5)
+    assert full.t_enter == cut.t_enter
