@@ -315,7 +315,9 @@ class _Flight:
         has = keep.any(axis=1)
         k_lo = np.argmax(keep, axis=1)
         k_hi = K - np.argmax(keep[:, ::-1], axis=1)
-        step = np.minimum(_PHASE_STEP / np.maximum(absw, 1e-300), _PATH_STEP * 2.0 * h / vmax)
+        step = np.minimum(
+            _PHASE_STEP / np.maximum(absw, 1e-300), _PATH_STEP * 2.0 * h / np.maximum(vmax, 1e-300)
+        )
         t_lo = k_lo * dt0
         span = (k_hi - k_lo) * dt0
         m_state = np.ceil(span / np.maximum(step, 1e-300))
