@@ -59,6 +59,8 @@ def test_trajectory_continues_with_the_last_torque_held(plan):
 def test_same_seed_same_trajectory_other_seed_other_trajectory(plan):
     again = plan_swing(PAPER, seed=3, target=NOMINAL)
     assert again.trajectory == plan.trajectory
+    from_config = plan_swing(PAPER.replace(planner={"seed": 3}))  # seed=None: planner.seed
+    assert from_config.seed == 3 and from_config.trajectory == plan.trajectory
     other = plan_swing(PAPER, seed=4, target=NOMINAL)
     assert other.trajectory != plan.trajectory
     assert other.verified

@@ -413,7 +413,7 @@ def _progress_hook(progress: bool | Callable[[str], None]) -> tuple[Callable[[st
 def plan_swing(
     scenario: Scenario,
     *,
-    seed: int | None = 0,
+    seed: int | None = None,
     algorithm: str | None = None,
     time_limit: float | None = None,
     target: ArrayLike | None = None,
