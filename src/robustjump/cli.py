@@ -20,7 +20,7 @@ from robustjump.errors import RobustJumpError
 __all__ = ["main", "build_parser"]
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("preimage", "plan", "validate")
+COMMANDS: tuple[str, ...] = ("preimage", "plan", "reproduce", "validate")
 
 
 class _Parser(argparse.ArgumentParser):

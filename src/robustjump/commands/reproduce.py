@@ -1,0 +1,79 @@
+"""``robustjump reproduce``: the whole method, every figure, summary.json and report.md."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from robustjump.commands._common import add_config_arg, load_scenario
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``reproduce`` sub-command."""
+    p = sub.add_parser(
+        "reproduce",
+        help="run the whole method and write Figs. 3-9, 11, summary.json and report.md",
+        description="Run the whole method on the scenario (the embedded paper scenario by "
+        "default): goal preimage, swing planner, convex subset, most-robust, most-precise and "
+        "non-convex synthesis, each checked on the nonlinear model. Files are written to a "
+        "temporary folder and moved into DIR only when every step succeeded.",
+    )
+    add_config_arg(p)
+    p.add_argument("--out", metavar="DIR", default="results", help="output folder (results)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="seed of the swing planner (default: planner.seed of the scenario)")
+    p.add_argument("--resolution", type=int, default=600, metavar="N",
+                   help="grid points per axis of Figure 3 (600)")
+    p.add_argument("--no-non-convex", action="store_true",
+                   help="skip the non-convex synthesis and Fig. 11")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the pipeline and write its files."""
+    from robustjump.io import staged_output
+    from robustjump.reproduce import PipelineError, run_pipeline, write_outputs
+
+    if args.resolution < 10:
+        from robustjump.errors import ConfigError
+
+        raise ConfigError(f"--resolution must be at least 10, got {args.resolution}")
+    scenario = load_scenario(args)
+    t0 = time.perf_counter()
+
+    def report(i: int, n: int, name: str) -> None:
+        if not args.quiet:
+            print(f"[{i}/{n}] {name}  ({time.perf_counter() - t0:5.1f} s)", file=sys.stderr,
+                  flush=True)
+
+    result = run_pipeline(scenario, seed=args.seed, report=report,
+                          preimage_resolution=args.resolution,
+                          non_convex=not args.no_non_convex)
+    from robustjump.reproduce import STEPS
+
+    report(len(STEPS), len(STEPS), STEPS[-1])
+    with staged_output(args.out) as stage:
+        try:
+            write_outputs(result, stage)
+        except Exception as err:  # noqa: BLE001
+            raise PipelineError("figures, animation and report", err) from err
+    s = result.summary
+    tr = s["trajectories"]
+    t_arb = tr["arbitrary"]["time_in_preimage_nonlinear"]
+    t_mr = tr["most_robust_full"]["time_in_preimage_nonlinear"]
+    print(f"wrote {args.out}/ in {time.perf_counter() - t0:.1f} s")
+    print(f"  time in the goal preimage: arbitrary {t_arb:.4f} s, most robust {t_mr:.4f} s "
+          f"(x{t_mr / t_arb if t_arb > 0 else float('inf'):.2f}; paper: 0.1 s vs 0.26 s)")
+    lin = tr["most_robust_full"]["time_in_subset_linear"]
+    non = tr["most_robust_full"]["time_in_subset_nonlinear"]
+    if non + 1e-9 < lin:
+        print(f"  NOTE: the nonlinear window falls short of the linear one: {non:.4f} s in the "
+              f"convex subset against {lin:.4f} s on the linear model")
+    if "non_convex" in tr:
+        t_nc = tr["non_convex"]["time_in_preimage_nonlinear"]
+        nc = s["non_convex"]
+        print(f"  non-convex synthesis: {t_nc:.4f} s in the goal preimage; grid bound "
+              f"{nc['viability_bound_s']:.4f} s (achieved/bound {nc['achieved_over_bound']})")
+    return 0
