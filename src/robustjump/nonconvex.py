@@ -567,8 +567,17 @@ class NonConvexResult:
 
 # --------------------------------------------------------------------------- the SCP
 def _new_highs():
-    """A silent HiGHS instance (the ``highspy.Highs`` wrapper prints a banner when built)."""
-    h = highspy._Highs()
+    """A silent HiGHS instance.
+
+    The core object is used when available: the ``highspy.Highs`` wrapper prints a banner
+    from its constructor, before any option can switch the output off.
+    """
+    try:
+        from highspy._core import _Highs
+    except ImportError:  # pragma: no cover - other highspy layouts
+        h = highspy.Highs()
+    else:
+        h = _Highs()
     h.setOptionValue("output_flag", False)
     return h
 
