@@ -318,6 +318,10 @@ def test_plot_subset_draws_subset_over_preimage(paper, paper_subset):
     np.testing.assert_allclose(out["subset"].get_xy()[:-1], paper_subset.polytope.vertices())
     assert out["nominal"].get_xydata()[0] == pytest.approx(paper_subset.nominal)
     assert "preimage" in out and len(out["candidates"]) >= 1
-    out2 = plot_subset(paper_subset.polytope, paper.robot_model, resolution=31)
+    states = np.array([[1.3, -3.05], [1.29, -3.08]])
+    out2 = plot_subset(paper_subset.polytope, paper.robot_model, resolution=31,
+                       window_states=states, dt=0.01)
     assert "nominal" not in out2
+    np.testing.assert_allclose(out2["window"].get_xydata(), states)
+    assert "1 steps = 0.01 s" in out2["window"].get_label()
     plt.close("all")

@@ -79,6 +79,8 @@ def plot_subset(
     center: Sequence[float] | None = None,
     half_widths: Sequence[float] | None = None,
     candidates: bool = True,
+    window_states: Any = None,
+    dt: float | None = None,
     resolution: int = 161,
     legend: bool = True,
 ) -> dict[str, Any]:
@@ -100,6 +102,10 @@ def plot_subset(
     candidates : bool
         Also outline the result's other candidates (certified, or dominated: not
         certified because they could not beat the chosen one).
+    window_states : array_like, shape (steps + 1, 2), optional
+        A window to overlay, e.g. the ``states`` of the most-robust solution.
+    dt : float, optional
+        Its step, s, for the label (default the result's ``dt``).
     resolution : int
         Grid of the preimage shading.
     legend : bool
@@ -109,7 +115,7 @@ def plot_subset(
     -------
     dict
         ``"preimage"`` (and ``"preimage_edge"``), ``"subset"``, ``"candidates"`` (list),
-        ``"nominal"`` when known, ``"legend"``.
+        ``"window"`` and ``"nominal"`` when drawn, ``"legend"``.
     """
     from robustjump.region import ConvexSubsetResult
 
@@ -158,6 +164,14 @@ def plot_subset(
                    lw=1.6, label=label)
     ax.add_patch(patch)
     out["subset"] = patch
+    if window_states is not None:
+        X = np.asarray(window_states, float)
+        step = dt if dt is not None else getattr(subset, "dt", None)
+        label = f"most-robust window, {X.shape[0] - 1} steps"
+        if step is not None:
+            label += f" = {(X.shape[0] - 1) * step:.2f} s"
+        out["window"] = ax.plot(X[:, 0], X[:, 1], ".-", color="tab:green", ms=4, lw=1.0,
+                                label=label)[0]
     if nominal is not None:
         out["nominal"] = ax.plot(*nominal, "k*", ms=10, label="nominal detach state")[0]
     ax.set_xlim(c[0] - h[0], c[0] + h[0])

@@ -1,0 +1,137 @@
+"""Benchmark of the certified convex subset (``robustjump.region``) on the paper scenario.
+
+Prints, measured in this run:
+
+* the wall time of the whole ``convex_subset`` (median of ``--repeats`` runs) and its split
+  (sampling, IRIS, certification, windows), the chosen window and certificate;
+* the inscribed-ellipsoid solver on every IRIS polytope of the run: the project's barrier
+  method against the same problem written in cvxpy and solved by Clarabel (median time per
+  solve, the ratio, and the largest log-det difference);
+* the certification of the chosen subset with and without the adaptive target
+  (evaluations and time), against a uniform Lipschitz grid at the finest spacing needed.
+
+Usage: ``python benchmarks/bench_region.py [--repeats N] [--figure docs/fig_region.png]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+from robustjump import region
+from robustjump.ellipsoid import max_volume_inscribed_ellipsoid
+from robustjump.scenario import Scenario
+
+
+def _cvxpy_mvie(F: np.ndarray, g: np.ndarray) -> float:
+    import cvxpy as cp
+
+    n = F.shape[1]
+    C = cp.Variable((n, n), PSD=True)
+    d = cp.Variable(n)
+    cons = [cp.norm(C @ F[i]) + F[i] @ d <= g[i] for i in range(g.size)]
+    prob = cp.Problem(cp.Maximize(cp.log_det(C)), cons)
+    prob.solve(solver="CLARABEL")
+    return float(prob.value)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--figure", default=None, help="also write the subset figure here")
+    args = ap.parse_args()
+
+    scenario = Scenario.paper()
+    nominal = np.asarray(scenario.nominal_state(), float)
+    robot = scenario.robot_model
+
+    # ---------------------------------------------------------------- whole pipeline
+    times, res = [], None
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        res = region.convex_subset(scenario, nominal=nominal)
+        times.append(time.perf_counter() - t0)
+    assert res is not None
+    print(f"convex_subset (paper scenario): median {statistics.median(times):.2f} s over "
+          f"{args.repeats} runs; split of the last run: "
+          + ", ".join(f"{k} {v:.2f} s" for k, v in res.timings.items()))
+    status: dict[str, int] = {}
+    for c in res.candidates:
+        status[c["status"]] = status.get(c["status"], 0) + 1
+    chosen = res.candidates[res.chosen]
+    print(f"  candidates: {len(res.candidates)} {status}")
+    print(f"  chosen: {chosen['name']}: window {res.window_steps} steps = {res.window_s:.2f} s,"
+          f" area {chosen['area']:.4f}, {chosen['facets']} facets, scale {chosen['scale']}")
+    largest = max((c for c in res.candidates if c["status"] in ("ok", "dominated")),
+                  key=lambda c: c["raw_area"])
+    print(f"  largest-area candidate: {largest['name']}: area {largest['raw_area']:.4f}, "
+          f"window {largest['window_steps']} steps")
+    print(f"  {res.certificate.describe()}")
+
+    # ---------------------------------------------------------------- MVIE solver
+    polys = []
+    orig = region.max_volume_inscribed_ellipsoid
+
+    def spy(F, g, **kw):
+        polys.append((np.array(F), np.array(g), kw.get("start")))
+        return orig(F, g, **kw)
+
+    region.max_volume_inscribed_ellipsoid = spy
+    try:
+        region.convex_subset(scenario, nominal=nominal)
+    finally:
+        region.max_volume_inscribed_ellipsoid = orig
+    ours, warm, theirs, diff = [], [], [], []
+    for F, g, start in polys:
+        t0 = time.perf_counter()
+        r = max_volume_inscribed_ellipsoid(F, g, gap_tol=1e-8)
+        ours.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        max_volume_inscribed_ellipsoid(F, g, start=start, gap_tol=1e-4)
+        warm.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        v = _cvxpy_mvie(F, g)
+        theirs.append(time.perf_counter() - t0)
+        diff.append(abs(r.log_det - v))
+    mo, mw, mt = statistics.median(ours), statistics.median(warm), statistics.median(theirs)
+    print(f"inscribed ellipsoid on the {len(polys)} IRIS polytopes of a run: barrier method "
+          f"median {mo * 1e3:.2f} ms cold (gap 1e-8), {mw * 1e3:.2f} ms warm as IRIS calls it "
+          f"(gap 1e-4); cvxpy + Clarabel median {mt * 1e3:.2f} ms; ratios {mt / mo:.1f}x and "
+          f"{mt / mw:.1f}x; largest |log det difference| {max(diff):.1e}")
+
+    # ---------------------------------------------------------------- certification
+    for frac in (0.5, 0.0):
+        t0 = time.perf_counter()
+        cert = region.certify_polytope(robot, res.polytope, target_fraction=frac)
+        dt = time.perf_counter() - t0
+        print(f"certify chosen subset, target_fraction={frac}: {cert.evaluations} "
+              f"evaluations, {dt * 1e3:.0f} ms, certified margin "
+              f"{cert.margin_lower_bound:.2e} m")
+    fs = np.asarray(cert.finest_spacing)
+    V = res.polytope.vertices()
+    ext = V.max(axis=0) - V.min(axis=0)
+    uniform = int(np.prod(np.ceil(ext / fs)))
+    print(f"  a uniform Lipschitz grid over the bounding box at the finest accepted spacing "
+          f"would need about {uniform} evaluations ({uniform / cert.evaluations:.0f}x)")
+
+    if args.figure:
+        import matplotlib.pyplot as plt
+
+        from robustjump.plots.region import plot_subset
+
+        _, sol = region.robust_window(scenario, res.polytope, nominal)
+        fig, ax = plt.subplots(figsize=(6.0, 4.6))
+        plot_subset(res, robot, ax=ax, resolution=241,
+                    window_states=None if sol is None else sol.states)
+        ax.set_title("Certified convex subset of the goal preimage (paper scenario)",
+                     fontsize=10)
+        fig.tight_layout()
+        fig.savefig(args.figure, dpi=90)
+        print(f"wrote {args.figure}")
+
+
+if __name__ == "__main__":
+    main()
