@@ -13,6 +13,7 @@ from scipy.optimize import minimize_scalar
 from robustjump.errors import ConfigError, DimensionError, InfeasibleError
 from robustjump.nonconvex import (
     NonConvexResult,
+    WindowCheck,
     check_window,
     non_convex_most_robust,
     signed_offset,
@@ -130,6 +131,7 @@ def test_check_window_finds_the_first_exit(paper, box):
     dmax2, _, _ = _independent_check(robot, x0, u[: chk.verified_steps + 1], DT, box)
     assert dmax2 > robot.catch_radius
     assert chk.first_failure == pytest.approx(chk.verified_steps * DT, abs=DT)
+    assert WindowCheck.from_dict(json.loads(json.dumps(chk.to_dict()))) == chk
 
 
 # --------------------------------------------------------------------------- the embedded scenario

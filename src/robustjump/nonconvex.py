@@ -343,6 +343,21 @@ class WindowCheck:
             "resolution": self.resolution,
         }
 
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> WindowCheck:
+        """Inverse of :meth:`to_dict`."""
+        first = data["first_failure"]
+        return cls(
+            ok=bool(data["ok"]),
+            steps=int(data["steps"]),
+            verified_steps=int(data["verified_steps"]),
+            min_margin=float(data["min_margin"]),
+            min_box_margin=float(data["min_box_margin"]),
+            first_failure=None if first is None else float(first),
+            failing_intervals=tuple(int(i) for i in data["failing_intervals"]),
+            resolution=float(data["resolution"]),
+        )
+
 
 def check_window(
     robot: ClimbingRobot,

@@ -72,6 +72,7 @@ __all__ = [
     "CellTest",
     "step_map",
     "neighbourhood_box",
+    "catch_time_bound",
     "preimage_cell_test",
     "strip_cell_test",
     "viability_kernel",
