@@ -264,6 +264,13 @@ def test_failing_candidates_are_shrunk_until_certified(paper):
     assert res.certificate.certified
 
 
+def test_no_certifiable_candidate_is_an_error(paper):
+    with pytest.raises(CertificationError, match=r"no convex-subset candidate passed .*"
+                       r"not_certified"):
+        convex_subset(paper, metric_axes=["preimage"], stretches=[3.0], seed_shifts=[0.0],
+                      max_shrinks=0, certify_options={"max_evaluations": 10})
+
+
 def test_nominal_too_close_to_the_preimage_edge_is_refused(paper):
     # the catch margin is at most the catch radius (0.1 m), so no state clears 0.15 m
     with pytest.raises(CertificationError, match="nominal state .* has catch margin"):

@@ -798,6 +798,8 @@ class ConvexSubsetResult:
         Step of the window, s.
     source : str
         ``"iris"`` (automatic) or ``"user"`` (F and g given).
+    timings : dict
+        Wall time of each stage, s (not part of :meth:`to_dict`, which is deterministic).
     """
 
     polytope: Polytope
@@ -839,7 +841,6 @@ class ConvexSubsetResult:
                 "window_s": self.window_s,
                 "dt": self.dt,
                 "source": self.source,
-                "timings": dict(self.timings),
             }
         )
 
@@ -857,7 +858,6 @@ class ConvexSubsetResult:
             window_s=float(data["window_s"]),
             dt=float(data["dt"]),
             source=str(data["source"]),
-            timings=dict(data.get("timings", {})),
         )
 
 
@@ -933,9 +933,14 @@ def _choose(candidates: list[dict[str, Any]]) -> int:
     ok = [i for i, c in enumerate(candidates)
           if c["status"] == "ok" and c.get("same_as") is None]
     if not ok:
+        counts: dict[str, int] = {}
+        for c in candidates:
+            counts[c["status"]] = counts.get(c["status"], 0) + 1
         raise CertificationError(
-            "no convex-subset candidate passed certification; statuses: "
-            + ", ".join(f"{c['name']}={c['status']}" for c in candidates)
+            f"no convex-subset candidate passed certification ({len(candidates)} tried: "
+            + ", ".join(f"{v} {k}" for k, v in sorted(counts.items()))
+            + "); try a smaller region.obstacle_margin, more region.max_shrinks or other "
+            "seed settings"
         )
     return max(ok, key=lambda i: (candidates[i]["window_steps"], candidates[i]["area"], -i))
 
