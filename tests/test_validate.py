@@ -250,15 +250,24 @@ def test_report_is_deterministic_and_follows_the_schema():
     json.dumps(d1, allow_nan=False)
 
 
-def test_flight_check_is_the_exact_catch_distance():
-    robot = Scenario.paper().robot_model
+@pytest.mark.parametrize("robot", [
+    Scenario.paper().robot_model,
+    ClimbingRobot(gravity=9.81, peg_offset=(1.0, 0.5), catch_end=1, catch_radius=0.15),
+])
+def test_flight_check_is_the_exact_catch_distance(robot):
+    """The screen only skips states that cannot catch: answers equal the exact test."""
     rng = np.random.default_rng(0)
-    th = NOMINAL[0] + rng.uniform(-0.3, 0.3, 2000)
-    om = NOMINAL[1] + rng.uniform(-0.5, 0.5, 2000)
+    th = np.concatenate([NOMINAL[0] + rng.uniform(-0.3, 0.3, 3000),
+                         rng.uniform(-np.pi, np.pi, 3000)])
+    om = np.concatenate([NOMINAL[1] + rng.uniform(-0.5, 0.5, 3000),
+                         rng.uniform(-12, 12, 3000)])
     ok = flight_check(robot, th, om)
+    exact = catch_distance(robot, th, om).distance <= robot.catch_radius
     assert 0 < ok.sum() < ok.size
-    np.testing.assert_array_equal(ok, catch_distance(robot, th, om).distance
-                                  <= robot.catch_radius)
+    np.testing.assert_array_equal(ok, exact)
+    assert flight_check(robot, th.reshape(2, -1), om.reshape(2, -1)).shape == (2, 3000)
+    with pytest.raises(ConfigError, match="finite"):
+        flight_check(robot, [np.nan], [0.0])
 
 
 # ----------------------------------------------------------------------------- CLI
