@@ -74,19 +74,20 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-#: States processed together by one worker (keeps the temporaries in cache).
-_CHUNK = 4096
+#: States handed to one worker at a time.
+_CHUNK = 32768
+#: States screened together (keeps the temporaries of the screening in cache).
+_SUB = 4096
+#: Fine points evaluated per call of the screening grid.
+_POINTS_PER_CALL = 1 << 17
 #: Coarse cells per state for the first, trigonometry-free pruning pass.
-_COARSE_CELLS = 8
+_COARSE_CELLS = 16
 #: Largest phase advance of the link over one fine cell, rad.
 _PHASE_STEP = 0.7
 #: Largest distance travelled by the catching end over one fine cell, in units of L.
 _PATH_STEP = 0.7
 #: Relative slack on the pruning comparisons (guards against rounding).
 _PRUNE_SLACK = 1e-12
-#: Bound on the error of single-precision cos/sin of an angle reduced to [-pi, pi]
-#: (measured: 1.6e-7); used for screening only, with this margin.
-_ETA32 = 1e-6
 #: Levels of four-way splitting of cells that the derivative test cannot decide.
 _MAX_SPLIT_DEPTH = 24
 #: Newton iterations before a bracket is accepted as it is.
@@ -116,7 +117,7 @@ class CatchDistance(NamedTuple):
 # --------------------------------------------------------------------------- engine
 @dataclass
 class _Cells:
-    """Time cells [ta, ta + width] of several states (sorted by state, then time)."""
+    """Time cells [ta, ta + width] of several states."""
 
     state: NDArray[np.int64]
     ta: FloatArray
@@ -128,6 +129,10 @@ class _Cells:
     lb: FloatArray  # lower bound of the distance over the cell
     err: FloatArray  # bound on the error of g1a/g1b
     derr: FloatArray  # bound on the error of da/db
+    vq: FloatArray  # max |q'| at the ends (error included)
+    g2a: FloatArray  # f''/2 = |q'|^2 + q.q'' at the ends
+    g2b: FloatArray
+    err2: FloatArray  # bound on the error of g2a/g2b
 
     def take(self, sel: NDArray[np.int64]) -> _Cells:
         return _Cells(*(getattr(self, k)[sel] for k in self.__dataclass_fields__))
@@ -143,9 +148,7 @@ class _Cells:
 
 def _bin_cap(m: int) -> int:
     """Padded cell count of the group holding states with ``m`` fine cells."""
-    if m <= 8:
-        return 8
-    cap = 8
+    cap = 4
     while cap < m:
         cap = cap * 3 // 2
     return cap
@@ -154,8 +157,10 @@ def _bin_cap(m: int) -> int:
 class _Flight:
     """Per-robot constants and the vectorised evaluation of the catching end.
 
-    State constants are kept as rows of a (7, n) array: theta0, thetadot0, r0x, r0y, v0x,
-    v0y, t_end, where r(t) = c(t) - peg = r0 + v0 t - g t^2/2 e_y.
+    State constants are rows of a (7, n) array: theta0, thetadot0, r0x, r0y, v0x, v0y,
+    t_end, where r(t) = c(t) - peg = r0 + v0 t - g t^2/2 e_y.  Single-precision copies
+    (rows theta0, thetadot0, r0x, r0y, v0x, v0y) serve the screening stage, whose rounding
+    is bounded per state (``_bounds``) and carried as margins into every decision.
     """
 
     def __init__(self, robot: ClimbingRobot, end: int | None):
@@ -168,7 +173,6 @@ class _Flight:
         self.px, self.py = robot.peg_offset
         self.s = 1.0 if end == 2 else -1.0
         self.sh = self.s * self.h
-        self.heta = self.h * _ETA32
 
     def state_constants(self, th: FloatArray, w: FloatArray) -> FloatArray:
         h, g = self.h, self.g
@@ -189,25 +193,13 @@ class _Flight:
         return par
 
     # ---------------------------------------------------------------- evaluations
-    def terms(self, par: FloatArray, t: FloatArray, exact: bool, second: bool = False):
-        """r, q, q' (and q'') at times ``t``; ``par`` holds the constants per time.
-
-        With ``exact=False`` the unit vector of the link comes from single-precision
-        cos/sin: each component errs by at most ``_ETA32``.
-        """
+    def terms(self, par: FloatArray, t: FloatArray, order: int = 1):
+        """r, q, q' (and q'', q''' for ``order=3``) at times ``t`` in double precision."""
         th, w, r0x, r0y, v0x, v0y = par[0], par[1], par[2], par[3], par[4], par[5]
         phi = w * t
         phi += th
-        if exact:
-            cp = np.cos(phi)
-            sp = np.sin(phi)
-        else:
-            k = np.rint(phi * _INV_TWO_PI)
-            k *= _TWO_PI
-            phi -= k
-            p32 = phi.astype(np.float32)
-            cp = np.cos(p32).astype(np.float64)
-            sp = np.sin(p32).astype(np.float64)
+        cp = np.cos(phi)
+        sp = np.sin(phi)
         g, sh = self.g, self.sh
         cp *= sh  # s h cos(phi)
         sp *= sh
@@ -222,81 +214,174 @@ class _Flight:
         dqx = v0x - w * sp
         dqy = v0y - gt
         dqy += w * cp
-        if not second:
+        if order == 1:
             return rx, ry, qx, qy, dqx, dqy
         w2 = w * w
         ddqx = -w2 * cp
         ddqy = -g - w2 * sp
-        return rx, ry, qx, qy, dqx, dqy, ddqx, ddqy
+        w3 = w2 * w
+        return qx, qy, dqx, dqy, ddqx, ddqy, w3 * sp, -w3 * cp
 
     def exact_distance(self, par: FloatArray, t: FloatArray) -> FloatArray:
-        _, _, qx, qy, _, _ = self.terms(par, t, exact=True)
+        _, _, qx, qy, _, _ = self.terms(par, t)
         return np.sqrt(qx * qx + qy * qy)
 
-    def screen_distance(self, par: FloatArray, t: FloatArray) -> FloatArray:
-        """Distance from single-precision trigonometry (error <= h * _ETA32)."""
-        _, _, qx, qy, _, _ = self.terms(par, t, exact=False)
-        return np.sqrt(qx * qx + qy * qy)
+    def screen_terms(self, p32: NDArray[np.float32], t: NDArray[np.float32]):
+        """r, q, q' in single precision (``p32``: rows th, w, r0x, r0y, v0x, v0y)."""
+        th, w, r0x, r0y, v0x, v0y = p32[0], p32[1], p32[2], p32[3], p32[4], p32[5]
+        g = np.float32(self.g)
+        sh = np.float32(self.sh)
+        phi = w * t
+        phi += th
+        cp = np.cos(phi)
+        sp = np.sin(phi, out=phi)
+        cp *= sh
+        sp *= sh
+        rx = v0x * t
+        rx += r0x
+        gt = g * t
+        ry = v0y - np.float32(0.5) * gt
+        ry *= t
+        ry += r0y
+        qx = rx + cp
+        qy = ry + sp
+        dqx = w * sp
+        np.subtract(v0x, dqx, out=dqx)
+        dqy = v0y - gt
+        dqy += w * cp
+        return rx, ry, qx, qy, dqx, dqy, cp, sp
 
-    # -------------------------------------------------------------- one chunk of states
-    def solve(self, th: FloatArray, w: FloatArray) -> tuple[FloatArray, FloatArray]:
-        n = th.size
-        h, g, heta = self.h, self.g, self.heta
-        par = self.state_constants(th, w)
+    def _bounds(self, par: FloatArray) -> dict[str, FloatArray]:
+        """Per-state bounds over the flight, and the rounding margins of the screening."""
+        h, g = self.h, self.g
         te = par[6]
-        r0x, r0y, v0x, v0y = par[2], par[3], par[4], par[5]
-        absw = np.abs(w)
-        # speed bound of the catching end over the flight: |c'| is convex in t
+        absw = np.abs(par[1])
+        v0x, v0y = par[4], par[5]
         v0x2 = v0x * v0x
+        # |c'| is convex in t: its maximum over [0, te] is at an end
         vmax = np.sqrt(np.maximum(v0x2 + v0y * v0y, v0x2 + (v0y - g * te) ** 2))
         vmax += h * absw
+        # magnitudes of the terms summed in q and q' (for the rounding bounds)
+        big = np.abs(par[2]) + np.abs(par[3]) + (np.abs(v0x) + np.abs(v0y)) * te
+        big += g * te * te + 2.0 * h
+        bigp = np.abs(v0x) + np.abs(v0y) + g * te + 2.0 * h * absw
+        # single precision: unit roundoff 6e-8 per operation, a handful of operations;
+        # the phase th + w t is itself rounded, then cos/sin add ~1.6e-7 (measured)
+        eta = 1e-6 * (np.abs(par[0]) + 2.0 * absw * te + 1.0)
+        dq = 1e-6 * big + h * eta
+        dqp = 1e-6 * bigp + h * absw * eta
+        derr = dq + 1e-6 * big
+        err = dq * (vmax + dqp) + (big + dq) * dqp + 4e-6 * big * vmax
+        acc = g + h * absw * absw
+        dqpp = 1e-6 * acc + h * absw * absw * eta
+        err2 = 2.0 * vmax * dqp + dqp * dqp + acc * dq + (big + dq) * dqpp
+        err2 += 4e-6 * (vmax * vmax + big * acc)
+        return {
+            "err2": err2,
+            "absw": absw,
+            "vmax": vmax,
+            "derr": derr,
+            "err": err,
+            "dqp": dqp,
+            "rho_err": 2e-6 * big,
+        }
 
-        # ---- exact values at both ends of the flight ---------------------------------
-        # at t = 0 the link points along theta0: q = r0 + s h u(theta0) = (1 + s) ... + r0
+    # -------------------------------------------------------------- a batch of states
+    def solve(self, th: FloatArray, w: FloatArray) -> tuple[FloatArray, FloatArray]:
+        n = th.size
+        par = self.state_constants(th, w)
+        p32 = par[:6].astype(np.float32)
+        bnd = self._bounds(par)
+        te = par[6]
+        r0x, r0y = par[2], par[3]
+        # exact values at both ends of the flight; at t = 0 the link points along theta0
         k0 = 1.0 + self.s
         best_d = np.sqrt((r0x * k0 + self.s * self.px) ** 2 + (r0y * k0 + self.s * self.py) ** 2)
         best_t = np.zeros(n)
-        d_end = self.exact_distance(par, te)
-        later = d_end < best_d
-        best_d[later] = d_end[later]
-        best_t[later] = te[later]
+        U = np.empty(n)
+        qpp_hi = np.empty(n)
+        qpp_lo = np.empty(n)
+        pending: list[_Cells] = []
+        last_kept = np.zeros(n, dtype=bool)
+        t_lo = np.empty(n)
+        dts = np.empty(n)
+        m_state = np.empty(n, dtype=np.int64)
+        for i in range(0, n, _SUB):
+            sl = slice(i, min(i + _SUB, n))
+            self._screen(sl, par, bnd, U, best_d, qpp_hi, qpp_lo, last_kept, t_lo, dts, m_state)
+        # fine cells, in groups of states with similar cell counts
+        order = np.argsort(m_state, kind="stable")
+        ms = m_state[order]
+        i = int(np.searchsorted(ms, 1))
+        while i < n:
+            cap = _bin_cap(int(ms[i]))
+            k = int(np.searchsorted(ms, cap, side="right"))
+            k = min(k, i + max(1, _POINTS_PER_CALL // (cap + 1)))
+            c = self._fine_cells(order[i:k], cap, p32, t_lo, dts, m_state, bnd, qpp_hi,
+                                 qpp_lo, U)
+            i = k
+            if c is not None:
+                pending.append(c)
+        # the last flight instant matters only where its coarse cell could beat U
+        sel = np.flatnonzero(last_kept)
+        if sel.size:
+            d_end = self.exact_distance(np.take(par, sel, axis=1), te[sel])
+            later = d_end < best_d[sel]
+            best_d[sel[later]] = d_end[later]
+            best_t[sel[later]] = te[sel[later]]
+        np.minimum(U, best_d, out=U)
+        if pending:
+            self._resolve(_Cells.concat(pending), par, qpp_hi, qpp_lo, U, best_d, best_t)
+        return best_d, best_t
 
-        # ---- coarse trigonometry-free grid of the centre of mass -------------------
+    def _screen(self, sl, par, bnd, U, best_d, qpp_hi_all, qpp_lo_all, last_kept, t_lo_all,
+                dts_all, m_all):
+        """Coarse pruning, the upper bound and the window of fine cells of a sub-chunk."""
+        h, g = self.h, self.g
+        th, w, r0x, r0y, v0x, v0y, te = (par[k, sl] for k in range(7))
+        n = te.size
+        absw, vmax = bnd["absw"][sl], bnd["vmax"][sl]
+        v0x2 = v0x * v0x
+        # ---- per-state bounds of Q''/2 = |v|^2 - g r_y (a convex quadratic in t) -----
+        tv = v0y / g  # its vertex
+        qpp_vertex = v0x2 - 0.5 * v0y * v0y - g * r0y
+        qpp0 = v0x2 + v0y * v0y - g * r0y
+        vye = v0y - g * te
+        qppe = v0x2 + vye * vye - g * (r0y + 0.5 * (v0y + vye) * te)
+        qpp_hi = np.maximum(qpp0, qppe)
+        qpp_lo = np.where((tv >= 0) & (tv <= te), qpp_vertex, np.minimum(qpp0, qppe))
+        qpp_hi_all[sl] = qpp_hi
+        qpp_lo_all[sl] = qpp_lo
+        # ---- coarse trigonometry-free grid of the centre of mass (single precision) --
+        # time-first layout: row k holds t = k t_end / K for every state
         K = _COARSE_CELLS
         dt0 = te / K
-        tk = dt0[:, None] * np.arange(K + 1)
-        rx = v0x[:, None] * tk
-        rx += r0x[:, None]
-        vy = g * tk
-        np.subtract(v0y[:, None], vy, out=vy)
-        ry = vy + v0y[:, None]
-        ry *= 0.5
+        f32 = np.float32
+        g32 = f32(g)
+        tk = np.arange(K + 1, dtype=f32)[:, None] * dt0.astype(f32)
+        r0x32, r0y32 = r0x.astype(f32), r0y.astype(f32)
+        v0x32, v0y32 = v0x.astype(f32), v0y.astype(f32)
+        rx = v0x32 * tk
+        rx += r0x32
+        vy = g32 * tk
+        np.subtract(v0y32, vy, out=vy)
+        ry = vy + v0y32
+        ry *= f32(0.5)
         ry *= tk
-        ry += r0y[:, None]
+        ry += r0y32
         Q = rx * rx
         Q += ry * ry
-        # Q''/2 = |v|^2 - g r_y: a convex quadratic in t (maximum at a cell end)
-        qpp = vy * vy
-        qpp -= g * ry
-        qpp += v0x2[:, None]
-        tv = v0y / g  # vertex of Q''/2
-        qpp_vertex = v0x2 - 0.5 * v0y * v0y - g * r0y
-        qpp_hi = np.maximum(qpp[:, 0], qpp[:, -1])
-        qpp_lo = np.where((tv >= 0) & (tv <= te), qpp_vertex, np.minimum(qpp[:, 0], qpp[:, -1]))
-        lb_coarse = _annulus_lower_bound(
-            Q[:, :-1], Q[:, 1:], np.maximum(qpp[:, :-1], qpp[:, 1:]), qpp_lo[:, None],
-            dt0[:, None], h,
-        )
-
-        # ---- upper bound U from two trial times ------------------------------------
-        rho_dev = np.sqrt(Q)
-        rho_dev -= h
-        np.abs(rho_dev, out=rho_dev)
-        j = np.argmin(rho_dev, axis=1)
-        rows = np.arange(n)
-        tj = tk[rows, j]
-        rxj, ryj, vyj, Qj = rx[rows, j], ry[rows, j], vy[rows, j], Q[rows, j]
-        del tk, rx, vy, ry, Q, qpp, rho_dev
+        del rx, tk
+        # ---- upper bound from two trial times ---------------------------------------
+        dev = Q - f32(h * h)
+        np.abs(dev, out=dev)
+        j = np.argmin(dev, axis=0)
+        del dev
+        tj = j * dt0
+        rxj = r0x + v0x * tj
+        vyj = v0y - g * tj
+        ryj = r0y + 0.5 * (v0y + vyj) * tj
+        Qj = rxj * rxj + ryj * ryj
         psi = np.arctan2(ryj, rxj)
         if self.s > 0:
             psi += np.pi
@@ -306,15 +391,36 @@ class _Flight:
             shift = -dphi / omega
         shift[~np.isfinite(shift)] = 0.0
         ta = np.clip(tj + np.clip(shift, -dt0, dt0), 0.0, te)
-        dtrial = self.screen_distance(np.concatenate([par, par], axis=1), np.concatenate([tj, ta]))
-        U = np.minimum(np.minimum(dtrial[:n], dtrial[n:]) + heta, best_d)
-        slack = 1.0 + _PRUNE_SLACK
-
-        # ---- window of coarse cells that can beat U ---------------------------------
-        keep = lb_coarse <= (U * slack)[:, None]
-        has = keep.any(axis=1)
-        k_lo = np.argmax(keep, axis=1)
-        k_hi = K - np.argmax(keep[:, ::-1], axis=1)
+        p2 = np.concatenate([par[:6, sl]] * 2, axis=1).astype(np.float32)
+        _, _, qx, qy, *_ = self.screen_terms(p2, np.concatenate([tj, ta]).astype(np.float32))
+        dtr = np.sqrt(qx.astype(np.float64) ** 2 + qy.astype(np.float64) ** 2)
+        Ub = np.minimum(np.minimum(dtr[:n], dtr[n:]) + bnd["derr"][sl], best_d[sl])
+        U[sl] = Ub
+        # ---- coarse cells that can beat U: h - U <= |c - peg| <= h + U somewhere -------
+        # linear interpolation of Q over a cell errs by at most (dt^2/4) max|Q''/2|
+        rerr = bnd["rho_err"][sl]
+        hi_thr = (h + Ub * (1.0 + _PRUNE_SLACK) + rerr) ** 2 * (1.0 + 1e-5) + 1e-12
+        lo_thr = np.maximum(h - Ub * (1.0 + _PRUNE_SLACK) - rerr, 0.0) ** 2 * (1.0 - 1e-5)
+        wq = 0.25 * dt0 * dt0
+        qpp = vy * vy
+        qpp -= g32 * ry
+        qpp += v0x32 * v0x32
+        del ry, vy
+        qm = np.maximum(qpp[:-1], qpp[1:])
+        np.maximum(qm, f32(0.0), out=qm)
+        qm *= wq.astype(f32)
+        lo_cell = np.minimum(Q[:-1], Q[1:])
+        lo_cell -= qm
+        keep = lo_cell <= hi_thr.astype(f32)
+        if np.any(lo_thr > 0.0):
+            up = np.maximum(Q[:-1], Q[1:])
+            up += (wq * np.maximum(-qpp_lo, 0.0)).astype(f32)
+            keep &= up >= lo_thr.astype(f32)
+        del Q, qpp, qm, lo_cell
+        last_kept[sl] = keep[-1]
+        has = keep.any(axis=0)
+        k_lo = np.argmax(keep, axis=0)
+        k_hi = K - np.argmax(keep[::-1], axis=0)
         step = np.minimum(
             _PHASE_STEP / np.maximum(absw, 1e-300), _PATH_STEP * 2.0 * h / np.maximum(vmax, 1e-300)
         )
@@ -325,36 +431,28 @@ class _Flight:
         m_state[~has | (te <= 0.0)] = 0
         dts = np.zeros(n)
         np.divide(span, m_state, out=dts, where=m_state > 0)
+        t_lo_all[sl] = t_lo
+        dts_all[sl] = dts
+        m_all[sl] = m_state
 
-        # ---- fine cells, in groups of states with similar cell counts ---------------
-        order = np.argsort(m_state, kind="stable")
-        ms = m_state[order]
-        first = np.searchsorted(ms, 1)
-        pending: list[_Cells] = []
-        i = first
-        while i < n:
-            cap = _bin_cap(int(ms[i]))
-            k = int(np.searchsorted(ms, cap, side="right"))
-            sel = order[i:k]
-            i = k
-            c = self._fine_cells(sel, cap, par, t_lo, dts, m_state, absw, vmax, qpp_hi, qpp_lo, U)
-            if c is not None:
-                pending.append(c)
-        if pending:
-            cell = _Cells.concat(pending)
-            srt = np.argsort(cell.state, kind="stable")
-            self._resolve(cell.take(srt), par, vmax, qpp_hi, qpp_lo, U, best_d, best_t)
-        return best_d, best_t
+    def _fine_cells(self, sel, M, p32, t_lo, dts, m_state, bnd, qpp_hi, qpp_lo, U):
+        """Evaluate an (M + 1, states) single-precision grid; return the cells still open.
 
-    def _fine_cells(self, sel, M, par, t_lo, dts, m_state, absw, vmax, qpp_hi, qpp_lo, U):
-        """Evaluate a (states, M + 1) grid of fine points; return the cells still open."""
-        h, heta = self.h, self.heta
-        p = np.take(par, sel, axis=1)[:, :, None]
+        ``sel`` are the states (indices into the batch).  A cell is closed here when both
+        ends have the same sign of f' with |f'/2| above a per-state bound of the
+        interpolation error plus the rounding margin (no critical point inside), or when
+        its lower bound exceeds the best distance found; the rest are classified precisely
+        by :meth:`_resolve`.
+        """
+        h, g = self.h, self.g
+        p = np.take(p32, sel, axis=1)[:, None, :]
         dt = dts[sel]
-        cols = np.arange(M + 1)
-        T = dt[:, None] * np.minimum(cols[None, :], m_state[sel][:, None])
-        T += t_lo[sel][:, None]
-        rx, ry, qx, qy, dqx, dqy = self.terms(p, T, exact=False)
+        ms = m_state[sel]
+        rows = np.arange(M + 1, dtype=np.float32)[:, None]
+        T = np.minimum(rows, ms.astype(np.float32))
+        T *= dt.astype(np.float32)
+        T += t_lo[sel].astype(np.float32)
+        rx, ry, qx, qy, dqx, dqy, cp, sp = self.screen_terms(p, T)
         d = qx * qx
         d += qy * qy
         np.sqrt(d, out=d)
@@ -362,49 +460,63 @@ class _Flight:
         g1 += qy * dqy
         Qc = rx * rx
         Qc += ry * ry
-        del rx, ry, qx, qy, dqx, dqy
-        Ub = np.minimum(U[sel], d.min(axis=1) + heta)
+        del rx, ry, T
+        derr = bnd["derr"][sel]
+        Ub = np.minimum(U[sel], d.min(axis=0).astype(np.float64) + derr)
         U[sel] = Ub
-        ub = Ub * (1.0 + _PRUNE_SLACK)
-        lb = _annulus_lower_bound(
-            Qc[:, :-1], Qc[:, 1:], qpp_hi[sel][:, None], qpp_lo[sel][:, None], dt[:, None], h
-        )
-        # screening error of g1 = q.q': q and q' are off by <= h eta and |w| h eta
-        aw = absw[sel][:, None]
-        v = vmax[sel][:, None]
-        err = 2.0 * heta * (aw * (np.maximum(d[:, :-1], d[:, 1:]) + 1.0) + v)
-        g1a, g1b = g1[:, :-1], g1[:, 1:]
-        # cells without a critical point: same sign and |f'/2| above the error bound
-        w_ = p[1]
-        qmax = np.maximum(d[:, :-1], d[:, 1:])
-        qmax += heta + 0.5 * v * dt[:, None]
-        m3 = 3.0 * v * (self.g + h * w_ * w_) + qmax * h * aw * aw * aw
-        e = m3 * (0.125 * dt * dt)[:, None]
-        e += err
-        same = (g1a > 0.0) == (g1b > 0.0)
-        quiet = same & (np.minimum(np.abs(g1a), np.abs(g1b)) > e)
-        # a single maximum (f' from + to -, f'' < 0): nothing to refine either
-        quiet |= (g1a > err) & (g1b < -err) & (g1a - g1b > 4.0 * e)
-        openc = ~quiet
-        openc &= lb <= ub[:, None]
-        openc &= cols[None, :-1] < m_state[sel][:, None]
-        r, cidx = np.nonzero(openc)
+        # per-state bound of the interpolation error of f'/2 (see _resolve for the cell one)
+        aw, v, err = bnd["absw"][sel], bnd["vmax"][sel], bnd["err"][sel]
+        dmax = d.max(axis=0).astype(np.float64) + derr
+        e_state = 3.0 * v * (g + h * aw * aw) + (dmax + 0.5 * v * dt) * h * aw * aw * aw
+        e_state *= 0.125 * dt * dt
+        e_state += err
+        ag = np.abs(g1)
+        openc = np.minimum(ag[:-1], ag[1:]) <= e_state.astype(np.float32)
+        sg = g1 > 0
+        openc |= sg[:-1] != sg[1:]
+        openc &= rows[:-1] < ms
+        ci, r = np.nonzero(openc)
         if r.size == 0:
             return None
+        st = sel[r]
+        wd = dt[r]
+        c1 = ci + 1
+        lb = _annulus_lower_bound(Qc[ci, r].astype(np.float64), Qc[c1, r].astype(np.float64),
+                                  qpp_hi[st], qpp_lo[st], wd, h)
+        lb -= bnd["rho_err"][st]
+        keep = np.flatnonzero(lb <= Ub[r] * (1.0 + _PRUNE_SLACK))
+        r, ci, c1, st, wd, lb = r[keep], ci[keep], c1[keep], st[keep], wd[keep], lb[keep]
+        w2 = np.take(p32[1], st).astype(np.float64) ** 2
+
+        def ends(row):
+            qxe, qye = qx[row, r].astype(np.float64), qy[row, r].astype(np.float64)
+            dxe, dye = dqx[row, r].astype(np.float64), dqy[row, r].astype(np.float64)
+            v2 = dxe * dxe + dye * dye
+            # f''/2 = |q'|^2 + q.q'' with q'' = (-w^2 s h cos, -g - w^2 s h sin)
+            g2 = v2 - w2 * (qxe * cp[row, r] + qye * sp[row, r]) - g * qye
+            return np.sqrt(v2), g2
+
+        vqa, g2a = ends(ci)
+        vqb, g2b = ends(c1)
+        vq = np.maximum(vqa, vqb) + bnd["dqp"][st]
         return _Cells(
-            state=sel[r],
-            ta=T[r, cidx],
-            width=dt[r],
-            da=d[r, cidx],
-            db=d[r, cidx + 1],
-            g1a=g1a[r, cidx],
-            g1b=g1b[r, cidx],
-            lb=lb[r, cidx],
-            err=err[r, cidx],
-            derr=np.full(r.size, heta),
+            state=st,
+            ta=t_lo[st] + ci * wd,
+            width=wd,
+            da=d[ci, r].astype(np.float64),
+            db=d[c1, r].astype(np.float64),
+            g1a=g1[ci, r].astype(np.float64),
+            g1b=g1[c1, r].astype(np.float64),
+            lb=lb,
+            err=bnd["err"][st],
+            derr=bnd["derr"][st],
+            vq=vq,
+            g2a=g2a,
+            g2b=g2b,
+            err2=bnd["err2"][st],
         )
 
-    def _resolve(self, cell, par, vmax, qpp_hi, qpp_lo, U, best_d, best_t) -> None:
+    def _resolve(self, cell, par, qpp_hi, qpp_lo, U, best_d, best_t) -> None:
         """Refine the single-minimum cells; split the undecided ones until decided."""
         h, g = self.h, self.g
         slack = 1.0 + _PRUNE_SLACK
@@ -412,22 +524,23 @@ class _Flight:
             if cell.state.size == 0:
                 return
             st = cell.state
-            w = np.take(par[1], st)
-            aw = np.abs(w)
-            v = np.take(vmax, st)
+            aw = np.abs(np.take(par[1], st))
             wd = cell.width
+            # bounds over the cell: |q''| <= g + h w^2, |q'| <= V, |q| <= Q
+            acc = g + h * aw * aw
+            v = cell.vq + 0.5 * wd * acc
             qmax = np.maximum(cell.da, cell.db)
             qmax += cell.derr + 0.5 * v * wd
-            # |f'''/2| = |3 q'.q'' + q.q'''| <= 3 V (g + h w^2) + |q| h |w|^3
-            m3 = 3.0 * v * (g + h * w * w) + qmax * h * aw * aw * aw
-            e = m3 * wd * wd * 0.125
+            # |f'''/2| = |3 q'.q'' + q.q'''| <= 3 V (g + h w^2) + Q h |w|^3
+            e = 3.0 * v * acc + qmax * h * aw * aw * aw
+            e *= 0.125 * wd * wd
             g1a, g1b, err = cell.g1a, cell.g1b, cell.err
             if depth == _MAX_SPLIT_DEPTH:
                 # cells of width ~1e-15 of the flight: the ends decide
                 ends = np.concatenate([cell.ta, cell.ta + cell.width])
                 sts = np.concatenate([st, st])
                 d = self.exact_distance(np.take(par, sts, axis=1), ends)
-                _segment_best(best_d, best_t, sts, d, ends, sort=True)
+                _update_best(best_d, best_t, sts, d, ends)
                 one = (g1a < 0.0) & (g1b > 0.0)
                 if one.any():
                     self._newton(cell.take(np.flatnonzero(one)), par, U, best_d, best_t)
@@ -439,6 +552,19 @@ class _Flight:
             e4 = 4.0 * e + 2.0 * err
             one_min = (g1a < -err) & (g1b > err) & (g1b - g1a > e4)
             one_max = (g1a > err) & (g1b < -err) & (g1a - g1b > e4)
+            # the sign of f'' on the whole cell from its end values:
+            # |f''''/2| = |3 |q''|^2 + 4 q'.q''' + q.q''''| <= 3 acc^2 + 4 V h|w|^3 + Q h w^4
+            aw3 = h * aw * aw * aw
+            e2 = 3.0 * acc * acc + 4.0 * v * aw3 + qmax * aw3 * aw
+            e2 *= 0.125 * wd * wd
+            e2 += cell.err2
+            convex = np.minimum(cell.g2a, cell.g2b) > e2
+            concave = np.maximum(cell.g2a, cell.g2b) < -e2
+            pos = (g1a > err) & (g1b > err)
+            negs = (g1a < -err) & (g1b < -err)
+            no_root |= (convex | concave) & (pos | negs)
+            one_min |= convex & (g1a < -err) & (g1b > err)
+            one_max |= concave & (g1a > err) & (g1b < -err)
             undecided = np.flatnonzero(~(no_root | one_min | one_max))
             if one_min.any():
                 c = cell.take(np.flatnonzero(one_min))
@@ -448,9 +574,9 @@ class _Flight:
                 sa, sb = 2.0 * c.g1a, 2.0 * c.g1b
                 x = np.clip((fb - fa - sb * c.width) / (sa - sb), 0.0, c.width)
                 flo = fa + sa * x
-                fmarg = 2.0 * c.derr * (np.maximum(c.da, c.db) + c.derr) + 2.0 * c.err * c.width
+                flo -= 2.0 * c.derr * (np.maximum(c.da, c.db) + c.derr) + 2.0 * c.err * c.width
                 ub = np.take(U, c.state) * slack
-                c = c.take(np.flatnonzero(flo - fmarg <= ub * ub))
+                c = c.take(np.flatnonzero(flo <= ub * ub))
                 if c.state.size:
                     self._newton(c, par, U, best_d, best_t)
             if undecided.size == 0:
@@ -472,21 +598,25 @@ class _Flight:
             cell = self._split(c, par, qpp_hi, qpp_lo, U)
 
     def _split(self, c, par, qpp_hi, qpp_lo, U) -> _Cells:
-        """Split each cell in four, with every end point evaluated exactly."""
+        """Split each cell in four, with every end point evaluated in double precision."""
         n = c.state.size
         frac = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
         st5 = np.repeat(c.state, 5)
         t5 = (c.ta[:, None] + c.width[:, None] * frac[None, :]).ravel()
         p5 = np.take(par, st5, axis=1)
-        rx, ry, qx, qy, dqx, dqy = self.terms(p5, t5, exact=True)
-        d5 = np.sqrt(qx * qx + qy * qy).reshape(n, 5)
+        rx, ry, qx, qy, dqx, dqy = self.terms(p5, t5)
+        w2 = p5[1] * p5[1]
+        ux, uy = qx - rx, qy - ry  # s h u(phi)
+        g2_5 = (dqx * dqx + dqy * dqy - w2 * (qx * ux + qy * uy) - self.g * qy).reshape(n, 5)
+        d5 = np.sqrt(qx * qx + qy * qy)
+        np.minimum.at(U, st5, d5)
+        d5 = d5.reshape(n, 5)
         g5 = (qx * dqx + qy * dqy).reshape(n, 5)
         Q5 = (rx * rx + ry * ry).reshape(n, 5)
-        # f64 rounding of q.q'
-        e5 = 1e-13 * (np.sqrt(qx * qx + qy * qy) + 1.0) * (np.sqrt(dqx * dqx + dqy * dqy) + 1.0)
-        e5 = e5.reshape(n, 5)
-        seg = _segment_starts(st5)
-        np.minimum.at(U, st5[seg], np.minimum.reduceat(d5.ravel(), seg))
+        v5 = np.sqrt(dqx * dqx + dqy * dqy)
+        # double-precision rounding of q.q'
+        e5 = (1e-13 * (d5.ravel() + 1.0) * (v5 + 1.0)).reshape(n, 5)
+        v5 = v5.reshape(n, 5)
         t5 = t5.reshape(n, 5)
         st4 = np.repeat(c.state, 4)
         w4 = np.repeat(c.width * 0.25, 4)
@@ -505,14 +635,31 @@ class _Flight:
             lb=lb4,
             err=np.maximum(e5[:, :4], e5[:, 1:]).ravel(),
             derr=np.full(st4.size, 1e-15),
+            vq=np.maximum(v5[:, :4], v5[:, 1:]).ravel() + 1e-12,
+            g2a=g2_5[:, :4].ravel(),
+            g2b=g2_5[:, 1:].ravel(),
+            err2=1e-12 * (1.0 + np.maximum(v5[:, :4], v5[:, 1:]).ravel()) ** 2
+            * (1.0 + np.repeat(np.abs(p5[1].reshape(n, 5)[:, 0]), 4)) ** 2,
         )
 
     def _newton(self, c, par, U, best_d, best_t) -> None:
-        """Safeguarded Newton on f'/2 in brackets [ta, ta + width] with f'(ta) < 0 < f'(tb)."""
+        """Safeguarded Halley iteration on f'/2 in brackets with f'(ta) < 0 < f'(tb)."""
         lo = c.ta.copy()
-        hi = c.ta + c.width
-        t = lo - c.g1a * c.width / (c.g1b - c.g1a)  # regula falsi start
-        np.clip(t, lo, hi, out=t)
+        wd = c.width
+        hi = c.ta + wd
+        # start: root of the quadratic model of f'/2 matching g1 at both ends and the
+        # change of f over the cell (from the cubic Hermite interpolant of f)
+        ga, gb = c.g1a, c.g1b
+        mean = 0.5 * (c.db * c.db - c.da * c.da) / wd  # average of f'/2 over the cell
+        # g(s) = ga + B s + C s^2 on s in [0, 1]:  ga + B + C = gb,  ga + B/2 + C/3 = mean
+        C = 3.0 * (ga + gb) - 6.0 * mean
+        B = gb - ga - C
+        disc = np.maximum(B * B - 4.0 * C * ga, 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s_quad = -2.0 * ga / (B + np.sqrt(disc))
+        s_lin = -ga / (gb - ga)
+        s = np.where(np.isfinite(s_quad) & (s_quad > 0.0) & (s_quad < 1.0), s_quad, s_lin)
+        t = lo + np.clip(s, 0.0, 1.0) * wd
         st = c.state
         p = np.take(par, st, axis=1)
         nb = st.size
@@ -520,10 +667,11 @@ class _Flight:
         bt = np.zeros(nb)
         idx = np.arange(nb)
         for _ in range(_MAX_NEWTON):
-            _, _, qx, qy, dqx, dqy, ddqx, ddqy = self.terms(p, t, exact=True, second=True)
+            qx, qy, dqx, dqy, ddqx, ddqy, d3x, d3y = self.terms(p, t, order=3)
             f = qx * qx + qy * qy
             g1 = qx * dqx + qy * dqy
             g2 = dqx * dqx + dqy * dqy + qx * ddqx + qy * ddqy
+            g3 = 3.0 * (dqx * ddqx + dqy * ddqy) + qx * d3x + qy * d3y
             d = np.sqrt(f)
             better = d < bd[idx]
             bd[idx[better]] = d[better]
@@ -532,10 +680,13 @@ class _Flight:
             np.copyto(lo, t, where=neg)
             np.copyto(hi, t, where=~neg)
             with np.errstate(divide="ignore", invalid="ignore"):
-                step = g1 / g2
+                newton = g1 / g2
+                step = newton / (1.0 - 0.5 * newton * g3 / g2)  # Halley
+                step = np.where(np.isfinite(step) & (np.abs(step) <= 2.0 * np.abs(newton)),
+                                step, newton)
                 tn = t - step
                 # predicted remaining decrease of the distance under the quadratic model
-                pred = d - np.sqrt(np.maximum(f - g1 * step, 0.0))
+                pred = d - np.sqrt(np.maximum(f - g1 * newton, 0.0))
             ok = (g2 > 0.0) & (tn >= lo) & (tn <= hi)
             tn = np.where(ok, tn, 0.5 * (lo + hi))
             done = (ok & (pred < _NEWTON_TOL)) | (hi - lo <= 4e-16 * (1.0 + hi)) | (g1 == 0.0)
@@ -544,15 +695,21 @@ class _Flight:
             sel = np.flatnonzero(~done)
             idx, t, lo, hi = idx[sel], tn[sel], lo[sel], hi[sel]
             p = np.take(p, sel, axis=1)
-        _segment_best(best_d, best_t, st, bd, bt, sort=False)
+        _update_best(best_d, best_t, st, bd, bt)
         np.minimum(U, best_d, out=U)
 
 
-def _com_q(par: FloatArray, t: FloatArray, g: float) -> FloatArray:
-    """Squared distance |c(t) - peg|^2 (no trigonometry)."""
-    rx = par[2] + par[4] * t
-    ry = par[3] + (par[5] - 0.5 * g * t) * t
-    return rx * rx + ry * ry
+def _update_best(best_d, best_t, state, d, t) -> None:
+    """best_d[s] = min(best_d[s], d[i] for state[i] == s), with the matching time."""
+    if state.size == 0:
+        return
+    imp = np.flatnonzero(d < best_d[state])
+    if imp.size == 0:
+        return
+    s, dv, tv = state[imp], d[imp], t[imp]
+    np.minimum.at(best_d, s, dv)
+    hit = dv == best_d[s]
+    best_t[s[hit]] = tv[hit]
 
 
 def _annulus_lower_bound(Qa, Qb, qpp_max, qpp_min, width, h):
@@ -583,39 +740,6 @@ def _integrated_lower_bound(fa, ga, gb, e, width):
     phi_v = fa + 2.0 * (c1 * sv + 0.5 * slope * sv * sv)
     phi_end = fa + 2.0 * (c1 * width + 0.5 * slope * width * width)
     return np.minimum(np.minimum(phi_v, phi_end), fa)
-
-
-def _segment_starts(state: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Start indices of the runs of equal values in a sorted index array."""
-    if state.size == 0:
-        return np.empty(0, dtype=np.int64)
-    flag = np.empty(state.size, dtype=bool)
-    flag[0] = True
-    np.not_equal(state[1:], state[:-1], out=flag[1:])
-    return np.flatnonzero(flag)
-
-
-def _segment_best(best_d, best_t, state, d, t, sort: bool) -> None:
-    """best_d[s] = min(best_d[s], d[i] for state[i] == s), with the matching time."""
-    if state.size == 0:
-        return
-    imp = np.flatnonzero(d < best_d[state])
-    if imp.size == 0:
-        return
-    s, dv, tv = state[imp], d[imp], t[imp]
-    if sort:
-        order = np.argsort(s, kind="stable")
-        s, dv, tv = s[order], dv[order], tv[order]
-    # keep the smallest value of each run of equal states
-    seg = _segment_starts(s)
-    mins = np.minimum.reduceat(dv, seg)
-    run = np.repeat(np.arange(seg.size), np.diff(np.append(seg, s.size)))
-    hit = np.flatnonzero(dv == mins[run])
-    first = np.ones(hit.size, dtype=bool)
-    first[1:] = run[hit[1:]] != run[hit[:-1]]
-    hit = hit[first]
-    best_d[s[hit]] = dv[hit]
-    best_t[s[hit]] = tv[hit]
 
 
 # --------------------------------------------------------------------------- public API
