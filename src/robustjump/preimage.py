@@ -93,7 +93,7 @@ _MAX_SPLIT_DEPTH = 24
 #: Newton iterations before a bracket is accepted as it is.
 _MAX_NEWTON = 60
 #: Newton stops when the predicted remaining decrease of the distance is below this, m.
-_NEWTON_TOL = 1e-13
+_NEWTON_TOL = 1e-12
 
 _TWO_PI = 2.0 * math.pi
 _INV_TWO_PI = 1.0 / _TWO_PI
@@ -471,9 +471,14 @@ class _Flight:
         e_state *= 0.125 * dt * dt
         e_state += err
         ag = np.abs(g1)
-        openc = np.minimum(ag[:-1], ag[1:]) <= e_state.astype(np.float32)
+        e32 = e_state.astype(np.float32)
+        openc = np.minimum(ag[:-1], ag[1:]) <= e32
         sg = g1 > 0
         openc |= sg[:-1] != sg[1:]
+        # f'/2 falling by more than 4 e over a cell means f'' < 0 throughout: no minimum
+        # inside (a minimum at an end is a critical point, opened in the next cell)
+        drop = g1[:-1] - g1[1:]
+        openc &= drop <= 4.0 * e32 + (2.0 * err).astype(np.float32)
         openc &= rows[:-1] < ms
         ci, r = np.nonzero(openc)
         if r.size == 0:
@@ -541,9 +546,10 @@ class _Flight:
                 sts = np.concatenate([st, st])
                 d = self.exact_distance(np.take(par, sts, axis=1), ends)
                 _update_best(best_d, best_t, sts, d, ends)
-                one = (g1a < 0.0) & (g1b > 0.0)
-                if one.any():
-                    self._newton(cell.take(np.flatnonzero(one)), par, U, best_d, best_t)
+                one = np.flatnonzero((g1a < 0.0) & (g1b > 0.0))
+                if one.size:
+                    self._newton(st[one], cell.ta[one], wd[one], cell.da[one], cell.db[one],
+                                 g1a[one], g1b[one], par, U, best_d, best_t)
                 return
             # no critical point: same sign and |f'/2| above the interpolation error
             no_root = np.minimum(np.abs(g1a), np.abs(g1b)) > e + err
@@ -565,37 +571,42 @@ class _Flight:
             no_root |= (convex | concave) & (pos | negs)
             one_min |= convex & (g1a < -err) & (g1b > err)
             one_max |= concave & (g1a > err) & (g1b < -err)
-            undecided = np.flatnonzero(~(no_root | one_min | one_max))
+            undecided = ~(no_root | one_min | one_max)
             if one_min.any():
-                c = cell.take(np.flatnonzero(one_min))
-                # f is convex on the cell: its tangents at both ends bound it from below
-                fa = c.da * c.da
-                fb = c.db * c.db
-                sa, sb = 2.0 * c.g1a, 2.0 * c.g1b
-                x = np.clip((fb - fa - sb * c.width) / (sa - sb), 0.0, c.width)
-                flo = fa + sa * x
-                flo -= 2.0 * c.derr * (np.maximum(c.da, c.db) + c.derr) + 2.0 * c.err * c.width
-                ub = np.take(U, c.state) * slack
-                c = c.take(np.flatnonzero(flo <= ub * ub))
-                if c.state.size:
-                    self._newton(c, par, U, best_d, best_t)
-            if undecided.size == 0:
+                # f is convex on such a cell: its tangents at both ends bound it from below
+                sel = np.flatnonzero(one_min)
+                da, db, ga, gb, wsel = cell.da[sel], cell.db[sel], g1a[sel], g1b[sel], wd[sel]
+                fa, fb = da * da, db * db
+                x = np.clip((fb - fa - 2.0 * gb * wsel) / (2.0 * (ga - gb)), 0.0, wsel)
+                flo = fa + 2.0 * ga * x
+                flo -= 2.0 * cell.derr[sel] * (np.maximum(da, db) + cell.derr[sel])
+                flo -= 2.0 * err[sel] * wsel
+                ub = np.take(U, st[sel]) * slack
+                k = np.flatnonzero(flo <= ub * ub)
+                if k.size:
+                    sel = sel[k]
+                    self._newton(st[sel], cell.ta[sel], wd[sel], cell.da[sel], cell.db[sel],
+                                 g1a[sel], g1b[sel], par, U, best_d, best_t)
+            if not undecided.any():
                 return
-            c = cell.take(undecided)
-            ub = np.take(U, c.state) * slack
-            keep = c.lb <= ub
+            ub = np.take(U, st) * slack
+            undecided &= cell.lb <= ub
             if depth < _MAX_SPLIT_DEPTH - 1:
                 # f'/2 >= (linear interpolation) - e on the cell: integrate from either end
-                ee = e[undecided] + c.err
-                flo = _integrated_lower_bound(c.da * c.da, c.g1a, c.g1b, ee, c.width)
-                flo2 = _integrated_lower_bound(c.db * c.db, -c.g1b, -c.g1a, ee, c.width)
+                sel = np.flatnonzero(undecided)
+                ee = e[sel] + err[sel]
+                da, db, ga, gb, wsel = cell.da[sel], cell.db[sel], g1a[sel], g1b[sel], wd[sel]
+                flo = _integrated_lower_bound(da * da, ga, gb, ee, wsel)
+                flo2 = _integrated_lower_bound(db * db, -gb, -ga, ee, wsel)
                 np.maximum(flo, flo2, out=flo)
-                flo -= 2.0 * c.derr * (np.maximum(c.da, c.db) + c.derr)
-                keep &= flo <= ub * ub
-            c = c.take(np.flatnonzero(keep))
-            if c.state.size == 0:
+                flo -= 2.0 * cell.derr[sel] * (np.maximum(da, db) + cell.derr[sel])
+                ubs = ub[sel]
+                sel = sel[flo <= ubs * ubs]
+            else:
+                sel = np.flatnonzero(undecided)
+            if sel.size == 0:
                 return
-            cell = self._split(c, par, qpp_hi, qpp_lo, U)
+            cell = self._split(cell.take(sel), par, qpp_hi, qpp_lo, U)
 
     def _split(self, c, par, qpp_hi, qpp_lo, U) -> _Cells:
         """Split each cell in four, with every end point evaluated in double precision."""
@@ -642,15 +653,17 @@ class _Flight:
             * (1.0 + np.repeat(np.abs(p5[1].reshape(n, 5)[:, 0]), 4)) ** 2,
         )
 
-    def _newton(self, c, par, U, best_d, best_t) -> None:
-        """Safeguarded Halley iteration on f'/2 in brackets with f'(ta) < 0 < f'(tb)."""
-        lo = c.ta.copy()
-        wd = c.width
-        hi = c.ta + wd
+    def _newton(self, st, ta, wd, da, db, ga, gb, par, U, best_d, best_t) -> None:
+        """Safeguarded Halley iteration on f'/2 in brackets [ta, ta + wd], f'(ta) < 0 < f'(tb).
+
+        ``da``, ``db``, ``ga``, ``gb``: distance and f'/2 at the bracket ends (screening
+        precision, used only for the starting point).
+        """
+        lo = ta.copy()
+        hi = ta + wd
         # start: root of the quadratic model of f'/2 matching g1 at both ends and the
         # change of f over the cell (from the cubic Hermite interpolant of f)
-        ga, gb = c.g1a, c.g1b
-        mean = 0.5 * (c.db * c.db - c.da * c.da) / wd  # average of f'/2 over the cell
+        mean = 0.5 * (db * db - da * da) / wd  # average of f'/2 over the cell
         # g(s) = ga + B s + C s^2 on s in [0, 1]:  ga + B + C = gb,  ga + B/2 + C/3 = mean
         C = 3.0 * (ga + gb) - 6.0 * mean
         B = gb - ga - C
@@ -660,7 +673,6 @@ class _Flight:
         s_lin = -ga / (gb - ga)
         s = np.where(np.isfinite(s_quad) & (s_quad > 0.0) & (s_quad < 1.0), s_quad, s_lin)
         t = lo + np.clip(s, 0.0, 1.0) * wd
-        st = c.state
         p = np.take(par, st, axis=1)
         nb = st.size
         bd = np.full(nb, np.inf)
