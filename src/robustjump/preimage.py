@@ -673,21 +673,34 @@ class _Flight:
         s_lin = -ga / (gb - ga)
         s = np.where(np.isfinite(s_quad) & (s_quad > 0.0) & (s_quad < 1.0), s_quad, s_lin)
         t = lo + np.clip(s, 0.0, 1.0) * wd
-        p = np.take(par, st, axis=1)
+        p = np.take(par[:6], st, axis=1)
         nb = st.size
         bd = np.full(nb, np.inf)
         bt = np.zeros(nb)
         idx = np.arange(nb)
         for _ in range(_MAX_NEWTON):
             qx, qy, dqx, dqy, ddqx, ddqy, d3x, d3y = self.terms(p, t, order=3)
-            f = qx * qx + qy * qy
-            g1 = qx * dqx + qy * dqy
-            g2 = dqx * dqx + dqy * dqy + qx * ddqx + qy * ddqy
-            g3 = 3.0 * (dqx * ddqx + dqy * ddqy) + qx * d3x + qy * d3y
+            f = qx * qx
+            f += qy * qy
+            g1 = qx * dqx
+            g1 += qy * dqy
+            g2 = dqx * dqx
+            g2 += dqy * dqy
+            g2 += qx * ddqx
+            g2 += qy * ddqy
+            g3 = dqx * ddqx
+            g3 += dqy * ddqy
+            g3 *= 3.0
+            g3 += qx * d3x
+            g3 += qy * d3y
             d = np.sqrt(f)
             better = d < bd[idx]
-            bd[idx[better]] = d[better]
-            bt[idx[better]] = t[better]
+            if better.all():
+                bd[idx] = d
+                bt[idx] = t
+            else:
+                bd[idx[better]] = d[better]
+                bt[idx[better]] = t[better]
             neg = g1 < 0.0
             np.copyto(lo, t, where=neg)
             np.copyto(hi, t, where=~neg)
