@@ -1330,10 +1330,9 @@ def centre_curve(
             if cp is not None and win[0][0] <= cp.theta0 <= win[0][1]:
                 seeds.append((cp.theta0, cp.thetadot0, cp.time))
     curves: list[FloatArray] = []
-    traced: list[FloatArray] = []  # scaled (theta0, thetadot0, t) of every vertex so far
-    tscale = 1.0
+    traced: list[FloatArray] = []  # scaled (theta0, thetadot0) of every vertex so far
     for z0 in seeds:
-        zs = np.array([z0[0] / scale[0], z0[1] / scale[1], z0[2] / tscale])
+        zs = np.array([z0[0] / scale[0], z0[1] / scale[1]])
         if traced:
             allp = np.concatenate(traced)
             if np.min(np.sum((allp - zs) ** 2, axis=1)) < (3.0 * step) ** 2:
@@ -1344,9 +1343,9 @@ def centre_curve(
         else:
             bwd, _ = _trace_direction(robot, s, z0, -1.0, scale, win, step, max_points)
             pts = bwd[::-1] + fwd[1:]
-        arr = np.array(pts)
-        curves.append(arr[:, :2].copy())
-        traced.append(arr / np.array([scale[0], scale[1], tscale]))
+        arr = np.array(pts)[:, :2]
+        curves.append(arr)
+        traced.append(arr / np.array(scale))
     return curves
 
 

@@ -94,8 +94,8 @@ def run(args: argparse.Namespace) -> int:
             rf"Goal preimage: peg B at {tuple(robot.peg_offset)} m, "
             rf"$\varepsilon$ = {robot.catch_radius} m, end {robot.catch_end} catches"
         )
-        if drawn["nominal"] is not None:
-            ax.legend(loc="upper right", fontsize=8)
+        ax.legend(handles=drawn["legend_handles"], loc="upper right", fontsize=8,
+                  framealpha=0.9)
         fig.savefig(stage / "fig3_preimage.png", dpi=150)
         plt.close(fig)
     total = time.perf_counter() - t0

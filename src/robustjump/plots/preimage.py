@@ -38,7 +38,7 @@ def plot_preimage(
     fill_color: str = FILL,
     edge_color: str = EDGE,
     curve_color: str = CENTRE,
-    curve_width: float = 1.2,
+    curve_width: float = 1.0,
     labels: bool = True,
 ) -> dict[str, Any]:
     """Shade the goal preimage of a :class:`~robustjump.preimage.PreimageGrid`.
@@ -65,7 +65,7 @@ def plot_preimage(
     dict
         ``ax``, ``fill`` and ``edge`` (contour sets, ``None`` when the grid holds no
         preimage state), ``curves`` (LineCollection or ``None``), ``nominal`` (Line2D or
-        ``None``).
+        ``None``), ``legend_handles`` (artists to pass to ``ax.legend(handles=...)``).
     """
     if not isinstance(grid, PreimageGrid):
         raise ConfigError(f"grid must be a PreimageGrid, got {type(grid).__name__}")
@@ -86,7 +86,8 @@ def plot_preimage(
                 raise DimensionError(f"each curve must have shape (k, 2), got {c.shape}")
         if segs:
             lines = LineCollection(segs, colors=curve_color, linewidths=curve_width,
-                                   capstyle="round", joinstyle="round")
+                                   capstyle="round", joinstyle="round",
+                                   label=r"centre curve ($\varepsilon$ = 0)")
             ax.add_collection(lines)
     mark = None
     if nominal is not None:
@@ -97,10 +98,18 @@ def plot_preimage(
                           zorder=5, label=f"nominal ({x[0]:.3f}, {x[1]:.3f})")
     ax.set_xlim(X[0], X[-1])
     ax.set_ylim(Y[0], Y[-1])
+    handles = []
+    if fill is not None:
+        from matplotlib.patches import Patch
+
+        handles.append(Patch(facecolor=fill_color, edgecolor=edge_color,
+                             label=rf"preimage (distance $\leq$ {eps:g} m)"))
+    handles += [a for a in (lines, mark) if a is not None]
     if labels:
         ax.set_xlabel(r"$\theta_0$ (rad)")
         ax.set_ylabel(r"$\dot\theta_0$ (rad/s)")
-    return {"ax": ax, "fill": fill, "edge": edge, "curves": lines, "nominal": mark}
+    return {"ax": ax, "fill": fill, "edge": edge, "curves": lines, "nominal": mark,
+            "legend_handles": handles}
 
 
 def plot_preimage_zoom(
