@@ -1,0 +1,149 @@
+"""End to end: ``robustjump reproduce`` on the embedded paper scenario."""
+
+import json
+
+import numpy as np
+import pytest
+
+from robustjump import Scenario
+from robustjump.cli import main
+from robustjump.io import staged_output
+from robustjump.reproduce import STEPS, linear_time_in_set, run_pipeline, write_outputs
+
+FIGURES = [
+    "fig3_preimage.png",
+    "fig4_arbitrary.png",
+    "fig5_most_robust.png",
+    "fig6_linear_vs_nonlinear.png",
+    "fig7_full_trajectories.png",
+    "fig8_most_precise.png",
+    "fig9_tradeoff.png",
+    "fig11_non_convex.png",
+    "jump.gif",
+]
+TRAJ_KEYS = {
+    "dt", "start", "torque", "window_start_index", "window_steps",
+    "time_in_subset_linear", "time_in_subset_nonlinear", "time_in_preimage_nonlinear",
+}
+
+
+@pytest.fixture(scope="module")
+def pipeline():
+    return run_pipeline(Scenario.paper(), preimage_resolution=80)
+
+
+@pytest.fixture(scope="module")
+def written(pipeline, tmp_path_factory):
+    out = tmp_path_factory.mktemp("results")
+    with staged_output(out) as stage:
+        write_outputs(pipeline, stage)
+    return out
+
+
+def test_every_file_is_written(written):
+    for name in FIGURES + ["summary.json", "report.md", "timings.json"]:
+        path = written / name
+        assert path.is_file() and path.stat().st_size > 0, name
+
+
+def test_summary_schema(written):
+    s = json.loads((written / "summary.json").read_text())
+    assert Scenario.from_dict(s["scenario"]) == Scenario.paper()
+    assert set(s["nominal"]) == {"theta0", "thetadot0"}
+    assert s["nominal"]["thetadot0"] == pytest.approx(-3.056, abs=2e-3)
+    F, g = np.array(s["convex_subset"]["F"]), np.array(s["convex_subset"]["g"])
+    x = np.array([s["nominal"]["theta0"], s["nominal"]["thetadot0"]])
+    assert np.all(F @ x <= g)
+    tr = s["trajectories"]
+    assert {"arbitrary", "most_robust", "most_robust_full", "most_precise", "non_convex"} <= set(tr)
+    for name, entry in tr.items():
+        assert TRAJ_KEYS <= set(entry), name
+    assert tr["arbitrary"]["window_steps"] == 0
+    assert set(s["tradeoff"]) == {"window", "min_input_norm", "min_gamma"}
+    assert len(s["tradeoff"]["window"]) == tr["most_robust"]["window_steps"]
+    assert s["robustjump_version"]
+
+
+def test_targets_on_the_paper_scenario(pipeline):
+    tr = pipeline.summary["trajectories"]
+    arb = tr["arbitrary"]["time_in_preimage_nonlinear"]
+    full = tr["most_robust_full"]["time_in_preimage_nonlinear"]
+    assert arb > 0
+    assert full >= 2 * arb
+    # the full swing passes through the window start x0 of the robust window
+    x0 = np.array(tr["most_robust"]["start"])
+    rec = pipeline.artifacts["records"]["most_robust_full"]
+    states = pipeline.artifacts["curves"]["most_robust_full"]["nonlinear"]
+    assert np.max(np.abs(states[rec.window_start_index] - x0)) < 1e-6
+    assert np.max(np.abs(rec.torque)) <= Scenario.paper().robot.torque_limit + 1e-12
+    # non-convex synthesis: longer than the convex window and close to the grid bound
+    nc = pipeline.summary["non_convex"]
+    t_nc = tr["non_convex"]["time_in_preimage_nonlinear"]
+    assert t_nc > tr["most_robust"]["time_in_preimage_nonlinear"]
+    assert t_nc <= nc["viability_bound_s"] + 1e-9
+    assert nc["achieved_over_bound"] >= 0.9
+
+
+def test_two_runs_give_identical_summaries(pipeline):
+    again = run_pipeline(Scenario.paper(), preimage_resolution=80)
+    a = json.dumps(pipeline.summary, sort_keys=True)
+    b = json.dumps(again.summary, sort_keys=True)
+    assert a == b
+
+
+def test_report_puts_paper_beside_ours(written):
+    text = (written / "report.md").read_text()
+    assert "| arbitrary (planner) trajectory: time in the goal preimage | 0.1 s |" in text
+    assert "0.26 s" in text
+    assert "Where and why the numbers differ" in text
+
+
+def test_linear_time_in_set_closed_form():
+    """A double integrator at constant speed 1 through the strip 0 <= x <= 0.5."""
+
+    class Csys:
+        A = np.array([[0.0, 1.0], [0.0, 0.0]])
+        B = np.array([[0.0], [0.0]])
+        c = np.zeros(2)
+
+    def member(x):
+        return (x[:, 0] >= 0.0) & (x[:, 0] <= 0.5)
+
+    dur, t, states = linear_time_in_set(Csys, [0.0, 1.0], np.zeros(100), 0.01, 20, member)
+    assert dur == pytest.approx(0.5, abs=1e-4)
+    assert states[-1, 0] == pytest.approx(1.0)
+    dur, *_ = linear_time_in_set(Csys, [0.0, 1.0], np.zeros(100), 0.01, 60, member)
+    assert dur == 0.0
+
+
+def test_failed_step_leaves_existing_folder_untouched(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "results"
+    out.mkdir()
+    (out / "summary.json").write_text("old")
+
+    def broken(*_a, **_k):
+        raise ValueError("synthetic failure")
+
+    import robustjump.region
+
+    monkeypatch.setattr(robustjump.region, "convex_subset", broken)
+    status = main(["reproduce", "--out", str(out), "--resolution", "40", "--quiet"])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.count("\n") == 1 and "convex subset" in err and "synthetic failure" in err
+    assert (out / "summary.json").read_text() == "old"
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".results")]
+
+
+def test_bad_config_is_one_line(tmp_path, capsys):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text("[robot]\nlength = -1.0\n")
+    assert main(["reproduce", "--config", str(cfg), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "robot.length" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_steps_are_named():
+    assert len(STEPS) == 10 and STEPS[1].startswith("goal preimage")
