@@ -65,10 +65,10 @@ def test_tvlqr_reduces_tracking_error_and_respects_torque_bounds():
                        measurement_noise=(0.001, 0.005))
     open_b = simulate_swings(robot, plan, 400, N, noise, 7, None, first_step=0)
     closed_b = simulate_swings(robot, plan, 400, N, noise, 7, ctrl, first_step=0)
-    err_open = np.sqrt(np.mean((open_b.states - X) ** 2, axis=0))
-    err_closed = np.sqrt(np.mean((closed_b.states - X) ** 2, axis=0))
+    err_open = np.sqrt(np.mean((open_b.states - X[:, None]) ** 2, axis=1))
+    err_closed = np.sqrt(np.mean((closed_b.states - X[:, None]) ** 2, axis=1))
     # same initial errors (common random numbers), then feedback shrinks them
-    np.testing.assert_array_equal(open_b.states[:, 0], closed_b.states[:, 0])
+    np.testing.assert_array_equal(open_b.states[0], closed_b.states[0])
     assert np.all(err_closed[-1] < 0.3 * err_open[-1])
     assert np.mean(err_closed[60:]) < 0.3 * np.mean(err_open[60:])
     assert closed_b.max_abs_command <= robot.torque_limit
@@ -94,7 +94,7 @@ def test_noise_free_closed_loop_reproduces_the_plan():
     X = nominal_states(robot, plan, N)
     ctrl = design_tvlqr(robot, X, plan.torque_sequence(N), plan.dt)
     b = simulate_swings(robot, plan, 3, N, NoiseModel(), 0, ctrl)
-    np.testing.assert_allclose(b.states, np.broadcast_to(X, b.states.shape), atol=1e-12)
+    np.testing.assert_allclose(b.states, np.broadcast_to(X[:, None], b.states.shape), atol=1e-12)
 
 
 def test_command_is_vectorised_and_saturated():
@@ -122,3 +122,19 @@ def test_bad_inputs_are_named():
         LQRWeights(r=0.0)
     with pytest.raises(ConfigError, match="lqr q"):
         LQRWeights(q=(1.0, -1.0))
+
+
+def test_riccati_recursion_along_a_curved_swing_matches_a_direct_loop():
+    """Independent re-derivation: per-step ZOH at the step midpoints, textbook recursion."""
+    robot = ClimbingRobot()
+    plan = _swing_plan(robot, 60)
+    X = nominal_states(robot, plan, 60)
+    w = LQRWeights(q=(30.0, 3.0), r=0.5, qf=(300.0, 30.0))
+    ctrl = design_tvlqr(robot, X, plan.torque_sequence(60), plan.dt, w)
+    S = np.diag(w.qf)
+    for k in range(59, -1, -1):
+        Phi, Gam = discretise_swing_step(robot, 0.5 * (X[k] + X[k + 1]), plan.dt)
+        K = np.linalg.solve(w.r + Gam.T @ S @ Gam, Gam.T @ S @ Phi)
+        S = np.diag(w.q) + Phi.T @ S @ Phi - Phi.T @ S @ Gam @ K
+        np.testing.assert_allclose(ctrl.gains[k], K[0], rtol=1e-9)
+    np.testing.assert_allclose(ctrl.cost_to_go[0], S, rtol=1e-9)

@@ -96,7 +96,7 @@ def test_detach_states_interpolate_between_steps_and_hold_the_last_torque():
     assert plan.torque_sequence(5).tolist() == [1.0, -2.0, 3.0, 3.0, 3.0]
     X = nominal_states(robot, plan, 6)
     tau = plan.torque_sequence(6)
-    b = SwingBatch(0.01, 0, X[None], tau[None], tau[None], 3.0, 0.0)
+    b = SwingBatch(0.01, 0, X[:, None], tau[:, None], tau[:, None], 3.0, 0.0)
     t = np.array([0.0, 0.005, 0.0237, 0.0561, 0.06])
     got = detach_states(b, robot, t)
     for ti, xi in zip(t, got, strict=True):
@@ -232,7 +232,8 @@ def test_report_is_deterministic_and_follows_the_schema():
         p = d1["plans"][name]
         n = len(p["jitter"])
         assert p["samples"] == 300
-        assert p["jitter"] == [0.0, 0.05, 0.1]
+        assert p["jitter"] == [0.0, 0.04, 0.05, 0.1]  # 0.04: half the window, added
+        assert p["half_window"] == pytest.approx(0.04)
         for key in ("success_rate", "ci_low", "ci_high"):
             assert len(p[key]) == n and all(0.0 <= v <= 1.0 for v in p[key])
         assert all(lo <= r <= hi for lo, r, hi in zip(p["ci_low"], p["success_rate"],
@@ -300,5 +301,20 @@ def test_cli_writes_identical_files_for_the_same_seed(tmp_path, capsys):
     assert outs[0] == outs[1]
     data = json.loads(outs[0])
     assert data["settings"]["samples"] == 200 and data["settings"]["seed"] == 5
-    assert data["plans"]["arbitrary"]["jitter"] == [0.0, 0.1]
+    assert data["plans"]["arbitrary"]["jitter"] == [0.0, 0.04, 0.1]
     assert "validated 1 plans" in capsys.readouterr().out
+
+
+def test_swings_do_not_depend_on_the_number_of_threads(monkeypatch):
+    import robustjump.validate as V
+
+    robot = ClimbingRobot()
+    plan = Plan("swing", 0.01, (-np.pi / 2, 0.0), tuple([2.0] * 30), 10, 10)
+    noise = NoiseModel(0.3, (0.01, 0.05), (0.002, 0.01))
+    runs = []
+    for workers in (1, 2):
+        monkeypatch.setattr(V, "_WORKERS", workers)
+        b = V.simulate_swings(robot, plan, V._SIM_BLOCK + 7, 30, noise, 11, None, 5)
+        runs.append(b.states)
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert runs[0].shape == (26, V._SIM_BLOCK + 7, 2)

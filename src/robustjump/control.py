@@ -244,8 +244,14 @@ def design_tvlqr(
     S[N] = np.diag(weights.qf)
     residual = 0.0
     mid = 0.5 * (X[:-1] + X[1:])
+    # every step's augmented matrix [[A_k, B], [0, 0]] dt, exponentiated in one batch
+    Maug = np.zeros((N, 3, 3))
+    Maug[:, 0, 1] = dt
+    Maug[:, 1, 0] = (robot.gravity / robot.length) * np.sin(mid[:, 0]) * dt
+    Maug[:, 1, 2] = dt / robot.inertia
+    E = expm(Maug)
     for k in range(N - 1, -1, -1):
-        Phi, Gam = discretise_swing_step(robot, mid[k], dt)
+        Phi, Gam = E[k, :2, :2], E[k, :2, 2:]
         Sn = S[k + 1]
         GS = Gam.T @ Sn  # (1, 2)
         H = R + float((GS @ Gam)[0, 0])

@@ -263,7 +263,8 @@ class ValidateParams:
 
     samples: int = 10000
     seed: int = 0
-    jitter: tuple[float, ...] = tuple(round(0.01 * i, 10) for i in range(21))
+    jitter: tuple[float, ...] = (*(round(0.0025 * i, 10) for i in range(8)),
+                                 *(round(0.01 * i, 10) for i in range(2, 21)))
     controller_rates: tuple[float, ...] = (5.0, 10.0, 20.0, 50.0)
     torque_noise: float = 0.2
     torque_noise_levels: tuple[float, ...] = (0.0, 0.1, 0.2, 0.5, 1.0)
@@ -274,7 +275,7 @@ class ValidateParams:
     lqr_q: tuple[float, float] = (2500.0, 100.0)
     lqr_r: float = 1.0
     lqr_qf: tuple[float, float] = (2500.0, 100.0)
-    substeps: int = 2
+    substeps: int = 1
     confidence: float = 0.95
     ci_method: str = "wilson"
 

@@ -369,7 +369,9 @@ class ValidationSettings:
     seed : int
         Root seed.
     jitter : tuple of float
-        Half-widths J of the uniform detach-time error, s.
+        Half-widths J of the uniform detach-time error, s.  Half of each plan's window is
+        added to the list for that plan, so the claim "robust for J up to half the window"
+        is checked where it is tightest.
     controller_rates : tuple of float
         Sample rates f of the digital controller that commands the detach, Hz.
     noise : NoiseModel
@@ -389,7 +391,8 @@ class ValidationSettings:
 
     samples: int = 10000
     seed: int = 0
-    jitter: tuple[float, ...] = tuple(round(0.01 * i, 10) for i in range(21))
+    jitter: tuple[float, ...] = (*(round(0.0025 * i, 10) for i in range(8)),
+                                 *(round(0.01 * i, 10) for i in range(2, 21)))
     controller_rates: tuple[float, ...] = (5.0, 10.0, 20.0, 50.0)
     noise: NoiseModel = field(default_factory=lambda: NoiseModel(
         torque_noise=0.2, initial_error=(0.005, 0.02), measurement_noise=(0.002, 0.01)))
@@ -397,7 +400,7 @@ class ValidationSettings:
     measurement_noise_scales: tuple[float, ...] = (0.0, 1.0, 2.0, 5.0, 10.0)
     noise_jitter: float = 0.05
     lqr: LQRWeights = field(default_factory=LQRWeights)
-    substeps: int = 2
+    substeps: int = 1
     confidence: float = 0.95
     ci_method: str = "wilson"
 
@@ -610,7 +613,7 @@ def _rk4(th: FloatArray, om: FloatArray, acc: FloatArray, h: FloatArray | float,
 
 
 def integrate_swing(robot: ClimbingRobot, x: ArrayLike, torque: ArrayLike,
-                    h: ArrayLike, substeps: int = 2) -> FloatArray:
+                    h: ArrayLike, substeps: int = 1) -> FloatArray:
     """Advance many swing states by a time ``h`` under constant torques (vectorised RK4).
 
     Parameters
@@ -638,7 +641,7 @@ def integrate_swing(robot: ClimbingRobot, x: ArrayLike, torque: ArrayLike,
     return np.stack(np.broadcast_arrays(th, om), axis=-1)
 
 
-def nominal_states(robot: ClimbingRobot, plan: Plan, steps: int, substeps: int = 2
+def nominal_states(robot: ClimbingRobot, plan: Plan, steps: int, substeps: int = 1
                    ) -> FloatArray:
     """States of the noise-free plan at the first ``steps + 1`` step boundaries, (steps+1, 2)."""
     tau = plan.torque_sequence(steps)
@@ -660,12 +663,12 @@ class SwingBatch:
     ----------
     dt : float
     first_step : int
-        Step index of ``states[:, 0]``.
-    states : ndarray, shape (k, M+1, 2)
-        States at steps ``first_step .. first_step + M``.
-    torque : ndarray, shape (k, M)
+        Step index of ``states[0]``.
+    states : ndarray, shape (M+1, k, 2)
+        States of the ``k`` swings at steps ``first_step .. first_step + M`` (time first).
+    torque : ndarray, shape (M, k)
         Torque actually applied over those steps (command plus noise), N m.
-    commands : ndarray, shape (k, M)
+    commands : ndarray, shape (M, k)
         Commanded torque over those steps (within the torque limit in closed loop).
     max_abs_command : float
         Largest commanded torque magnitude over the whole swing, N m.
@@ -683,8 +686,18 @@ class SwingBatch:
 
     @property
     def last_step(self) -> int:
-        """Step index of ``states[:, -1]``."""
-        return self.first_step + self.states.shape[1] - 1
+        """Step index of ``states[-1]``."""
+        return self.first_step + self.states.shape[0] - 1
+
+
+#: Samples simulated together by one thread; each block has its own random streams, so
+#: results do not depend on the number of threads.
+_SIM_BLOCK = 4096
+
+
+def _seed_child(ss: np.random.SeedSequence, *key: int) -> np.random.SeedSequence:
+    """A child sequence fixed by ``key`` (unlike ``ss.spawn()``, the same on every call)."""
+    return np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, *key))
 
 
 def simulate_swings(
@@ -696,7 +709,7 @@ def simulate_swings(
     seed: np.random.SeedSequence | int,
     controller: TimeVaryingLQR | None = None,
     first_step: int = 0,
-    substeps: int = 2,
+    substeps: int = 1,
 ) -> SwingBatch:
     """Simulate ``samples`` noisy swings of a plan, open loop or with a controller.
 
@@ -710,15 +723,17 @@ def simulate_swings(
         Simulate steps ``0 .. last_step - 1`` (states up to step ``last_step``).
     noise : NoiseModel
     seed : numpy.random.SeedSequence or int
-        Three independent streams are spawned from it, for the initial errors, the torque
-        noise and the measurement noise, so that the open and closed loops simulated from the
-        same seed meet the same disturbances.
+        Samples are simulated in blocks of 4096; every block draws its initial errors, its
+        torque noise and its measurement noise from three streams fixed by the seed and the
+        block, so that the open and closed loops simulated from the same seed meet the same
+        disturbances.
     controller : TimeVaryingLQR, optional
         Closed loop when given (its horizon must cover ``last_step`` steps); open loop
         (the plan's torque) otherwise.
     first_step : int
         First step whose state is kept.
     substeps : int
+        RK4 steps per control step.
 
     Returns
     -------
@@ -730,22 +745,46 @@ def simulate_swings(
         raise DimensionError(
             f"controller covers {controller.steps} steps, fewer than last_step = {last_step}"
         )
-    tau_nom = plan.torque_sequence(last_step)
     n = int(samples)
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
-    rng_init, rng_tau, rng_meas = (
-        np.random.default_rng(np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, i)))
-        for i in range(3)
-    )  # not ss.spawn(): the same seed must give the same streams on every call
+    M = last_step - first_step
+    states = np.empty((M + 1, n, 2))
+    torque = np.empty((M, n))
+    commands = np.empty((M, n))
+    blocks = [(i, min(i + _SIM_BLOCK, n)) for i in range(0, n, _SIM_BLOCK)]
+
+    def run(b: int) -> tuple[float, int]:
+        lo, hi = blocks[b]
+        return _simulate_block(robot, plan, hi - lo, last_step, noise, _seed_child(ss, b),
+                               controller, first_step, substeps, states[:, lo:hi],
+                               torque[:, lo:hi], commands[:, lo:hi])
+
+    workers = min(_WORKERS, len(blocks))
+    if workers <= 1:
+        out = [run(b) for b in range(len(blocks))]
+    else:  # numpy releases the GIL inside its loops: blocks run in parallel
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            out = list(pool.map(run, range(len(blocks))))
+    max_cmd = max(m for m, _ in out) if out else 0.0
+    n_sat = sum(k for _, k in out)
+    sat = n_sat / (n * last_step) if last_step and n and controller is not None else 0.0
+    return SwingBatch(dt=plan.dt, first_step=first_step, states=states, torque=torque,
+                      commands=commands, max_abs_command=max_cmd, saturated_fraction=sat)
+
+
+def _simulate_block(robot: ClimbingRobot, plan: Plan, n: int, last_step: int,
+                    noise: NoiseModel, ss: np.random.SeedSequence,
+                    controller: TimeVaryingLQR | None, first_step: int, substeps: int,
+                    states: FloatArray, torque: FloatArray, commands: FloatArray
+                    ) -> tuple[float, int]:
+    """One block of :func:`simulate_swings`, written into the given views."""
+    rng_init, rng_tau, rng_meas = (np.random.default_rng(_seed_child(ss, i)) for i in range(3))
+    tau_nom = plan.torque_sequence(last_step)
     th = np.full(n, plan.start[0])
     om = np.full(n, plan.start[1])
     if any(noise.initial_error):
         e = rng_init.standard_normal((n, 2)) * np.asarray(noise.initial_error)
         th, om = th + e[:, 0], om + e[:, 1]
-    M = last_step - first_step
-    states = np.empty((n, M + 1, 2))
-    torque = np.empty((n, M))
-    commands = np.empty((n, M))
     a, inv_i, hs = robot.gravity / robot.length, 1.0 / robot.inertia, plan.dt / substeps
     sig_m = np.asarray(noise.measurement_noise)
     limit = robot.torque_limit
@@ -758,8 +797,8 @@ def simulate_swings(
             dom = om - controller.nominal_states[k, 1]
             if sig_m[0] or sig_m[1]:
                 v = rng_meas.standard_normal((n, 2))
-                dth = dth + sig_m[0] * v[:, 0]
-                dom = dom + sig_m[1] * v[:, 1]
+                dth += sig_m[0] * v[:, 0]
+                dom += sig_m[1] * v[:, 1]
             g = controller.gains[k]
             u_raw = controller.nominal_torque[k] - g[0] * dth - g[1] * dom
             u = np.clip(u_raw, -limit, limit)
@@ -768,18 +807,16 @@ def simulate_swings(
         tau = u + noise.torque_noise * rng_tau.standard_normal(n) if noise.torque_noise else u
         if k >= first_step:
             j = k - first_step
-            states[:, j, 0], states[:, j, 1] = th, om
-            torque[:, j] = tau
-            commands[:, j] = u
+            states[j, :, 0], states[j, :, 1] = th, om
+            torque[j] = tau
+            commands[j] = u
         th, om = _rk4(th, om, tau * inv_i, hs, substeps, a)
-    states[:, M, 0], states[:, M, 1] = th, om
-    sat = n_sat / (n * last_step) if last_step and controller is not None else 0.0
-    return SwingBatch(dt=plan.dt, first_step=first_step, states=states, torque=torque,
-                      commands=commands, max_abs_command=max_cmd, saturated_fraction=sat)
+    states[-1, :, 0], states[-1, :, 1] = th, om
+    return max_cmd, n_sat
 
 
 def detach_states(batch: SwingBatch, robot: ClimbingRobot, detach_times: ArrayLike,
-                  substeps: int = 2) -> FloatArray:
+                  substeps: int = 1) -> FloatArray:
     """States at given detach instants, one per sample of the batch.
 
     Parameters
@@ -797,12 +834,12 @@ def detach_states(batch: SwingBatch, robot: ClimbingRobot, detach_times: ArrayLi
     ndarray, shape (n, 2)
     """
     t = np.asarray(detach_times, float)
-    k_batch = batch.states.shape[0]
+    k_batch = batch.states.shape[1]
     if t.ndim != 1 or (k_batch != 1 and t.shape[0] != k_batch):
         raise DimensionError(
             f"detach_times must have shape ({k_batch},) or the batch one swing, got {t.shape}"
         )
-    M = batch.torque.shape[1]
+    M = batch.torque.shape[0]
     lo, hi = batch.first_step * batch.dt, batch.last_step * batch.dt
     tol = _TIME_SLACK * max(1.0, hi)
     if t.size and (t.min() < lo - tol or t.max() > hi + tol):
@@ -815,8 +852,8 @@ def detach_states(batch: SwingBatch, robot: ClimbingRobot, detach_times: ArrayLi
     j = np.clip(np.floor(rel).astype(np.int64), 0, M - 1)
     h = np.clip((rel - j) * batch.dt, 0.0, None)
     rows = np.zeros(t.size, dtype=np.int64) if k_batch == 1 else np.arange(t.size)
-    x = batch.states[rows, j]
-    return integrate_swing(robot, x, batch.torque[rows, j], h, substeps)
+    x = batch.states[j, rows]
+    return integrate_swing(robot, x, batch.torque[j, rows], h, substeps)
 
 
 def estimate_success(robot: ClimbingRobot, states: ArrayLike, confidence: float = 0.95,
@@ -901,7 +938,9 @@ def _usable(values: Sequence[float], limit: float) -> tuple[float, ...]:
 def _plan_points(plan: Plan, s: ValidationSettings) -> tuple[tuple[float, ...],
                                                                 tuple[float, ...]]:
     limit = plan.detach_time
-    jit = _usable(s.jitter, limit)
+    half = 0.5 * plan.window_duration
+    extra = [half] if half > 0 and not any(abs(j - half) < 1e-12 for j in s.jitter) else []
+    jit = _usable(sorted([*s.jitter, *extra]), limit)
     rates = tuple(f for f in s.controller_rates if _usable([0.5 / f], limit))
     return jit, rates
 
@@ -966,8 +1005,8 @@ def validate_plan(
     # ---- noise-free: one nominal swing shared by every sample
     X = nominal_states(robot, plan, last, s.substeps)
     tau = plan.torque_sequence(last)
-    nominal = SwingBatch(dt=dt, first_step=first, states=X[None, first:], torque=tau[None, first:],
-                         commands=tau[None, first:], max_abs_command=float(np.max(np.abs(tau))),
+    nominal = SwingBatch(dt=dt, first_step=first, states=X[first:, None], torque=tau[first:, None],
+                         commands=tau[first:, None], max_abs_command=float(np.max(np.abs(tau))),
                          saturated_fraction=0.0)
     noise_free = []
     for ss, J in zip(seeds[0].spawn(len(jit)), jit, strict=True):
@@ -987,8 +1026,10 @@ def validate_plan(
         results: list[list[SuccessEstimate]] = []
         batches = []
         for closed in loops:
-            batch = simulate_swings(robot, plan, n, last, noise, swing_ss,
-                                    ctrl if closed else None, first, s.substeps)
+            # without any noise both loops follow the plan exactly: reuse the nominal swing
+            batch = nominal if noise.is_zero else simulate_swings(
+                robot, plan, n, last, noise, swing_ss, ctrl if closed else None, first,
+                s.substeps)
             row = []
             for pss, J in zip(point_ss, halves, strict=True):
                 row.append(est(detach_states(batch, robot, draws(pss, J), s.substeps)))
@@ -999,10 +1040,10 @@ def validate_plan(
 
     (noisy_open, noisy_closed), (b_open, b_closed) = noisy_pair(
         seeds[2], s.noise, jit, (False, True))
-    k_c = min(max(int(round(t_c / dt)) - first, 0), b_open.states.shape[1] - 1)
+    k_c = min(max(int(round(t_c / dt)) - first, 0), b_open.states.shape[0] - 1)
     x_ref = X[first + k_c]
-    err_o = b_open.states[:, k_c] - x_ref
-    err_c = b_closed.states[:, k_c] - x_ref
+    err_o = b_open.states[k_c] - x_ref
+    err_c = b_closed.states[k_c] - x_ref
     tracking = {
         "step": first + k_c,
         "open_loop_rms": np.sqrt(np.mean(err_o**2, axis=0)).tolist(),
