@@ -10,6 +10,7 @@ from robustjump import ClimbingRobot, ConfigError, DimensionError, Scenario, Unr
 from robustjump.preimage import (
     PreimageGrid,
     auto_thetadot0,
+    available_engines,
     catch_distance,
     catch_margin,
     centre_curve,
@@ -22,6 +23,7 @@ from robustjump.preimage import (
 )
 
 PAPER = ClimbingRobot()
+ENGINES = available_engines()
 
 
 def _distance_fn(robot, th, om, end):
@@ -67,21 +69,27 @@ def _local_minima_below(dd, t, limit, min_gap):
 
 
 # ---------------------------------------------------------------- exactness
-def test_matches_brute_force_on_random_states():
+def test_numba_engine_is_available():
+    assert "numba" in ENGINES  # a runtime dependency: the fast path must be in use
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_matches_brute_force_on_random_states(engine):
     rng = np.random.default_rng(20240501)
     th = rng.uniform(-np.pi, np.pi, 40)
     om = rng.uniform(-12.0, 12.0, 40)
-    cd = catch_distance(PAPER, th, om)
+    cd = catch_distance(PAPER, th, om, engine=engine)
     for i in range(th.size):
         ref, _, _, _ = _brute_force(PAPER, th[i], om[i])
         assert abs(cd.distance[i] - ref) <= 1e-9, (th[i], om[i], cd.distance[i], ref)
 
 
-def test_time_returned_realises_the_distance():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_time_returned_realises_the_distance(engine):
     rng = np.random.default_rng(7)
     th = rng.uniform(-np.pi, np.pi, 200)
     om = rng.uniform(-12.0, 12.0, 200)
-    cd = catch_distance(PAPER, th, om)
+    cd = catch_distance(PAPER, th, om, engine=engine)
     p = PAPER.flight_end(th, om, cd.time)
     d = np.hypot(p[:, 0] - 2.0, p[:, 1] + 2.0)
     np.testing.assert_allclose(d, cd.distance, atol=1e-12, rtol=0)
@@ -108,24 +116,26 @@ def _double_pass_states(robot, rng, limit=0.3, min_gap=0.05):
     return pts[keep]
 
 
-def test_flights_passing_near_the_peg_twice():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_flights_passing_near_the_peg_twice(engine):
     """Fast spins sweep the end past the peg several times; every pass is a local minimum."""
     states = _double_pass_states(PAPER, np.random.default_rng(3))
     assert len(states) >= 10  # the sample really exercises flights with two close passes
-    for th, om in states[:25]:
+    got = catch_distance(PAPER, states[:25, 0], states[:25, 1], engine=engine).distance
+    for (th, om), g in zip(states[:25], got, strict=True):
         ref, _, dd, t = _brute_force(PAPER, th, om)
         assert _local_minima_below(dd, t, 0.3, 0.05)
-        got = float(catch_distance(PAPER, th, om).distance)
-        assert abs(got - ref) <= 1e-9, (th, om, got, ref)
+        assert abs(g - ref) <= 1e-9, (th, om, g, ref)
 
 
-def test_catch_end_1_matches_brute_force():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_catch_end_1_matches_brute_force(engine):
     robot = ClimbingRobot(catch_end=1)
     rng = np.random.default_rng(11)
     th = rng.uniform(-np.pi, np.pi, 25)
     om = rng.uniform(-12.0, 12.0, 25)
-    cd = catch_distance(robot, th, om)
-    cd_arg = catch_distance(PAPER, th, om, end=1)
+    cd = catch_distance(robot, th, om, engine=engine)
+    cd_arg = catch_distance(PAPER, th, om, end=1, engine=engine)
     np.testing.assert_array_equal(cd.distance, cd_arg.distance)
     for i in range(th.size):
         ref, _, _, _ = _brute_force(robot, th[i], om[i], end=1)
@@ -134,12 +144,13 @@ def test_catch_end_1_matches_brute_force():
     assert np.max(np.abs(cd.distance - catch_distance(PAPER, th, om).distance)) > 0.1
 
 
-def test_other_robot_and_peg_match_brute_force():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_other_robot_and_peg_match_brute_force(engine):
     robot = ClimbingRobot(length=1.7, gravity=9.81, peg_offset=(-1.0, 0.5), catch_radius=0.05)
     rng = np.random.default_rng(5)
     th = rng.uniform(-np.pi, np.pi, 20)
     om = rng.uniform(-15.0, 15.0, 20)
-    cd = catch_distance(robot, th, om)
+    cd = catch_distance(robot, th, om, engine=engine)
     for i in range(th.size):
         ref, _, _, _ = _brute_force(robot, th[i], om[i])
         assert abs(cd.distance[i] - ref) <= 1e-9
@@ -166,6 +177,11 @@ def test_broadcasting_threads_and_bad_input():
     one = catch_distance(PAPER, big_t, big_w, workers=1)
     two = catch_distance(PAPER, big_t, big_w, workers=2)
     np.testing.assert_array_equal(one.distance, two.distance)
+    # the two engines agree to the refinement tolerance on a whole grid
+    other = catch_distance(PAPER, big_t, big_w, engine="numpy")
+    assert np.max(np.abs(other.distance - one.distance)) < 1e-10
+    with pytest.raises(ConfigError, match="engine"):
+        catch_distance(PAPER, 1.0, 1.0, engine="fast")
     with pytest.raises(ConfigError, match="finite"):
         catch_distance(PAPER, np.nan, 1.0)
     with pytest.raises(ConfigError, match="end must be 1 or 2"):

@@ -53,11 +53,12 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.errors import ConfigError, DimensionError, UnreachableError
+from robustjump.errors import ConfigError, DependencyError, DimensionError, UnreachableError
 from robustjump.robot import ClimbingRobot
 
 __all__ = [
     "CatchDistance",
+    "available_engines",
     "catch_distance",
     "catch_margin",
     "in_preimage",
@@ -74,14 +75,15 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-#: States handed to one worker at a time.
+#: States handed to one worker at a time (numpy engine, compiled kernel).
 _CHUNK = 32768
+_KERNEL_CHUNK = 16384
 #: States screened together (keeps the temporaries of the screening in cache).
 _SUB = 4096
 #: Fine points evaluated per call of the screening grid.
 _POINTS_PER_CALL = 1 << 17
 #: Coarse cells per state for the first, trigonometry-free pruning pass.
-_COARSE_CELLS = 16
+_COARSE_CELLS = 12
 #: Largest phase advance of the link over one fine cell, rad.
 _PHASE_STEP = 0.7
 #: Largest distance travelled by the catching end over one fine cell, in units of L.
@@ -776,6 +778,21 @@ def _workers(workers: int | None) -> int:
     return int(workers)
 
 
+@functools.lru_cache(maxsize=1)
+def _compiled_kernel():
+    """The numba kernel module, or ``None`` when numba cannot be imported."""
+    try:
+        from robustjump import _catch_kernel
+    except ImportError:
+        return None
+    return _catch_kernel
+
+
+def available_engines() -> tuple[str, ...]:
+    """Engines of :func:`catch_distance` usable here (``"numba"`` needs numba)."""
+    return ("numba", "numpy") if _compiled_kernel() is not None else ("numpy",)
+
+
 def catch_distance(
     robot: ClimbingRobot,
     theta0: ArrayLike,
@@ -784,6 +801,7 @@ def catch_distance(
     *,
     workers: int | None = None,
     progress: Callable[[int], Any] | None = None,
+    engine: str = "auto",
 ) -> CatchDistance:
     """Minimum distance between the catching end and peg B over the whole flight.
 
@@ -799,14 +817,27 @@ def catch_distance(
         Threads (default: up to 2).
     progress : callable, optional
         Called with the number of states finished after each chunk.
+    engine : {"auto", "numba", "numpy"}
+        ``"numba"``: the compiled per-state kernel (:mod:`robustjump._catch_kernel`);
+        ``"numpy"``: the vectorised engine of this module; ``"auto"``: numba when it
+        can be imported.  Both implement the same certified search.
 
     Returns
     -------
     CatchDistance
         ``distance`` (m) and ``time`` (s after detach), arrays of the broadcast shape.
         The distance is the exact minimum over ``[0, flight_end_time]`` (see the module
-        notes) to far better than 1e-9 m.
+        notes), to 1e-11 m or better.
+
+    Raises
+    ------
+    ConfigError
+        Non-finite states, a bad ``end``, ``workers`` or ``engine``.
+    DependencyError
+        ``engine="numba"`` without numba.
     """
+    if engine not in ("auto", "numba", "numpy"):
+        raise ConfigError(f'engine must be "auto", "numba" or "numpy", got {engine!r}')
     th, w = np.broadcast_arrays(np.asarray(theta0, float), np.asarray(thetadot0, float))
     shape = th.shape
     th = np.ascontiguousarray(th).ravel()
@@ -814,14 +845,23 @@ def catch_distance(
     if not (np.all(np.isfinite(th)) and np.all(np.isfinite(w))):
         raise ConfigError("theta0 and thetadot0 must be finite")
     flight = _Flight(robot, end)
+    kernel = None if engine == "numpy" else _compiled_kernel()
+    if engine == "numba" and kernel is None:
+        raise DependencyError('engine="numba" needs the numba package (pip install numba)')
     n = th.size
     d = np.empty(n)
     t = np.empty(n)
-    bounds = [(i, min(i + _CHUNK, n)) for i in range(0, n, _CHUNK)]
+    chunk = _CHUNK if kernel is None else _KERNEL_CHUNK
+    bounds = [(i, min(i + chunk, n)) for i in range(0, n, chunk)]
 
     def run(b: tuple[int, int]) -> int:
         i, k = b
-        d[i:k], t[i:k] = flight.solve(th[i:k], w[i:k])
+        if kernel is None:
+            d[i:k], t[i:k] = flight.solve(th[i:k], w[i:k])
+        else:
+            kernel.catch_many(th[i:k], w[i:k], flight.h, flight.g, flight.eps, flight.px,
+                              flight.py, flight.s, _COARSE_CELLS, _PHASE_STEP, _PATH_STEP,
+                              d[i:k], t[i:k])
         return k - i
 
     nw = min(_workers(workers), len(bounds))
@@ -971,6 +1011,7 @@ def compute_preimage_grid(
     *,
     end: int | None = None,
     workers: int | None = None,
+    engine: str = "auto",
 ) -> PreimageGrid:
     """Catch distance on an ``n x m`` grid spanning the window (end points included).
 
@@ -988,6 +1029,8 @@ def compute_preimage_grid(
         Catching end (default ``robot.catch_end``).
     workers : int, optional
         Threads (default: up to 2).
+    engine : {"auto", "numba", "numpy"}
+        See :func:`catch_distance`.
     """
     lo_t, hi_t = _check_range(theta0_range, "theta0_range")
     lo_w, hi_w = _check_range(thetadot0_range, "thetadot0_range")
@@ -1011,7 +1054,8 @@ def compute_preimage_grid(
     else:
         callback = None
     try:
-        cd = catch_distance(robot, TH, OM, end=end, workers=workers, progress=callback)
+        cd = catch_distance(robot, TH, OM, end=end, workers=workers, progress=callback,
+                            engine=engine)
     finally:
         if bar is not None:
             bar.close()
