@@ -243,12 +243,21 @@ def catch_one(th, w, h, g, eps, px, py, s, K, phase_step, path_step, stack):
     sn = 0.0
     d_p = g1_p = g2_p = v_p = Q_p = 0.0
     last_kept = False
+    wq0 = 0.25 * dt0 * dt0
+    up_lo0 = wq0 * max(qpp_hi, 0.0)
+    up_hi0 = wq0 * max(-qpp_lo, 0.0)
+    Qb = r0x * r0x + r0y * r0y
     for k in range(K):
         ta_k = k * dt0
         tb_k = ta_k + dt0
-        Qa = (r0x + v0x * ta_k) ** 2 + (r0y + (v0y - 0.5 * g * ta_k) * ta_k) ** 2
+        Qa = Qb
         Qb = (r0x + v0x * tb_k) ** 2 + (r0y + (v0y - 0.5 * g * tb_k) * tb_k) ** 2
-        if _annulus_lb(Qa, Qb, qpp_hi, qpp_lo, dt0, h) > U * (1.0 + 1e-12):
+        # lower bound ||c - peg| - h| > U on the coarse cell?  (squared, no roots)
+        ub = U * (1.0 + 1e-12)
+        if min(Qa, Qb) - up_lo0 > (h + ub) * (h + ub):
+            restart = True
+            continue
+        if h > ub and max(Qa, Qb) + up_hi0 < (h - ub) * (h - ub):
             restart = True
             continue
         last_kept = k == K - 1
