@@ -3,10 +3,11 @@
 Run:  python benchmarks/bench_preimage.py [--resolution N] [--naive-states K]
 
 Prints states per second of robustjump's exact catch distance on the N x N Figure 3 grid
-(1 and 2 threads), of the naive method (distance on a fixed grid of 6000 flight times per
-state, numpy, batched) measured on a K-state subsample of the same grid in the same run,
-their ratio, and the naive method's largest error against the exact distance on that
-subsample.  The load average is printed too: other jobs on the machine slow both methods.
+(compiled kernel with 1 and 2 threads, and the pure-numpy engine), of the naive method
+(distance on a fixed grid of 6000 flight times per state, numpy, batched) measured on a
+K-state subsample of the same grid in the same run, their ratio, and the naive method's
+largest error against the exact distance on that subsample.  The load average is printed
+too: other jobs on the machine slow both methods.
 """
 
 from __future__ import annotations
@@ -18,7 +19,12 @@ import time
 import numpy as np
 
 from robustjump import Scenario
-from robustjump.preimage import catch_distance, compute_preimage_grid, flight_end_time
+from robustjump.preimage import (
+    available_engines,
+    catch_distance,
+    compute_preimage_grid,
+    flight_end_time,
+)
 
 NAIVE_TIMES = 6000
 
@@ -59,14 +65,25 @@ def main() -> None:
 
     rates = {}
     grid = None
+    engine = available_engines()[0]
     for workers in (1, 2):
         t0 = time.perf_counter()
+        c0 = time.process_time()
         grid = compute_preimage_grid(robot, win.theta0_range, win.thetadot0_range, (n, n),
-                                     workers=workers)
+                                     workers=workers, engine=engine)
         dt = time.perf_counter() - t0
+        cpu = time.process_time() - c0
         rates[workers] = n * n / dt
-        print(f"robustjump exact, {workers} thread(s): {n}x{n} grid in {dt:.2f} s = "
-              f"{rates[workers]:,.0f} states/s")
+        print(f"robustjump exact ({engine}), {workers} thread(s): {n}x{n} grid in {dt:.2f} s "
+              f"= {rates[workers]:,.0f} states/s (CPU {cpu:.2f} s)")
+    if engine != "numpy":
+        t0 = time.perf_counter()
+        g_np = compute_preimage_grid(robot, win.theta0_range, win.thetadot0_range, (n, n),
+                                     workers=2, engine="numpy")
+        dt = time.perf_counter() - t0
+        diff = np.max(np.abs(g_np.distance - grid.distance))
+        print(f"robustjump exact (numpy engine), 2 thread(s): {n * n / dt:,.0f} states/s; "
+              f"largest difference to the kernel {diff:.1e} m")
     best = max(rates.values())
 
     rng = np.random.default_rng(args.seed)
