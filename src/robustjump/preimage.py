@@ -18,25 +18,36 @@ below that level and never rises to it.
 Exact minimum
 -------------
 With :math:`q(t) = p(t) - p_B` and :math:`f(t) = |q(t)|^2`, the minimum is found by a
-rigorous branch-and-bound over time cells, vectorised over states with flat ragged arrays:
+rigorous branch-and-bound over time cells:
 
-1. A cheap upper bound :math:`U_0` is the distance at two times: the coarse sample where
+1. A cheap upper bound :math:`U` is the distance at two times: the coarse sample where
    the centre of mass is closest to the circle of radius :math:`L/2` around the peg, and the
    nearby time at which the end points at the peg.
 2. :math:`|q(t)| \ge \bigl||c(t) - p_B| - L/2\bigr|`.  This lower bound needs no
    trigonometry; over a cell it is bounded from the samples of the quartic
    :math:`|c - p_B|^2` and a closed-form bound on its second derivative.  Cells whose lower
-   bound exceeds :math:`U_0` are discarded, first on a coarse grid, then on a fine one.
+   bound exceeds :math:`U` are discarded, first on a coarse grid, then on a fine one.
 3. Surviving fine cells have a width adapted to the spin rate (phase step) and to the speed
-   of the end.  :math:`f` and :math:`f'` are evaluated at their ends.  With :math:`M_3` a
-   bound on :math:`|f'''|/2` over the cell, a cell whose ends have the same sign of
-   :math:`f'` and :math:`\min|f'/2| > M_3\Delta^2/8` holds no critical point; a cell where
-   :math:`f'` goes from negative to positive with :math:`(f'_b - f'_a)/2 > M_3\Delta^2/2`
-   has :math:`f'' > 0` throughout and holds exactly one minimum, which is refined by a
-   safeguarded Newton iteration on :math:`f'`.  Any other cell is discarded when its lower
-   bound is above the best distance found, else split in four and examined again.  So no
-   local minimum can hide in a cell, and the result is the exact global minimum (to the
-   Newton tolerance, far below 1e-9 m); both flight ends are included as samples.
+   of the end.  :math:`g_1 = f'/2` and :math:`g_2 = f''/2` are evaluated at their ends.
+   With :math:`M_3 \ge |f'''|/2` and :math:`M_4 \ge |f''''|/2` over the cell (closed form
+   from the speed, the spin rate and :math:`|q|`), a cell whose ends have the same sign of
+   :math:`g_1` with :math:`\min|g_1| > M_3\Delta^2/8`, or on which :math:`f''` keeps one
+   sign (:math:`g_2` at both ends beyond :math:`M_4\Delta^2/8`), holds no critical point
+   or only a maximum; a cell where :math:`g_1` goes from negative to positive and
+   :math:`f'' > 0` throughout (:math:`g_{1b} - g_{1a} > M_3\Delta^2/2`, or the :math:`g_2`
+   test) holds exactly one minimum, refined by a safeguarded Halley iteration on
+   :math:`f'` unless a tangent lower bound already exceeds the best distance.  Any other
+   cell is discarded when a lower bound of :math:`f` integrated from the end values is
+   above the best distance found, else split in four and examined again.  So no local
+   minimum can hide in a cell; both flight ends are included, and the result is the exact
+   global minimum to the refinement tolerance (1e-12 m predicted decrease).
+
+Two engines run this search.  The compiled kernel (:mod:`robustjump._catch_kernel`, numba)
+walks each state's cells in double precision, advancing the link's unit vector by an exact
+rotation and carrying its bounded drift as a margin.  The numpy engine
+(:class:`_Flight`) vectorises over states with flat ragged arrays and time-first grids
+binned by cell count; it screens in single precision with per-state rounding bounds folded
+into every comparison, and evaluates in double precision wherever it refines or splits.
 """
 
 from __future__ import annotations
