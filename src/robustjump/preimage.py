@@ -82,6 +82,7 @@ __all__ = [
     "centre_curve",
     "nearest_preimage_state",
     "check_reachable",
+    "nominal_state",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -109,7 +110,6 @@ _MAX_NEWTON = 60
 _NEWTON_TOL = 1e-12
 
 _TWO_PI = 2.0 * math.pi
-_INV_TWO_PI = 1.0 / _TWO_PI
 
 
 class CatchDistance(NamedTuple):
