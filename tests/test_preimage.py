@@ -156,6 +156,24 @@ def test_other_robot_and_peg_match_brute_force(engine):
         assert abs(cd.distance[i] - ref) <= 1e-9
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_random_robots_and_pegs_both_engines(seed):
+    """Property: for any robot, peg and catching end both engines equal the oracle."""
+    rng = np.random.default_rng(100 + seed)
+    robot = ClimbingRobot(
+        length=rng.uniform(0.3, 3.0), gravity=rng.uniform(0.5, 12.0),
+        peg_offset=(rng.uniform(-3, 3), rng.uniform(-3, 3)),
+        catch_radius=rng.uniform(0.01, 0.5), catch_end=int(rng.integers(1, 3)),
+    )
+    th = rng.uniform(-np.pi, np.pi, 12)
+    om = rng.uniform(-20.0, 20.0, 12)
+    got = {e: catch_distance(robot, th, om, engine=e).distance for e in ENGINES}
+    for i in range(th.size):
+        ref, _, _, _ = _brute_force(robot, th[i], om[i], end=robot.catch_end)
+        for e in ENGINES:
+            assert abs(got[e][i] - ref) <= 1e-9, (e, robot, th[i], om[i])
+
+
 def test_flight_end_time_is_the_descending_crossing():
     th = np.array([1.3, -2.0, 0.3])
     om = np.array([-3.2, 5.0, 0.0])
