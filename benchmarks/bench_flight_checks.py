@@ -3,17 +3,17 @@
 A flight check answers: from this detach state, does the catching end come within epsilon
 of peg B during the free flight?  Three ways, measured in the same run on the same states:
 
-* ``flight_check`` (robustjump.validate): trigonometry-free screen of the centre of mass,
-  then the exact closed-form catch distance for the states it keeps;
-* ``catch_distance`` (robustjump.preimage) alone: the exact minimum distance, thresholded;
+* ``flight_check`` (robustjump.validate): the exact closed-form catch distance of
+  ``robustjump.preimage`` (compiled engine), thresholded at epsilon;
+* the same with the pure-numpy engine of ``catch_distance`` (``engine="numpy"``);
 * baseline: per sample, ``scipy.integrate.solve_ivp`` (DOP853, rtol = atol = 1e-10, steps
   of at most 0.02 s) of the flight written as centre of mass + link angle (c'' = -g e_y,
   phi' = thetadot0), with an event on d|q|^2/dt = 0 (every local minimum of the distance)
   and the distance checked at the events and at both ends of the flight.
 
 Two sets of detach states: uniform over the scenario's preimage window (most far from the
-preimage, the case the screen targets) and uniform in a box around the nominal detach
-state (what a Monte-Carlo validation meets: most near or inside the preimage).
+preimage) and uniform in a box around the nominal detach state (what a Monte-Carlo
+validation meets: most near or inside the preimage).
 
 Run:  python benchmarks/bench_flight_checks.py [--states N] [--baseline M] [--repeat R]
 """
@@ -103,9 +103,12 @@ def main() -> None:
           f"({nominal[0]:.4f}, {nominal[1]:.4f})")
     for name, (th, om) in sets.items():
         fast, ok = rate(lambda th=th, om=om: flight_check(robot, th, om), n, args.repeat)
-        exact, d = rate(lambda th=th, om=om: catch_distance(robot, th, om).distance, n,
-                        args.repeat)
-        same = np.array_equal(ok, d <= robot.catch_radius)
+        k = min(n, 200_000)  # the numpy engine is slower: fewer states
+        thk, omk = th[:k], om[:k]
+        numpy_rate, d = rate(
+            lambda thk=thk, omk=omk: catch_distance(robot, thk, omk, engine="numpy").distance,
+            k, args.repeat)
+        same = np.array_equal(ok[:k], d <= robot.catch_radius)
         m = args.baseline
         te = flight_end(robot, th[:m], om[:m])
         t0 = time.perf_counter()
@@ -113,13 +116,13 @@ def main() -> None:
         base_rate = m / (time.perf_counter() - t0)
         agree = np.mean(base == ok[:m])
         print(f"\n[{name}]  in preimage: {100 * ok.mean():.2f}%")
-        print(f"  flight_check (screen + exact)     : {fast:12,.0f} checks/s")
-        print(f"  catch_distance alone:                    {exact:12,.0f} checks/s"
+        print(f"  flight_check (compiled closed form): {fast:12,.0f} checks/s")
+        print(f"  numpy engine of catch_distance:      {numpy_rate:12,.0f} checks/s"
               f"   (same answers: {same})")
-        print(f"  solve_ivp per sample (baseline):         {base_rate:12,.0f} checks/s"
+        print(f"  solve_ivp per sample (baseline):     {base_rate:12,.0f} checks/s"
               f"   (agrees on {100 * agree:.1f}% of {m})")
         print(f"  ratio flight_check / baseline: {fast / base_rate:,.0f}x;"
-              f"  flight_check / catch_distance: {fast / exact:.2f}x")
+              f"  numpy engine / baseline: {numpy_rate / base_rate:,.0f}x")
 
 
 if __name__ == "__main__":

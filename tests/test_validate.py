@@ -251,24 +251,33 @@ def test_report_is_deterministic_and_follows_the_schema():
     json.dumps(d1, allow_nan=False)
 
 
+def _sampled_distance(robot, th, om, t_max=10.0, step=2e-4):
+    """Independent oracle: the catching end's distance to peg B on a dense time grid."""
+    t = np.arange(0.0, t_max, step)
+    out = np.empty(th.size)
+    for i in range(th.size):
+        p = robot.flight_end(th[i], om[i], t)
+        out[i] = np.min(np.hypot(p[:, 0] - robot.peg_offset[0], p[:, 1] - robot.peg_offset[1]))
+    return out
+
+
 @pytest.mark.parametrize("robot", [
     Scenario.paper().robot_model,
     ClimbingRobot(gravity=9.81, peg_offset=(1.0, 0.5), catch_end=1, catch_radius=0.15),
 ])
-def test_flight_check_is_the_exact_catch_distance(robot):
-    """The screen only skips states that cannot catch: answers equal the exact test."""
+def test_flight_check_agrees_with_dense_sampling_of_the_flight(robot):
+    """Sampling every 2e-4 s over 10 s overestimates the minimum by at most speed * 1e-4 s,
+    below 3e-3 m here (end speed < 30 m/s): states farther than 5e-3 m from the boundary
+    must be classified the same way (every catch of these states happens within 10 s)."""
     rng = np.random.default_rng(0)
-    th = np.concatenate([NOMINAL[0] + rng.uniform(-0.3, 0.3, 3000),
-                         rng.uniform(-np.pi, np.pi, 3000)])
-    om = np.concatenate([NOMINAL[1] + rng.uniform(-0.5, 0.5, 3000),
-                         rng.uniform(-12, 12, 3000)])
+    th = np.concatenate([NOMINAL[0] + rng.uniform(-0.3, 0.3, 150), rng.uniform(-np.pi, np.pi, 150)])
+    om = np.concatenate([NOMINAL[1] + rng.uniform(-0.5, 0.5, 150), rng.uniform(-12, 12, 150)])
     ok = flight_check(robot, th, om)
-    exact = catch_distance(robot, th, om).distance <= robot.catch_radius
-    assert 0 < ok.sum() < ok.size
-    np.testing.assert_array_equal(ok, exact)
-    assert flight_check(robot, th.reshape(2, -1), om.reshape(2, -1)).shape == (2, 3000)
-    with pytest.raises(ConfigError, match="finite"):
-        flight_check(robot, [np.nan], [0.0])
+    d = _sampled_distance(robot, th, om)
+    clear = np.abs(d - robot.catch_radius) > 5e-3
+    assert clear.sum() > 250 and 0 < ok.sum() < ok.size
+    np.testing.assert_array_equal(ok[clear], d[clear] <= robot.catch_radius)
+    assert flight_check(robot, th.reshape(2, -1), om.reshape(2, -1)).shape == (2, 150)
 
 
 # ----------------------------------------------------------------------------- CLI

@@ -483,71 +483,13 @@ class ValidationSettings:
 
 
 # =========================================================================== flight check
-#: States screened together (keeps the temporaries of the prefilter in cache).
-_CHUNK = 8192
-#: Cells of the trigonometry-free screening levels over the flight (one level of 8 is the
-#: cheapest on the paper scenario: finer screens cost more than the exact work they save).
-_SCREEN_CELLS = (8,)
-#: Relative slack of the screening comparison (guards against rounding).
-_SCREEN_SLACK = 1e-9
-#: Threads of the screen (the machine this targets has 2 cores).
-_WORKERS = max(1, min(2, os.cpu_count() or 1))
-
-
-def _annulus_cells(c: dict[str, FloatArray], idx: NDArray[np.int64], t0: FloatArray,
-                   width: FloatArray, k: int, h: float, g: float, limit: float
-                   ) -> tuple[NDArray[np.int64], FloatArray, FloatArray]:
-    """Split cells in ``k`` and keep those where ``||c(t) - p_B| - h|`` may be <= eps."""
-    ws = width / k
-    tk = t0[:, None] + ws[:, None] * np.arange(k + 1)
-    vx = c["v0x"][idx][:, None]
-    vy0 = c["v0y"][idx][:, None]
-    rx = c["r0x"][idx][:, None] + vx * tk
-    vy = vy0 - g * tk
-    ry = c["r0y"][idx][:, None] + 0.5 * (vy0 + vy) * tk
-    dev = np.abs(np.sqrt(rx * rx + ry * ry) - h)
-    sp2 = vx * vx + vy * vy  # |c'|^2 is convex in t: its cell maximum is at an end
-    vc = np.sqrt(np.maximum(sp2[:, :-1], sp2[:, 1:]))
-    lb2 = dev[:, :-1] + dev[:, 1:] - vc * ws[:, None]  # twice a lower bound over the cell
-    ci, ck = np.nonzero(lb2 <= limit)
-    return idx[ci], tk[ci, ck], ws[ci]
-
-
-def _screen(robot: ClimbingRobot, th: FloatArray, om: FloatArray, end: int
-            ) -> NDArray[np.bool_]:
-    """False where the flight provably cannot catch peg B; True where it may."""
-    h, g, eps = 0.5 * robot.length, robot.gravity, robot.catch_radius
-    px, py = robot.peg_offset
-    ct, st = np.cos(th), np.sin(th)
-    c = {"r0x": h * ct - px, "r0y": h * st - py, "v0x": -h * om * st, "v0y": h * om * ct}
-    # end of the flight: the centre of mass falls below peg B by more than h + eps
-    disc = c["v0y"] ** 2 + 2.0 * g * (c["r0y"] + h + eps)
-    te = np.where(disc > 0, (c["v0y"] + np.sqrt(np.maximum(disc, 0.0))) / g, 0.0)
-    te = np.maximum(te, 0.0)
-    sh = h if end == 2 else -h
-    d0 = np.hypot(c["r0x"] + sh * ct, c["r0y"] + sh * st)  # exact distance at t = 0
-    maybe = d0 <= eps * (1.0 + _SCREEN_SLACK)
-    idx = np.flatnonzero(~maybe & (te > 0))
-    t0, width = np.zeros(idx.size), te[idx]
-    limit = 2.0 * eps * (1.0 + _SCREEN_SLACK) + 1e-12
-    for k in _SCREEN_CELLS:
-        idx, t0, width = _annulus_cells(c, idx, t0, width, k, h, g, limit)
-    maybe[idx] = True
-    return maybe
-
-
 def flight_check(robot: ClimbingRobot, theta0: ArrayLike, thetadot0: ArrayLike,
                  end: int | None = None) -> NDArray[np.bool_]:
-    r"""Does the free flight from each detach state catch peg B?  Closed form, vectorised.
+    """Does the free flight from each detach state catch peg B?  Closed form, vectorised.
 
-    Exactly ``catch_distance(...).distance <= catch_radius``
-    (:func:`robustjump.preimage.catch_distance`), computed faster for membership alone:
-    a trigonometry-free screen first discards the states whose centre of mass never comes
-    within :math:`L/2 \pm arepsilon` of peg B during the flight (then neither end can come
-    within :math:`arepsilon`: :math:`|p_{end} - p_B| \ge ||c - p_B| - L/2|`).  The screen
-    bounds :math:`|c(t) - p_B|` over time cells rigorously with the speed of the centre of
-    mass (no sampling gaps), so it never discards a catching state; the exact catch distance
-    decides the rest.
+    True where the exact catch distance over the whole flight
+    (:func:`robustjump.preimage.catch_distance`: no ODE is integrated) is at most the catch
+    radius.
 
     Parameters
     ----------
@@ -563,34 +505,8 @@ def flight_check(robot: ClimbingRobot, theta0: ArrayLike, thetadot0: ArrayLike,
     """
     from robustjump.preimage import catch_distance
 
-    end = robot.catch_end if end is None else end
-    if end not in (1, 2):
-        raise ConfigError(f"end must be 1 or 2, got {end!r}")
-    th, om = np.broadcast_arrays(np.asarray(theta0, float), np.asarray(thetadot0, float))
-    shape = th.shape
-    th, om = th.ravel(), om.ravel()
-    if not (np.all(np.isfinite(th)) and np.all(np.isfinite(om))):
-        raise ConfigError("theta0 and thetadot0 must be finite")
-    maybe = np.zeros(th.size, dtype=bool)
-    ok = np.zeros(th.size, dtype=bool)
-
-    def run(i: int) -> None:
-        sl = slice(i, i + _CHUNK)
-        maybe[sl] = _screen(robot, th[sl], om[sl], end)
-
-    starts = range(0, th.size, _CHUNK)
-    workers = min(_WORKERS, len(starts))
-    if workers <= 1:
-        for i in starts:
-            run(i)
-    else:  # numpy releases the GIL inside its loops: chunks run in parallel
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(run, starts))
-    sel = np.flatnonzero(maybe)
-    if sel.size:
-        d = catch_distance(robot, th[sel], om[sel], end).distance
-        ok[sel] = d <= robot.catch_radius
-    return ok.reshape(shape)
+    d = catch_distance(robot, theta0, thetadot0, end).distance
+    return np.asarray(d <= robot.catch_radius)
 
 
 # =========================================================================== integration
@@ -693,6 +609,8 @@ class SwingBatch:
 #: Samples simulated together by one thread; each block has its own random streams, so
 #: results do not depend on the number of threads.
 _SIM_BLOCK = 4096
+#: Threads of the swing simulation (the machine this targets has 2 cores).
+_WORKERS = max(1, min(2, os.cpu_count() or 1))
 
 
 def _seed_child(ss: np.random.SeedSequence, *key: int) -> np.random.SeedSequence:

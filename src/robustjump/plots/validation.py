@@ -76,7 +76,7 @@ def plot_success_vs_jitter(data: Mapping[str, Any], ax: Axes | None = None) -> d
     ax.set_ylabel("success rate (%)")
     ax.set_title(f"noise-free, {_samples(data)} samples per point (x: controller at f Hz)")
     ax.set_ylim(-2, 102)
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="best")
     return drawn
 
 
@@ -108,7 +108,7 @@ def plot_open_vs_closed(data: Mapping[str, Any], ax: Axes | None = None) -> dict
     ax.set_xlabel("detach jitter J (s)")
     ax.set_ylabel("success rate (%)")
     ax.set_ylim(-2, 102)
-    ax.legend(fontsize=7, loc="lower left", ncol=2)
+    ax.legend(fontsize=7, loc="best", ncol=2)
     return drawn
 
 
@@ -129,7 +129,7 @@ def plot_torque_noise_sweep(data: Mapping[str, Any], ax: Axes | None = None) -> 
     ax.set_ylabel("success rate (%)")
     ax.set_title("torque noise only (no initial or measurement error)", fontsize=9)
     ax.set_ylim(-2, 102)
-    ax.legend(fontsize=7, loc="lower left", ncol=2)
+    ax.legend(fontsize=7, loc="best", ncol=2)
     return drawn
 
 
@@ -150,7 +150,7 @@ def plot_measurement_noise_sweep(data: Mapping[str, Any], ax: Axes | None = None
     ax.set_ylabel("success rate (%)")
     ax.set_title("closed loop vs measurement noise (dashed: open loop)", fontsize=9)
     ax.set_ylim(-2, 102)
-    ax.legend(fontsize=7, loc="lower left")
+    ax.legend(fontsize=7, loc="best")
     return drawn
 
 
