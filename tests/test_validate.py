@@ -327,3 +327,31 @@ def test_swings_do_not_depend_on_the_number_of_threads(monkeypatch):
         runs.append(b.states)
     np.testing.assert_array_equal(runs[0], runs[1])
     assert runs[0].shape == (26, V._SIM_BLOCK + 7, 2)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"samples": 0}, "validate.samples"),
+    ({"seed": -1}, "validate.seed"),
+    ({"jitter": []}, "validate.jitter"),
+    ({"jitter": [0.1, -0.1]}, "validate.jitter"),
+    ({"controller_rates": [0.0]}, "validate.controller_rates"),
+    ({"initial_error": [0.1]}, "validate.initial_error"),
+    ({"measurement_noise": [0.1, -1.0]}, "validate.measurement_noise"),
+    ({"lqr_r": 0.0}, "validate.lqr_r"),
+    ({"confidence": 1.0}, "validate.confidence"),
+    ({"ci_method": "wald"}, "validate.ci_method"),
+])
+def test_validate_section_is_checked(change, message):
+    with pytest.raises(ConfigError, match=message):
+        Scenario.paper().replace(validate=change)
+
+
+def test_validate_section_maps_to_settings():
+    sc = Scenario.paper().replace(validate={
+        "samples": 123, "seed": 9, "torque_noise": 0.7, "lqr_q": [1.0, 2.0],
+        "ci_method": "clopper-pearson"})
+    s = ValidationSettings.from_scenario(sc)
+    assert (s.samples, s.seed, s.noise.torque_noise, s.lqr.q, s.ci_method) == (
+        123, 9, 0.7, (1.0, 2.0), "clopper-pearson")
+    assert ValidationSettings.from_scenario(Scenario.paper()) == ValidationSettings()
+    assert s.with_overrides(samples=5).samples == 5 and s.with_overrides(seed=1).seed == 1
