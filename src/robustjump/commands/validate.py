@@ -100,7 +100,8 @@ def run(args: argparse.Namespace) -> int:
             noisy = f"; noisy at J = {nj:g} s: open {100 * o[i]:.2f}%, closed {100 * c[i]:.2f}%"
         except ValueError:
             noisy = ""
+        upto = f"J evaluated up to {max(d['jitter']):g} s" if d["jitter"] else "no J evaluable"
         print(f"  {pv.plan.name:18s} half window {d['half_window']:.3f} s, "
-              f"J evaluated up to {max(d['jitter']):g} s: {below_txt}{noisy}")
+              f"{upto}: {below_txt}{noisy}")
     print(f"wrote {out_dir / 'validation.json'} and {out_dir / 'fig10_success_vs_jitter.png'}")
     return 0
