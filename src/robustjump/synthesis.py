@@ -74,6 +74,8 @@ _BIG = 1e30  # "infinite" bound for DAQP
 # Stopping tolerance of DAQP's proximal-point iterations (needed because x0 carries no
 # cost); DAQP's default stops early enough to leave 1e-7 errors in the minimum norm.
 _ETA_PROX = 1e-12
+_EPS_PROX = 1e-3  # proximal weight; DAQP's automatic choice misjudges some feasible QPs
+_HIGHS_TIME_LIMIT = 60.0  # s, guard of the fallback QP solver
 
 
 # --------------------------------------------------------------------------- result
@@ -258,6 +260,7 @@ class _Problem:
     gn: FloatArray
     u_lo: FloatArray
     u_hi: FloatArray
+    x_ref: FloatArray  # Chebyshev centre of the region, anchor of the probe QP
 
 
 def _problem(system: Any, region: Any, u_min: ArrayLike, u_max: ArrayLike) -> _Problem:
@@ -277,7 +280,8 @@ def _problem(system: Any, region: Any, u_min: ArrayLike, u_max: ArrayLike) -> _P
         raise RegionError("the region is unbounded; synthesis needs a bounded polytope")
     u_lo, u_hi = _bounds(u_min, u_max, system.nu)
     Fn, gn, _ = region._unit_rows
-    return _Problem(system, region, Fn, gn, u_lo, u_hi)
+    x_ref, _ = region.chebyshev_center()
+    return _Problem(system, region, Fn, gn, u_lo, u_hi, x_ref)
 
 
 # --------------------------------------------------------------------------- prediction
@@ -344,18 +348,29 @@ class _Workspace:
 
 # --------------------------------------------------------------------------- solvers
 def _qp_daqp(
-    ws: _Workspace, n: int, u_lo: FloatArray, u_hi: FloatArray, tol: float
+    ws: _Workspace, n: int, u_lo: FloatArray, u_hi: FloatArray, tol: float, probe: bool = False
 ) -> tuple[str, FloatArray | None]:
-    """Problem 3 at length n with DAQP: ("optimal", z), ("infeasible", None) or ("failed", None).
+    """One dense QP over ``z = (x0, u)`` with DAQP.
 
-    Variables ``z = (x0, u)``; objective ``|u|^2 / 2``.  ``x0`` carries no cost, so DAQP's
-    proximal-point iterations handle the semidefinite Hessian.
+    ``probe=False``: Problem 3, objective ``|u|^2 / 2``; ``x0`` carries no cost, and DAQP's
+    proximal-point iterations handle the semidefinite Hessian.  ``probe=True``: the
+    strictly convex ``(|x0 - x_ref|^2 + |u|^2) / 2``, whose infeasibility verdicts are
+    reliable; used to test lengths.
+
+    Returns ("optimal", z), ("infeasible", None) or ("failed", None).
     """
     M, b = ws.rows(n)
     nx, nu = ws.prob.system.nx, ws.prob.system.nu
     nz = nx + n * nu
     H = np.zeros((nz, nz))
-    H.flat[nx * (nz + 1) :: nz + 1] = 1.0
+    f = np.zeros(nz)
+    if probe:
+        H.flat[:: nz + 1] = 1.0
+        f[:nx] = -ws.prob.x_ref
+        settings = {"eps_prox": 0.0}
+    else:
+        H.flat[nx * (nz + 1) :: nz + 1] = 1.0
+        settings = {"eps_prox": _EPS_PROX, "eta_prox": _ETA_PROX}
     upper = np.empty(nz + b.size)
     lower = np.empty(nz + b.size)
     upper[:nx] = _BIG
@@ -364,14 +379,26 @@ def _qp_daqp(
     lower[nx:nz].reshape(n, nu)[:] = np.maximum(u_lo, -_BIG)
     upper[nz:] = b
     lower[nz:] = -_BIG
-    z, _, flag, _ = daqp.solve(
-        H, np.zeros(nz), M, upper, lower, primal_tol=tol, eta_prox=_ETA_PROX
-    )
+    z, _, flag, _ = daqp.solve(H, f, M, upper, lower, primal_tol=tol, **settings)
     if flag in (1, 2):
         return "optimal", np.asarray(z, float)
     if flag == -1:
         return "infeasible", None
     return "failed", None
+
+
+def _lp_feasible(ws: _Workspace, n: int, u_lo: FloatArray, u_hi: FloatArray) -> bool:
+    """Feasibility of length n by an LP with HiGHS (fallback of the DAQP probe)."""
+    M, b = ws.rows(n)
+    nx, nu = ws.prob.system.nx, ws.prob.system.nu
+    res = _solve_lp(
+        np.zeros(nx + n * nu), M, np.full(b.size, -np.inf), b,
+        np.concatenate([np.full(nx, -np.inf), np.tile(u_lo, n)]),
+        np.concatenate([np.full(nx, np.inf), np.tile(u_hi, n)]),
+    )
+    if res.status not in ("optimal", "infeasible"):
+        raise RobustJumpError(f"HiGHS could not decide feasibility of {n} steps ({res.status})")
+    return res.status == "optimal"
 
 
 def _qp_highs(
@@ -383,7 +410,7 @@ def _qp_highs(
     nz = nx + n * nu
     h = _new_highs()
     h.setOptionValue("primal_feasibility_tolerance", 1e-10)
-    h.setOptionValue("dual_feasibility_tolerance", 1e-10)
+    h.setOptionValue("time_limit", _HIGHS_TIME_LIMIT)
     model = highspy.HighsModel()
     lp = model.lp_
     lp.num_col_ = nz
@@ -401,9 +428,11 @@ def _qp_highs(
     hess = model.hessian_
     hess.dim_ = nz
     hess.format_ = highspy.HessianFormat.kTriangular
-    hess.start_ = np.concatenate([np.zeros(nx, np.int32), np.arange(n * nu + 1, dtype=np.int32)])
-    hess.index_ = np.arange(nx, nz, dtype=np.int32)
-    hess.value_ = np.ones(n * nu)
+    # every column carries its diagonal entry (0 for x0): HiGHS' QP solver can stall on
+    # columns without one
+    hess.start_ = np.arange(nz + 1, dtype=np.int32)
+    hess.index_ = np.arange(nz, dtype=np.int32)
+    hess.value_ = np.concatenate([np.zeros(nx), np.ones(n * nu)])
     h.passModel(model)
     h.run()
     status = h.getModelStatus()
@@ -435,18 +464,6 @@ def _trajectory(prob: _Problem, z: FloatArray, n: int, region: Polytope | None =
     return _Trajectory(x0, u, states, res)
 
 
-def _solve_min_norm(prob: _Problem, ws: _Workspace, n: int, tol: float,
-                    ) -> tuple[str, FloatArray | None, str]:
-    """Problem 3 at length n, unverified: (status, z, solver); DAQP, HiGHS if DAQP fails."""
-    status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol)
-    if status != "failed":
-        return status, z, "daqp"
-    status, z = _qp_highs(ws, n, prob.u_lo, prob.u_hi)
-    if status == "failed":
-        raise RobustJumpError(f"neither DAQP nor HiGHS solved the {n}-step minimum-norm problem")
-    return status, z, "highs"
-
-
 def _verified(prob: _Problem, ws: _Workspace, n: int, z: FloatArray, solver: str, tol: float,
               ) -> tuple[_Trajectory, str]:
     """Re-simulate a Problem-3 answer; re-solve with HiGHS if it violates ``tol``."""
@@ -460,19 +477,6 @@ def _verified(prob: _Problem, ws: _Workspace, n: int, z: FloatArray, solver: str
     return traj, solver
 
 
-def _min_norm(prob: _Problem, ws: _Workspace, n: int, tol: float,
-              ) -> tuple[str, _Trajectory | None, str]:
-    """Problem 3 at length n, verified: (status, trajectory, solver)."""
-    if n == 0:
-        center, _ = prob.region.chebyshev_center()
-        return "optimal", _trajectory(prob, center, 0), "highs"
-    status, z, solver = _solve_min_norm(prob, ws, n, tol)
-    if status != "optimal":
-        return status, None, solver
-    traj, solver = _verified(prob, ws, n, z, solver, tol)
-    return status, traj, solver
-
-
 def _feasible(prob: _Problem, ws: _Workspace, n: int, tol: float, free_inputs: bool = False,
               ) -> bool:
     """Whether a window of n steps exists (with or without the input bounds)."""
@@ -480,10 +484,36 @@ def _feasible(prob: _Problem, ws: _Workspace, n: int, tol: float, free_inputs: b
         return True
     lo = np.full(prob.system.nu, -np.inf) if free_inputs else prob.u_lo
     hi = np.full(prob.system.nu, np.inf) if free_inputs else prob.u_hi
-    status, _ = _qp_daqp(ws, n, lo, hi, 1e-2 * tol)
+    status, _ = _qp_daqp(ws, n, lo, hi, 1e-2 * tol, probe=True)
     if status == "failed":
-        status, _ = _qp_highs(ws, n, lo, hi)
+        return _lp_feasible(ws, n, lo, hi)
     return status == "optimal"
+
+
+def _min_norm(prob: _Problem, ws: _Workspace, n: int, tol: float, known_feasible: bool = False,
+              ) -> tuple[str, _Trajectory | None, str]:
+    """Problem 3 at length n, verified: (status, trajectory, solver).
+
+    DAQP first; a failure, or an infeasibility verdict that the strictly convex probe
+    contradicts, hands over to the HiGHS QP solver.
+    """
+    if n == 0:
+        center, _ = prob.region.chebyshev_center()
+        return "optimal", _trajectory(prob, center, 0), "highs"
+    status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol)
+    solver = "daqp"
+    if status == "infeasible" and not known_feasible and not _feasible(prob, ws, n, tol):
+        return "infeasible", None, solver
+    if status != "optimal":
+        status, z = _qp_highs(ws, n, prob.u_lo, prob.u_hi)
+        solver = "highs"
+        if status != "optimal":
+            raise RobustJumpError(
+                f"neither DAQP nor HiGHS solved the {n}-step minimum-norm problem "
+                f"(HiGHS: {status})"
+            )
+    traj, solver = _verified(prob, ws, n, z, solver, tol)
+    return "optimal", traj, solver
 
 
 # --------------------------------------------------------------------------- search
@@ -526,15 +556,13 @@ def _longest(prob: _Problem, ws: _Workspace, max_steps: int, tol: float, hint: i
     """Largest feasible length <= max_steps, with its verified minimum-norm trajectory."""
     probes: list[tuple[int, bool]] = []
     lo, hi = 0, max_steps + 1  # lo feasible, hi infeasible (hi = max_steps + 1: unknown)
-    best: tuple[FloatArray, str] | None = None
 
     def probe(n: int) -> bool:
-        nonlocal lo, hi, best
-        status, z, solver = _solve_min_norm(prob, ws, n, tol)
-        ok = status == "optimal"
+        nonlocal lo, hi
+        ok = _feasible(prob, ws, n, tol)
         probes.append((n, ok))
         if ok:
-            lo, best = n, (z, solver)
+            lo = n
         else:
             hi = n
         return ok
@@ -554,9 +582,9 @@ def _longest(prob: _Problem, ws: _Workspace, max_steps: int, tol: float, hint: i
     # bisect, leaning towards the upper end
     while hi - lo > 1:
         probe(lo + (3 * (hi - lo)) // 4 if hi - lo > 3 else (lo + hi) // 2)
-    if best is None:
+    if lo == 0:
         return 0, None, "none", probes
-    traj, solver = _verified(prob, ws, lo, best[0], best[1], tol)
+    _, traj, solver = _min_norm(prob, ws, lo, tol, known_feasible=True)
     return lo, traj, solver, probes
 
 
