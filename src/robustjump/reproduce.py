@@ -582,6 +582,15 @@ def render_report(result: PipelineResult) -> str:
     return "\n".join(lines)
 
 
+def _zoom(ax, poly, pad: float = 0.25) -> None:
+    """Limit ``ax`` to the bounding box of a 2-D polytope, padded by a fraction of its size."""
+    V = np.asarray(poly.vertices())
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    m = pad * (hi - lo)
+    ax.set_xlim(lo[0] - m[0], hi[0] + m[0])
+    ax.set_ylim(lo[1] - 2 * m[1], hi[1] + m[1])
+
+
 def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     """Write every figure, ``summary.json``, ``timings.json``, ``report.md`` and ``jump.gif``.
 
@@ -637,12 +646,14 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     # Fig. 5
     mr = art["most_robust"]
     fig, ax = plt.subplots(figsize=(7, 5))
-    preg.plot_subset(sub, robot, ax=ax, candidates=False, legend=False)
+    preg.draw_preimage(robot, nominal, scenario.region.half_widths, ax=ax, resolution=241)
     entry = art.get("entry_sets")
-    entry_set = None
-    if entry is not None and mr.steps < len(entry.sets):
-        entry_set = entry.sets[mr.steps]
-    psyn.plot_most_robust(poly, mr.states, entry_set=entry_set, nominal=nominal, dt=dt, ax=ax)
+    pairs = []
+    if entry is not None:
+        ks = sorted({max(1, mr.steps * q // 4) for q in (1, 2, 3)} | {mr.steps})
+        pairs = [(k, entry.sets[k]) for k in ks if k < len(entry.sets)]
+    psyn.plot_most_robust(poly, mr.states, entry_sets=pairs, nominal=nominal, dt=dt, ax=ax)
+    _zoom(ax, poly)
     ax.set_title(f"Fig. 5: most-robust window, {mr.steps * dt:.2f} s in the convex subset")
     save(fig, "fig5_most_robust.png")
 
@@ -670,10 +681,11 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     # Fig. 8
     mp = art["most_precise"]
     fig, ax = plt.subplots(figsize=(7, 5))
-    preg.plot_subset(sub, robot, ax=ax, candidates=False, legend=False)
+    preg.draw_preimage(robot, nominal, scenario.region.half_widths, ax=ax, resolution=241)
     scaled = poly.scale(mp.gamma, nominal)
     psyn.plot_most_precise(poly, scaled, mp.states, nominal=nominal, gamma=mp.gamma, dt=dt,
                            ax=ax)
+    _zoom(ax, poly)
     ax.set_title(f"Fig. 8: most-precise window, T = {mp.steps * dt:.2f} s")
     save(fig, "fig8_most_precise.png")
 

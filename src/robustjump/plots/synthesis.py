@@ -57,7 +57,7 @@ def plot_most_robust(
     subset,
     states,
     *,
-    entry_set=None,
+    entry_sets: Sequence[tuple[int, Any]] = (),
     nominal: Sequence[float] | None = None,
     dt: float,
     ax=None,
@@ -70,9 +70,9 @@ def plot_most_robust(
         Convex subset of the goal preimage.
     states : array_like, shape (steps + 1, 2)
         The most-robust window on the linear model.
-    entry_set : Polytope, optional
-        Set of entry states from which a window of the same length exists (exact planar
-        backward recursion); drawn shaded.
+    entry_sets : sequence of (int, Polytope)
+        ``(k, K_k)`` pairs: the states from which the state can be kept in the subset for
+        ``k`` more steps (exact planar backward recursion), drawn as nested shaded sets.
     nominal : (2,) array_like, optional
         Nominal detach state.
     dt : float
@@ -81,10 +81,14 @@ def plot_most_robust(
     ax = _ax(ax)
     out: dict[str, Any] = {}
     out["subset"] = draw_polytope(subset, ax, ec="k", label="convex subset")
-    if entry_set is not None and not entry_set.is_empty():
-        out["entry"] = draw_polytope(
-            entry_set, ax, fill=True, fc="tab:orange", alpha=0.35, ec="tab:orange",
-            label="robust entry set (exact)",
+    cmap = plt.get_cmap("Oranges")
+    for j, (k, K) in enumerate(entry_sets):
+        if K is None or K.is_empty():
+            continue
+        shade = cmap(0.25 + 0.6 * j / max(1, len(entry_sets) - 1))
+        out[f"entry_{k}"] = draw_polytope(
+            K, ax, fill=True, fc=shade, alpha=0.6, ec=shade, lw=0.8,
+            label=f"entry set K_{k}: {k * dt:.2f} s possible (exact)",
         )
     s = np.asarray(states)
     steps = s.shape[0] - 1
@@ -95,7 +99,7 @@ def plot_most_robust(
         out["nominal"] = ax.plot(*nominal, "k*", ms=10, label="nominal")[0]
     ax.set_xlabel(r"$\theta_0$ [rad]")
     ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="lower right", fontsize=7)
     return out
 
 
@@ -179,7 +183,7 @@ def plot_most_precise(
         out["nominal"] = ax.plot(*nominal, "k*", ms=10, label="nominal")[0]
     ax.set_xlabel(r"$\theta_0$ [rad]")
     ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
-    ax.legend(fontsize=8)
+    ax.legend(loc="lower right", fontsize=7)
     return out
 
 
