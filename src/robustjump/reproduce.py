@@ -206,15 +206,18 @@ def evaluate_plan(
     window_steps: int,
     *,
     hold_after: float,
+    box: tuple[ArrayLike, ArrayLike] | None = None,
     resolution: float = 1e-4,
     extra: dict[str, Any] | None = None,
 ) -> tuple[PlanRecord, dict[str, FloatArray]]:
     """Measure a plan on the linear and nonlinear models.
 
     The torque is extended by holding its last value for ``hold_after`` seconds past the
-    end of the window (the detach command may come late).  The linear model starts from
-    the nonlinear state at ``window_start_index`` (it is a local model of the window, not
-    of the whole swing).
+    end of the window (the detach command may come late).  The linear model is a local
+    model of the neighbourhood of the nominal state, not of the whole swing: it starts from
+    the nonlinear state at the first control instant of the last stretch, up to
+    ``window_start_index``, that lies in ``box`` (``(lower, upper)`` corners; without a box,
+    at ``window_start_index``) and runs under the same torques.
 
     Returns
     -------
@@ -247,13 +250,16 @@ def evaluate_plan(
 
     t_pre = time_in_set(robot, start, u, dt, mid, member_pre, resolution=resolution)
     t_sub = time_in_set(robot, start, u, dt, mid, member_sub, resolution=resolution)
-    x_w = states[window_start_index]
-    u_w = u[window_start_index:]
+    j = window_start_index
+    if box is not None:
+        lo, hi = np.asarray(box[0], float), np.asarray(box[1], float)
+        while j > 0 and np.all((states[j - 1] >= lo) & (states[j - 1] <= hi)):
+            j -= 1
     t_lin, t_grid, lin = linear_time_in_set(
-        csys, x_w, u_w, dt, mid - window_start_index, subset.contains, resolution
+        csys, states[j], u[j:], dt, mid - j, subset.contains, resolution
     )
     n_sub = max(1, math.ceil(dt / resolution - 1e-9))
-    lin_ctrl = lin[:: n_sub][: window_steps + 1]
+    lin_ctrl = lin[:: n_sub][window_start_index - j : window_start_index - j + window_steps + 1]
     dev = float(np.max(np.abs(lin_ctrl - states[window_start_index : end + 1])))
     rec = PlanRecord(
         dt=float(dt),
@@ -269,7 +275,7 @@ def evaluate_plan(
     )
     curves = {
         "nonlinear": states,
-        "t_linear": t_grid + window_start_index * dt,
+        "t_linear": t_grid + j * dt,
         "linear": lin,
     }
     return rec, curves
@@ -388,13 +394,15 @@ def run_pipeline(
         dsys = csys.discretize(dt)
         art["csys"], art["dsys"] = csys, dsys
 
+    hw = np.asarray(scenario.region.half_widths, float)
+    box = (nominal - hw, nominal + hw)
     records: dict[str, PlanRecord] = {}
     curves: dict[str, dict[str, FloatArray]] = {}
 
     with steps.step(STEPS[4]):
         d = arb.detach_index
         records["arbitrary"], curves["arbitrary"] = evaluate_plan(
-            robot, poly, csys, arb.start, arb.torque, dt, d, 0, hold_after=hold,
+            robot, poly, csys, arb.start, arb.torque, dt, d, 0, hold_after=hold, box=box,
         )
         mr = synthesis.most_robust(dsys, poly, -tau, tau, max_steps)
         art["most_robust"] = mr
@@ -510,8 +518,11 @@ def render_report(result: PipelineResult) -> str:
         "|---|---|---|",
         f"| arbitrary (planner) trajectory: time in the goal preimage | 0.1 s | "
         f"{_fmt(t_arb)} s |",
-        f"| most-robust trajectory: time in the convex subset (linear model) | 0.26 s | "
-        f"{_fmt(mr['time_in_subset_linear'])} s ({mr['window_steps']} steps) |",
+        f"| most-robust window in the convex subset (linear synthesis, at the control "
+        f"instants) | 0.26 s | {mr['window_steps'] * mr['dt']:.2f} s ({mr['window_steps']} "
+        "steps) |",
+        f"| most-robust trajectory: time in the convex subset (continuous linear model) | — | "
+        f"{_fmt(mr['time_in_subset_linear'])} s |",
         f"| most-robust trajectory: time in the convex subset (nonlinear model) | — | "
         f"{_fmt(mrf['time_in_subset_nonlinear'])} s |",
         f"| most-robust trajectory: time in the goal preimage (nonlinear model) | — | "
@@ -576,7 +587,11 @@ def render_report(result: PipelineResult) -> str:
         "distance and picks the candidate with the longest most-robust window.",
         "* Times in the preimage are measured on the continuous nonlinear trajectory (resolved "
         "to 1e-4 s), the linear times on the continuous linear model; the window of the "
-        "synthesis itself is a whole number of steps of dt.",
+        "synthesis itself is a whole number of steps of dt and constrains the states at the "
+        "control instants only, so the continuous trajectory can cut a corner of the subset "
+        "between two instants: that is why the continuous times in the subset are shorter than "
+        "the synthesised window. The time in the true preimage is longer, because the subset "
+        "is only part of the preimage.",
         "",
     ]
     return "\n".join(lines)
