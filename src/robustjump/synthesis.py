@@ -39,6 +39,7 @@ constraint violation is stored in the result (``max_residual``).
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -339,23 +340,28 @@ class _Workspace:
         self.prob = prob
         self.pred: _Prediction | None = None
 
-    def rows(self, n: int) -> tuple[FloatArray, FloatArray]:
+    def reserve(self, n: int) -> None:
+        """Build the prediction data for lengths up to at least n."""
         if self.pred is None or self.pred.n_max < n:
             n_build = n if self.pred is None else max(n, 2 * self.pred.n_max)
             self.pred = _Prediction(self.prob.system, self.prob.Fn, self.prob.gn, n_build)
+
+    def rows(self, n: int) -> tuple[FloatArray, FloatArray]:
+        self.reserve(n)
         return self.pred.rows(n)
 
 
 # --------------------------------------------------------------------------- solvers
 def _qp_daqp(
-    ws: _Workspace, n: int, u_lo: FloatArray, u_hi: FloatArray, tol: float, probe: bool = False
+    ws: _Workspace, n: int, u_lo: FloatArray, u_hi: FloatArray, tol: float, probe: bool = False,
+    start: FloatArray | None = None,
 ) -> tuple[str, FloatArray | None]:
     """One dense QP over ``z = (x0, u)`` with DAQP.
 
     ``probe=False``: Problem 3, objective ``|u|^2 / 2``; ``x0`` carries no cost, and DAQP's
     proximal-point iterations handle the semidefinite Hessian.  ``probe=True``: the
     strictly convex ``(|x0 - x_ref|^2 + |u|^2) / 2``, whose infeasibility verdicts are
-    reliable; used to test lengths.
+    reliable; used to test lengths.  ``start`` warm-starts DAQP (e.g. a probe's answer).
 
     Returns ("optimal", z), ("infeasible", None) or ("failed", None).
     """
@@ -379,6 +385,8 @@ def _qp_daqp(
     lower[nx:nz].reshape(n, nu)[:] = np.maximum(u_lo, -_BIG)
     upper[nz:] = b
     lower[nz:] = -_BIG
+    if start is not None:
+        settings["primal_start"] = start
     z, _, flag, _ = daqp.solve(H, f, M, upper, lower, primal_tol=tol, **settings)
     if flag in (1, 2):
         return "optimal", np.asarray(z, float)
@@ -491,7 +499,7 @@ def _feasible(prob: _Problem, ws: _Workspace, n: int, tol: float, free_inputs: b
 
 
 def _min_norm(prob: _Problem, ws: _Workspace, n: int, tol: float, known_feasible: bool = False,
-              ) -> tuple[str, _Trajectory | None, str]:
+              start: FloatArray | None = None) -> tuple[str, _Trajectory | None, str]:
     """Problem 3 at length n, verified: (status, trajectory, solver).
 
     DAQP first; a failure, or an infeasibility verdict that the strictly convex probe
@@ -500,7 +508,7 @@ def _min_norm(prob: _Problem, ws: _Workspace, n: int, tol: float, known_feasible
     if n == 0:
         center, _ = prob.region.chebyshev_center()
         return "optimal", _trajectory(prob, center, 0), "highs"
-    status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol)
+    status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol, start=start)
     solver = "daqp"
     if status == "infeasible" and not known_feasible and not _feasible(prob, ws, n, tol):
         return "infeasible", None, solver
@@ -522,69 +530,83 @@ def _drift_bound(prob: _Problem) -> int | None:
 
     For a direction w, if every step from a state of the region under an admissible input
     changes ``w @ x`` by at least ``delta > 0`` (or at most ``-delta``), no window is longer
-    than ``width_w / delta``.  Directions tried: the two axes and the drift at the mean
-    vertex.
+    than ``width_w / delta``.  Directions tried: the two axes and the mean drift over the
+    vertices.  (Plain floats: for a handful of vertices this beats array overheads.)
     """
     sys_ = prob.system
     if sys_.nx != 2 or not (np.all(np.isfinite(prob.u_lo)) and np.all(np.isfinite(prob.u_hi))):
         return None
-    V = prob.region._vertices
-    Am = sys_.A - np.eye(2)
-    D = V @ Am.T + sys_.c  # (k, 2) drift at each vertex without input
-    drift = D.mean(axis=0) + sys_.B @ (0.5 * (prob.u_lo + prob.u_hi))
-    W = np.array([[1.0, 0.0], [0.0, 1.0], drift])
-    W /= np.maximum(np.linalg.norm(W, axis=1, keepdims=True), 1e-300)
-    WB = W @ sys_.B  # (3, nu)
-    du = 0.5 * (prob.u_hi - prob.u_lo)
-    um = 0.5 * (prob.u_hi + prob.u_lo)
-    u_mid = WB @ um
-    u_rad = np.abs(WB) @ du
-    prog = D @ W.T  # (k, 3)
-    proj = V @ W.T
-    width = proj.max(axis=0) - proj.min(axis=0)
-    dmin = prog.min(axis=0) + u_mid - u_rad
-    dmax = prog.max(axis=0) + u_mid + u_rad
-    delta = np.maximum(dmin, -dmax)
-    ok = delta > 0
-    if not np.any(ok):
+    verts = prob.region._vertices.tolist()
+    (a11, a12), (a21, a22) = sys_.A.tolist()
+    a11 -= 1.0
+    a22 -= 1.0
+    c1, c2 = sys_.c.tolist()
+    B1, B2 = sys_.B.tolist()
+    um = (0.5 * (prob.u_hi + prob.u_lo)).tolist()
+    du = (0.5 * (prob.u_hi - prob.u_lo)).tolist()
+    drifts = [(a11 * x + a12 * y + c1, a21 * x + a22 * y + c2) for x, y in verts]
+    k = len(drifts)
+    m1 = sum(d[0] for d in drifts) / k + sum(b * u for b, u in zip(B1, um, strict=True))
+    m2 = sum(d[1] for d in drifts) / k + sum(b * u for b, u in zip(B2, um, strict=True))
+    norm = math.hypot(m1, m2)
+    dirs = [(1.0, 0.0), (0.0, 1.0)] + ([(m1 / norm, m2 / norm)] if norm > 0 else [])
+    best = math.inf
+    for w1, w2 in dirs:
+        wb = [w1 * b1 + w2 * b2 for b1, b2 in zip(B1, B2, strict=True)]
+        u_mid = sum(w * u for w, u in zip(wb, um, strict=True))
+        u_rad = sum(abs(w) * d for w, d in zip(wb, du, strict=True))
+        prog = [w1 * d1 + w2 * d2 for d1, d2 in drifts]
+        proj = [w1 * x + w2 * y for x, y in verts]
+        delta = max(min(prog) + u_mid - u_rad, -(max(prog) + u_mid + u_rad))
+        if delta > 0:
+            best = min(best, (max(proj) - min(proj)) / delta)
+    if not math.isfinite(best):
         return None
-    return int(np.floor(np.min(width[ok] / delta[ok]) * (1 + 1e-9) + 1e-9))
+    return int(math.floor(best * (1 + 1e-9) + 1e-9))
 
 
 def _longest(prob: _Problem, ws: _Workspace, max_steps: int, tol: float, hint: int | None,
              ) -> tuple[int, _Trajectory | None, str, list[tuple[int, bool]]]:
-    """Largest feasible length <= max_steps, with its verified minimum-norm trajectory."""
-    probes: list[tuple[int, bool]] = []
-    lo, hi = 0, max_steps + 1  # lo feasible, hi infeasible (hi = max_steps + 1: unknown)
+    """Largest feasible length <= max_steps, with its verified minimum-norm trajectory.
 
-    def probe(n: int) -> bool:
-        nonlocal lo, hi
-        ok = _feasible(prob, ws, n, tol)
+    Feasibility is monotone in the length, so the search keeps a feasible ``lo`` and an
+    infeasible ``hi``.  A hint (an upper bound that is not trusted: it is confirmed by a
+    probe) starts the search at 85 % of its value and brackets it; without a hint, or when
+    the hint proves wrong, the search doubles upwards.  Then it bisects.
+    """
+    probes: list[tuple[int, bool]] = []
+    lo, hi = 0, max_steps + 1  # lo feasible; hi infeasible, or max_steps + 1 (not needed)
+    z_lo: FloatArray | None = None
+    top: int | None = None  # upper end of the current bracket (tentative while > hi - 1)
+    pending: int | None = None
+    if hint is not None and max_steps > 0:
+        top = min(hint + 1, hi)
+        pending = min(max(1, int(0.85 * hint)), max_steps)
+        ws.reserve(min(top, max_steps))
+    while hi - lo > 1:
+        if pending is not None:
+            n, pending = pending, None
+        elif top is not None and lo + 1 < top:
+            n = (lo + top) // 2
+        elif top is not None and top < hi:
+            n = top  # confirm the hinted bound
+        else:
+            n = min(2 * lo, hi - 1) if lo else 1
+        status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol, probe=True)
+        ok = status == "optimal" if status != "failed" else _lp_feasible(
+            ws, n, prob.u_lo, prob.u_hi)
         probes.append((n, ok))
         if ok:
-            lo = n
+            lo, z_lo = n, z
         else:
             hi = n
-        return ok
-
-    if max_steps == 0:
-        return 0, None, "none", probes
-    if hint is not None:
-        guess = min(max(hint, 1), max_steps)
-        if probe(guess) and guess < max_steps:
-            probe(guess + 1)  # the hint is an upper bound: this usually settles it
-    else:
-        probe(1)
-    # bracket upwards
-    while hi == max_steps + 1 and lo < max_steps:
-        if not probe(min(2 * lo, max_steps) if lo else 1):
-            break
-    # bisect, leaning towards the upper end
-    while hi - lo > 1:
-        probe(lo + (3 * (hi - lo)) // 4 if hi - lo > 3 else (lo + hi) // 2)
+        if top is not None and lo >= top:
+            top = None  # the hint was too small
+        if hi <= max_steps:
+            top = hi if top is None else min(top, hi)
     if lo == 0:
         return 0, None, "none", probes
-    _, traj, solver = _min_norm(prob, ws, lo, tol, known_feasible=True)
+    _, traj, solver = _min_norm(prob, ws, lo, tol, known_feasible=True, start=z_lo)
     return lo, traj, solver, probes
 
 
