@@ -368,14 +368,13 @@ def _qp_daqp(
     M, b = ws.rows(n)
     nx, nu = ws.prob.system.nx, ws.prob.system.nu
     nz = nx + n * nu
-    H = np.zeros((nz, nz))
+    H = np.eye(nz)
     f = np.zeros(nz)
     if probe:
-        H.flat[:: nz + 1] = 1.0
         f[:nx] = -ws.prob.x_ref
         settings = {"eps_prox": 0.0}
     else:
-        H.flat[nx * (nz + 1) :: nz + 1] = 1.0
+        H[:nx, :nx] = 0.0
         settings = {"eps_prox": _EPS_PROX, "eta_prox": _ETA_PROX}
     upper = np.empty(nz + b.size)
     lower = np.empty(nz + b.size)

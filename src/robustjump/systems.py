@@ -204,7 +204,7 @@ class AffineSystem(_MatrixValue):
         return x @ self.A.T + u @ self.B.T + self.c
 
     def simulate(self, x0: ArrayLike, u: ArrayLike) -> FloatArray:
-        """States ``x(0..steps)`` from ``x0`` under the input sequence ``u``.
+        r"""States ``x(0..steps)`` from ``x0`` under the input sequence ``u``.
 
         Parameters
         ----------
@@ -215,6 +215,15 @@ class AffineSystem(_MatrixValue):
         Returns
         -------
         ndarray, shape (steps + 1, nx)
+
+        Notes
+        -----
+        The recursion :math:`x(t+1) = A x(t) + w(t)`, :math:`w(t) = B u(t) + c`, is
+        evaluated as a prefix scan: after the pass with shift :math:`k = 1, 2, 4, \dots`
+        entry :math:`t` holds :math:`\sum_{j} A^{t-j} s_j` over the last :math:`2k` terms
+        (:math:`s_0 = x_0`, :math:`s_j = w(j-1)`), so :math:`\lceil\log_2(steps+1)\rceil`
+        batched products replace a Python loop over the steps.  The result equals the
+        step-by-step recursion up to rounding.
         """
         x0 = _state(x0, self.nx, "x0")
         if x0.ndim != 1:
@@ -224,14 +233,17 @@ class AffineSystem(_MatrixValue):
             u = u.reshape(-1, 1)
         if u.ndim != 2 or u.shape[1] != self.nu:
             raise DimensionError(f"u must have shape (steps, {self.nu}), got shape {u.shape}")
-        A, B, c = self.A, self.B, self.c
-        drive = u @ B.T + c
-        states = np.empty((u.shape[0] + 1, self.nx))
+        n = u.shape[0]
+        states = np.empty((n + 1, self.nx))
         states[0] = x0
-        x = x0
-        for t in range(u.shape[0]):
-            x = A @ x + drive[t]
-            states[t + 1] = x
+        np.matmul(u, self.B.T, out=states[1:])
+        states[1:] += self.c
+        shift, Ak_T = 1, self.A.T
+        while shift <= n:
+            states[shift:] += states[:-shift] @ Ak_T
+            shift *= 2
+            if shift <= n:
+                Ak_T = Ak_T @ Ak_T
         return states
 
     def to_dict(self) -> dict[str, Any]:
