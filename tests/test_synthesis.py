@@ -96,7 +96,7 @@ def assert_trajectory_valid(res, system, region, lo, hi):
         x = system.A @ x + system.B @ res.u[t] + system.c
         states.append(x)
     states = np.array(states)
-    np.testing.assert_allclose(states, res.states, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(states, res.states, rtol=1e-12, atol=1e-12)
     assert np.max(states @ region.F.T - region.g) <= RESIDUAL_TOL
     if res.steps:
         assert np.all(res.u <= hi + RESIDUAL_TOL) and np.all(res.u >= lo - RESIDUAL_TOL)

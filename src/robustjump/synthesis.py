@@ -571,11 +571,13 @@ def _longest(prob: _Problem, ws: _Workspace, max_steps: int, tol: float, hint: i
     Feasibility is monotone in the length, so the search keeps a feasible ``lo`` and an
     infeasible ``hi``.  A hint (an upper bound that is not trusted: it is confirmed by a
     probe) starts the search at 85 % of its value and brackets it; without a hint, or when
-    the hint proves wrong, the search doubles upwards.  Then it bisects.
+    the hint proves wrong, the search doubles upwards.  Then it bisects.  A probe whose
+    success would end the search solves Problem 3 itself, so that its answer is final.
     """
     probes: list[tuple[int, bool]] = []
     lo, hi = 0, max_steps + 1  # lo feasible; hi infeasible, or max_steps + 1 (not needed)
     z_lo: FloatArray | None = None
+    lo_is_final = False  # whether z_lo already solves Problem 3 at lo
     top: int | None = None  # upper end of the current bracket (tentative while > hi - 1)
     pending: int | None = None
     if hint is not None and max_steps > 0:
@@ -591,12 +593,18 @@ def _longest(prob: _Problem, ws: _Workspace, max_steps: int, tol: float, hint: i
             n = top  # confirm the hinted bound
         else:
             n = min(2 * lo, hi - 1) if lo else 1
-        status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol, probe=True)
+        final = n + 1 >= hi  # a feasible verdict ends the search: solve Problem 3 directly
+        status, z = "failed", None
+        if final:
+            status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol)
+        if status != "optimal":  # Problem 3's infeasible verdict is not trusted: probe
+            final = False
+            status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol, probe=True)
         ok = status == "optimal" if status != "failed" else _lp_feasible(
             ws, n, prob.u_lo, prob.u_hi)
         probes.append((n, ok))
         if ok:
-            lo, z_lo = n, z
+            lo, z_lo, lo_is_final = n, z, final
         else:
             hi = n
         if top is not None and lo >= top:
@@ -605,7 +613,10 @@ def _longest(prob: _Problem, ws: _Workspace, max_steps: int, tol: float, hint: i
             top = hi if top is None else min(top, hi)
     if lo == 0:
         return 0, None, "none", probes
-    _, traj, solver = _min_norm(prob, ws, lo, tol, known_feasible=True, start=z_lo)
+    if lo_is_final:
+        traj, solver = _verified(prob, ws, lo, z_lo, "daqp", tol)
+    else:
+        _, traj, solver = _min_norm(prob, ws, lo, tol, known_feasible=True, start=z_lo)
     return lo, traj, solver, probes
 
 
