@@ -19,6 +19,7 @@ Run:  python benchmarks/bench_synthesis.py [--runs 500] [--cvxpy-runs 7]
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import cvxpy as cp
@@ -106,7 +107,7 @@ def main() -> None:
     region = Polytope.from_vertices(POLYGON)
 
     worst = worst_catch_distance(robot, polygon_samples(POLYGON))
-    print(f"problem: paper scenario linearised at {tuple(NOMINAL)}, dt = {DT} s, "
+    print(f"problem: paper scenario linearised at {tuple(NOMINAL.tolist())}, dt = {DT} s, "
           f"|tau| <= {tau} N m, max_steps = {MAX_STEPS}")
     print(f"polygon: {len(POLYGON)} vertices, area {region.area():.4f}; worst catch distance "
           f"over its samples {worst:.4f} m (catch radius {robot.catch_radius} m): "
@@ -137,6 +138,7 @@ def main() -> None:
     agree = n_ref == res.steps and abs(norm_ref - res.objective) <= 1e-6 * max(1.0, norm_ref)
     print(f"same answer: {'yes' if agree else 'NO'}")
     print(f"ratio (cvxpy / robustjump): {base / ours:.0f}x")
+    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} (1 min)")
 
 
 if __name__ == "__main__":
