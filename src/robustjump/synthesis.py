@@ -81,6 +81,8 @@ _HIGHS_TIME_LIMIT = 60.0  # s, guard of the fallback QP solver
 
 # --------------------------------------------------------------------------- result
 def _frozen(a: ArrayLike) -> FloatArray:
+    if isinstance(a, np.ndarray) and a.dtype == np.float64 and not a.flags.writeable:
+        return a  # already an immutable float array (made by this module)
     out = np.array(a, dtype=float, copy=True)
     out.flags.writeable = False
     return out
@@ -465,9 +467,12 @@ def _trajectory(prob: _Problem, z: FloatArray, n: int, region: Polytope | None =
     x0 = z[: sys_.nx]
     u_raw = z[sys_.nx : sys_.nx + n * sys_.nu].reshape(n, sys_.nu)
     u = np.minimum(np.maximum(u_raw, prob.u_lo), prob.u_hi)  # bounds hold exactly
-    states = sys_.simulate(x0, u)
+    states = sys_._simulate(x0, u)
     reg = prob.region if region is None else region
     res = float(np.max(states @ reg.F.T - reg.g)) if reg.n_constraints else -np.inf
+    x0 = x0.copy()
+    for arr in (x0, u, states):
+        arr.flags.writeable = False
     return _Trajectory(x0, u, states, res)
 
 

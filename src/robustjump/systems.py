@@ -233,6 +233,10 @@ class AffineSystem(_MatrixValue):
             u = u.reshape(-1, 1)
         if u.ndim != 2 or u.shape[1] != self.nu:
             raise DimensionError(f"u must have shape (steps, {self.nu}), got shape {u.shape}")
+        return self._simulate(x0, u)
+
+    def _simulate(self, x0: FloatArray, u: FloatArray) -> FloatArray:
+        """:meth:`simulate` without argument checks (x0 (nx,), u (steps, nu) floats)."""
         n = u.shape[0]
         states = np.empty((n + 1, self.nx))
         states[0] = x0
