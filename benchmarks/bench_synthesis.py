@@ -9,11 +9,12 @@ that every sampled point of it is caught.
 
 The baseline is the same problem written the way a user would in cvxpy: a bisection over
 the window length with one ``cp.Problem`` feasibility solve per probe (states and inputs
-as variables, vectorised constraints), then the minimum-norm QP at the length found, all
-with Clarabel.  Both are timed in the same run; the script prints the medians and the
-ratio.
+as variables), then the minimum-norm QP at the length found, all with Clarabel -- once with
+the dynamics as one vectorised constraint (cvxpy's fastest form, the strict comparison)
+and once with one constraint per step (the common way of writing it).  Everything is timed
+in the same run; the script prints the medians and the ratios.
 
-Run:  python benchmarks/bench_synthesis.py [--runs 500] [--cvxpy-runs 7]
+Run:  python benchmarks/bench_synthesis.py [--runs 500] [--cvxpy-runs 7] [--cvxpy-loop-runs 3]
 """
 
 from __future__ import annotations
@@ -68,15 +69,22 @@ def polygon_samples(V, per_edge=60, grid=25):
     return np.concatenate(edges + [g[poly.contains(g)]])
 
 
-def cvxpy_most_robust(system, region, u_min, u_max, max_steps):
-    """Problem 4 the direct way: bisection over cvxpy feasibility problems, then the QP."""
+def cvxpy_most_robust(system, region, u_min, u_max, max_steps, loop=False):
+    """Problem 4 the direct way: bisection over cvxpy feasibility problems, then the QP.
+
+    ``loop=False`` writes the dynamics as one vectorised constraint (the fastest cvxpy
+    form); ``loop=True`` as one constraint per step, as in most cvxpy examples.
+    """
     A, B, c, F, g = system.A, system.B, system.c, region.F, region.g
 
     def window(n, minimize_norm):
         x = cp.Variable((n + 1, system.nx))
         u = cp.Variable((n, system.nu))
         cons = [x @ F.T <= g[None, :]]
-        if n:
+        if n and loop:
+            cons += [x[t + 1] == A @ x[t] + B @ u[t] + c for t in range(n)]
+            cons += [u >= u_min, u <= u_max]
+        elif n:
             cons += [x[1:] == x[:-1] @ A.T + u @ B.T + c[None, :], u >= u_min, u <= u_max]
         obj = cp.Minimize(cp.sum_squares(u)) if minimize_norm and n else cp.Minimize(0)
         prob = cp.Problem(obj, cons)
@@ -97,7 +105,10 @@ def cvxpy_most_robust(system, region, u_min, u_max, max_steps):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=500, help="timed runs of most_robust")
-    parser.add_argument("--cvxpy-runs", type=int, default=7, help="timed runs of the baseline")
+    parser.add_argument("--cvxpy-runs", type=int, default=7,
+                        help="timed runs of the vectorised cvxpy baseline")
+    parser.add_argument("--cvxpy-loop-runs", type=int, default=3,
+                        help="timed runs of the per-step cvxpy baseline")
     args = parser.parse_args()
 
     scenario = Scenario.paper()
@@ -127,17 +138,19 @@ def main() -> None:
     print(f"  median {ours * 1e3:.3f} ms (p10 {p10 * 1e3:.3f}, p90 {p90 * 1e3:.3f}) "
           f"over {args.runs} runs")
 
-    base_times = []
-    for _ in range(args.cvxpy_runs):
-        t0 = time.perf_counter()
-        n_ref, norm_ref = cvxpy_most_robust(system, region, -tau, tau, MAX_STEPS)
-        base_times.append(time.perf_counter() - t0)
-    base = float(np.median(base_times))
-    print(f"cvxpy + Clarabel (bisection + QP): steps = {n_ref}, |u| = {norm_ref:.6f}")
-    print(f"  median {base * 1e3:.1f} ms over {args.cvxpy_runs} runs")
-    agree = n_ref == res.steps and abs(norm_ref - res.objective) <= 1e-6 * max(1.0, norm_ref)
-    print(f"same answer: {'yes' if agree else 'NO'}")
-    print(f"ratio (cvxpy / robustjump): {base / ours:.0f}x")
+    for loop, runs, label in ((False, args.cvxpy_runs, "vectorised dynamics"),
+                              (True, args.cvxpy_loop_runs, "one constraint per step")):
+        base_times = []
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            n_ref, norm_ref = cvxpy_most_robust(system, region, -tau, tau, MAX_STEPS, loop)
+            base_times.append(time.perf_counter() - t0)
+        base = float(np.median(base_times))
+        agree = n_ref == res.steps and abs(norm_ref - res.objective) <= 1e-6 * max(1.0, norm_ref)
+        print(f"cvxpy + Clarabel, bisection + QP, {label}: steps = {n_ref}, "
+              f"|u| = {norm_ref:.6f} (same answer: {'yes' if agree else 'NO'})")
+        print(f"  median {base * 1e3:.1f} ms over {runs} runs; "
+              f"ratio (cvxpy / robustjump): {base / ours:.0f}x")
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} (1 min)")
 
 

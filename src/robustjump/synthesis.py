@@ -312,19 +312,20 @@ class _Prediction:
                 Ak = Ak @ Ak
         self.m, self.nx, self.nu, self.n_max = m, nx, nu, n_max
         # e_t = F d_t with d_t = sum_{j<t} A^j c
-        e = np.zeros((n_max + 1, m))
-        M = np.zeros(((n_max + 1) * m, nx + n_max * nu))
+        e = np.empty((n_max + 1, m))
+        e[0] = 0.0
+        M = np.empty(((n_max + 1) * m, nx + n_max * nu))
         M[:, :nx] = FP.reshape(-1, nx)
         if n_max:
             np.cumsum(FP[:-1] @ c, axis=0, out=e[1:])
-            # R[n_max - 1 - j] = F A^j B; row block t, column block k holds R[n_max - t + k]
-            R = np.zeros((2 * n_max, m, nu))
+            # R[n_max - 1 - j] = F A^j B, R[n_max:] = 0; row block t, column block k of the
+            # input map is R[n_max - t + k]: a strided view with a negative step over t
+            R = np.empty((2 * n_max, m, nu))
             np.matmul(FP[n_max - 1 :: -1], B, out=R[:n_max])
+            R[n_max:] = 0.0
             s0, s1, s2 = R.strides
-            T = np.lib.stride_tricks.as_strided(
-                R[n_max:], shape=(n_max + 1, m, n_max, nu), strides=(-s0, s1, s0, s2),
-                writeable=False,
-            )
+            T = np.ndarray((n_max + 1, m, n_max, nu), dtype=float, buffer=R,
+                           offset=n_max * s0, strides=(-s0, s1, s0, s2))
             M[:, nx:] = T.reshape((n_max + 1) * m, n_max * nu)
         self.matrix = M
         self.rhs = (g[None, :] - e).reshape(-1)
@@ -538,32 +539,35 @@ def _drift_bound(prob: _Problem) -> int | None:
     vertices.  (Plain floats: for a handful of vertices this beats array overheads.)
     """
     sys_ = prob.system
-    if sys_.nx != 2 or not (np.all(np.isfinite(prob.u_lo)) and np.all(np.isfinite(prob.u_hi))):
+    lo_l, hi_l = prob.u_lo.tolist(), prob.u_hi.tolist()
+    if sys_.nx != 2 or not all(map(math.isfinite, lo_l + hi_l)):
         return None
     verts = prob.region._vertices.tolist()
     (a11, a12), (a21, a22) = sys_.A.tolist()
-    a11 -= 1.0
-    a22 -= 1.0
     c1, c2 = sys_.c.tolist()
     B1, B2 = sys_.B.tolist()
-    um = (0.5 * (prob.u_hi + prob.u_lo)).tolist()
-    du = (0.5 * (prob.u_hi - prob.u_lo)).tolist()
-    drifts = [(a11 * x + a12 * y + c1, a21 * x + a22 * y + c2) for x, y in verts]
-    k = len(drifts)
-    m1 = sum(d[0] for d in drifts) / k + sum(b * u for b, u in zip(B1, um, strict=True))
-    m2 = sum(d[1] for d in drifts) / k + sum(b * u for b, u in zip(B2, um, strict=True))
-    norm = math.hypot(m1, m2)
-    dirs = [(1.0, 0.0), (0.0, 1.0)] + ([(m1 / norm, m2 / norm)] if norm > 0 else [])
-    best = math.inf
-    for w1, w2 in dirs:
-        wb = [w1 * b1 + w2 * b2 for b1, b2 in zip(B1, B2, strict=True)]
+    um = [0.5 * (h + lo) for lo, h in zip(lo_l, hi_l, strict=True)]
+    du = [0.5 * (h - lo) for lo, h in zip(lo_l, hi_l, strict=True)]
+    xs = [v[0] for v in verts]
+    ys = [v[1] for v in verts]
+    d1 = [(a11 - 1.0) * x + a12 * y + c1 for x, y in verts]  # drift without input
+    d2 = [a21 * x + (a22 - 1.0) * y + c2 for x, y in verts]
+
+    def bound(prog: list[float], proj: list[float], wb: list[float]) -> float:
         u_mid = sum(w * u for w, u in zip(wb, um, strict=True))
         u_rad = sum(abs(w) * d for w, d in zip(wb, du, strict=True))
-        prog = [w1 * d1 + w2 * d2 for d1, d2 in drifts]
-        proj = [w1 * x + w2 * y for x, y in verts]
         delta = max(min(prog) + u_mid - u_rad, -(max(prog) + u_mid + u_rad))
-        if delta > 0:
-            best = min(best, (max(proj) - min(proj)) / delta)
+        return (max(proj) - min(proj)) / delta if delta > 0 else math.inf
+
+    best = min(bound(d1, xs, B1), bound(d2, ys, B2))
+    m1 = sum(d1) / len(d1) + sum(b * u for b, u in zip(B1, um, strict=True))
+    m2 = sum(d2) / len(d2) + sum(b * u for b, u in zip(B2, um, strict=True))
+    norm = math.hypot(m1, m2)
+    if norm > 0:
+        w1, w2 = m1 / norm, m2 / norm
+        best = min(best, bound([w1 * p + w2 * q for p, q in zip(d1, d2, strict=True)],
+                               [w1 * x + w2 * y for x, y in verts],
+                               [w1 * b1 + w2 * b2 for b1, b2 in zip(B1, B2, strict=True)]))
     if not math.isfinite(best):
         return None
     return int(math.floor(best * (1 + 1e-9) + 1e-9))
