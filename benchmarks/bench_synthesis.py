@@ -19,14 +19,19 @@ Run:  python benchmarks/bench_synthesis.py [--runs 500] [--cvxpy-runs 7] [--cvxp
 
 from __future__ import annotations
 
-import argparse
 import os
-import time
 
-import cvxpy as cp
-import numpy as np
+# Single-threaded BLAS (unless the caller chose otherwise): these matrices are tiny, and
+# OpenBLAS' thread wake-ups only add noise (medians varied 0.25-0.44 ms between runs).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from robustjump import Polytope, Scenario, most_robust
+import argparse  # noqa: E402
+import time  # noqa: E402
+
+import cvxpy as cp  # noqa: E402
+import numpy as np  # noqa: E402
+
+from robustjump import Polytope, Scenario, most_robust  # noqa: E402
 
 NOMINAL = np.array([1.3, -3.056])
 DT = 0.01
@@ -151,7 +156,8 @@ def main() -> None:
               f"|u| = {norm_ref:.6f} (same answer: {'yes' if agree else 'NO'})")
         print(f"  median {base * 1e3:.1f} ms over {runs} runs; "
               f"ratio (cvxpy / robustjump): {base / ours:.0f}x")
-    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} (1 min)")
+    print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} (1 min), "
+          f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS')}")
 
 
 if __name__ == "__main__":
