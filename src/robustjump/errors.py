@@ -50,7 +50,9 @@ class InfeasibleError(RobustJumpError, RuntimeError):
         Longest number of steps found feasible (``None`` when not applicable).
     """
 
-    def __init__(self, message: str, reason: str = "infeasible", longest_feasible: int | None = None):
+    def __init__(
+        self, message: str, reason: str = "infeasible", longest_feasible: int | None = None
+    ):
         super().__init__(message)
         self.reason = reason
         self.longest_feasible = longest_feasible
