@@ -54,6 +54,7 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.errors import ConfigError, DimensionError, InfeasibleError
+from robustjump.polytope import _new_highs
 from robustjump.viability import _check_box, neighbourhood_box, step_map
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -581,22 +582,6 @@ class NonConvexResult:
 
 
 # --------------------------------------------------------------------------- the SCP
-def _new_highs():
-    """A silent HiGHS instance.
-
-    The core object is used when available: the ``highspy.Highs`` wrapper prints a banner
-    from its constructor, before any option can switch the output off.
-    """
-    try:
-        from highspy._core import _Highs
-    except ImportError:  # pragma: no cover - other highspy layouts
-        h = highspy.Highs()
-    else:
-        h = _Highs()
-    h.setOptionValue("output_flag", False)
-    return h
-
-
 class _SCP:
     """Sequential convex programming for one problem (robot, box, settings)."""
 

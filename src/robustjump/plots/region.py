@@ -39,32 +39,15 @@ def draw_preimage(
 ) -> dict[str, Any]:
     """Shade the goal preimage in the box ``center +- half_widths``.
 
-    Uses :func:`robustjump.plots.preimage.plot_preimage_zoom` when it exists; otherwise
-    contours the exact catch margin on a ``resolution`` x ``resolution`` grid.
+    See :func:`robustjump.plots.preimage.plot_preimage_zoom`.
     """
-    ax = _ax(ax)
-    try:
-        from robustjump.plots.preimage import plot_preimage_zoom
-    except ImportError:
-        plot_preimage_zoom = None
-    if plot_preimage_zoom is not None:
-        drawn = plot_preimage_zoom(robot, center, half_widths, ax=ax, resolution=resolution)
-        return {"preimage": drawn}
-    from robustjump.preimage import catch_margin
+    from robustjump.plots.preimage import plot_preimage_zoom
 
-    c = np.asarray(center, float)
-    h = np.asarray(half_widths, float)
-    th = np.linspace(c[0] - h[0], c[0] + h[0], resolution)
-    om = np.linspace(c[1] - h[1], c[1] + h[1], resolution)
-    TH, OM = np.meshgrid(th, om)
-    margin = catch_margin(robot, TH, OM)
-    fill = ax.contourf(TH, OM, margin, levels=[0.0, np.inf], colors=["0.85"])
-    edge = ax.contour(TH, OM, margin, levels=[0.0], colors=["0.5"], linewidths=0.8)
-    ax.set_xlim(th[0], th[-1])
-    ax.set_ylim(om[0], om[-1])
+    ax = _ax(ax)
+    drawn = plot_preimage_zoom(robot, center, half_widths, ax=ax, resolution=resolution)
     ax.set_xlabel(r"$\theta_0$ [rad]")
     ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
-    return {"preimage": fill, "preimage_edge": edge}
+    return {"preimage": drawn}
 
 
 def _patch(V: np.ndarray, **kw: Any) -> MplPolygon:

@@ -15,6 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from robustjump.plots.preimage import plot_preimage_zoom  # noqa: E402
 from robustjump.simulate import TimeInSet, simulate_swing  # noqa: E402
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -39,31 +40,11 @@ def draw_preimage_background(
 ) -> dict[str, Any]:
     """Shade the goal preimage in the box ``center +- half_widths``.
 
-    Uses :func:`robustjump.plots.preimage.plot_preimage_zoom` when available; otherwise
-    contours the catch margin (:func:`robustjump.preimage.catch_margin`) on a
-    ``resolution`` x ``resolution`` grid.
+    See :func:`robustjump.plots.preimage.plot_preimage_zoom`.
     """
     ax = _ax(ax)
-    try:
-        from robustjump.plots.preimage import plot_preimage_zoom
-    except ImportError:
-        plot_preimage_zoom = None
-    if plot_preimage_zoom is not None:
-        drawn = plot_preimage_zoom(robot, center, half_widths, ax=ax, resolution=resolution)
-        return {"preimage": drawn}
-    from robustjump.preimage import catch_margin
-
-    c = np.asarray(center, float)
-    h = np.asarray(half_widths, float)
-    th = np.linspace(c[0] - h[0], c[0] + h[0], resolution)
-    om = np.linspace(c[1] - h[1], c[1] + h[1], resolution)
-    TH, OM = np.meshgrid(th, om)
-    margin = catch_margin(robot, TH, OM)
-    fill = ax.contourf(TH, OM, margin, levels=[0.0, np.inf], colors=["0.82"])
-    edge = ax.contour(TH, OM, margin, levels=[0.0], colors=["0.45"], linewidths=0.8)
-    ax.set_xlim(th[0], th[-1])
-    ax.set_ylim(om[0], om[-1])
-    return {"preimage": fill, "preimage_edge": edge}
+    return {"preimage": plot_preimage_zoom(robot, center, half_widths, ax=ax,
+                                           resolution=resolution)}
 
 
 def plot_arbitrary(
