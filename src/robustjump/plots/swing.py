@@ -15,36 +15,20 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from robustjump.plots.preimage import plot_preimage_zoom  # noqa: E402
+from robustjump.plots.region import draw_preimage  # noqa: E402
 from robustjump.simulate import TimeInSet, simulate_swing  # noqa: E402
 
 if TYPE_CHECKING:  # pragma: no cover
     from robustjump.robot import ClimbingRobot
     from robustjump.trajectory import SwingTrajectory
 
-__all__ = ["draw_preimage_background", "plot_arbitrary"]
+__all__ = ["plot_arbitrary"]
 
 
 def _ax(ax):
     if ax is None:
         _, ax = plt.subplots(figsize=(6.4, 4.8))
     return ax
-
-
-def draw_preimage_background(
-    robot: ClimbingRobot,
-    center: Sequence[float],
-    half_widths: Sequence[float],
-    ax=None,
-    resolution: int = 161,
-) -> dict[str, Any]:
-    """Shade the goal preimage in the box ``center +- half_widths``.
-
-    See :func:`robustjump.plots.preimage.plot_preimage_zoom`.
-    """
-    ax = _ax(ax)
-    return {"preimage": plot_preimage_zoom(robot, center, half_widths, ax=ax,
-                                           resolution=resolution)}
 
 
 def plot_arbitrary(
@@ -86,7 +70,7 @@ def plot_arbitrary(
     xd = traj.detach_state
     c = np.asarray(xd if nominal is None else nominal, float)
     h = np.asarray(half_widths, float)
-    out: dict[str, Any] = draw_preimage_background(robot, c, h, ax=ax, resolution=resolution)
+    out: dict[str, Any] = draw_preimage(robot, c, h, ax=ax, resolution=resolution)
     if isinstance(time_in_preimage, TimeInSet):
         stay, duration = time_in_preimage, time_in_preimage.duration
     else:
