@@ -80,7 +80,7 @@ def test_targets_on_the_paper_scenario(pipeline):
     nc = pipeline.summary["non_convex"]
     t_nc = tr["non_convex"]["time_in_preimage_nonlinear"]
     assert t_nc > tr["most_robust"]["time_in_preimage_nonlinear"]
-    assert t_nc <= nc["viability_bound_s"] + 1e-9
+    assert nc["window_steps"] <= nc["viability_bound_steps"]
     assert nc["achieved_over_bound"] >= 0.9
 
 

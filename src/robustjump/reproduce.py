@@ -472,9 +472,9 @@ def run_pipeline(
                 "viability_bound_steps": int(vb.bound_steps),
                 "viability_bound_s": _round(vb.bound_s, 10),
                 "viability_resolution": list(vb.resolution),
-                "achieved_over_bound": _round(
-                    records["non_convex"].time_in_preimage_nonlinear / vb.bound_s, 6
-                ) if vb.bound_s > 0 else None,
+                # both windows counted at the control instants and inside the same box
+                "achieved_over_bound": _round(nc.window_steps / vb.bound_steps, 6)
+                if vb.bound_steps > 0 else None,
             }
     else:
         steps.i += 1
@@ -541,8 +541,9 @@ def render_report(result: PipelineResult) -> str:
             f"| non-convex synthesis: time in the goal preimage (nonlinear) | future work | "
             f"{_fmt(t_nc)} s ({_fmt(t_nc / t_mr if t_mr > 0 else None, 2)}× the convex "
             "most-robust) |",
-            f"| grid upper bound on any torque-bounded controller's window | — | "
-            f"{_fmt(nc['viability_bound_s'])} s (grid {nc['viability_resolution']}); "
+            f"| grid upper bound on any torque-bounded controller's window in the box | — | "
+            f"{nc['viability_bound_steps']} steps = {_fmt(nc['viability_bound_s'])} s (grid "
+            f"{nc['viability_resolution']}); non-convex window {nc['window_steps']} steps, "
             f"achieved / bound = {_fmt(nc['achieved_over_bound'], 3)} |",
         ]
     lines += ["", "## Nonlinear validation", ""]

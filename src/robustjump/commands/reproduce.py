@@ -74,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     if "non_convex" in tr:
         t_nc = tr["non_convex"]["time_in_preimage_nonlinear"]
         nc = s["non_convex"]
-        print(f"  non-convex synthesis: {t_nc:.4f} s in the goal preimage; grid bound "
-              f"{nc['viability_bound_s']:.4f} s (achieved/bound {nc['achieved_over_bound']})")
+        print(f"  non-convex synthesis: {nc['window_steps']} steps, {t_nc:.4f} s in the goal "
+              f"preimage; grid bound {nc['viability_bound_steps']} steps "
+              f"(achieved/bound {nc['achieved_over_bound']:.3f})")
     return 0
