@@ -237,3 +237,24 @@ def test_time_in_preimage_against_dense_sampling_and_extension():
     assert full.t_enter == pytest.approx(t[lo] - 0.2, abs=2e-5)
     assert full.t_exit == pytest.approx(t[hi] - 0.2, abs=2e-5)
     assert full.t_enter == cut.t_enter
+
+
+def test_time_in_set_reuses_given_states():
+    from robustjump import ClimbingRobot, ConfigError, DimensionError
+    from robustjump.simulate import simulate_swing, time_in_set
+
+    robot = ClimbingRobot()
+    x0 = np.array([1.2, -3.0])
+    u = np.full(30, 0.5)
+
+    def member(th, om):
+        return th > 0.9
+
+    states = simulate_swing(robot, x0, u, 0.01).states
+    a = time_in_set(robot, x0, u, 0.01, 5, member)
+    b = time_in_set(robot, x0, u, 0.01, 5, member, states=states)
+    assert a == b
+    with pytest.raises(DimensionError, match="states must have shape"):
+        time_in_set(robot, x0, u, 0.01, 5, member, states=states[:-1])
+    with pytest.raises(ConfigError, match="must equal x0"):
+        time_in_set(robot, x0, u, 0.01, 5, member, states=states + 1.0)

@@ -248,8 +248,10 @@ def evaluate_plan(
     def member_sub(th, om):
         return subset.contains(np.stack([th, om], axis=-1))
 
-    t_pre = time_in_set(robot, start, u, dt, mid, member_pre, resolution=resolution)
-    t_sub = time_in_set(robot, start, u, dt, mid, member_sub, resolution=resolution)
+    t_pre = time_in_set(robot, start, u, dt, mid, member_pre, resolution=resolution,
+                        states=states)
+    t_sub = time_in_set(robot, start, u, dt, mid, member_sub, resolution=resolution,
+                        states=states)
     j = window_start_index
     if box is not None:
         lo, hi = np.asarray(box[0], float), np.asarray(box[1], float)

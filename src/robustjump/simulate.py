@@ -401,6 +401,8 @@ def time_in_set(
     resolution: float = 1e-4,
     rtol: float = 1e-10,
     atol: float = 1e-12,
+    *,
+    states: ArrayLike | None = None,
 ) -> TimeInSet:
     """Longest contiguous interval around instant ``index`` with the state in a set.
 
@@ -428,6 +430,10 @@ def time_in_set(
         Sampling step between control instants, s.
     rtol, atol : float
         Integrator tolerances.
+    states : array_like, shape (N + 1, 2), optional
+        The states at the control instants under ``torque`` from ``x0``, as
+        ``simulate_swing(robot, x0, torque, dt, rtol, atol).states`` returns them (so
+        several sets can be measured on one rollout); computed when omitted.
 
     Returns
     -------
@@ -443,7 +449,14 @@ def time_in_set(
     resolution = float(resolution)
     if not math.isfinite(resolution) or resolution <= 0.0:
         raise ConfigError(f"resolution must be a finite number > 0, got {resolution}")
-    states = simulate_swing(robot, x0, u, dt, rtol=rtol, atol=atol).states
+    if states is None:
+        states = simulate_swing(robot, x0, u, dt, rtol=rtol, atol=atol).states
+    else:
+        states = np.asarray(states, dtype=float)
+        if states.shape != (n + 1, 2):
+            raise DimensionError(f"states must have shape ({n + 1}, 2), got {states.shape}")
+        if not np.allclose(states[0], x0, rtol=0.0, atol=1e-12):
+            raise ConfigError(f"states[0] = {states[0]} must equal x0 = {x0}")
     if not _members(member, states[index].reshape(1, 2))[0]:
         return TimeInSet(0.0, 0.0, 0.0, index, False, False, False, resolution)
 
