@@ -3,8 +3,8 @@
 A flight check answers: from this detach state, does the catching end come within epsilon
 of peg B during the free flight?  Three ways, measured in the same run on the same states:
 
-* ``flight_check`` (robustjump.validate): the exact closed-form catch distance of
-  ``robustjump.preimage`` (compiled engine), thresholded at epsilon;
+* ``flight_check`` (robustjump.core.montecarlo): the exact closed-form catch distance of
+  ``robustjump.climbing.preimage`` (compiled engine), thresholded at epsilon;
 * the same with the pure-numpy engine of ``catch_distance`` (``engine="numpy"``);
 * baseline: per sample, ``scipy.integrate.solve_ivp`` (DOP853, rtol = atol = 1e-10, steps
   of at most 0.02 s) of the flight written as centre of mass + link angle (c'' = -g e_y,
@@ -28,8 +28,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from robustjump import Scenario
-from robustjump.preimage import catch_distance
-from robustjump.validate import flight_check
+from robustjump.climbing.preimage import catch_distance
+from robustjump.core.montecarlo import flight_check
 
 
 def baseline_check(robot, theta0: float, thetadot0: float, t_end: float) -> bool:

@@ -3,11 +3,11 @@
 On the embedded scenario (or ``--config``) and optionally on variants, measures in one run:
 
 * the paper's method, the baseline: the certified convex subset and its most-robust plan on
-  the linearised model (:func:`robustjump.region.convex_subset`), with the time that plan
+  the linearised model (:func:`robustjump.core.region.convex_subset`), with the time that plan
   stays in the true preimage on the nonlinear model;
-* the non-convex SCP started from it (:func:`robustjump.nonconvex.non_convex_most_robust`):
+* the non-convex SCP started from it (:func:`robustjump.core.scp.non_convex_most_robust`):
   window, verified time in the true preimage, wall time;
-* the grid upper bound (:func:`robustjump.viability.viability_bound`) at the configured
+* the grid upper bound (:func:`robustjump.core.viability.viability_bound`) at the configured
   resolution and at twice it (convergence), wall time;
 
 and prints the ratios SCP / convex and SCP / bound.
@@ -22,10 +22,10 @@ from __future__ import annotations
 import argparse
 import time
 
-from robustjump.nonconvex import non_convex_most_robust
-from robustjump.region import convex_subset, robust_window
-from robustjump.scenario import Scenario
-from robustjump.viability import viability_bound
+from robustjump.core.scp import non_convex_most_robust
+from robustjump.core.region import convex_subset, robust_window
+from robustjump.climbing.scenario import Scenario
+from robustjump.core.viability import viability_bound
 
 VARIANTS = {
     "gravity 1.7": {"robot": {"gravity": 1.7}},

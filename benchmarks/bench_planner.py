@@ -19,9 +19,9 @@ import time
 import numpy as np
 
 from robustjump.errors import PlanningError
-from robustjump.planner import plan_swing
-from robustjump.scenario import Scenario
-from robustjump.simulate import time_in_preimage
+from robustjump.climbing.planner import plan_swing
+from robustjump.climbing.scenario import Scenario
+from robustjump.core.simulate import time_in_preimage
 
 
 def run(scenario: Scenario, algorithm: str, seeds: range) -> dict[str, np.ndarray]:

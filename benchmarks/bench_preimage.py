@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from robustjump import Scenario
-from robustjump.preimage import (
+from robustjump.climbing.preimage import (
     available_engines,
     catch_distance,
     compute_preimage_grid,

@@ -1,4 +1,4 @@
-"""Benchmark of the certified convex subset (``robustjump.region``) on the paper scenario.
+"""Benchmark of the certified convex subset (``robustjump.core.region``) on the paper scenario.
 
 Prints, measured in this run:
 
@@ -21,9 +21,9 @@ import time
 
 import numpy as np
 
-from robustjump import region
-from robustjump.ellipsoid import max_volume_inscribed_ellipsoid
-from robustjump.scenario import Scenario
+from robustjump.core import region
+from robustjump.core.ellipsoid import max_volume_inscribed_ellipsoid
+from robustjump.climbing.scenario import Scenario
 
 
 def _cvxpy_mvie(F: np.ndarray, g: np.ndarray) -> float:

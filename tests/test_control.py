@@ -1,4 +1,4 @@
-"""Time-varying LQR along a planned swing (robustjump.control)."""
+"""Time-varying LQR along a planned swing (robustjump.core.tvlqr)."""
 
 import numpy as np
 import pytest
@@ -6,8 +6,8 @@ from scipy.integrate import quad_vec
 from scipy.linalg import solve_discrete_are
 
 from robustjump import ClimbingRobot, ConfigError, DimensionError
-from robustjump.control import LQRWeights, design_tvlqr, discretise_swing_step
-from robustjump.validate import NoiseModel, Plan, nominal_states, simulate_swings
+from robustjump.core.tvlqr import LQRWeights, design_tvlqr, discretise_swing_step
+from robustjump.core.montecarlo import NoiseModel, Plan, nominal_states, simulate_swings
 
 
 def _analytic_phi(a, t):

@@ -11,18 +11,18 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
 from robustjump.errors import ConfigError, DimensionError, InfeasibleError
-from robustjump.nonconvex import (
+from robustjump.core.scp import (
     NonConvexResult,
     WindowCheck,
     check_window,
     non_convex_most_robust,
     signed_offset,
 )
-from robustjump.polytope import Polytope
-from robustjump.preimage import catch_distance
-from robustjump.scenario import Scenario
-from robustjump.synthesis import most_robust
-from robustjump.viability import neighbourhood_box, viability_bound
+from robustjump.core.polytope import Polytope
+from robustjump.climbing.preimage import catch_distance
+from robustjump.climbing.scenario import Scenario
+from robustjump.core.synthesis import most_robust
+from robustjump.core.viability import neighbourhood_box, viability_bound
 
 DT = 0.01
 
@@ -234,7 +234,7 @@ def test_figure_11_draws_both_windows(paper, result, convex_init, bound, tmp_pat
 
 def test_a_window_the_final_resimulation_rejects_is_never_returned(paper, box, monkeypatch):
     """Make the adaptive check reject every window longer than 12 steps."""
-    import robustjump.nonconvex as nc
+    import robustjump.core.scp as nc
 
     real = nc._time_in
 

@@ -1,4 +1,4 @@
-"""Randomized swing planner with exact arrival (robustjump.planner)."""
+"""Randomized swing planner with exact arrival (robustjump.climbing.planner)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
-from robustjump.planner import PlanResult, load_ompl, plan_swing, steer_arrival
-from robustjump.scenario import Scenario
-from robustjump.simulate import rollout_batch, simulate_swing
+from robustjump.climbing.planner import PlanResult, load_ompl, plan_swing, steer_arrival
+from robustjump.climbing.scenario import Scenario
+from robustjump.core.simulate import rollout_batch, simulate_swing
 
 PAPER = Scenario.paper()
 ROBOT = PAPER.robot_model
@@ -175,8 +175,8 @@ def test_figure4_draws_the_stay_inside_the_preimage(plan):
     import matplotlib.pyplot as plt
 
     from robustjump.plots.swing import plot_arbitrary
-    from robustjump.preimage import in_preimage
-    from robustjump.simulate import time_in_preimage
+    from robustjump.climbing.preimage import in_preimage
+    from robustjump.core.simulate import time_in_preimage
 
     stay = time_in_preimage(ROBOT, plan.trajectory)
     assert 0.0 < stay.duration < 1.0 and not stay.truncated
@@ -192,7 +192,7 @@ def test_figure4_draws_the_stay_inside_the_preimage(plan):
 # --------------------------------------------------------------------------- command
 def test_plan_command_writes_trajectory_and_figure(tmp_path, capsys):
     from robustjump.cli import main
-    from robustjump.trajectory import SwingTrajectory
+    from robustjump.core.plan import SwingTrajectory
 
     out = tmp_path / "out"
     assert main(["plan", "--seed", "3", "--out", str(out)]) == 0

@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial import ConvexHull
 
 from robustjump import DimensionError, Polytope, RegionError
-from robustjump.polytope import _clip_polygon, _convex_hull_2d
+from robustjump.core.polytope import _clip_polygon, _convex_hull_2d
 
 
 def signed_area(V):

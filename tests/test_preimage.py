@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 from robustjump import ClimbingRobot, ConfigError, DimensionError, Scenario, UnreachableError
-from robustjump.preimage import (
+from robustjump.climbing.preimage import (
     PreimageGrid,
     auto_thetadot0,
     available_engines,

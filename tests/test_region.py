@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from robustjump.ellipsoid import Ellipsoid, max_volume_inscribed_ellipsoid
+from robustjump.core.ellipsoid import Ellipsoid, max_volume_inscribed_ellipsoid
 from robustjump.errors import CertificationError, ConfigError, DimensionError, RegionError
-from robustjump.polytope import Polytope
-from robustjump.preimage import catch_margin
-from robustjump.region import (
+from robustjump.core.polytope import Polytope
+from robustjump.climbing.preimage import catch_margin
+from robustjump.core.region import (
     ConvexSubsetResult,
     _cell_bounds,
     certify_polytope,
@@ -23,7 +23,7 @@ from robustjump.region import (
     separating_hyperplanes,
     user_subset,
 )
-from robustjump.scenario import Scenario
+from robustjump.climbing.scenario import Scenario
 
 
 def _random_points_in(poly: Polytope, k: int, rng: np.random.Generator) -> np.ndarray:

@@ -7,8 +7,8 @@ import pytest
 
 from robustjump import Scenario
 from robustjump.cli import main
-from robustjump.io import staged_output
-from robustjump.reproduce import STEPS, linear_time_in_set, run_pipeline, write_outputs
+from robustjump.core.io import staged_output
+from robustjump.pipeline import STEPS, linear_time_in_set, run_pipeline, write_outputs
 
 FIGURES = [
     "fig3_preimage.png",
@@ -124,9 +124,9 @@ def test_failed_step_leaves_existing_folder_untouched(tmp_path, monkeypatch, cap
     def broken(*_a, **_k):
         raise ValueError("synthetic failure")
 
-    import robustjump.region
+    import robustjump.core.region
 
-    monkeypatch.setattr(robustjump.region, "convex_subset", broken)
+    monkeypatch.setattr(robustjump.core.region, "convex_subset", broken)
     status = main(["reproduce", "--out", str(out), "--resolution", "40", "--quiet"])
     err = capsys.readouterr().err
     assert status == 2

@@ -5,7 +5,7 @@ import math
 import pytest
 
 from robustjump import ConfigError, RobustJumpError, Scenario
-from robustjump.scenario import JumpParams, RobotParams
+from robustjump.climbing.scenario import JumpParams, RobotParams
 
 
 def _bad(data, match):

@@ -1,4 +1,4 @@
-"""Nonlinear rollouts and time-in-set (robustjump.simulate)."""
+"""Nonlinear rollouts and time-in-set (robustjump.core.simulate)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from robustjump.errors import ConfigError, DimensionError
-from robustjump.robot import ClimbingRobot
-from robustjump.simulate import (
+from robustjump.climbing.robot import ClimbingRobot
+from robustjump.core.simulate import (
     TimeInSet,
     rollout_batch,
     simulate_swing,
@@ -206,10 +206,10 @@ def test_time_in_set_outside_truncated_and_errors():
 
 # --------------------------------------------------------------------------- goal preimage
 def test_time_in_preimage_against_dense_sampling_and_extension():
-    from robustjump.preimage import in_preimage
-    from robustjump.scenario import Scenario
-    from robustjump.simulate import time_in_preimage
-    from robustjump.trajectory import SwingTrajectory
+    from robustjump.climbing.preimage import in_preimage
+    from robustjump.climbing.scenario import Scenario
+    from robustjump.core.simulate import time_in_preimage
+    from robustjump.core.plan import SwingTrajectory
 
     sc = Scenario.paper()
     nominal = sc.nominal_state()
@@ -241,7 +241,7 @@ def test_time_in_preimage_against_dense_sampling_and_extension():
 
 def test_time_in_set_reuses_given_states():
     from robustjump import ClimbingRobot, ConfigError, DimensionError
-    from robustjump.simulate import simulate_swing, time_in_set
+    from robustjump.core.simulate import simulate_swing, time_in_set
 
     robot = ClimbingRobot()
     x0 = np.array([1.2, -3.0])

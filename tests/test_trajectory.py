@@ -1,4 +1,4 @@
-"""The swing trajectory object (robustjump.trajectory)."""
+"""The swing trajectory object (robustjump.core.plan)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from robustjump.errors import ConfigError, DimensionError
-from robustjump.robot import ClimbingRobot
-from robustjump.simulate import simulate_swing
-from robustjump.trajectory import SwingTrajectory
+from robustjump.climbing.robot import ClimbingRobot
+from robustjump.core.simulate import simulate_swing
+from robustjump.core.plan import SwingTrajectory
 
 ROBOT = ClimbingRobot()
 

@@ -1,4 +1,4 @@
-"""Monte-Carlo validation of swing plans (robustjump.validate) and `robustjump validate`."""
+"""Monte-Carlo validation of swing plans (robustjump.core.montecarlo) and `robustjump validate`."""
 
 import json
 from pathlib import Path
@@ -11,8 +11,8 @@ from scipy.stats import binomtest
 
 from robustjump import ClimbingRobot, ConfigError, DimensionError, Scenario
 from robustjump.cli import main
-from robustjump.preimage import catch_distance
-from robustjump.validate import (
+from robustjump.climbing.preimage import catch_distance
+from robustjump.core.montecarlo import (
     NoiseModel,
     Plan,
     SwingBatch,
@@ -315,7 +315,7 @@ def test_cli_writes_identical_files_for_the_same_seed(tmp_path, capsys):
 
 
 def test_swings_do_not_depend_on_the_number_of_threads(monkeypatch):
-    import robustjump.validate as V
+    import robustjump.core.montecarlo as V
 
     robot = ClimbingRobot()
     plan = Plan("swing", 0.01, (-np.pi / 2, 0.0), tuple([2.0] * 30), 10, 10)

@@ -10,10 +10,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from robustjump.errors import ConfigError, DimensionError
-from robustjump.preimage import catch_distance
-from robustjump.robot import ClimbingRobot
-from robustjump.scenario import Scenario
-from robustjump.viability import (
+from robustjump.climbing.preimage import catch_distance
+from robustjump.climbing.robot import ClimbingRobot
+from robustjump.climbing.scenario import Scenario
+from robustjump.core.viability import (
     ViabilityResult,
     catch_time_bound,
     neighbourhood_box,

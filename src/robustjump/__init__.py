@@ -22,18 +22,18 @@ from robustjump.errors import (
     RobustJumpError,
     UnreachableError,
 )
-from robustjump.planar import RobustEntrySets, robust_entry_sets
-from robustjump.polytope import Polytope
-from robustjump.robot import ClimbingRobot
-from robustjump.scenario import Scenario
-from robustjump.synthesis import (
+from robustjump.core.planar import RobustEntrySets, robust_entry_sets
+from robustjump.core.polytope import Polytope
+from robustjump.climbing.robot import ClimbingRobot
+from robustjump.climbing.scenario import Scenario
+from robustjump.core.synthesis import (
     SynthesisResult,
     feasible_trajectory,
     min_norm_trajectory,
     most_precise,
     most_robust,
 )
-from robustjump.systems import AffineSystem, ContinuousAffineSystem, as_affine_system, linearize
+from robustjump.core.systems import AffineSystem, ContinuousAffineSystem, as_affine_system, linearize
 
 try:
     __version__ = version("robustjump")

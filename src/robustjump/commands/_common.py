@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from robustjump.scenario import Scenario
+from robustjump.climbing.scenario import Scenario
 
 
 def add_config_arg(parser: argparse.ArgumentParser) -> None:

@@ -6,7 +6,7 @@ import argparse
 import dataclasses
 
 from robustjump.commands._common import add_config_arg, load_scenario
-from robustjump.io import staged_output
+from robustjump.core.io import staged_output
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -42,9 +42,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan, measure, write the files and print a summary."""
-    from robustjump.planner import plan_swing
+    from robustjump.climbing.planner import plan_swing
     from robustjump.plots.swing import plot_arbitrary
-    from robustjump.simulate import time_in_preimage
+    from robustjump.core.simulate import time_in_preimage
 
     scenario = load_scenario(args)
     robot = scenario.robot_model

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from robustjump.commands._common import add_config_arg, load_scenario
 from robustjump.errors import ConfigError
-from robustjump.io import staged_output
+from robustjump.core.io import staged_output
 
 DESCRIPTION = """\
 Compute the exact catch distance (minimum over the whole flight of the distance between the
@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
     from robustjump.plots.preimage import plot_preimage
-    from robustjump.preimage import centre_curve, check_reachable, compute_preimage_grid
+    from robustjump.climbing.preimage import centre_curve, check_reachable, compute_preimage_grid
 
     scenario = load_scenario(args)
     robot = scenario.robot_model

@@ -33,8 +33,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the pipeline and write its files."""
-    from robustjump.io import staged_output
-    from robustjump.reproduce import PipelineError, run_pipeline, write_outputs
+    from robustjump.core.io import staged_output
+    from robustjump.pipeline import PipelineError, run_pipeline, write_outputs
 
     if args.resolution < 10:
         from robustjump.errors import ConfigError
@@ -51,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
     result = run_pipeline(scenario, seed=args.seed, report=report,
                           preimage_resolution=args.resolution,
                           non_convex=not args.no_non_convex)
-    from robustjump.reproduce import STEPS
+    from robustjump.pipeline import STEPS
 
     report(len(STEPS), len(STEPS), STEPS[-1])
     with staged_output(args.out) as stage:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from robustjump.commands._common import add_config_arg, load_scenario
 from robustjump.errors import ConfigError
-from robustjump.io import staged_output, write_json
+from robustjump.core.io import staged_output, write_json
 
 DESCRIPTION = """\
 For every plan of a reproduce run (DIR/summary.json), estimate by Monte Carlo the
@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the validation; returns the exit status."""
     from tqdm import tqdm
 
-    from robustjump.validate import (
+    from robustjump.core.montecarlo import (
         ValidationSettings,
         count_points,
         load_plans,

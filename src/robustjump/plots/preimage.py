@@ -13,8 +13,8 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 
 from robustjump.errors import ConfigError, DimensionError  # noqa: E402
-from robustjump.preimage import PreimageGrid, compute_preimage_grid  # noqa: E402
-from robustjump.robot import ClimbingRobot  # noqa: E402
+from robustjump.climbing.preimage import PreimageGrid, compute_preimage_grid  # noqa: E402
+from robustjump.climbing.robot import ClimbingRobot  # noqa: E402
 
 __all__ = ["plot_preimage", "plot_preimage_zoom"]
 
@@ -41,12 +41,12 @@ def plot_preimage(
     curve_width: float = 1.0,
     labels: bool = True,
 ) -> dict[str, Any]:
-    """Shade the goal preimage of a :class:`~robustjump.preimage.PreimageGrid`.
+    """Shade the goal preimage of a :class:`~robustjump.climbing.preimage.PreimageGrid`.
 
     The region ``distance <= catch_radius`` is filled (``contourf`` of the exact distance
     field at the catch radius) and outlined.  Parts of the region thinner than the grid
     spacing (the fast-spinning bands) would come out dotted; the traced epsilon = 0 centre
-    curves (:func:`robustjump.preimage.centre_curve`), drawn as lines ``curve_width``
+    curves (:func:`robustjump.climbing.preimage.centre_curve`), drawn as lines ``curve_width``
     points wide, keep them continuous.
 
     Parameters
@@ -126,7 +126,7 @@ def plot_preimage_zoom(
     """Shade the goal preimage in the box ``center +- half_widths`` (a figure background).
 
     Computes an exact ``resolution x resolution`` grid of the box with
-    :func:`robustjump.preimage.compute_preimage_grid` and draws it with
+    :func:`robustjump.climbing.preimage.compute_preimage_grid` and draws it with
     :func:`plot_preimage` (extra keyword arguments are passed on).
 
     Returns

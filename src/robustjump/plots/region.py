@@ -17,9 +17,9 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.polytope import Polytope
-    from robustjump.region import ConvexSubsetResult
-    from robustjump.robot import ClimbingRobot
+    from robustjump.core.polytope import Polytope
+    from robustjump.core.region import ConvexSubsetResult
+    from robustjump.climbing.robot import ClimbingRobot
 
 __all__ = ["draw_preimage", "plot_subset"]
 
@@ -72,8 +72,8 @@ def plot_subset(
     Parameters
     ----------
     subset : ConvexSubsetResult or Polytope
-        A result of :func:`robustjump.region.convex_subset` /
-        :func:`~robustjump.region.user_subset` (its chosen polytope, the other certified
+        A result of :func:`robustjump.core.region.convex_subset` /
+        :func:`~robustjump.core.region.user_subset` (its chosen polytope, the other certified
         candidates, the nominal state, the window and certified margin in the legend), or
         a bare 2-D polytope.
     robot : ClimbingRobot
@@ -100,7 +100,7 @@ def plot_subset(
         ``"preimage"`` (and ``"preimage_edge"``), ``"subset"``, ``"candidates"`` (list),
         ``"window"`` and ``"nominal"`` when drawn, ``"legend"``.
     """
-    from robustjump.region import ConvexSubsetResult
+    from robustjump.core.region import ConvexSubsetResult
 
     ax = _ax(ax)
     out: dict[str, Any] = {}
@@ -129,7 +129,7 @@ def plot_subset(
                 continue
             if cand.get("same_as") is not None:
                 continue
-            from robustjump.polytope import Polytope
+            from robustjump.core.polytope import Polytope
 
             Vc = Polytope(np.asarray(cand["F"]), np.asarray(cand["g"])).vertices()
             patch = _patch(Vc, fill=False, ec="tab:blue", lw=0.6, alpha=0.5,

@@ -16,11 +16,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from robustjump.plots.region import draw_preimage  # noqa: E402
-from robustjump.simulate import TimeInSet, simulate_swing  # noqa: E402
+from robustjump.core.simulate import TimeInSet, simulate_swing  # noqa: E402
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.robot import ClimbingRobot
-    from robustjump.trajectory import SwingTrajectory
+    from robustjump.climbing.robot import ClimbingRobot
+    from robustjump.core.plan import SwingTrajectory
 
 __all__ = ["plot_arbitrary"]
 
@@ -52,7 +52,7 @@ def plot_arbitrary(
         The swing; the part after the detach instant (last torque held) is dashed.
     time_in_preimage : TimeInSet or float, optional
         Its stay in the goal preimage around the detach instant
-        (:func:`robustjump.simulate.time_in_preimage`); computed when omitted.  That
+        (:func:`robustjump.core.simulate.time_in_preimage`); computed when omitted.  That
         stretch of the continuous trajectory is drawn thick and its length annotated (a
         float is used for the annotation, the stretch is recomputed).
     nominal : (2,) array_like, optional
@@ -64,7 +64,7 @@ def plot_arbitrary(
         Grid size of the preimage background.
     title : str, optional
     """
-    from robustjump.simulate import time_in_preimage as measure
+    from robustjump.core.simulate import time_in_preimage as measure
 
     ax = _ax(ax)
     xd = traj.detach_state

@@ -2,7 +2,7 @@
 
 Every function takes ``ax=None`` (a new figure is made when omitted) and returns a dict of
 the artists it drew.  Polytopes are anything with ``vertices()`` returning a (k, 2) array of
-counter-clockwise vertices (:class:`robustjump.polytope.Polytope`).
+counter-clockwise vertices (:class:`robustjump.core.polytope.Polytope`).
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from robustjump.robot import ClimbingRobot
+from robustjump.climbing.robot import ClimbingRobot
 
 __all__ = ["jump_frames", "write_jump_gif"]
 

@@ -7,7 +7,7 @@ convex most-robust plan, and maximises the window length.
 
 For a window of ``N`` steps the unknowns are the first state ``x_0`` and the torques
 ``u_0 .. u_{N-1}``; the states are the nonlinear rollout ``x_{k+1} = Phi(x_k, u_k)``
-(:func:`robustjump.viability.step_map`).  Each SCP iteration
+(:func:`robustjump.core.viability.step_map`).  Each SCP iteration
 
 1. linearises the nonlinear step map along the current rollout with its exact derivatives
    ``A_k = dPhi/dx``, ``B_k = dPhi/du`` (time-varying; no fixed operating point);
@@ -18,7 +18,7 @@ For a window of ``N`` steps the unknowns are the first state ``x_0`` and the tor
    dependence through ``t*`` and ``n`` drops out at the minimum).  The band's two boundary
    curves are ``s = +eps`` and ``s = -eps``; for each state the boundary point along the
    gradient is found by Newton steps with the exact catch distance
-   (:func:`robustjump.preimage.catch_distance`), and the tangent half-planes there,
+   (:func:`robustjump.climbing.preimage.catch_distance`), and the tangent half-planes there,
    tightened by ``margin`` metres of catch distance, bound ``x_k``;
 3. adds the neighbourhood box, the torque bounds and a trust region, and solves the
    elastic linear programme "minimise the total constraint violation" with HiGHS;
@@ -32,12 +32,12 @@ gets a larger margin at the offending states and the iteration goes on.  Only ve
 windows are accepted.  The length then grows one step at a time (warm start: the last
 accepted plan with one step appended, or prepended by integrating backwards), and stops
 at the first length SCP cannot make feasible.  The final plan is verified once more with
-an independent adaptive integrator (:func:`robustjump.simulate.time_in_set`, DOP853); if
+an independent adaptive integrator (:func:`robustjump.core.simulate.time_in_set`, DOP853); if
 that check were ever to disagree, the previous accepted plan would be returned instead.
 The result therefore never claims a window the re-simulation does not confirm, and it is
 never shorter than the verified part of the initial (convex) plan.
 
-Compare with :func:`robustjump.viability.viability_bound`, an upper bound on the window of
+Compare with :func:`robustjump.core.viability.viability_bound`, an upper bound on the window of
 any torque-bounded controller in the same box.
 """
 
@@ -54,13 +54,13 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.errors import ConfigError, DimensionError, InfeasibleError
-from robustjump.polytope import _new_highs
-from robustjump.viability import _check_box, neighbourhood_box, step_map
+from robustjump.core.polytope import _new_highs
+from robustjump.core.viability import _check_box, neighbourhood_box, step_map
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.robot import ClimbingRobot
-    from robustjump.scenario import Scenario
-    from robustjump.trajectory import SwingTrajectory
+    from robustjump.climbing.robot import ClimbingRobot
+    from robustjump.climbing.scenario import Scenario
+    from robustjump.core.plan import SwingTrajectory
 
 __all__ = [
     "NonConvexResult",
@@ -116,7 +116,7 @@ def signed_offset(robot: ClimbingRobot, x: ArrayLike) -> tuple[FloatArray, Float
     grad : ndarray, shape (n, 2)
         ``ds/dx = n . dp/dx`` at the catch time.
     """
-    from robustjump.preimage import catch_distance
+    from robustjump.climbing.preimage import catch_distance
 
     x = np.asarray(x, dtype=float).reshape(-1, 2)
     cd = catch_distance(robot, x[:, 0], x[:, 1])
@@ -181,7 +181,7 @@ def _rollout(
 ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
     """States (N+1, 2) of the RK4 step map, and its exact Jacobians (N, 2, 2), (N, 2).
 
-    The same arithmetic as :func:`robustjump.viability.step_map`, written with Python
+    The same arithmetic as :func:`robustjump.core.viability.step_map`, written with Python
     floats because one trajectory is sequential (numpy's per-call overhead dominates on
     2-vectors).
     """
@@ -393,7 +393,7 @@ def check_window(
     -------
     WindowCheck
     """
-    from robustjump.preimage import catch_distance
+    from robustjump.climbing.preimage import catch_distance
 
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (2,):
@@ -455,7 +455,7 @@ class NonConvexResult:
     time_in_preimage : float
         Continuous time from ``x_0`` until the nonlinear state (torque held at ``u[-1]``
         after the window) leaves the goal preimage, resolved to ``resolution`` (DOP853,
-        :func:`robustjump.simulate.time_in_set`), s.
+        :func:`robustjump.core.simulate.time_in_set`), s.
     min_margin : float
         Smallest catch margin ``eps - distance`` over the sampled window, m.
     box : ndarray, shape (2, 2)
@@ -512,11 +512,11 @@ class NonConvexResult:
         return self.time_in_preimage / self.init_time_in_preimage
 
     def to_trajectory(self, label: str = "non_convex") -> SwingTrajectory:
-        """The window as a :class:`~robustjump.trajectory.SwingTrajectory`.
+        """The window as a :class:`~robustjump.core.plan.SwingTrajectory`.
 
         It starts at ``x0`` and its detach instant is the middle of the window.
         """
-        from robustjump.trajectory import SwingTrajectory
+        from robustjump.core.plan import SwingTrajectory
 
         return SwingTrajectory(
             dt=self.dt,
@@ -530,7 +530,7 @@ class NonConvexResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict of every field."""
-        from robustjump.io import to_jsonable
+        from robustjump.core.io import to_jsonable
 
         return to_jsonable(
             {
@@ -877,11 +877,11 @@ def _time_in(
 ) -> dict[str, Any]:
     """Continuous stay from ``x0`` (last torque held afterwards) in the preimage [and box].
 
-    :func:`robustjump.simulate.time_in_set` at instant 0 (DOP853); the held-torque
+    :func:`robustjump.core.simulate.time_in_set` at instant 0 (DOP853); the held-torque
     continuation grows until the state leaves the set or ``max_window`` is covered.
     """
-    from robustjump.preimage import in_preimage
-    from robustjump.simulate import time_in_set
+    from robustjump.climbing.preimage import in_preimage
+    from robustjump.core.simulate import time_in_set
 
     def member(th: FloatArray, om: FloatArray) -> NDArray[np.bool_]:
         inside = np.asarray(in_preimage(robot, th, om), dtype=bool)
@@ -926,7 +926,7 @@ def non_convex_most_robust(
         coordinates, and torques of shape (N,) or (N, 1).
     box : array_like, shape (2, 2), optional
         Neighbourhood box (rows lower, upper corner); default
-        :func:`robustjump.viability.neighbourhood_box`.
+        :func:`robustjump.core.viability.neighbourhood_box`.
     max_iter : int, optional
         SCP iterations per window length (default ``nonconvex.scp_max_iter``).
     margin : float, optional
@@ -1035,7 +1035,7 @@ def non_convex_most_robust(
             break
 
     # ---- final, independent verification (adaptive integrator, continuous time)
-    from robustjump.simulate import simulate_swing
+    from robustjump.core.simulate import simulate_swing
 
     t_v = time.perf_counter()
     rejected = 0

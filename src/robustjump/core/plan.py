@@ -31,10 +31,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.errors import ConfigError, DimensionError
-from robustjump.io import to_jsonable
+from robustjump.core.io import to_jsonable
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.robot import ClimbingRobot
+    from robustjump.climbing.robot import ClimbingRobot
 
 __all__ = ["SwingTrajectory"]
 
@@ -174,7 +174,7 @@ class SwingTrajectory:
             Time after the detach instant the trajectory must cover, s (e.g.
             ``scenario.synthesis.max_window``).
         """
-        from robustjump.simulate import simulate_swing
+        from robustjump.core.simulate import simulate_swing
 
         max_window = float(max_window)
         if not math.isfinite(max_window) or max_window < 0.0:
@@ -199,7 +199,7 @@ class SwingTrajectory:
 
     def resimulated(self, robot: ClimbingRobot) -> SwingTrajectory:
         """The same start and torques with every state re-integrated by the nonlinear model."""
-        from robustjump.simulate import simulate_swing
+        from robustjump.core.simulate import simulate_swing
 
         states = simulate_swing(robot, self.start, self.torque, self.dt).states
         return SwingTrajectory(
@@ -355,7 +355,7 @@ class SwingTrajectory:
 
         ``detach_index`` defaults to the last instant.
         """
-        from robustjump.simulate import simulate_swing
+        from robustjump.core.simulate import simulate_swing
 
         sim = simulate_swing(robot, start, torque, dt)
         n = sim.torque.size

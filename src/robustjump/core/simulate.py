@@ -30,8 +30,8 @@ from scipy.integrate import ode, solve_ivp
 from robustjump.errors import ConfigError, DimensionError, RobustJumpError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.robot import ClimbingRobot
-    from robustjump.trajectory import SwingTrajectory
+    from robustjump.climbing.robot import ClimbingRobot
+    from robustjump.core.plan import SwingTrajectory
 
 __all__ = [
     "SwingSimulation",
@@ -501,7 +501,7 @@ def time_in_preimage(
 ) -> TimeInSet:
     """Time the continuous trajectory spends in the true goal preimage around an instant.
 
-    Membership is the exact catch test of :func:`robustjump.preimage.in_preimage`
+    Membership is the exact catch test of :func:`robustjump.climbing.preimage.in_preimage`
     (catch distance <= epsilon).
 
     Parameters
@@ -519,7 +519,7 @@ def time_in_preimage(
     resolution : float
         See :func:`time_in_set`.
     """
-    from robustjump.preimage import in_preimage
+    from robustjump.climbing.preimage import in_preimage
 
     if max_window is not None:
         traj = traj.extended(robot, max_window)

@@ -42,7 +42,7 @@ rigorous branch-and-bound over time cells:
    minimum can hide in a cell; both flight ends are included, and the result is the exact
    global minimum to the refinement tolerance (1e-12 m predicted decrease).
 
-Two engines run this search.  The compiled kernel (:mod:`robustjump._catch_kernel`, numba)
+Two engines run this search.  The compiled kernel (:mod:`robustjump.climbing.catch_kernel`, numba)
 walks each state's cells in double precision, advancing the link's unit vector by an exact
 rotation and carrying its bounded drift as a margin.  The numpy engine
 (:class:`_Flight`) vectorises over states with flat ragged arrays and time-first grids
@@ -65,7 +65,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.errors import ConfigError, DependencyError, DimensionError, UnreachableError
-from robustjump.robot import ClimbingRobot
+from robustjump.climbing.robot import ClimbingRobot
 
 __all__ = [
     "CatchDistance",
@@ -793,7 +793,7 @@ def _workers(workers: int | None) -> int:
 def _compiled_kernel():
     """The numba kernel module, or ``None`` when numba cannot be imported."""
     try:
-        from robustjump import _catch_kernel
+        from robustjump.climbing import catch_kernel as _catch_kernel
     except ImportError:
         return None
     return _catch_kernel
@@ -829,7 +829,7 @@ def catch_distance(
     progress : callable, optional
         Called with the number of states finished after each chunk.
     engine : {"auto", "numba", "numpy"}
-        ``"numba"``: the compiled per-state kernel (:mod:`robustjump._catch_kernel`);
+        ``"numba"``: the compiled per-state kernel (:mod:`robustjump.climbing.catch_kernel`);
         ``"numpy"``: the vectorised engine of this module; ``"auto"``: numba when it
         can be imported.  Both implement the same certified search.
 
@@ -1598,7 +1598,7 @@ def _nominal_cached(
 
 
 def nominal_state(scenario: Any) -> FloatArray:
-    """The nominal detach state of a :class:`~robustjump.scenario.Scenario` (see there)."""
+    """The nominal detach state of a :class:`~robustjump.climbing.scenario.Scenario` (see there)."""
     nom, win = scenario.nominal, scenario.preimage
     th, rate = _nominal_cached(
         scenario.robot_model, float(nom.theta0), nom.thetadot0, float(nom.thetadot0_hint),

@@ -21,7 +21,7 @@ state in two stages.
    the swing equals the nominal state; the Jacobian comes from the variational equations,
    each step is a bound-constrained least-squares problem (torque bounds enforced), and
    the residual is measured with the adaptive integrator of
-   :func:`robustjump.simulate.simulate_swing`.
+   :func:`robustjump.core.simulate.simulate_swing`.
 
 The returned trajectory continues past the detach instant with its last torque held, up
 to ``synthesis.max_window`` (see :meth:`SwingTrajectory.extended`).
@@ -40,12 +40,12 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import lsq_linear
 
 from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
-from robustjump.simulate import simulate_swing
-from robustjump.trajectory import SwingTrajectory
+from robustjump.core.simulate import simulate_swing
+from robustjump.core.plan import SwingTrajectory
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.robot import ClimbingRobot
-    from robustjump.scenario import Scenario
+    from robustjump.climbing.robot import ClimbingRobot
+    from robustjump.climbing.scenario import Scenario
 
 __all__ = [
     "ALGORITHMS",
@@ -536,7 +536,7 @@ def plan_swing(
         hook("verifying")
         n = steer.torque.size
         metadata = {
-            "generator": "robustjump.planner.plan_swing",
+            "generator": "robustjump.climbing.planner.plan_swing",
             "algorithm": algorithm,
             "seed": seed,
             "target": target.tolist(),

@@ -12,7 +12,7 @@ For a two-state system :math:`x^+ = A x + B u + c` with :math:`u` in the box
 state in :math:`P` for :math:`k` steps (states :math:`x(0..k)`), so the most-robust length
 of Problem 4 is the largest :math:`k` with :math:`K_k \neq \emptyset` -- obtained here
 without any LP, which makes this module an independent oracle for
-:func:`robustjump.synthesis.most_robust`.
+:func:`robustjump.core.synthesis.most_robust`.
 
 Every operation is a polygon operation: :math:`\mathrm{Pre}(K) = \{x : A x \in K \oplus
 (-BU) - c\}`, where the Minkowski sum is the convex hull of the pairwise sums of the
@@ -32,8 +32,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.errors import ConfigError, DimensionError
-from robustjump.polytope import Polytope, _clip_polygon, _convex_hull_2d, _hrep_from_hull
-from robustjump.synthesis import _problem, _steps
+from robustjump.core.polytope import Polytope, _clip_polygon, _convex_hull_2d, _hrep_from_hull
+from robustjump.core.synthesis import _problem, _steps
 
 __all__ = ["RobustEntrySets", "robust_entry_sets"]
 

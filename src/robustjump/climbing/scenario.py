@@ -312,7 +312,7 @@ class ValidateParams:
 
 @dataclass(frozen=True)
 class PlannerParams:
-    """The randomized swing planner (``robustjump plan``, :mod:`robustjump.planner`).
+    """The randomized swing planner (``robustjump plan``, :mod:`robustjump.climbing.planner`).
 
     Attributes
     ----------
@@ -381,7 +381,7 @@ REGION_AXES: tuple[str, ...] = ("preimage", "flow-", "flow0", "flow+")
 
 @dataclass(frozen=True)
 class RegionParams:
-    """The convex subset of the goal preimage (:mod:`robustjump.region`).
+    """The convex subset of the goal preimage (:mod:`robustjump.core.region`).
 
     Attributes
     ----------
@@ -489,8 +489,8 @@ class RegionParams:
 
 @dataclass(frozen=True)
 class NonConvexParams:
-    """Synthesis over the curved preimage and its grid upper bound (:mod:`robustjump.nonconvex`,
-    :mod:`robustjump.viability`).
+    """Synthesis over the curved preimage and its grid upper bound (:mod:`robustjump.core.scp`,
+    :mod:`robustjump.core.viability`).
 
     Attributes
     ----------
@@ -675,8 +675,8 @@ class Scenario:
     # ------------------------------------------------------------------ conveniences
     @property
     def robot_model(self):
-        """The :class:`robustjump.robot.ClimbingRobot` of this scenario."""
-        from robustjump.robot import ClimbingRobot
+        """The :class:`robustjump.climbing.robot.ClimbingRobot` of this scenario."""
+        from robustjump.climbing.robot import ClimbingRobot
 
         return ClimbingRobot.from_scenario(self)
 
@@ -687,10 +687,10 @@ class Scenario:
     def catch_distance(self, theta0: Any, thetadot0: Any):
         """Exact minimum distance between the catching end and peg B over the flight.
 
-        See :func:`robustjump.preimage.catch_distance`; returns its ``CatchDistance``
+        See :func:`robustjump.climbing.preimage.catch_distance`; returns its ``CatchDistance``
         (``distance``, ``time``), broadcasting over numpy arrays.
         """
-        from robustjump.preimage import catch_distance
+        from robustjump.climbing.preimage import catch_distance
 
         return catch_distance(self.robot_model, theta0, thetadot0)
 
@@ -703,7 +703,7 @@ class Scenario:
             If the state is outside the goal preimage (the message names the nearest
             preimage state) or no rate in the window reaches peg B.
         """
-        from robustjump.preimage import nominal_state
+        from robustjump.climbing.preimage import nominal_state
 
         return nominal_state(self)
 

@@ -64,8 +64,8 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.errors import ConfigError, DimensionError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.robot import ClimbingRobot
-    from robustjump.scenario import Scenario
+    from robustjump.climbing.robot import ClimbingRobot
+    from robustjump.climbing.scenario import Scenario
 
 __all__ = [
     "ViabilityResult",
@@ -269,7 +269,7 @@ def preimage_cell_test(robot: ClimbingRobot, tol: float = 1e-9) -> CellTest:
     tol : float
         Added to the catch radius to cover the error of the catch distance, m.
     """
-    from robustjump.preimage import catch_distance
+    from robustjump.climbing.preimage import catch_distance
 
     L = robot.length
 

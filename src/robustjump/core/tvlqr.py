@@ -36,7 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
 
 from robustjump.errors import ConfigError, DimensionError
-from robustjump.robot import ClimbingRobot
+from robustjump.climbing.robot import ClimbingRobot
 
 __all__ = [
     "LQRWeights",

@@ -24,7 +24,7 @@ Initial-state error
     The swing starts at ``start + e``, :math:`e \sim N(0, \mathrm{diag}(\sigma_\theta^2,
     \sigma_{\dot\theta}^2))`.
 Measurement noise
-    The closed-loop controller (:mod:`robustjump.control`) does not know the true state: at
+    The closed-loop controller (:mod:`robustjump.core.tvlqr`) does not know the true state: at
     every control step it measures :math:`\hat x_k = x_k + v_k`, :math:`v_k` white Gaussian,
     and computes its torque from :math:`\hat x_k`.  The detach instant is time-triggered, so
     the measured state at detach enters only through the feedback that brought the robot
@@ -32,7 +32,7 @@ Measurement noise
 Flight check
     A detach state succeeds when the catching end comes within :math:`\varepsilon` of peg B
     at some time of the free flight, decided in closed form without integrating the flight
-    (:func:`flight_check`, on :func:`robustjump.preimage.catch_distance`).
+    (:func:`flight_check`, on :func:`robustjump.climbing.preimage.catch_distance`).
 
 The swing of every sample is integrated with a vectorised classical Runge-Kutta scheme
 (``substeps`` steps per control step; the partial step up to the detach instant is
@@ -62,10 +62,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import betaincinv, ndtri
 
-from robustjump.control import LQRWeights, TimeVaryingLQR, design_tvlqr
+from robustjump.core.tvlqr import LQRWeights, TimeVaryingLQR, design_tvlqr
 from robustjump.errors import ConfigError, DimensionError
-from robustjump.robot import ClimbingRobot
-from robustjump.scenario import Scenario
+from robustjump.climbing.robot import ClimbingRobot
+from robustjump.climbing.scenario import Scenario
 
 __all__ = [
     "Plan",
@@ -488,7 +488,7 @@ def flight_check(robot: ClimbingRobot, theta0: ArrayLike, thetadot0: ArrayLike,
     """Does the free flight from each detach state catch peg B?  Closed form, vectorised.
 
     True where the exact catch distance over the whole flight
-    (:func:`robustjump.preimage.catch_distance`: no ODE is integrated) is at most the catch
+    (:func:`robustjump.climbing.preimage.catch_distance`: no ODE is integrated) is at most the catch
     radius.
 
     Parameters
@@ -503,7 +503,7 @@ def flight_check(robot: ClimbingRobot, theta0: ArrayLike, thetadot0: ArrayLike,
     -------
     ndarray of bool, the broadcast shape
     """
-    from robustjump.preimage import catch_distance
+    from robustjump.climbing.preimage import catch_distance
 
     d = catch_distance(robot, theta0, thetadot0, end).distance
     return np.asarray(d <= robot.catch_radius)

@@ -40,7 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.errors import ConfigError, DimensionError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.scenario import Scenario
+    from robustjump.climbing.scenario import Scenario
 
 __all__ = ["ClimbingRobot"]
 
@@ -54,7 +54,7 @@ class ClimbingRobot:
     Parameters
     ----------
     length, mass, gravity, torque_limit : float
-        See :class:`robustjump.scenario.RobotParams`.
+        See :class:`robustjump.climbing.scenario.RobotParams`.
     peg_offset : tuple of float
         Peg B relative to peg A, m.
     catch_radius : float
@@ -85,7 +85,7 @@ class ClimbingRobot:
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> ClimbingRobot:
-        """The robot and jump of a :class:`~robustjump.scenario.Scenario`."""
+        """The robot and jump of a :class:`~robustjump.climbing.scenario.Scenario`."""
         r, j = scenario.robot, scenario.jump
         return cls(
             length=r.length,
@@ -205,9 +205,9 @@ class ClimbingRobot:
 
         Returns
         -------
-        robustjump.systems.ContinuousAffineSystem
+        robustjump.core.systems.ContinuousAffineSystem
         """
-        from robustjump.systems import ContinuousAffineSystem
+        from robustjump.core.systems import ContinuousAffineSystem
 
         x_op = np.asarray(x_op, dtype=float)
         A, B = self.swing_jacobians(x_op, tau_op)
@@ -220,6 +220,6 @@ class ClimbingRobot:
 
         Returns
         -------
-        robustjump.systems.AffineSystem
+        robustjump.core.systems.AffineSystem
         """
         return self.linearize(x_op, tau_op).discretize(dt)

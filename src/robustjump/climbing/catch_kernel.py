@@ -1,6 +1,6 @@
-"""Compiled (numba) kernel of :func:`robustjump.preimage.catch_distance`.
+"""Compiled (numba) kernel of :func:`robustjump.climbing.preimage.catch_distance`.
 
-Imported lazily by :mod:`robustjump.preimage`; the pure-numpy engine there is the
+Imported lazily by :mod:`robustjump.climbing.preimage`; the pure-numpy engine there is the
 fallback when numba is unavailable.  Per detach state, in double precision:
 
 1. the exact distance at both ends of the flight ``[0, t_end]``;

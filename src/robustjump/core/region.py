@@ -13,7 +13,7 @@ preimage but does not say how to build it.  This module builds it in three stage
    take the obstacle point closest to the ellipsoid in its own metric, add the hyperplane
    tangent to the grown ellipsoid through that point, drop every point it separates,
    repeat -- and (b) the maximum-volume ellipsoid inscribed in the resulting polytope
-   (:func:`robustjump.ellipsoid.max_volume_inscribed_ellipsoid`).  An iterate that no
+   (:func:`robustjump.core.ellipsoid.max_volume_inscribed_ellipsoid`).  An iterate that no
    longer contains the nominal state is discarded (IRIS's containment rule).
 3. **Certification** (:func:`certify_polytope`) against the exact catch distance, and
    **selection for robustness** (:func:`convex_subset`).  Candidates differ in the seed
@@ -31,7 +31,7 @@ Certification argument
 Let :math:`q(x, t) = p(x, t) - p_B`, with :math:`p(x, t)` the catching end at flight time
 :math:`t` after detaching in :math:`x = (\theta_0, \dot\theta_0)`.  A state is in the goal
 preimage exactly when :math:`|q(x, t)| \le \varepsilon` for some flight time (after the
-flight end of :mod:`robustjump.preimage` no end comes that close), and then its catch
+flight end of :mod:`robustjump.climbing.preimage` no end comes that close), and then its catch
 margin :math:`m(x) = \varepsilon - d(x)` satisfies :math:`m(x) \ge \varepsilon - |q(x, t)|`.
 Take any state :math:`c` and its catch time :math:`t_c`.  By the mean-value theorem along
 the segment from :math:`c` to :math:`x`,
@@ -74,9 +74,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.ellipsoid import Ellipsoid, max_volume_inscribed_ellipsoid
+from robustjump.core.ellipsoid import Ellipsoid, max_volume_inscribed_ellipsoid
 from robustjump.errors import CertificationError, DimensionError, InfeasibleError, RegionError
-from robustjump.polytope import Polytope
+from robustjump.core.polytope import Polytope
 
 __all__ = [
     "ObstacleSample",
@@ -549,7 +549,7 @@ def _polytope_bbox(poly: Polytope) -> tuple[FloatArray, FloatArray]:
 
 def _cell_bounds(robot, centres: FloatArray, half: FloatArray) -> tuple[FloatArray, ...]:
     """Margin at cell centres, its rigorous lower bound on each cell, Lipschitz weights."""
-    from robustjump.preimage import catch_distance
+    from robustjump.climbing.preimage import catch_distance
 
     th, om = centres[:, 0], centres[:, 1]
     cd = catch_distance(robot, th, om)
@@ -607,7 +607,7 @@ def certify_polytope(
     min_margin : float
         The certificate proves ``margin > min_margin`` (m) on the whole polytope.
     distance_tol : float
-        Accuracy of :func:`robustjump.preimage.catch_distance`; a sampled margin below
+        Accuracy of :func:`robustjump.climbing.preimage.catch_distance`; a sampled margin below
         ``-distance_tol`` is a counterexample.
     initial_cells : int
         Cells per axis of the first cover of the polytope's bounding box.
@@ -629,7 +629,7 @@ def certify_polytope(
         ``certified`` is False (with the worst point) when the polytope leaves the
         preimage or the cap on depth/evaluations is hit.
     """
-    from robustjump.preimage import catch_distance
+    from robustjump.climbing.preimage import catch_distance
 
     if polytope.dim != 2:
         raise DimensionError(f"polytope must be 2-D (theta0, thetadot0), got {polytope.dim}")
@@ -746,7 +746,7 @@ def robust_window(scenario, polytope: Polytope, nominal: ArrayLike | None = None
     result : SynthesisResult or None
         The most-robust solution (``None`` when ``steps`` is 0).
     """
-    from robustjump.synthesis import most_robust
+    from robustjump.core.synthesis import most_robust
 
     x_op = np.asarray(scenario.nominal_state() if nominal is None else nominal, dtype=float)
     robot = scenario.robot_model
@@ -760,7 +760,7 @@ def robust_window(scenario, polytope: Polytope, nominal: ArrayLike | None = None
 
 
 def _window_steps(system, polytope: Polytope, tau: float, max_steps: int) -> int:
-    from robustjump.synthesis import most_robust
+    from robustjump.core.synthesis import most_robust
 
     try:
         return int(most_robust(system, polytope, -tau, tau, max_steps).steps)
@@ -826,7 +826,7 @@ class ConvexSubsetResult:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (``F`` and ``g`` of every candidate included)."""
-        from robustjump.io import to_jsonable
+        from robustjump.core.io import to_jsonable
 
         return to_jsonable(
             {
@@ -980,7 +980,7 @@ def convex_subset(
         Show a progress bar over the candidates on stderr.
     half_widths, grid, obstacle_margin, metric_axes, stretches, seed_shifts, \
 max_iterations, shrink, max_shrinks
-        See :class:`robustjump.scenario.RegionParams`.
+        See :class:`robustjump.climbing.scenario.RegionParams`.
     certify_all : bool
         Certify every candidate.  By default candidates are certified in decreasing order
         of their uncertified (window, area), and one that cannot beat the best certified
@@ -1002,7 +1002,7 @@ max_iterations, shrink, max_shrinks
 
     from tqdm import tqdm
 
-    from robustjump.preimage import catch_margin
+    from robustjump.climbing.preimage import catch_margin
 
     cfg = scenario.region
     if len(cfg.F):

@@ -28,8 +28,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from robustjump import __version__
 from robustjump.errors import RobustJumpError
-from robustjump.robot import ClimbingRobot
-from robustjump.scenario import Scenario
+from robustjump.climbing.robot import ClimbingRobot
+from robustjump.climbing.scenario import Scenario
 
 __all__ = [
     "PipelineError",
@@ -226,8 +226,8 @@ def evaluate_plan(
         ``nonlinear`` states at the control instants, ``t_linear`` and ``linear`` (fine
         grid from the window start), for the figures.
     """
-    from robustjump.preimage import in_preimage
-    from robustjump.simulate import simulate_swing, time_in_set
+    from robustjump.climbing.preimage import in_preimage
+    from robustjump.core.simulate import simulate_swing, time_in_set
 
     u = np.asarray(torque, float)
     if u.ndim == 2 and u.shape[1] == 1:
@@ -346,8 +346,11 @@ def run_pipeline(
     non_convex : bool
         Run the non-convex synthesis and its grid bound (Fig. 11).
     """
-    from robustjump import planar, preimage, region, synthesis
-    from robustjump.planner import plan_swing, steer_arrival
+    from robustjump.core import planar
+    from robustjump.climbing import preimage
+    from robustjump.core import region
+    from robustjump.core import synthesis
+    from robustjump.climbing.planner import plan_swing, steer_arrival
 
     steps = _Steps(report)
     robot = scenario.robot_model
@@ -460,7 +463,8 @@ def run_pipeline(
 
     if non_convex:
         with steps.step(STEPS[8]):
-            from robustjump import nonconvex, viability
+            from robustjump.core import scp as nonconvex
+            from robustjump.core import viability
 
             nc = nonconvex.non_convex_most_robust(scenario, mr)
             vb = viability.viability_bound(scenario)
@@ -612,7 +616,7 @@ def _zoom(ax, poly, pad: float = 0.25) -> None:
 def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     """Write every figure, ``summary.json``, ``timings.json``, ``report.md`` and ``jump.gif``.
 
-    ``out_dir`` must exist (use :func:`robustjump.io.staged_output` around this call so a
+    ``out_dir`` must exist (use :func:`robustjump.core.io.staged_output` around this call so a
     failure leaves the final folder untouched). Returns the paths written.
     """
     import matplotlib
@@ -620,8 +624,8 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from robustjump.animation import write_jump_gif
-    from robustjump.io import write_json
+    from robustjump.plots.animation import write_jump_gif
+    from robustjump.core.io import write_json
     from robustjump.plots import preimage as ppre
     from robustjump.plots import region as preg
     from robustjump.plots import swing as pswing
@@ -729,7 +733,7 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     # animation: the full most-robust plan, detach at the middle of its window
     mid = rf.window_middle_index
     th0, om0 = full[mid]
-    from robustjump.preimage import catch_distance
+    from robustjump.climbing.preimage import catch_distance
 
     cd = catch_distance(robot, th0, om0)
     caught = bool(cd.distance <= robot.catch_radius)

@@ -1,7 +1,7 @@
 r"""Problems 2-5 of the paper for any discrete-time affine system.
 
-For the system :math:`x(t+1) = A x(t) + B u(t) + c` (:class:`~robustjump.systems.AffineSystem`)
-and a bounded region :math:`P = \{x : F x \le g\}` (:class:`~robustjump.polytope.Polytope`):
+For the system :math:`x(t+1) = A x(t) + B u(t) + c` (:class:`~robustjump.core.systems.AffineSystem`)
+and a bounded region :math:`P = \{x : F x \le g\}` (:class:`~robustjump.core.polytope.Polytope`):
 
 * :func:`feasible_trajectory` -- Problem 2: find :math:`x_0` and
   :math:`u(0), \dots, u(N-1)` with :math:`u_{min} \le u(t) \le u_{max}` such that
@@ -58,8 +58,8 @@ from robustjump.errors import (
     RegionError,
     RobustJumpError,
 )
-from robustjump.polytope import Polytope, _new_highs, _solve_lp
-from robustjump.systems import AffineSystem, as_affine_system
+from robustjump.core.polytope import Polytope, _new_highs, _solve_lp
+from robustjump.core.systems import AffineSystem, as_affine_system
 
 __all__ = [
     "SynthesisResult",

@@ -1,0 +1,1 @@
+"""The robot-agnostic core: systems, sets, synthesis, integration, certification, validation."""
