@@ -22,9 +22,9 @@ from __future__ import annotations
 import argparse
 import time
 
-from robustjump.core.scp import non_convex_most_robust
-from robustjump.core.region import convex_subset, robust_window
 from robustjump.climbing.scenario import Scenario
+from robustjump.core.region import convex_subset, robust_window
+from robustjump.core.scp import non_convex_most_robust
 from robustjump.core.viability import viability_bound
 
 VARIANTS = {

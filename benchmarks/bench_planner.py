@@ -18,10 +18,10 @@ import time
 
 import numpy as np
 
-from robustjump.errors import PlanningError
 from robustjump.climbing.planner import plan_swing
 from robustjump.climbing.scenario import Scenario
 from robustjump.core.simulate import time_in_preimage
+from robustjump.errors import PlanningError
 
 
 def run(scenario: Scenario, algorithm: str, seeds: range) -> dict[str, np.ndarray]:

@@ -21,9 +21,9 @@ import time
 
 import numpy as np
 
+from robustjump.climbing.scenario import Scenario
 from robustjump.core import region
 from robustjump.core.ellipsoid import max_volume_inscribed_ellipsoid
-from robustjump.climbing.scenario import Scenario
 
 
 def _cvxpy_mvie(F: np.ndarray, g: np.ndarray) -> float:

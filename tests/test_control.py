@@ -6,8 +6,8 @@ from scipy.integrate import quad_vec
 from scipy.linalg import solve_discrete_are
 
 from robustjump import ClimbingRobot, ConfigError, DimensionError
-from robustjump.core.tvlqr import LQRWeights, design_tvlqr, discretise_swing_step
 from robustjump.core.montecarlo import NoiseModel, Plan, nominal_states, simulate_swings
+from robustjump.core.tvlqr import LQRWeights, design_tvlqr, discretise_swing_step
 
 
 def _analytic_phi(a, t):

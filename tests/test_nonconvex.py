@@ -10,7 +10,9 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
-from robustjump.errors import ConfigError, DimensionError, InfeasibleError
+from robustjump.climbing.preimage import catch_distance
+from robustjump.climbing.scenario import Scenario
+from robustjump.core.polytope import Polytope
 from robustjump.core.scp import (
     NonConvexResult,
     WindowCheck,
@@ -18,11 +20,9 @@ from robustjump.core.scp import (
     non_convex_most_robust,
     signed_offset,
 )
-from robustjump.core.polytope import Polytope
-from robustjump.climbing.preimage import catch_distance
-from robustjump.climbing.scenario import Scenario
 from robustjump.core.synthesis import most_robust
 from robustjump.core.viability import neighbourhood_box, viability_bound
+from robustjump.errors import ConfigError, DimensionError, InfeasibleError
 
 DT = 0.01
 

@@ -8,10 +8,10 @@ import sys
 import numpy as np
 import pytest
 
-from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
 from robustjump.climbing.planner import PlanResult, load_ompl, plan_swing, steer_arrival
 from robustjump.climbing.scenario import Scenario
 from robustjump.core.simulate import rollout_batch, simulate_swing
+from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
 
 PAPER = Scenario.paper()
 ROBOT = PAPER.robot_model
@@ -174,9 +174,9 @@ def test_progress_callback_receives_each_stage():
 def test_figure4_draws_the_stay_inside_the_preimage(plan):
     import matplotlib.pyplot as plt
 
-    from robustjump.plots.swing import plot_arbitrary
     from robustjump.climbing.preimage import in_preimage
     from robustjump.core.simulate import time_in_preimage
+    from robustjump.plots.swing import plot_arbitrary
 
     stay = time_in_preimage(ROBOT, plan.trajectory)
     assert 0.0 < stay.duration < 1.0 and not stay.truncated

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from robustjump.core.ellipsoid import Ellipsoid, max_volume_inscribed_ellipsoid
-from robustjump.errors import CertificationError, ConfigError, DimensionError, RegionError
-from robustjump.core.polytope import Polytope
 from robustjump.climbing.preimage import catch_margin
+from robustjump.climbing.scenario import Scenario
+from robustjump.core.ellipsoid import Ellipsoid, max_volume_inscribed_ellipsoid
+from robustjump.core.polytope import Polytope
 from robustjump.core.region import (
     ConvexSubsetResult,
     _cell_bounds,
@@ -23,7 +23,7 @@ from robustjump.core.region import (
     separating_hyperplanes,
     user_subset,
 )
-from robustjump.climbing.scenario import Scenario
+from robustjump.errors import CertificationError, ConfigError, DimensionError, RegionError
 
 
 def _random_points_in(poly: Polytope, k: int, rng: np.random.Generator) -> np.ndarray:

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from robustjump.errors import ConfigError, DimensionError
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core.simulate import (
     TimeInSet,
@@ -16,6 +15,7 @@ from robustjump.core.simulate import (
     simulate_swing,
     time_in_set,
 )
+from robustjump.errors import ConfigError, DimensionError
 
 ROBOT = ClimbingRobot()  # the paper's robot: L = 1, m = 1, g = 1.62, |tau| <= 5
 #: Gravity so weak that the swing is a free rotor over a few seconds (error ~ 1e-12 rad).
@@ -208,8 +208,8 @@ def test_time_in_set_outside_truncated_and_errors():
 def test_time_in_preimage_against_dense_sampling_and_extension():
     from robustjump.climbing.preimage import in_preimage
     from robustjump.climbing.scenario import Scenario
-    from robustjump.core.simulate import time_in_preimage
     from robustjump.core.plan import SwingTrajectory
+    from robustjump.core.simulate import time_in_preimage
 
     sc = Scenario.paper()
     nominal = sc.nominal_state()

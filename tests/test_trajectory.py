@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from robustjump.errors import ConfigError, DimensionError
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.core.simulate import simulate_swing
 from robustjump.core.plan import SwingTrajectory
+from robustjump.core.simulate import simulate_swing
+from robustjump.errors import ConfigError, DimensionError
 
 ROBOT = ClimbingRobot()
 

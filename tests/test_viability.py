@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from robustjump.errors import ConfigError, DimensionError
 from robustjump.climbing.preimage import catch_distance
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
@@ -23,6 +22,7 @@ from robustjump.core.viability import (
     viability_bound,
     viability_kernel,
 )
+from robustjump.errors import ConfigError, DimensionError
 
 DT = 0.01
 

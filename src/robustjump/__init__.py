@@ -10,6 +10,23 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
+from robustjump.climbing.robot import ClimbingRobot
+from robustjump.climbing.scenario import Scenario
+from robustjump.core.planar import RobustEntrySets, robust_entry_sets
+from robustjump.core.polytope import Polytope
+from robustjump.core.synthesis import (
+    SynthesisResult,
+    feasible_trajectory,
+    min_norm_trajectory,
+    most_precise,
+    most_robust,
+)
+from robustjump.core.systems import (
+    AffineSystem,
+    ContinuousAffineSystem,
+    as_affine_system,
+    linearize,
+)
 from robustjump.errors import (
     CertificationError,
     ConfigError,
@@ -22,18 +39,6 @@ from robustjump.errors import (
     RobustJumpError,
     UnreachableError,
 )
-from robustjump.core.planar import RobustEntrySets, robust_entry_sets
-from robustjump.core.polytope import Polytope
-from robustjump.climbing.robot import ClimbingRobot
-from robustjump.climbing.scenario import Scenario
-from robustjump.core.synthesis import (
-    SynthesisResult,
-    feasible_trajectory,
-    min_norm_trajectory,
-    most_precise,
-    most_robust,
-)
-from robustjump.core.systems import AffineSystem, ContinuousAffineSystem, as_affine_system, linearize
 
 try:
     __version__ = version("robustjump")

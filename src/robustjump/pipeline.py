@@ -27,9 +27,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump import __version__
-from robustjump.errors import RobustJumpError
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
+from robustjump.errors import RobustJumpError
 
 __all__ = [
     "PipelineError",
@@ -346,11 +346,9 @@ def run_pipeline(
     non_convex : bool
         Run the non-convex synthesis and its grid bound (Fig. 11).
     """
-    from robustjump.core import planar
     from robustjump.climbing import preimage
-    from robustjump.core import region
-    from robustjump.core import synthesis
     from robustjump.climbing.planner import plan_swing, steer_arrival
+    from robustjump.core import planar, region, synthesis
 
     steps = _Steps(report)
     robot = scenario.robot_model
@@ -624,12 +622,12 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from robustjump.plots.animation import write_jump_gif
     from robustjump.core.io import write_json
     from robustjump.plots import preimage as ppre
     from robustjump.plots import region as preg
     from robustjump.plots import swing as pswing
     from robustjump.plots import synthesis as psyn
+    from robustjump.plots.animation import write_jump_gif
 
     out = Path(out_dir)
     art = result.artifacts

@@ -39,9 +39,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import lsq_linear
 
-from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
-from robustjump.core.simulate import simulate_swing
 from robustjump.core.plan import SwingTrajectory
+from robustjump.core.simulate import simulate_swing
+from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
 
 if TYPE_CHECKING:  # pragma: no cover
     from robustjump.climbing.robot import ClimbingRobot

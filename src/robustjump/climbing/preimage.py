@@ -64,8 +64,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.errors import ConfigError, DependencyError, DimensionError, UnreachableError
 from robustjump.climbing.robot import ClimbingRobot
+from robustjump.errors import ConfigError, DependencyError, DimensionError, UnreachableError
 
 __all__ = [
     "CatchDistance",

@@ -31,7 +31,8 @@ has :math:`-\dot\theta_0 t\cos\theta_0`, which does not match the velocity at de
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -70,6 +71,8 @@ class ClimbingRobot:
     peg_offset: tuple[float, float] = (2.0, -2.0)
     catch_radius: float = 0.1
     catch_end: int = 2
+    _inv_inertia: float = field(init=False, repr=False, compare=False, default=0.0)
+    _g_over_l: float = field(init=False, repr=False, compare=False, default=0.0)
 
     def __post_init__(self) -> None:
         for name in ("length", "mass", "gravity", "torque_limit", "catch_radius"):
@@ -82,6 +85,8 @@ class ClimbingRobot:
         if len(peg) != 2 or not all(np.isfinite(peg)):
             raise ConfigError(f"peg_offset must be two finite numbers, got {self.peg_offset!r}")
         object.__setattr__(self, "peg_offset", peg)
+        object.__setattr__(self, "_inv_inertia", 1.0 / (self.mass * self.length**2))
+        object.__setattr__(self, "_g_over_l", self.gravity / self.length)
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> ClimbingRobot:
@@ -186,6 +191,70 @@ class ClimbingRobot:
         p = self.flight_end(theta0, thetadot0, t, end)
         d = np.hypot(p[..., 0] - self.peg_offset[0], p[..., 1] - self.peg_offset[1])
         return d <= self.catch_radius
+
+    # ------------------------------------------------------------------ maneuver contract
+    #: The state is (theta, thetadot); theta is an angle.
+    state_dim = 2
+    #: One input, the torque at peg A.
+    input_dim = 1
+    angle_coordinates = (0,)
+    state_names = ("theta", "thetadot")
+    state_units = ("rad", "rad/s")
+    input_names = ("torque",)
+    input_units = ("N m",)
+
+    @property
+    def input_lower(self) -> FloatArray:
+        """``[-torque_limit]``."""
+        return np.array([-self.torque_limit])
+
+    @property
+    def input_upper(self) -> FloatArray:
+        """``[torque_limit]``."""
+        return np.array([self.torque_limit])
+
+    def dynamics(self, x: ArrayLike, u: ArrayLike) -> FloatArray:
+        r"""The swing :math:`\dot x = f(x, u)` with ``u`` of shape ``(..., 1)`` (contract form)."""
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        th = x[..., 0]
+        acc = u[..., 0] / self.inertia - (self.gravity / self.length) * np.cos(th)
+        om, acc = np.broadcast_arrays(x[..., 1], acc)
+        return np.stack([om, acc], axis=-1)
+
+    def dynamics_scalar(
+        self, x: tuple[float, ...], u: tuple[float, ...]
+    ) -> tuple[float, float]:
+        """:meth:`dynamics` of one state, in Python floats (the fast path of one trajectory)."""
+        return (x[1], u[0] * self._inv_inertia - self._g_over_l * math.cos(x[0]))
+
+    def jacobians(self, x: ArrayLike, u: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        r""":math:`\partial f/\partial x` ``(..., 2, 2)`` and :math:`\partial f/\partial u`
+        ``(..., 2, 1)`` (eqs. 10 and 11), vectorised."""
+        x = np.asarray(x, dtype=float)
+        lead = np.broadcast_shapes(x.shape[:-1], np.shape(u)[:-1])
+        A = np.zeros(lead + (2, 2))
+        A[..., 0, 1] = 1.0
+        A[..., 1, 0] = (self.gravity / self.length) * np.sin(x[..., 0])
+        B = np.zeros(lead + (2, 1))
+        B[..., 1, 0] = 1.0 / self.inertia
+        return A, B
+
+    def goal_margin(self, x: ArrayLike) -> FloatArray:
+        """Catch distance minus the catch radius, m: ``<= 0`` exactly when the jump succeeds."""
+        from robustjump.climbing.preimage import catch_distance  # TODO(layout): no cycle
+
+        x = np.asarray(x, dtype=float)
+        d = catch_distance(self, x[..., 0], x[..., 1]).distance
+        return np.asarray(d, dtype=float) - self.catch_radius
+
+    def after_transition(self, x: ArrayLike, t: ArrayLike) -> FloatArray:
+        """Both ends in free flight ``t`` s after letting go at ``x``: shape (T, 2, 2)."""
+        x = np.asarray(x, dtype=float)
+        t = np.asarray(t, dtype=float)
+        return np.stack(
+            [self.flight_end(x[0], x[1], t, 1), self.flight_end(x[0], x[1], t, 2)], axis=-2
+        )
 
     # ------------------------------------------------------------------ linear models
     def linearize(self, x_op: ArrayLike, tau_op: float = 0.0):

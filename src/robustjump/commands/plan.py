@@ -43,8 +43,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Plan, measure, write the files and print a summary."""
     from robustjump.climbing.planner import plan_swing
-    from robustjump.plots.swing import plot_arbitrary
     from robustjump.core.simulate import time_in_preimage
+    from robustjump.plots.swing import plot_arbitrary
 
     scenario = load_scenario(args)
     robot = scenario.robot_model

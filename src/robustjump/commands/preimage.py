@@ -8,8 +8,8 @@ import time
 from pathlib import Path
 
 from robustjump.commands._common import add_config_arg, load_scenario
-from robustjump.errors import ConfigError
 from robustjump.core.io import staged_output
+from robustjump.errors import ConfigError
 
 DESCRIPTION = """\
 Compute the exact catch distance (minimum over the whole flight of the distance between the
@@ -54,8 +54,8 @@ def run(args: argparse.Namespace) -> int:
     """Compute the grid, write the files, print a summary; returns the exit status."""
     import matplotlib.pyplot as plt
 
-    from robustjump.plots.preimage import plot_preimage
     from robustjump.climbing.preimage import centre_curve, check_reachable, compute_preimage_grid
+    from robustjump.plots.preimage import plot_preimage
 
     scenario = load_scenario(args)
     robot = scenario.robot_model

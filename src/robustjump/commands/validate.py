@@ -8,8 +8,8 @@ import time
 from pathlib import Path
 
 from robustjump.commands._common import add_config_arg, load_scenario
-from robustjump.errors import ConfigError
 from robustjump.core.io import staged_output, write_json
+from robustjump.errors import ConfigError
 
 DESCRIPTION = """\
 For every plan of a reproduce run (DIR/summary.json), estimate by Monte Carlo the

@@ -62,10 +62,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import betaincinv, ndtri
 
-from robustjump.core.tvlqr import LQRWeights, TimeVaryingLQR, design_tvlqr
-from robustjump.errors import ConfigError, DimensionError
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
+from robustjump.core.tvlqr import LQRWeights, TimeVaryingLQR, design_tvlqr
+from robustjump.errors import ConfigError, DimensionError
 
 __all__ = [
     "Plan",

@@ -30,8 +30,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.errors import ConfigError, DimensionError
 from robustjump.core.io import to_jsonable
+from robustjump.errors import ConfigError, DimensionError
 
 if TYPE_CHECKING:  # pragma: no cover
     from robustjump.climbing.robot import ClimbingRobot

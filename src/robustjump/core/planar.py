@@ -31,9 +31,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.errors import ConfigError, DimensionError
 from robustjump.core.polytope import Polytope, _clip_polygon, _convex_hull_2d, _hrep_from_hull
 from robustjump.core.synthesis import _problem, _steps
+from robustjump.errors import ConfigError, DimensionError
 
 __all__ = ["RobustEntrySets", "robust_entry_sets"]
 

@@ -75,8 +75,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.core.ellipsoid import Ellipsoid, max_volume_inscribed_ellipsoid
-from robustjump.errors import CertificationError, DimensionError, InfeasibleError, RegionError
 from robustjump.core.polytope import Polytope
+from robustjump.errors import CertificationError, DimensionError, InfeasibleError, RegionError
 
 __all__ = [
     "ObstacleSample",

@@ -53,9 +53,9 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.errors import ConfigError, DimensionError, InfeasibleError
 from robustjump.core.polytope import _new_highs
 from robustjump.core.viability import _check_box, neighbourhood_box, step_map
+from robustjump.errors import ConfigError, DimensionError, InfeasibleError
 
 if TYPE_CHECKING:  # pragma: no cover
     from robustjump.climbing.robot import ClimbingRobot

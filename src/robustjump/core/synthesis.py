@@ -50,6 +50,8 @@ import numpy as np
 import scipy.sparse
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core.polytope import Polytope, _new_highs, _solve_lp
+from robustjump.core.systems import AffineSystem, as_affine_system
 from robustjump.errors import (
     ConfigError,
     DimensionError,
@@ -58,8 +60,6 @@ from robustjump.errors import (
     RegionError,
     RobustJumpError,
 )
-from robustjump.core.polytope import Polytope, _new_highs, _solve_lp
-from robustjump.core.systems import AffineSystem, as_affine_system
 
 __all__ = [
     "SynthesisResult",

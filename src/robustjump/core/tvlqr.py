@@ -35,8 +35,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
 
-from robustjump.errors import ConfigError, DimensionError
 from robustjump.climbing.robot import ClimbingRobot
+from robustjump.errors import ConfigError, DimensionError
 
 __all__ = [
     "LQRWeights",

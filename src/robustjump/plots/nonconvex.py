@@ -18,8 +18,8 @@ from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.core.scp import NonConvexResult
     from robustjump.climbing.robot import ClimbingRobot
+    from robustjump.core.scp import NonConvexResult
     from robustjump.core.viability import ViabilityResult
 
 __all__ = ["draw_window", "draw_non_convex", "plot_non_convex"]

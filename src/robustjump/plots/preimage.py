@@ -12,9 +12,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 
-from robustjump.errors import ConfigError, DimensionError  # noqa: E402
 from robustjump.climbing.preimage import PreimageGrid, compute_preimage_grid  # noqa: E402
 from robustjump.climbing.robot import ClimbingRobot  # noqa: E402
+from robustjump.errors import ConfigError, DimensionError  # noqa: E402
 
 __all__ = ["plot_preimage", "plot_preimage_zoom"]
 

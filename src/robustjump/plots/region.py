@@ -17,9 +17,9 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
 
 if TYPE_CHECKING:  # pragma: no cover
+    from robustjump.climbing.robot import ClimbingRobot
     from robustjump.core.polytope import Polytope
     from robustjump.core.region import ConvexSubsetResult
-    from robustjump.climbing.robot import ClimbingRobot
 
 __all__ = ["draw_preimage", "plot_subset"]
 

@@ -15,8 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from robustjump.plots.region import draw_preimage  # noqa: E402
 from robustjump.core.simulate import TimeInSet, simulate_swing  # noqa: E402
+from robustjump.plots.region import draw_preimage  # noqa: E402
 
 if TYPE_CHECKING:  # pragma: no cover
     from robustjump.climbing.robot import ClimbingRobot

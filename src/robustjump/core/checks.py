@@ -1,0 +1,162 @@
+"""Number and array validators shared by every module.
+
+Each validator takes the value and the name the error message should use, and returns the
+value in canonical form (a Python ``float``/``int``/``tuple`` or a float array).  Every
+failure raises :class:`~robustjump.errors.ConfigError` (bad value) or
+:class:`~robustjump.errors.DimensionError` (bad shape) with a message that names the value.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robustjump.errors import ConfigError, DimensionError
+
+__all__ = [
+    "finite",
+    "positive",
+    "non_negative",
+    "in_open_interval",
+    "integer",
+    "vector",
+    "interval",
+    "number_list",
+    "choice",
+    "array",
+    "state",
+    "step_length",
+]
+
+FloatArray = NDArray[np.float64]
+_NUMBER = (int, float, np.floating, np.integer)
+
+
+def finite(value: Any, name: str) -> float:
+    """``value`` as a finite float (bools and non-numbers are refused)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, _NUMBER):
+        raise ConfigError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    out = float(value)
+    if not math.isfinite(out):
+        raise ConfigError(f"{name} must be finite, got {out}")
+    return out
+
+
+def positive(value: Any, name: str) -> float:
+    """``value`` as a finite float > 0."""
+    out = finite(value, name)
+    if out <= 0.0:
+        raise ConfigError(f"{name} must be > 0, got {out}")
+    return out
+
+
+def non_negative(value: Any, name: str) -> float:
+    """``value`` as a finite float >= 0."""
+    out = finite(value, name)
+    if out < 0.0:
+        raise ConfigError(f"{name} must be >= 0, got {out}")
+    return out
+
+
+def in_open_interval(value: Any, name: str, lo: float, hi: float) -> float:
+    """``value`` as a finite float in ``(lo, hi)``."""
+    out = finite(value, name)
+    if not lo < out < hi:
+        raise ConfigError(f"{name} must be in ({lo:g}, {hi:g}), got {out}")
+    return out
+
+
+def integer(value: Any, name: str, minimum: int = 0, maximum: int | None = None) -> int:
+    """``value`` as an ``int`` in ``[minimum, maximum]`` (integral floats are refused)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ConfigError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    out = int(value)
+    if out < minimum or (maximum is not None and out > maximum):
+        hi = "" if maximum is None else f" and <= {maximum}"
+        raise ConfigError(f"{name} must be an integer >= {minimum}{hi}, got {out}")
+    return out
+
+
+def _sequence(value: Any, name: str, what: str) -> Any:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise ConfigError(f"{name} must be a list of {what}, got {value!r}")
+    return value
+
+
+def vector(value: Any, name: str, size: int) -> tuple[float, ...]:
+    """A list of exactly ``size`` finite numbers, as a tuple of floats."""
+    seq = _sequence(value, name, f"{size} numbers")
+    if len(seq) != size:
+        raise ConfigError(f"{name} must have {size} entries, got {len(seq)}")
+    return tuple(finite(v, f"{name}[{i}]") for i, v in enumerate(seq))
+
+
+def interval(value: Any, name: str) -> tuple[float, float]:
+    """A ``[lo, hi]`` pair of finite numbers with ``lo < hi``."""
+    lo, hi = vector(value, name, 2)
+    if not lo < hi:
+        raise ConfigError(f"{name} must have minimum < maximum, got [{lo}, {hi}]")
+    return lo, hi
+
+
+def number_list(
+    value: Any, name: str, *, lower: float | None = None, strict: bool = False,
+    min_length: int = 1,
+) -> tuple[float, ...]:
+    """A list of finite numbers, each ``> lower`` (``strict``) or ``>= lower``."""
+    seq = _sequence(value, name, "numbers")
+    if len(seq) < min_length:
+        raise ConfigError(f"{name} must hold at least {min_length} number(s), got {len(seq)}")
+    out = tuple(finite(v, f"{name}[{i}]") for i, v in enumerate(seq))
+    if lower is not None:
+        bad = [v for v in out if (v <= lower if strict else v < lower)]
+        if bad:
+            op = ">" if strict else ">="
+            raise ConfigError(f"{name} must hold numbers {op} {lower:g}, got {bad[0]}")
+    return out
+
+
+def choice(value: Any, name: str, options: tuple[str, ...]) -> str:
+    """One of the strings ``options``."""
+    if not isinstance(value, str) or value not in options:
+        listed = ", ".join(repr(o) for o in options)
+        raise ConfigError(f"{name} must be one of {listed}, got {value!r}")
+    return value
+
+
+def array(
+    value: ArrayLike, name: str, shape: tuple[int | None, ...] | None = None,
+) -> FloatArray:
+    """A finite float array, optionally of a given shape (``None`` entries match any size)."""
+    try:
+        out = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"{name} must be an array of numbers: {err}") from err
+    if shape is not None:
+        ok = out.ndim == len(shape) and all(
+            want is None or have == want for have, want in zip(out.shape, shape, strict=True)
+        )
+        if not ok:
+            want_s = "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
+            raise DimensionError(f"{name} must have shape {want_s}, got {out.shape}")
+    if not np.all(np.isfinite(out)):
+        raise ConfigError(f"{name} must be finite")
+    return out
+
+
+def state(value: ArrayLike, n: int, name: str = "x0") -> FloatArray:
+    """A finite state vector of length ``n``."""
+    return array(value, name, (n,))
+
+
+def step_length(value: Any, name: str = "dt") -> float:
+    """A control step: a finite number > 0."""
+    try:
+        return positive(value, name)
+    except ConfigError:
+        if isinstance(value, (np.ndarray,)) and value.shape == ():
+            return positive(float(value), name)
+        raise

@@ -1,0 +1,411 @@
+r"""The one integrator of robustjump: a step map with sensitivities and a dense rollout.
+
+Every nonlinear motion in the package (simulation, planner, viability grid, SCP, TVLQR,
+Monte-Carlo validation) is integrated here, on any :class:`~robustjump.core.maneuver.Maneuver`,
+with the input held constant over each control interval (zero-order hold).  Arrays are
+time-first: a plan of ``N`` steps has inputs of shape ``(N, m)`` and states of shape
+``(N + 1, n)``.
+
+* :func:`step` -- one interval of a fixed-step classical Runge-Kutta method (RK4) with
+  ``substeps`` steps per interval, vectorised over any leading shape, optionally with the
+  exact derivatives of the discrete map (forward-mode differentiation of the RK4 stages,
+  from the system's Jacobians).  The local error is of order :math:`(dt/substeps)^5`.
+* :func:`rollout` -- :func:`step` applied along a plan; one trajectory or a batch.
+* :func:`simulate` -- the reference: an adaptive 8th-order Runge-Kutta method (DOP853)
+  restarted at every control instant, so that the input jumps never fall inside a step,
+  optionally with a continuous (dense) solution.
+* :func:`advance` -- many states by per-state durations (the state between two control
+  instants, e.g. at a jittered transition time).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import ode, solve_ivp
+
+from robustjump.core import checks
+from robustjump.core.maneuver import Maneuver
+from robustjump.errors import ConfigError, DimensionError, RobustJumpError
+
+__all__ = [
+    "Simulation",
+    "PiecewiseDense",
+    "step",
+    "rollout",
+    "advance",
+    "simulate",
+    "interval_solution",
+    "inputs_array",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def inputs_array(system: Maneuver, u: ArrayLike, name: str = "u") -> FloatArray:
+    """Inputs as a finite ``(N, m)`` array (a 1-D array is taken as ``m = 1`` inputs)."""
+    arr = np.asarray(u, dtype=float)
+    m = system.input_dim
+    if arr.ndim == 1 and m == 1:
+        arr = arr[:, None]
+    return checks.array(arr, name, (None, m))
+
+
+def _substeps(substeps: Any) -> int:
+    return checks.integer(substeps, "substeps", minimum=1, maximum=10_000)
+
+
+def step(
+    system: Maneuver,
+    x: ArrayLike,
+    u: ArrayLike,
+    dt: ArrayLike,
+    substeps: int = 4,
+    sensitivities: bool = False,
+) -> FloatArray | tuple[FloatArray, FloatArray, FloatArray]:
+    """One control interval of RK4 under a held input, vectorised.
+
+    Parameters
+    ----------
+    system : Maneuver
+    x : array_like, shape (..., n)
+        States.
+    u : array_like, shape (..., m)
+        Input held over the interval (broadcast against ``x``).
+    dt : float or array_like broadcastable to ``x.shape[:-1]``
+        Interval length(s), s (>= 0).
+    substeps : int
+        RK4 steps per interval.
+    sensitivities : bool
+        Also return the derivatives of the discrete map.
+
+    Returns
+    -------
+    next : ndarray, shape (..., n)
+    A : ndarray, shape (..., n, n)
+        ``d next / d x`` (only with ``sensitivities=True``).
+    B : ndarray, shape (..., n, m)
+        ``d next / d u`` (only with ``sensitivities=True``).
+    """
+    n, m = system.state_dim, system.input_dim
+    x = np.asarray(x, dtype=float)
+    u = np.asarray(u, dtype=float)
+    if x.shape[-1:] != (n,):
+        raise DimensionError(f"x must have last dimension {n}, got shape {x.shape}")
+    if u.shape[-1:] != (m,):
+        raise DimensionError(f"u must have last dimension {m}, got shape {u.shape}")
+    s = _substeps(substeps)
+    lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], np.shape(dt))
+    x = np.broadcast_to(x, lead + (n,)).astype(float, copy=True)
+    u = np.broadcast_to(u, lead + (m,))
+    h = np.broadcast_to(np.asarray(dt, dtype=float) / s, lead)[..., None]
+    f = system.dynamics
+    if not sensitivities:
+        for _ in range(s):
+            k1 = f(x, u)
+            k2 = f(x + 0.5 * h * k1, u)
+            k3 = f(x + 0.5 * h * k2, u)
+            k4 = f(x + h * k3, u)
+            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return x
+    # tangent T = d x / d (x0, u), shape (..., n, n + m), propagated with the stages
+    T = np.zeros(lead + (n, n + m))
+    T[..., :, :n] = np.eye(n)
+    hh = h[..., None]
+    jac = system.jacobians
+
+    def stage(xs: FloatArray, Ts: FloatArray) -> tuple[FloatArray, FloatArray]:
+        A, B = jac(xs, u)
+        dT = A @ Ts
+        dT[..., :, n:] += B
+        return f(xs, u), dT
+
+    for _ in range(s):
+        k1, d1 = stage(x, T)
+        k2, d2 = stage(x + 0.5 * h * k1, T + 0.5 * hh * d1)
+        k3, d3 = stage(x + 0.5 * h * k2, T + 0.5 * hh * d2)
+        k4, d4 = stage(x + h * k3, T + hh * d3)
+        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        T = T + (hh / 6.0) * (d1 + 2.0 * d2 + 2.0 * d3 + d4)
+    return x, T[..., :, :n], T[..., :, n:]
+
+
+def rollout(
+    system: Maneuver,
+    x0: ArrayLike,
+    u: ArrayLike,
+    dt: float,
+    substeps: int = 4,
+    sensitivities: bool = False,
+) -> FloatArray | tuple[FloatArray, FloatArray, FloatArray]:
+    """States of :func:`step` along a plan, for one trajectory or a batch.
+
+    Parameters
+    ----------
+    system : Maneuver
+    x0 : array_like, shape (n,) or (k, n)
+        Initial state(s).
+    u : array_like, shape (N, m), (k, N, m), or (N,) / (k, N) when ``m = 1``
+        Inputs, one row per control interval (shared by the batch when 2-D).
+    dt : float
+        Control step, s.
+    substeps : int
+        RK4 steps per interval.
+    sensitivities : bool
+        Also return the per-step derivatives.
+
+    Returns
+    -------
+    X : ndarray, shape (N + 1, n) or (k, N + 1, n)
+    A : ndarray, shape (N, n, n) or (k, N, n, n)
+        ``d x_{j+1} / d x_j`` (only with ``sensitivities=True``).
+    B : ndarray, shape (N, n, m) or (k, N, n, m)
+        ``d x_{j+1} / d u_j`` (only with ``sensitivities=True``).
+    """
+    n, m = system.state_dim, system.input_dim
+    dt = checks.step_length(dt)
+    x = np.asarray(x0, dtype=float)
+    batch = x.ndim == 2
+    if x.ndim not in (1, 2) or x.shape[-1] != n:
+        raise DimensionError(f"x0 must have shape ({n},) or (k, {n}), got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise ConfigError("x0 must be finite")
+    uu = np.asarray(u, dtype=float)
+    if m == 1 and uu.ndim == (2 if batch else 1) and not (uu.ndim == 2 and not batch):
+        uu = uu[..., None]
+    if batch:
+        if uu.ndim == 2:
+            uu = np.broadcast_to(uu, (x.shape[0],) + uu.shape)
+        if uu.ndim != 3 or uu.shape[0] != x.shape[0] or uu.shape[2] != m:
+            raise DimensionError(
+                f"u must have shape (N, {m}) or ({x.shape[0]}, N, {m}), got {np.shape(u)}"
+            )
+        uu = np.moveaxis(uu, 1, 0)  # time first
+    elif uu.ndim != 2 or uu.shape[1] != m:
+        raise DimensionError(f"u must have shape (N, {m}), got {np.shape(u)}")
+    if not np.all(np.isfinite(uu)):
+        raise ConfigError("u must be finite")
+    N = uu.shape[0]
+    X = np.empty((N + 1,) + x.shape)
+    X[0] = x
+    if sensitivities:
+        A = np.empty((N,) + x.shape[:-1] + (n, n))
+        B = np.empty((N,) + x.shape[:-1] + (n, m))
+    for j in range(N):
+        if sensitivities:
+            X[j + 1], A[j], B[j] = step(system, X[j], uu[j], dt, substeps, True)
+        else:
+            X[j + 1] = step(system, X[j], uu[j], dt, substeps)
+    if batch:
+        X = np.moveaxis(X, 0, 1)
+        if sensitivities:
+            A, B = np.moveaxis(A, 0, 1), np.moveaxis(B, 0, 1)
+    return (X, A, B) if sensitivities else X
+
+
+def advance(
+    system: Maneuver, x: ArrayLike, u: ArrayLike, duration: ArrayLike, substeps: int = 4
+) -> FloatArray:
+    """Advance states by per-state durations under held inputs (vectorised RK4).
+
+    Parameters
+    ----------
+    x : array_like, shape (k, n)
+    u : array_like, shape (k, m) or (m,)
+    duration : array_like, broadcastable to (k,)
+        Durations, s (>= 0).
+    """
+    d = np.asarray(duration, dtype=float)
+    if np.any(d < 0) or not np.all(np.isfinite(d)):
+        raise ConfigError("duration must be finite and >= 0")
+    out = step(system, x, u, d, substeps)
+    assert isinstance(out, np.ndarray)
+    return out
+
+
+# --------------------------------------------------------------------------- reference
+@dataclass(frozen=True, eq=False)
+class Simulation:
+    """A simulated plan under a piecewise-constant input.
+
+    Attributes
+    ----------
+    dt : float
+        Control step, s.
+    u : ndarray, shape (N, m)
+        Input held on ``[k dt, (k + 1) dt)``.
+    states : ndarray, shape (N + 1, n)
+        State at every control instant.
+    dense : callable or None
+        ``dense(t)`` for ``t`` (scalar or array, ``0 <= t <= N dt``) returns the state(s),
+        shape ``t.shape + (n,)``; ``None`` unless requested.
+    """
+
+    dt: float
+    u: FloatArray
+    states: FloatArray
+    dense: Callable[[ArrayLike], FloatArray] | None = None
+
+    @property
+    def times(self) -> FloatArray:
+        """Control instants ``k dt``, shape (N + 1,)."""
+        return self.dt * np.arange(self.states.shape[0])
+
+
+class PiecewiseDense:
+    """Dense output glued from one continuous solution per control interval."""
+
+    def __init__(self, dt: float, pieces: list[Any], states: FloatArray) -> None:
+        self.dt = dt
+        self.pieces = pieces
+        self.states = states
+
+    def __call__(self, t: ArrayLike) -> FloatArray:
+        t = np.asarray(t, dtype=float)
+        n_int = len(self.pieces)
+        n = self.states.shape[1]
+        flat = t.reshape(-1)
+        end = n_int * self.dt
+        if flat.size and (flat.min() < -1e-12 or flat.max() > end * (1 + 1e-12) + 1e-12):
+            raise ConfigError(f"t must lie in [0, {end}], got [{flat.min()}, {flat.max()}]")
+        out = np.empty((flat.size, n))
+        if n_int == 0:
+            out[:] = self.states[0]
+            return out.reshape(t.shape + (n,))
+        k = np.clip(np.floor(flat / self.dt).astype(int), 0, n_int - 1)
+        for j in np.unique(k):
+            sel = k == j
+            out[sel] = self.pieces[j](flat[sel] - j * self.dt).T
+        return out.reshape(t.shape + (n,))
+
+
+def interval_solution(
+    system: Maneuver, x: FloatArray, u: FloatArray, dt: float, rtol: float, atol: float
+) -> Any:
+    """DOP853 solution on ``[0, dt]`` from ``x`` under the held input ``u`` (shape (m,))."""
+
+    def fun(_t: float, y: FloatArray) -> FloatArray:
+        return np.asarray(system.dynamics(y, u), dtype=float)
+
+    sol = solve_ivp(fun, (0.0, dt), x, method="DOP853", rtol=rtol, atol=atol,
+                    dense_output=True)
+    if not sol.success:  # pragma: no cover - smooth bounded dynamics
+        raise RobustJumpError(f"integration failed: {sol.message}")
+    return sol
+
+
+def simulate(
+    system: Maneuver,
+    x0: ArrayLike,
+    u: ArrayLike,
+    dt: float,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    dense: bool = False,
+) -> Simulation:
+    """Integrate the nonlinear dynamics under a piecewise-constant input (DOP853).
+
+    Parameters
+    ----------
+    system : Maneuver
+    x0 : array_like, shape (n,)
+        Initial state.
+    u : array_like, shape (N, m) (or (N,) when ``m = 1``)
+        Input held over each control interval (not clipped to the bounds).
+    dt : float
+        Control step, s.
+    rtol, atol : float
+        Tolerances of the adaptive integrator.
+    dense : bool
+        Also return a continuous solution (slower).
+
+    Returns
+    -------
+    Simulation
+    """
+    n = system.state_dim
+    x = checks.state(x0, n)
+    uu = inputs_array(system, u)
+    dt = checks.step_length(dt)
+    N = uu.shape[0]
+    states = np.empty((N + 1, n))
+    states[0] = x
+    if dense:
+        pieces = []
+        for k in range(N):
+            sol = interval_solution(system, states[k], uu[k], dt, rtol, atol)
+            pieces.append(sol.sol)
+            states[k + 1] = sol.y[:, -1]
+        return Simulation(dt, uu, states, PiecewiseDense(dt, pieces, states))
+    held = np.zeros(system.input_dim)
+
+    def fun(_t: float, y: FloatArray) -> FloatArray:
+        return np.asarray(system.dynamics(y, held), dtype=float)
+
+    solver = ode(fun).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=100000)
+    for k in range(N):
+        held[:] = uu[k]
+        solver.set_initial_value(states[k], 0.0)
+        states[k + 1] = solver.integrate(dt)
+        if not solver.successful():  # pragma: no cover - smooth bounded dynamics
+            raise RobustJumpError(f"integration failed in control interval {k}")
+    return Simulation(dt, uu, states, None)
+
+
+# --------------------------------------------------------------------------- one trajectory, fast
+def rollout_scalar(
+    system: Maneuver, x0: ArrayLike, u: ArrayLike, dt: float, substeps: int = 4
+) -> FloatArray:
+    """:func:`rollout` of one trajectory in Python floats (same arithmetic, no sensitivities).
+
+    A sequential trajectory of a small system is dominated by numpy's per-call overhead;
+    this path calls the system's optional ``dynamics_scalar(x, u) -> tuple`` on tuples of
+    floats instead (falling back to :func:`rollout` when the system has none).  It is the
+    path of the planner's propagator and of the SCP's rollouts.
+
+    Returns
+    -------
+    ndarray, shape (N + 1, n)
+    """
+    f = getattr(system, "dynamics_scalar", None)
+    uu = inputs_array(system, u)
+    if f is None:
+        out = rollout(system, x0, uu, dt, substeps)
+        assert isinstance(out, np.ndarray)
+        return out
+    n = system.state_dim
+    x = tuple(float(v) for v in checks.state(x0, n))
+    s = _substeps(substeps)
+    h = checks.step_length(dt) / s
+    h2, h6 = 0.5 * h, h / 6.0
+    N = uu.shape[0]
+    X = np.empty((N + 1, n))
+    X[0] = x
+    if n == 2:  # unrolled: the planner's and the SCP's hot loop for planar systems
+        a, b = x
+        for j in range(N):
+            uj = tuple(uu[j].tolist())
+            for _ in range(s):
+                p1, q1 = f((a, b), uj)
+                p2, q2 = f((a + h2 * p1, b + h2 * q1), uj)
+                p3, q3 = f((a + h2 * p2, b + h2 * q2), uj)
+                p4, q4 = f((a + h * p3, b + h * q3), uj)
+                a += h6 * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
+                b += h6 * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
+            X[j + 1, 0], X[j + 1, 1] = a, b
+        return X
+    rng = range(n)
+    for j in range(N):
+        uj = tuple(uu[j].tolist())
+        for _ in range(s):
+            k1 = f(x, uj)
+            k2 = f(tuple([x[i] + h2 * k1[i] for i in rng]), uj)
+            k3 = f(tuple([x[i] + h2 * k2[i] for i in rng]), uj)
+            k4 = f(tuple([x[i] + h * k3[i] for i in rng]), uj)
+            x = tuple([x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) for i in rng])
+        X[j + 1] = x
+    return X
