@@ -7,10 +7,11 @@ from robustjump import Scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text("utf-8")
+CONFIG_REFERENCE = (ROOT / "docs" / "configuration.md").read_text("utf-8")
 
 
-def _blocks(lang):
-    return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
+def _blocks(lang, text=README):
+    return re.findall(rf"```{lang}\n(.*?)```", text, flags=re.S)
 
 
 def test_quick_start_commands_come_first_and_match_ci():
@@ -23,7 +24,7 @@ def test_quick_start_commands_come_first_and_match_ci():
 
 
 def test_every_configuration_key_is_documented():
-    (toml,) = [b for b in _blocks("toml") if "[robot]" in b]
+    (toml,) = [b for b in _blocks("toml", CONFIG_REFERENCE) if "[robot]" in b]
     for section, values in Scenario.paper().to_dict().items():
         assert f"[{section}]" in toml, section
         body = toml.split(f"[{section}]", 1)[1].split("\n[", 1)[0]
@@ -32,10 +33,14 @@ def test_every_configuration_key_is_documented():
 
 
 def test_configuration_reference_is_the_embedded_scenario(tmp_path):
-    (toml,) = [b for b in _blocks("toml") if "[robot]" in b]
+    (toml,) = [b for b in _blocks("toml", CONFIG_REFERENCE) if "[robot]" in b]
     path = tmp_path / "readme.toml"
     path.write_text(toml, "utf-8")
     assert Scenario.from_toml(path) == Scenario.paper()
+
+
+def test_readme_links_to_the_configuration_reference():
+    assert "docs/configuration.md" in README
 
 
 def test_python_api_example_runs():

@@ -1,0 +1,116 @@
+"""The documentation stays true: examples run, names exist, links resolve, tables match.
+
+Checks README.md and every Markdown page under docs/ against the code: every Python example
+runs, every ``robustjump.<name>`` mentioned resolves to a module or attribute, every relative
+link or image points at an existing file, and the tables of the configuration reference
+list exactly the keys of each scenario section with their embedded defaults.
+"""
+
+import importlib
+import re
+import tomllib
+from pathlib import Path
+
+import pytest
+
+from robustjump import Scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+PAGES = sorted(p for p in DOCS.rglob("*.md") if "_build" not in p.parts)
+TEXTS = {p: p.read_text("utf-8") for p in [ROOT / "README.md", *PAGES]}
+
+
+def _blocks(lang, text):
+    return re.findall(rf"```{lang}\n(.*?)```", text, flags=re.S)
+
+
+def _rel(path):
+    return str(path.relative_to(ROOT))
+
+
+def test_the_docs_have_the_promised_pages():
+    names = {_rel(p) for p in PAGES}
+    for page in ("docs/index.md", "docs/guide.md", "docs/configuration.md",
+                 "docs/algorithms/index.md", "docs/development.md"):
+        assert page in names, page
+    assert (DOCS / "conf.py").is_file()
+
+
+_README_PYTHON = set(_blocks("python", TEXTS[ROOT / "README.md"]))
+_EXAMPLES = [
+    pytest.param(code, id=f"{_rel(path)}:{i}")
+    for path in PAGES
+    for i, code in enumerate(_blocks("python", TEXTS[path]))
+    if code not in _README_PYTHON  # the README's examples run in test_readme.py
+]
+
+
+@pytest.mark.parametrize("code", _EXAMPLES)
+def test_python_examples_run(code):
+    exec(compile(code, "docs example", "exec"), {})
+
+
+def _resolves(dotted):
+    parts = dotted.split(".")
+    for cut in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:cut]))
+        except ImportError:
+            continue
+        try:
+            for attr in parts[cut:]:
+                obj = getattr(obj, attr)
+        except AttributeError:
+            return False
+        return True
+    return False
+
+
+def test_every_robustjump_name_mentioned_exists():
+    missing = set()
+    for path, text in TEXTS.items():
+        for name in re.findall(r"\brobustjump(?:\.[A-Za-z_]\w*)+", text):
+            if not _resolves(name):
+                missing.add(f"{_rel(path)}: {name}")
+    assert not missing, sorted(missing)
+
+
+def test_every_relative_link_and_image_exists():
+    broken = []
+    for path, text in TEXTS.items():
+        for target in re.findall(r"\]\(([^)\s]+)\)", text):
+            if re.match(r"[a-z]+:", target) or target.startswith("#"):
+                continue
+            file = target.split("#", 1)[0]
+            if file.startswith("api/") or "/api/" in file:
+                continue  # generated at build time by docs/_modules_list.py
+            if not (path.parent / file).exists():
+                broken.append(f"{_rel(path)}: {target}")
+    assert not broken, broken
+
+
+def _section_tables(text):
+    """{section: {key: default cell}} from the ``## `[section]` `` tables."""
+    out = {}
+    for section, body in re.findall(r"(?m)^## `\[(\w+)\]`\n(.*?)(?=^## |\Z)", text, re.S):
+        rows = re.findall(r"(?m)^\| `(\w+)` \| `?(.*?)`? \| .* \|$", body)
+        out[section] = dict(rows)
+    return out
+
+
+def test_configuration_tables_list_every_key_with_its_default():
+    tables = _section_tables(TEXTS[DOCS / "configuration.md"])
+    paper = Scenario.paper().to_dict()
+    assert set(tables) == set(paper)
+    for section, values in paper.items():
+        assert set(tables[section]) == set(values), section
+        for key, cell in tables[section].items():
+            if "..." in cell:
+                continue  # an abbreviated list; the annotated TOML gives it in full
+            value = tomllib.loads(f"v = {cell}")["v"]
+            expected = values[key]
+            if isinstance(expected, str) or isinstance(value, str):
+                assert value == expected, f"{section}.{key}"
+            else:
+                assert value == pytest.approx(expected), f"{section}.{key}"
