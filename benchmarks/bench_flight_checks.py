@@ -28,7 +28,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from robustjump import Scenario
-from robustjump.climbing.preimage import catch_distance
+from robustjump.climbing.preimage import catch_distance, nominal_state
+from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core.montecarlo import flight_check
 
 
@@ -89,8 +90,8 @@ def main() -> None:
     args = ap.parse_args()
 
     sc = Scenario.paper()
-    robot = sc.robot_model
-    nominal = sc.nominal_state()
+    robot = ClimbingRobot.from_scenario(sc)
+    nominal = nominal_state(sc)
     rng = np.random.default_rng(args.seed)
     n = args.states
     sets = {

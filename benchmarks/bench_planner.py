@@ -19,13 +19,15 @@ import time
 import numpy as np
 
 from robustjump.climbing.planner import plan_swing
+from robustjump.climbing.preimage import nominal_state
+from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core.simulate import time_in_preimage
 from robustjump.errors import PlanningError
 
 
 def run(scenario: Scenario, algorithm: str, seeds: range) -> dict[str, np.ndarray]:
-    robot = scenario.robot_model
+    robot = ClimbingRobot.from_scenario(scenario)
     ok, search, total, stay, arrival = [], [], [], [], []
     for seed in seeds:
         t0 = time.perf_counter()
@@ -81,7 +83,7 @@ def main() -> None:
     scenario = Scenario.from_toml(args.config) if args.config else Scenario.paper()
     seeds = range(args.seeds)
     print(
-        f"nominal state {np.round(scenario.nominal_state(), 4).tolist()}, "
+        f"nominal state {np.round(nominal_state(scenario), 4).tolist()}, "
         f"goal tolerance {list(scenario.planner.goal_tolerance)}, dt {scenario.synthesis.dt} s, "
         f"{args.seeds} seeds"
     )

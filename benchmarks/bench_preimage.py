@@ -25,6 +25,7 @@ from robustjump.climbing.preimage import (
     compute_preimage_grid,
     flight_end_time,
 )
+from robustjump.climbing.robot import ClimbingRobot
 
 NAIVE_TIMES = 6000
 
@@ -56,7 +57,7 @@ def main() -> None:
     args = ap.parse_args()
 
     scenario = Scenario.paper()
-    robot = scenario.robot_model
+    robot = ClimbingRobot.from_scenario(scenario)
     win = scenario.preimage
     n = args.resolution
     print(f"machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} "

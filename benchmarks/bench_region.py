@@ -21,6 +21,8 @@ import time
 
 import numpy as np
 
+from robustjump.climbing.preimage import nominal_state
+from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core import region
 from robustjump.core.ellipsoid import max_volume_inscribed_ellipsoid
@@ -45,8 +47,8 @@ def main() -> None:
     args = ap.parse_args()
 
     scenario = Scenario.paper()
-    nominal = np.asarray(scenario.nominal_state(), float)
-    robot = scenario.robot_model
+    nominal = np.asarray(nominal_state(scenario), float)
+    robot = ClimbingRobot.from_scenario(scenario)
 
     # ---------------------------------------------------------------- whole pipeline
     times, res = [], None

@@ -32,6 +32,7 @@ import cvxpy as cp  # noqa: E402
 import numpy as np  # noqa: E402
 
 from robustjump import Polytope, Scenario, most_robust  # noqa: E402
+from robustjump.climbing.robot import ClimbingRobot
 
 NOMINAL = np.array([1.3, -3.056])
 DT = 0.01
@@ -117,7 +118,7 @@ def main() -> None:
     args = parser.parse_args()
 
     scenario = Scenario.paper()
-    robot = scenario.robot_model
+    robot = ClimbingRobot.from_scenario(scenario)
     tau = scenario.robot.torque_limit
     system = robot.discrete_linearization(NOMINAL, DT)
     region = Polytope.from_vertices(POLYGON)

@@ -10,7 +10,8 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
-from robustjump.climbing.preimage import catch_distance
+from robustjump.climbing.preimage import catch_distance, nominal_state
+from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core.polytope import Polytope
 from robustjump.core.scp import (
@@ -74,8 +75,8 @@ def box(paper: Scenario) -> np.ndarray:
 @pytest.fixture(scope="module")
 def convex_init(paper: Scenario):
     """The most-robust plan of the linearised model in a thin quadrilateral along the band."""
-    robot = paper.robot_model
-    nominal = paper.nominal_state()
+    robot = ClimbingRobot.from_scenario(paper)
+    nominal = nominal_state(paper)
     lo_th, hi_th = nominal[0] - 0.12, nominal[0] + 0.12
     w_lo = _centre_rate(robot, lo_th, nominal[1] - 0.2)
     w_hi = _centre_rate(robot, hi_th, nominal[1] + 0.2)
@@ -99,9 +100,9 @@ def bound(paper: Scenario):
 
 # --------------------------------------------------------------------------- geometry
 def test_signed_offset_is_the_catch_distance_with_a_sign_and_its_gradient_is_exact(paper):
-    robot = paper.robot_model
+    robot = ClimbingRobot.from_scenario(paper)
     rng = np.random.default_rng(5)
-    nominal = paper.nominal_state()
+    nominal = nominal_state(paper)
     x = nominal + rng.uniform([-0.2, -0.15], [0.2, 0.15], size=(30, 2))
     d, s, grad = signed_offset(robot, x)
     assert np.allclose(np.abs(s), d, atol=1e-12)
@@ -120,8 +121,8 @@ def test_signed_offset_is_the_catch_distance_with_a_sign_and_its_gradient_is_exa
 
 
 def test_check_window_finds_the_first_exit(paper, box):
-    robot = paper.robot_model
-    x0 = paper.nominal_state()
+    robot = ClimbingRobot.from_scenario(paper)
+    x0 = nominal_state(paper)
     u = np.full(40, 5.0)  # full positive torque leaves the band quickly
     chk = check_window(robot, x0, u, DT, box)
     assert not chk.ok
@@ -136,7 +137,7 @@ def test_check_window_finds_the_first_exit(paper, box):
 
 # --------------------------------------------------------------------------- the embedded scenario
 def test_result_is_confirmed_by_an_independent_resimulation(paper, box, result):
-    robot = paper.robot_model
+    robot = ClimbingRobot.from_scenario(paper)
     assert result.window_steps == result.u.size and result.states.shape == (result.u.size + 1, 2)
     dmax, in_box, states = _independent_check(robot, result.x0, result.u, DT, box)
     assert dmax <= robot.catch_radius
@@ -179,8 +180,8 @@ def test_result_serialises(result):
 # --------------------------------------------------------------------------- tight boxes
 def test_tight_box_window_is_verified_and_below_its_bound(paper):
     """A box that cuts the band short: the window must still be verified, and bounded."""
-    robot = paper.robot_model
-    nominal = paper.nominal_state()
+    robot = ClimbingRobot.from_scenario(paper)
+    nominal = nominal_state(paper)
     tight = np.array([nominal - [0.08, 0.3], nominal + [0.08, 0.3]])
     x0 = nominal.copy()
     res = non_convex_most_robust(paper, (x0, np.zeros(3)), box=tight, margin=0.0)
@@ -199,7 +200,7 @@ def test_an_unverifiable_initial_plan_is_an_error(paper, box):
 
 
 def test_bad_arguments_are_rejected(paper, box):
-    x0 = paper.nominal_state()
+    x0 = nominal_state(paper)
     with pytest.raises(ConfigError, match="torque_limit"):
         non_convex_most_robust(paper, (x0, np.full(3, 9.0)), box=box)
     with pytest.raises(ConfigError, match="init must be"):
@@ -219,8 +220,8 @@ def test_figure_11_draws_both_windows(paper, result, convex_init, bound, tmp_pat
     from robustjump.plots.nonconvex import plot_non_convex
 
     drawn = plot_non_convex(
-        paper.robot_model, result, convex_states=convex_init.states, viability=bound,
-        resolution=41,
+        ClimbingRobot.from_scenario(paper), result, convex_states=convex_init.states,
+        viability=bound, resolution=41,
     )
     right = drawn["right"]
     line = right["non_convex"]["line"]
@@ -245,9 +246,9 @@ def test_a_window_the_final_resimulation_rejects_is_never_returned(paper, box, m
         return out
 
     monkeypatch.setattr(nc, "_time_in", strict)
-    x0 = paper.nominal_state()
+    x0 = nominal_state(paper)
     res = nc.non_convex_most_robust(paper, (x0, np.zeros(3)), box=box, max_steps=16)
     assert res.window_steps <= 12
     assert res.verification["rejected_by_final_check"] >= 1
-    dmax, in_box, _ = _independent_check(paper.robot_model, res.x0, res.u, DT, box)
-    assert dmax <= paper.robot_model.catch_radius and in_box
+    dmax, in_box, _ = _independent_check(ClimbingRobot.from_scenario(paper), res.x0, res.u, DT, box)
+    assert dmax <= ClimbingRobot.from_scenario(paper).catch_radius and in_box

@@ -9,14 +9,16 @@ import numpy as np
 import pytest
 
 from robustjump.climbing.planner import PlanResult, load_ompl, plan_swing, steer_arrival
+from robustjump.climbing.preimage import nominal_state
+from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core.simulate import rollout_batch, simulate_swing
 from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
 
 PAPER = Scenario.paper()
-ROBOT = PAPER.robot_model
+ROBOT = ClimbingRobot.from_scenario(PAPER)
 #: Nominal detach state of the paper scenario (the epsilon = 0 curve at theta0 = 1.3).
-NOMINAL = PAPER.nominal_state()
+NOMINAL = nominal_state(PAPER)
 
 
 @pytest.fixture(scope="module")

@@ -19,6 +19,7 @@ from robustjump.climbing.preimage import (
     flight_end_time,
     in_preimage,
     nearest_preimage_state,
+    nominal_state,
     solve_centre_point,
 )
 
@@ -229,7 +230,7 @@ def test_paper_sanity_values():
     inside = om[in_preimage(PAPER, np.full_like(om, 1.3), om)]
     assert inside.min() == pytest.approx(-3.15, abs=0.02)
     assert inside.max() == pytest.approx(-2.96, abs=0.02)
-    assert Scenario.paper().nominal_state() == pytest.approx([1.3, w], abs=1e-12)
+    assert nominal_state(Scenario.paper()) == pytest.approx([1.3, w], abs=1e-12)
 
 
 def test_solve_centre_point_is_on_the_peg():
@@ -278,7 +279,7 @@ def test_nearest_preimage_state_from_the_printed_nominal():
 def test_nominal_outside_preimage_names_the_nearest_state():
     sc = Scenario.paper().replace(nominal={"thetadot0": -3.2})
     with pytest.raises(UnreachableError, match=r"outside the goal preimage") as exc:
-        sc.nominal_state()
+        nominal_state(sc)
     msg = str(exc.value)
     assert "catch distance is 0.149" in msg
     assert "nearest preimage state is (theta0, thetadot0) = (1.27" in msg
@@ -292,7 +293,7 @@ def test_unreachable_peg_is_a_clear_error():
         auto_thetadot0(far, 1.3, -3.2)
     sc = Scenario.paper().replace(jump={"peg_offset": [0.0, 30.0]})
     with pytest.raises(UnreachableError, match="nominal.thetadot0"):
-        sc.nominal_state()
+        nominal_state(sc)
     assert check_reachable(PAPER, (-np.pi, np.pi), (-12.0, 12.0), resolution=60).residual < 1e-12
 
 

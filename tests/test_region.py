@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from robustjump.climbing.preimage import catch_margin
+from robustjump.climbing.preimage import catch_margin, nominal_state
+from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core.ellipsoid import Ellipsoid, max_volume_inscribed_ellipsoid
 from robustjump.core.polytope import Polytope
@@ -131,13 +132,13 @@ def paper():
 
 @pytest.fixture(scope="module")
 def nominal(paper):
-    return np.asarray(paper.nominal_state(), float)
+    return np.asarray(nominal_state(paper), float)
 
 
 def test_cell_lower_bound_never_exceeds_the_true_margin(paper, nominal):
     # The certificate's Lipschitz argument, checked against the exact catch distance at
     # random states of random cells around the nominal state.
-    robot = paper.robot_model
+    robot = ClimbingRobot.from_scenario(paper)
     rng = np.random.default_rng(7)
     k = 4000
     centres = nominal + rng.uniform(-1, 1, size=(k, 2)) * [0.5, 1.0]
@@ -151,7 +152,7 @@ def test_cell_lower_bound_never_exceeds_the_true_margin(paper, nominal):
 
 
 def test_certification_rejects_bad_polytope_and_accepts_shrunk_one(paper, nominal):
-    robot = paper.robot_model
+    robot = ClimbingRobot.from_scenario(paper)
     bad = Polytope.from_box(nominal - [0.1, 0.3], nominal + [0.1, 0.3])
     cert = certify_polytope(robot, bad)
     assert not cert.certified and cert.reason == "counterexample"
@@ -170,7 +171,7 @@ def test_certification_rejects_bad_polytope_and_accepts_shrunk_one(paper, nomina
 
 
 def test_certification_input_errors(paper):
-    robot = paper.robot_model
+    robot = ClimbingRobot.from_scenario(paper)
     with pytest.raises(RegionError, match="unbounded"):
         certify_polytope(robot, Polytope(np.array([[1.0, 0.0]]), np.array([1.0])))
     with pytest.raises(DimensionError, match="2-D"):
@@ -184,8 +185,8 @@ def paper_subset(paper):
 
 
 def _check_subset(scenario, res: ConvexSubsetResult):
-    robot = scenario.robot_model
-    nominal = np.asarray(scenario.nominal_state(), float)
+    robot = ClimbingRobot.from_scenario(scenario)
+    nominal = np.asarray(nominal_state(scenario), float)
     P = res.polytope
     assert res.source == "iris"
     assert P.contains(nominal, tol=0.0)
@@ -320,13 +321,13 @@ def test_plot_subset_draws_subset_over_preimage(paper, paper_subset):
     from robustjump.plots.region import plot_subset
 
     fig, ax = plt.subplots()
-    out = plot_subset(paper_subset, paper.robot_model, ax=ax, resolution=41)
+    out = plot_subset(paper_subset, ClimbingRobot.from_scenario(paper), ax=ax, resolution=41)
     assert out["subset"] in ax.patches
     np.testing.assert_allclose(out["subset"].get_xy()[:-1], paper_subset.polytope.vertices())
     assert out["nominal"].get_xydata()[0] == pytest.approx(paper_subset.nominal)
     assert "preimage" in out and len(out["candidates"]) >= 1
     states = np.array([[1.3, -3.05], [1.29, -3.08]])
-    out2 = plot_subset(paper_subset.polytope, paper.robot_model, resolution=31,
+    out2 = plot_subset(paper_subset.polytope, ClimbingRobot.from_scenario(paper), resolution=31,
                        window_states=states, dt=0.01)
     assert "nominal" not in out2
     np.testing.assert_allclose(out2["window"].get_xydata(), states)

@@ -102,7 +102,7 @@ def test_swing_rhs_broadcasts_and_checks_shape():
 
 
 def test_robot_from_scenario_and_bad_values():
-    robot = Scenario.paper().robot_model
+    robot = ClimbingRobot.from_scenario(Scenario.paper())
     assert robot.gravity == 1.62 and robot.peg_offset == (2.0, -2.0)
     with pytest.raises(ConfigError, match="length"):
         ClimbingRobot(length=-1.0)

@@ -5,6 +5,7 @@ import math
 import pytest
 
 from robustjump import ConfigError, RobustJumpError, Scenario
+from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import JumpParams, RobotParams
 
 
@@ -125,4 +126,4 @@ def test_paper_values_and_partial_files(tmp_path):
     p.write_text("[robot]\ngravity = 1.7\n")
     sc = Scenario.from_toml(p)
     assert sc.robot.gravity == 1.7 and sc.jump == paper.jump
-    assert paper.replace(jump={"catch_end": 1}).robot_model.catch_end == 1
+    assert ClimbingRobot.from_scenario(paper.replace(jump={"catch_end": 1})).catch_end == 1

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core.simulate import (
     TimeInSet,
@@ -212,7 +213,7 @@ def test_time_in_preimage_against_dense_sampling_and_extension():
     from robustjump.core.simulate import time_in_preimage
 
     sc = Scenario.paper()
-    nominal = sc.nominal_state()
+    nominal = nominal_state(sc)
     # 0.2 s of free swing *into* the nominal state: integrate backwards by reversing time
     # (theta(t) -> theta(-t), thetadot -> -thetadot solves the same unforced dynamics).
     back = simulate_swing(ROBOT, (nominal[0], -nominal[1]), np.zeros(20), 0.01).states[-1]

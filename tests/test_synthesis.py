@@ -21,6 +21,7 @@ from robustjump import (
     most_precise,
     most_robust,
 )
+from robustjump.climbing.robot import ClimbingRobot
 
 RESIDUAL_TOL = 1e-9
 
@@ -293,7 +294,7 @@ def test_duck_typed_state_space_and_duration():
 
 def test_paper_scenario_linearised_window():
     """The climbing robot linearised at a detach state: both lengths agree."""
-    robot = Scenario.paper().robot_model
+    robot = ClimbingRobot.from_scenario(Scenario.paper())
     x_op = np.array([1.3, -3.056])
     system = robot.discrete_linearization(x_op, 0.01)
     region = Polytope.from_vertices(

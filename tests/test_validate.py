@@ -138,7 +138,7 @@ def test_plan_validation_and_loading(tmp_path):
     (tmp_path / "bad.json").write_text("{")
     with pytest.raises(ConfigError, match="not valid JSON"):
         load_plans(tmp_path / "bad.json")
-    robot = Scenario.paper().robot_model
+    robot = ClimbingRobot.from_scenario(Scenario.paper())
     p = _plan_through(robot, NOMINAL)
     path = _summary(tmp_path, [p])
     ps = load_plans(tmp_path)
@@ -148,7 +148,7 @@ def test_plan_validation_and_loading(tmp_path):
 
 # ----------------------------------------------------------------------------- physics
 def test_zero_jitter_catches_iff_the_window_middle_is_in_the_preimage():
-    robot = Scenario.paper().robot_model
+    robot = ClimbingRobot.from_scenario(Scenario.paper())
     outside = NOMINAL + [0.0, 0.3]
     assert catch_distance(robot, *NOMINAL).distance < robot.catch_radius
     assert catch_distance(robot, *outside).distance > robot.catch_radius
@@ -215,7 +215,7 @@ def _small_settings(**kw):
 
 def test_report_is_deterministic_and_follows_the_schema():
     sc = Scenario.paper()
-    robot = sc.robot_model
+    robot = ClimbingRobot.from_scenario(sc)
     plans = [_plan_through(robot, NOMINAL, name="a"), _plan_through(robot, NOMINAL, tau=-1.0,
                                                                    name="b")]
     s = _small_settings()
@@ -262,7 +262,7 @@ def _sampled_distance(robot, th, om, t_max=10.0, step=2e-4):
 
 
 @pytest.mark.parametrize("robot", [
-    Scenario.paper().robot_model,
+    ClimbingRobot.from_scenario(Scenario.paper()),
     ClimbingRobot(gravity=9.81, peg_offset=(1.0, 0.5), catch_end=1, catch_radius=0.15),
 ])
 def test_flight_check_agrees_with_dense_sampling_of_the_flight(robot):
@@ -293,7 +293,7 @@ def test_cli_missing_plans_dir_is_one_line_and_status_2(tmp_path, capsys):
 
 
 def test_cli_writes_identical_files_for_the_same_seed(tmp_path, capsys):
-    robot = Scenario.paper().robot_model
+    robot = ClimbingRobot.from_scenario(Scenario.paper())
     sc = Scenario.paper().replace(validate={
         "jitter": [0.0, 0.1], "controller_rates": [10.0], "torque_noise_levels": [0.2],
         "measurement_noise_scales": [1.0]})

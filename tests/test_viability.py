@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from robustjump.climbing.preimage import catch_distance
+from robustjump.climbing.preimage import catch_distance, nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core.viability import (
@@ -129,9 +129,9 @@ def test_an_empty_target_gives_a_zero_bound():
 
 # --------------------------------------------------------------------------- soundness
 def test_catch_time_bound_covers_every_catch_time(paper: Scenario):
-    robot = paper.robot_model
+    robot = ClimbingRobot.from_scenario(paper)
     rng = np.random.default_rng(2)
-    centre = paper.nominal_state()
+    centre = nominal_state(paper)
     x = centre + rng.uniform([-0.6, -1.5], [0.6, 1.5], size=(4000, 2))
     cd = catch_distance(robot, x[:, 0], x[:, 1])
     inside = cd.distance <= robot.catch_radius
@@ -144,7 +144,7 @@ def test_catch_time_bound_covers_every_catch_time(paper: Scenario):
 
 def test_every_preimage_state_lies_in_a_kernel_cell(paper: Scenario, paper_bound):
     """V_0 over-approximates: random preimage states all fall into V_0 cells."""
-    robot = paper.robot_model
+    robot = ClimbingRobot.from_scenario(paper)
     res = paper_bound
     box = res.box
     rng = np.random.default_rng(3)
@@ -161,7 +161,7 @@ def test_every_preimage_state_lies_in_a_kernel_cell(paper: Scenario, paper_bound
 
 def test_random_controllers_never_beat_the_bound(paper: Scenario, paper_bound):
     """Lower bounds from random piecewise-constant torques stay below the grid bound."""
-    robot = paper.robot_model
+    robot = ClimbingRobot.from_scenario(paper)
     box = paper_bound.box
     rng = np.random.default_rng(4)
     starts = paper_bound.final_cells[rng.integers(0, len(paper_bound.final_cells), 300)]
@@ -203,7 +203,7 @@ def test_paper_bound_summary_and_json(paper: Scenario, paper_bound):
 
 def test_preimage_cell_test_is_conservative_at_cell_scale(paper: Scenario):
     """A cell whose centre is just outside the band but whose corner is inside is kept."""
-    robot = paper.robot_model
+    robot = ClimbingRobot.from_scenario(paper)
     test = preimage_cell_test(robot)
     th = 1.3
     om = np.linspace(-3.3, -2.8, 2001)
@@ -217,7 +217,7 @@ def test_preimage_cell_test_is_conservative_at_cell_scale(paper: Scenario):
 
 # --------------------------------------------------------------------------- bad input
 def test_bad_arguments_are_rejected(paper: Scenario):
-    robot = paper.robot_model
+    robot = ClimbingRobot.from_scenario(paper)
     box = neighbourhood_box(paper)
     test = strip_cell_test((-1.0, 1.0))
     with pytest.raises(DimensionError, match="box must have shape"):

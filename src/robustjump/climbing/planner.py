@@ -39,6 +39,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import lsq_linear
 
+from robustjump.climbing.preimage import nominal_state
+from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core.plan import SwingTrajectory
 from robustjump.core.simulate import simulate_swing
 from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
@@ -432,7 +434,7 @@ def plan_swing(
     time_limit : float, optional
         Overrides ``planner.time_limit`` (s) for the randomized search.
     target : array_like, shape (2,), optional
-        Detach state to reach; defaults to ``scenario.nominal_state()``.
+        Detach state to reach; defaults to ``nominal_state(scenario)``.
     progress : bool or callable
         ``True`` shows a tqdm bar; a callable receives each stage name.
 
@@ -465,10 +467,10 @@ def plan_swing(
     time_limit = cfg.time_limit if time_limit is None else float(time_limit)
     if not math.isfinite(time_limit) or time_limit <= 0.0:
         raise ConfigError(f"time_limit must be a finite number > 0, got {time_limit}")
-    robot = scenario.robot_model
+    robot = ClimbingRobot.from_scenario(scenario)
     dt = scenario.synthesis.dt
     target = _check_target(
-        scenario.nominal_state() if target is None else target, cfg.thetadot_limit
+        nominal_state(scenario) if target is None else target, cfg.thetadot_limit
     )
     start = np.asarray(scenario.start.state, float)
     if abs(start[1]) >= cfg.thetadot_limit:

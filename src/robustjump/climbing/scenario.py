@@ -1,23 +1,22 @@
-"""Validated scenario parameters, the embedded paper preset and TOML input/output.
+"""The climbing robot's scenario: its TOML sections and the embedded paper preset.
 
 A :class:`Scenario` is a frozen value object grouping one frozen dataclass per TOML
-section.  Every field is checked when the object is built, and every error names the
-field as ``section.key``.  Keys missing from a user file take the paper preset's value;
-unknown keys are rejected.
+section.  Every field is checked when the object is built (with the validators of
+:mod:`robustjump.core.checks`), and every error names the field as ``section.key``.  Keys
+missing from a user file take the paper preset's value; unknown keys are rejected.  The
+TOML machinery itself is :mod:`robustjump.config`.
 """
 
 from __future__ import annotations
 
-import dataclasses
+import functools
 import math
-import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources
-from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
-import numpy as np
-
+from robustjump.config import SectionedConfig, parse_toml, set_field
+from robustjump.core import checks
 from robustjump.errors import ConfigError
 
 __all__ = [
@@ -36,35 +35,30 @@ __all__ = [
 
 
 # --------------------------------------------------------------------------- checks
-def _finite_float(value: Any, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ConfigError(f"{name} must be a number, got {type(value).__name__} {value!r}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise ConfigError(f"{name} must be finite, got {out}")
+def _bounded_vector(
+    value: Any, name: str, size: int, *, lower: float, strict: bool
+) -> tuple[float, ...]:
+    """``size`` finite numbers, each ``> lower`` (``strict``) or ``>= lower``."""
+    out = checks.vector(value, name, size)
+    if any((v <= lower) if strict else (v < lower) for v in out):
+        raise ConfigError(f"{name} must be {'>' if strict else '>='} {lower:g}, got {list(out)}")
     return out
 
 
-def _positive(value: Any, name: str) -> float:
-    out = _finite_float(value, name)
-    if out <= 0.0:
-        raise ConfigError(f"{name} must be > 0, got {out}")
-    return out
-
-
-def _vector(value: Any, name: str, size: int) -> tuple[float, ...]:
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
-        raise ConfigError(f"{name} must be a list of {size} numbers, got {value!r}")
-    if len(value) != size:
-        raise ConfigError(f"{name} must have {size} entries, got {len(value)}")
-    return tuple(_finite_float(v, f"{name}[{i}]") for i, v in enumerate(value))
-
-
-def _range(value: Any, name: str) -> tuple[float, float]:
-    lo, hi = _vector(value, name, 2)
-    if not lo < hi:
-        raise ConfigError(f"{name} must have minimum < maximum, got [{lo}, {hi}]")
+def _integer_pair(value: Any, name: str, minimum: int) -> tuple[int, int]:
+    """A list of two integers, each ``>= minimum``."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+        raise ConfigError(f"{name} must be a list of 2 integers, got {value!r}")
+    lo = checks.integer(value[0], f"{name}[0]", minimum)
+    hi = checks.integer(value[1], f"{name}[1]", minimum)
     return lo, hi
+
+
+def _non_empty(value: Any, name: str) -> Any:
+    """A non-empty list (not a string)."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) < 1:
+        raise ConfigError(f"{name} must be a non-empty list, got {value!r}")
+    return value
 
 
 # --------------------------------------------------------------------------- sections
@@ -91,7 +85,7 @@ class RobotParams:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            object.__setattr__(self, f.name, _positive(getattr(self, f.name), f"robot.{f.name}"))
+            set_field(self, f.name, checks.positive(getattr(self, f.name), f"robot.{f.name}"))
 
 
 @dataclass(frozen=True)
@@ -113,14 +107,13 @@ class JumpParams:
     catch_end: int = 2
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "peg_offset", _vector(self.peg_offset, "jump.peg_offset", 2))
-        object.__setattr__(
-            self, "catch_radius", _positive(self.catch_radius, "jump.catch_radius")
-        )
-        ce = self.catch_end
-        if isinstance(ce, bool) or not isinstance(ce, (int, np.integer)) or ce not in (1, 2):
-            raise ConfigError(f"jump.catch_end must be 1 or 2, got {ce!r}")
-        object.__setattr__(self, "catch_end", int(ce))
+        set_field(self, "peg_offset", checks.vector(self.peg_offset, "jump.peg_offset", 2))
+        set_field(self, "catch_radius", checks.positive(self.catch_radius, "jump.catch_radius"))
+        try:
+            ce = checks.integer(self.catch_end, "jump.catch_end", 1, 2)
+        except ConfigError:
+            raise ConfigError(f"jump.catch_end must be 1 or 2, got {self.catch_end!r}") from None
+        set_field(self, "catch_end", ce)
 
 
 @dataclass(frozen=True)
@@ -133,7 +126,7 @@ class NominalParams:
         Detach angle, rad.
     thetadot0 : float or "auto"
         Detach rate, rad/s; ``"auto"`` takes the rate on the epsilon = 0 centre curve
-        nearest ``thetadot0_hint`` (see :meth:`Scenario.nominal_state`).
+        nearest ``thetadot0_hint`` (see :func:`robustjump.climbing.preimage.nominal_state`).
     thetadot0_hint : float
         Starting guess for ``"auto"``, rad/s.
     """
@@ -143,18 +136,16 @@ class NominalParams:
     thetadot0_hint: float = -3.2
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "theta0", _finite_float(self.theta0, "nominal.theta0"))
+        set_field(self, "theta0", checks.finite(self.theta0, "nominal.theta0"))
         if isinstance(self.thetadot0, str):
             if self.thetadot0 != "auto":
                 raise ConfigError(
                     f'nominal.thetadot0 must be a number or "auto", got {self.thetadot0!r}'
                 )
         else:
-            object.__setattr__(
-                self, "thetadot0", _finite_float(self.thetadot0, "nominal.thetadot0")
-            )
-        object.__setattr__(
-            self, "thetadot0_hint", _finite_float(self.thetadot0_hint, "nominal.thetadot0_hint")
+            set_field(self, "thetadot0", checks.finite(self.thetadot0, "nominal.thetadot0"))
+        set_field(
+            self, "thetadot0_hint", checks.finite(self.thetadot0_hint, "nominal.thetadot0_hint")
         )
 
 
@@ -165,7 +156,7 @@ class StartParams:
     state: tuple[float, float] = (-math.pi / 2, 0.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "state", _vector(self.state, "start.state", 2))
+        set_field(self, "state", checks.vector(self.state, "start.state", 2))
 
 
 @dataclass(frozen=True)
@@ -184,8 +175,8 @@ class SynthesisParams:
     max_window: float = 2.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "dt", _positive(self.dt, "synthesis.dt"))
-        object.__setattr__(self, "max_window", _positive(self.max_window, "synthesis.max_window"))
+        set_field(self, "dt", checks.positive(self.dt, "synthesis.dt"))
+        set_field(self, "max_window", checks.positive(self.max_window, "synthesis.max_window"))
         if self.max_window < self.dt:
             raise ConfigError(
                 f"synthesis.max_window must be at least synthesis.dt = {self.dt}, "
@@ -206,26 +197,10 @@ class PreimageParams:
     thetadot0_range: tuple[float, float] = (-12.0, 12.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "theta0_range", _range(self.theta0_range, "preimage.theta0_range"))
-        object.__setattr__(
-            self, "thetadot0_range", _range(self.thetadot0_range, "preimage.thetadot0_range")
-        )
-
-
-def _count(value: Any, name: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ConfigError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
-def _list(value: Any, name: str, positive: bool) -> tuple[float, ...]:
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) < 1:
-        raise ConfigError(f"{name} must be a non-empty list of numbers, got {value!r}")
-    out = tuple(_finite_float(v, f"{name}[{i}]") for i, v in enumerate(value))
-    bad = [v for v in out if (v <= 0 if positive else v < 0)]
-    if bad:
-        raise ConfigError(f"{name} must hold numbers {'> 0' if positive else '>= 0'}, got {bad[0]}")
-    return out
+        set_field(self, "theta0_range",
+                  checks.interval(self.theta0_range, "preimage.theta0_range"))
+        set_field(self, "thetadot0_range",
+                  checks.interval(self.thetadot0_range, "preimage.thetadot0_range"))
 
 
 @dataclass(frozen=True)
@@ -280,35 +255,23 @@ class ValidateParams:
     ci_method: str = "wilson"
 
     def __post_init__(self) -> None:
-        def put(key: str, value: Any) -> None:
-            object.__setattr__(self, key, value)
-
-        put("samples", _count(self.samples, "validate.samples", 1))
-        put("seed", _count(self.seed, "validate.seed", 0))
-        put("substeps", _count(self.substeps, "validate.substeps", 1))
+        put = functools.partial(set_field, self)
+        put("samples", checks.integer(self.samples, "validate.samples", 1))
+        put("seed", checks.integer(self.seed, "validate.seed", 0))
+        put("substeps", checks.integer(self.substeps, "validate.substeps", 1))
         for key in ("jitter", "torque_noise_levels", "measurement_noise_scales"):
-            put(key, _list(getattr(self, key), f"validate.{key}", positive=False))
-        put("controller_rates", _list(self.controller_rates, "validate.controller_rates", True))
+            put(key, checks.number_list(getattr(self, key), f"validate.{key}", lower=0.0))
+        put("controller_rates", checks.number_list(
+            self.controller_rates, "validate.controller_rates", lower=0.0, strict=True))
         for key in ("initial_error", "measurement_noise", "lqr_q", "lqr_qf"):
-            vals = _vector(getattr(self, key), f"validate.{key}", 2)
-            if min(vals) < 0:
-                raise ConfigError(f"validate.{key} must be >= 0, got {list(vals)}")
-            put(key, vals)
+            put(key, _bounded_vector(getattr(self, key), f"validate.{key}", 2, lower=0.0,
+                                     strict=False))
         for key in ("torque_noise", "noise_jitter"):
-            v = _finite_float(getattr(self, key), f"validate.{key}")
-            if v < 0:
-                raise ConfigError(f"validate.{key} must be >= 0, got {v}")
-            put(key, v)
-        put("lqr_r", _positive(self.lqr_r, "validate.lqr_r"))
-        c = _finite_float(self.confidence, "validate.confidence")
-        if not 0.0 < c < 1.0:
-            raise ConfigError(f"validate.confidence must be in (0, 1), got {c}")
-        put("confidence", c)
-        if self.ci_method not in ("wilson", "clopper-pearson"):
-            raise ConfigError(
-                f'validate.ci_method must be "wilson" or "clopper-pearson", got {self.ci_method!r}'
-            )
-
+            put(key, checks.non_negative(getattr(self, key), f"validate.{key}"))
+        put("lqr_r", checks.positive(self.lqr_r, "validate.lqr_r"))
+        put("confidence",
+            checks.in_open_interval(self.confidence, "validate.confidence", 0.0, 1.0))
+        checks.choice(self.ci_method, "validate.ci_method", ("wilson", "clopper-pearson"))
 
 @dataclass(frozen=True)
 class PlannerParams:
@@ -346,34 +309,19 @@ class PlannerParams:
     steer_steps: int = 40
 
     def __post_init__(self) -> None:
-        def put(key: str, value: Any) -> None:
-            object.__setattr__(self, key, value)
-
-        if self.algorithm not in ("RRT", "KPIECE1", "SST"):
-            raise ConfigError(
-                f'planner.algorithm must be "RRT", "KPIECE1" or "SST", got {self.algorithm!r}'
-            )
-        put("time_limit", _positive(self.time_limit, "planner.time_limit"))
-        tol = _vector(self.goal_tolerance, "planner.goal_tolerance", 2)
-        if min(tol) <= 0:
-            raise ConfigError(f"planner.goal_tolerance must be > 0, got {list(tol)}")
-        put("goal_tolerance", tol)
-        seed = _count(self.seed, "planner.seed", 0)
-        if seed >= 2**32 - 1:
-            raise ConfigError(f"planner.seed must be < 2**32 - 1, got {seed}")
-        put("seed", seed)
-        put("thetadot_limit", _positive(self.thetadot_limit, "planner.thetadot_limit"))
-        cs = self.control_steps
-        if isinstance(cs, (str, bytes)) or not hasattr(cs, "__len__") or len(cs) != 2:
-            raise ConfigError(f"planner.control_steps must be a list of 2 integers, got {cs!r}")
-        lo = _count(cs[0], "planner.control_steps[0]", 1)
-        hi = _count(cs[1], "planner.control_steps[1]", 1)
+        put = functools.partial(set_field, self)
+        checks.choice(self.algorithm, "planner.algorithm", ("RRT", "KPIECE1", "SST"))
+        put("time_limit", checks.positive(self.time_limit, "planner.time_limit"))
+        put("goal_tolerance", _bounded_vector(self.goal_tolerance, "planner.goal_tolerance", 2,
+                                              lower=0.0, strict=True))
+        put("seed", checks.integer(self.seed, "planner.seed", 0, 2**32 - 2))
+        put("thetadot_limit", checks.positive(self.thetadot_limit, "planner.thetadot_limit"))
+        lo, hi = _integer_pair(self.control_steps, "planner.control_steps", 1)
         if hi < lo:
             raise ConfigError(f"planner.control_steps must have minimum <= maximum, got {[lo, hi]}")
         put("control_steps", (lo, hi))
-        put("substeps", _count(self.substeps, "planner.substeps", 1))
-        put("steer_steps", _count(self.steer_steps, "planner.steer_steps", 1))
-
+        put("substeps", checks.integer(self.substeps, "planner.substeps", 1))
+        put("steer_steps", checks.integer(self.steer_steps, "planner.steer_steps", 1))
 
 #: Seed-ellipsoid axes of the convex-subset candidates (see :class:`RegionParams`).
 REGION_AXES: tuple[str, ...] = ("preimage", "flow-", "flow0", "flow+")
@@ -427,19 +375,15 @@ class RegionParams:
     max_shrinks: int = 40
 
     def __post_init__(self) -> None:
-        def put(key: str, value: Any) -> None:
-            object.__setattr__(self, key, value)
-
-        hw = _vector(self.half_widths, "region.half_widths", 2)
-        if min(hw) <= 0:
-            raise ConfigError(f"region.half_widths must be > 0, got {list(hw)}")
-        put("half_widths", hw)
+        put = functools.partial(set_field, self)
+        put("half_widths", _bounded_vector(self.half_widths, "region.half_widths", 2,
+                                           lower=0.0, strict=True))
         F, g = self.F, self.g
         for key, val in (("F", F), ("g", g)):
             if isinstance(val, (str, bytes)) or not hasattr(val, "__len__"):
                 raise ConfigError(f"region.{key} must be a list, got {val!r}")
-        rows = tuple(_vector(row, f"region.F[{i}]", 2) for i, row in enumerate(F))
-        gv = tuple(_finite_float(v, f"region.g[{i}]") for i, v in enumerate(g))
+        rows = tuple(checks.vector(row, f"region.F[{i}]", 2) for i, row in enumerate(F))
+        gv = tuple(checks.finite(v, f"region.g[{i}]") for i, v in enumerate(g))
         if len(rows) != len(gv):
             raise ConfigError(
                 f"region.F has {len(rows)} rows but region.g has {len(gv)} entries; give both "
@@ -447,45 +391,21 @@ class RegionParams:
             )
         put("F", rows)
         put("g", gv)
-        grid = self.grid
-        if isinstance(grid, (str, bytes)) or not hasattr(grid, "__len__") or len(grid) != 2:
-            raise ConfigError(f"region.grid must be a list of 2 integers, got {grid!r}")
-        put("grid", tuple(_count(v, f"region.grid[{i}]", 3) for i, v in enumerate(grid)))
-        om = _finite_float(self.obstacle_margin, "region.obstacle_margin")
-        if om < 0:
-            raise ConfigError(f"region.obstacle_margin must be >= 0, got {om}")
-        put("obstacle_margin", om)
-        axes = self.metric_axes
-        if isinstance(axes, (str, bytes)) or not hasattr(axes, "__len__") or len(axes) < 1:
-            raise ConfigError(f"region.metric_axes must be a non-empty list, got {axes!r}")
-        for a in axes:
-            if a not in REGION_AXES:
-                raise ConfigError(
-                    f"region.metric_axes entries must be one of {list(REGION_AXES)}, got {a!r}"
-                )
-        put("metric_axes", tuple(axes))
-        st = _list(self.stretches, "region.stretches", positive=True)
-        if min(st) < 1:
-            raise ConfigError(f"region.stretches must be >= 1, got {min(st)}")
-        put("stretches", st)
-        sh = self.seed_shifts
-        if isinstance(sh, (str, bytes)) or not hasattr(sh, "__len__") or len(sh) < 1:
-            raise ConfigError(f"region.seed_shifts must be a non-empty list, got {sh!r}")
-        shv = tuple(_finite_float(v, f"region.seed_shifts[{i}]") for i, v in enumerate(sh))
-        if max(abs(v) for v in shv) >= 1:
-            raise ConfigError(f"region.seed_shifts must lie in (-1, 1), got {list(shv)}")
-        put("seed_shifts", shv)
-        it = self.max_iterations
-        if isinstance(it, (str, bytes)) or not hasattr(it, "__len__") or len(it) < 1:
-            raise ConfigError(f"region.max_iterations must be a non-empty list, got {it!r}")
+        put("grid", _integer_pair(self.grid, "region.grid", 3))
+        put("obstacle_margin", checks.non_negative(self.obstacle_margin, "region.obstacle_margin"))
+        axes = _non_empty(self.metric_axes, "region.metric_axes")
+        put("metric_axes", tuple(checks.choice(a, "region.metric_axes entries", REGION_AXES)
+                                 for a in axes))
+        put("stretches", checks.number_list(self.stretches, "region.stretches", lower=1.0))
+        shifts = checks.number_list(self.seed_shifts, "region.seed_shifts")
+        if max(abs(v) for v in shifts) >= 1:
+            raise ConfigError(f"region.seed_shifts must lie in (-1, 1), got {list(shifts)}")
+        put("seed_shifts", shifts)
+        it = _non_empty(self.max_iterations, "region.max_iterations")
         put("max_iterations",
-            tuple(_count(v, f"region.max_iterations[{i}]", 1) for i, v in enumerate(it)))
-        sk = _finite_float(self.shrink, "region.shrink")
-        if not 0 < sk < 1:
-            raise ConfigError(f"region.shrink must be in (0, 1), got {sk}")
-        put("shrink", sk)
-        put("max_shrinks", _count(self.max_shrinks, "region.max_shrinks", 0))
-
+            tuple(checks.integer(v, f"region.max_iterations[{i}]", 1) for i, v in enumerate(it)))
+        put("shrink", checks.in_open_interval(self.shrink, "region.shrink", 0.0, 1.0))
+        put("max_shrinks", checks.integer(self.max_shrinks, "region.max_shrinks", 0))
 
 @dataclass(frozen=True)
 class NonConvexParams:
@@ -517,26 +437,15 @@ class NonConvexParams:
     grid_torque_segments: int = 4
 
     def __post_init__(self) -> None:
-        def put(key: str, value: Any) -> None:
-            object.__setattr__(self, key, value)
-
-        put("scp_max_iter", _count(self.scp_max_iter, "nonconvex.scp_max_iter", 1))
-        m = _finite_float(self.margin, "nonconvex.margin")
-        if m < 0:
-            raise ConfigError(f"nonconvex.margin must be >= 0, got {m}")
-        put("margin", m)
-        put("trust_region", _positive(self.trust_region, "nonconvex.trust_region"))
-        put("check_resolution", _positive(self.check_resolution, "nonconvex.check_resolution"))
-        res = self.grid_resolution
-        if isinstance(res, (str, bytes)) or not hasattr(res, "__len__") or len(res) != 2:
-            raise ConfigError(
-                f"nonconvex.grid_resolution must be a list of 2 integers, got {res!r}"
-            )
-        put("grid_resolution",
-            tuple(_count(v, f"nonconvex.grid_resolution[{i}]", 2) for i, v in enumerate(res)))
+        put = functools.partial(set_field, self)
+        put("scp_max_iter", checks.integer(self.scp_max_iter, "nonconvex.scp_max_iter", 1))
+        put("margin", checks.non_negative(self.margin, "nonconvex.margin"))
+        put("trust_region", checks.positive(self.trust_region, "nonconvex.trust_region"))
+        put("check_resolution",
+            checks.positive(self.check_resolution, "nonconvex.check_resolution"))
+        put("grid_resolution", _integer_pair(self.grid_resolution, "nonconvex.grid_resolution", 2))
         put("grid_torque_segments",
-            _count(self.grid_torque_segments, "nonconvex.grid_torque_segments", 1))
-
+            checks.integer(self.grid_torque_segments, "nonconvex.grid_torque_segments", 1))
 
 _SECTIONS: dict[str, type] = {
     "robot": RobotParams,
@@ -552,20 +461,23 @@ _SECTIONS: dict[str, type] = {
 }
 
 
-def _to_plain(value: Any) -> Any:
-    if isinstance(value, tuple):
-        return [_to_plain(v) for v in value]
-    return value
-
-
 # --------------------------------------------------------------------------- scenario
 @dataclass(frozen=True)
-class Scenario:
-    """A complete, validated problem description.
+class Scenario(SectionedConfig):
+    """A complete, validated problem description of the climbing robot's jump.
 
     Build one with :meth:`paper`, :meth:`from_toml`, :meth:`from_dict`, or directly from
-    its sections.  Instances are immutable; use :meth:`replace` to derive variants.
+    its sections.  Instances are immutable; use :meth:`replace` to derive variants.  The
+    robot model is :meth:`robustjump.climbing.robot.ClimbingRobot.from_scenario`, the
+    nominal detach state :func:`robustjump.climbing.preimage.nominal_state`.
+
+    Examples
+    --------
+    >>> Scenario.paper().replace(robot={"gravity": 1.7}).robot.gravity
+    1.7
     """
+
+    SECTIONS: ClassVar[dict[str, type]] = _SECTIONS
 
     robot: RobotParams = field(default_factory=RobotParams)
     jump: JumpParams = field(default_factory=JumpParams)
@@ -579,142 +491,10 @@ class Scenario:
     nonconvex: NonConvexParams = field(default_factory=NonConvexParams)
 
     def __post_init__(self) -> None:
-        for name, cls in _SECTIONS.items():
-            if not isinstance(getattr(self, name), cls):
-                raise ConfigError(f"{name} must be a {cls.__name__}")
+        self.check_sections()
 
-    # ------------------------------------------------------------------ constructors
     @classmethod
     def paper(cls) -> Scenario:
         """The embedded scenario of the paper (``robustjump/data/paper.toml``)."""
         text = resources.files("robustjump").joinpath("data/paper.toml").read_text("utf-8")
-        return cls.from_dict(tomllib.loads(text))
-
-    @classmethod
-    def from_toml(cls, path: str | Path) -> Scenario:
-        """Read a scenario from a TOML file; missing keys take the paper preset's values.
-
-        Raises
-        ------
-        ConfigError
-            If the file cannot be read or parsed, or any value is invalid.
-        """
-        path = Path(path)
-        try:
-            text = path.read_text("utf-8")
-        except OSError as err:
-            raise ConfigError(f"cannot read config file {str(path)!r}: {err.strerror}") from err
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as err:
-            raise ConfigError(f"config file {str(path)!r} is not valid TOML: {err}") from err
-        return cls.from_dict(data)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Scenario:
-        """Build a scenario from nested mappings (the TOML structure)."""
-        if not isinstance(data, dict):
-            raise ConfigError(f"scenario must be a table, got {type(data).__name__}")
-        unknown = sorted(set(data) - set(_SECTIONS))
-        if unknown:
-            raise ConfigError(
-                f"unknown section [{unknown[0]}]; expected one of {sorted(_SECTIONS)}"
-            )
-        sections: dict[str, Any] = {}
-        for name, sec_cls in _SECTIONS.items():
-            raw = data.get(name, {})
-            if not isinstance(raw, dict):
-                raise ConfigError(f"[{name}] must be a table, got {type(raw).__name__}")
-            known = {f.name for f in fields(sec_cls)}
-            bad = sorted(set(raw) - known)
-            if bad:
-                raise ConfigError(
-                    f"unknown key {name}.{bad[0]}; expected one of {sorted(known)}"
-                )
-            try:
-                sections[name] = sec_cls(**raw)
-            except ConfigError:
-                raise
-            except (TypeError, ValueError) as err:  # pragma: no cover - defensive
-                raise ConfigError(f"[{name}]: {err}") from err
-        return cls(**sections)
-
-    def replace(self, **changes: Any) -> Scenario:
-        """Return a copy with ``section={...}`` changes merged into the named sections.
-
-        Examples
-        --------
-        >>> Scenario.paper().replace(robot={"gravity": 1.7}).robot.gravity
-        1.7
-        """
-        data = self.to_dict()
-        for name, upd in changes.items():
-            if name not in _SECTIONS:
-                raise ConfigError(f"unknown section [{name}]")
-            data[name].update(upd)
-        return Scenario.from_dict(data)
-
-    # ------------------------------------------------------------------ output
-    def to_dict(self) -> dict[str, dict[str, Any]]:
-        """Plain nested dict (JSON and TOML serialisable) of every parameter."""
-        return {
-            name: {f.name: _to_plain(getattr(getattr(self, name), f.name)) for f in fields(sec)}
-            for name, sec in _SECTIONS.items()
-        }
-
-    def to_toml(self) -> str:
-        """The scenario as TOML text that :meth:`from_toml` reads back identically."""
-        lines: list[str] = []
-        for name, values in self.to_dict().items():
-            lines.append(f"[{name}]")
-            for key, val in values.items():
-                lines.append(f"{key} = {_toml_value(val)}")
-            lines.append("")
-        return "\n".join(lines)
-
-    # ------------------------------------------------------------------ conveniences
-    @property
-    def robot_model(self):
-        """The :class:`robustjump.climbing.robot.ClimbingRobot` of this scenario."""
-        from robustjump.climbing.robot import ClimbingRobot
-
-        return ClimbingRobot.from_scenario(self)
-
-    def with_sections(self, **sections: Any) -> Scenario:
-        """Return a copy with whole section objects replaced."""
-        return dataclasses.replace(self, **sections)
-
-    def catch_distance(self, theta0: Any, thetadot0: Any):
-        """Exact minimum distance between the catching end and peg B over the flight.
-
-        See :func:`robustjump.climbing.preimage.catch_distance`; returns its ``CatchDistance``
-        (``distance``, ``time``), broadcasting over numpy arrays.
-        """
-        from robustjump.climbing.preimage import catch_distance
-
-        return catch_distance(self.robot_model, theta0, thetadot0)
-
-    def nominal_state(self) -> np.ndarray:
-        """The nominal detach state ``(theta0, thetadot0)``, with ``"auto"`` resolved.
-
-        Raises
-        ------
-        UnreachableError
-            If the state is outside the goal preimage (the message names the nearest
-            preimage state) or no rate in the window reaches peg B.
-        """
-        from robustjump.climbing.preimage import nominal_state
-
-        return nominal_state(self)
-
-
-def _toml_value(val: Any) -> str:
-    if isinstance(val, str):
-        return f'"{val}"'
-    if isinstance(val, bool):
-        return "true" if val else "false"
-    if isinstance(val, list):
-        return "[" + ", ".join(_toml_value(v) for v in val) + "]"
-    if isinstance(val, float):
-        return repr(val)
-    return str(val)
+        return cls.from_dict(parse_toml(text, "paper.toml"))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
+from robustjump.climbing.robot import ClimbingRobot
 from robustjump.commands._common import add_config_arg, load_scenario
 from robustjump.core.io import staged_output
 
@@ -47,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from robustjump.plots.swing import plot_arbitrary
 
     scenario = load_scenario(args)
-    robot = scenario.robot_model
+    robot = ClimbingRobot.from_scenario(scenario)
     result = plan_swing(
         scenario, seed=args.seed, algorithm=args.algorithm, time_limit=args.time_limit
     )

@@ -7,6 +7,8 @@ import sys
 import time
 from pathlib import Path
 
+from robustjump.climbing.preimage import nominal_state
+from robustjump.climbing.robot import ClimbingRobot
 from robustjump.commands._common import add_config_arg, load_scenario
 from robustjump.core.io import staged_output
 from robustjump.errors import ConfigError
@@ -58,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     from robustjump.plots.preimage import plot_preimage
 
     scenario = load_scenario(args)
-    robot = scenario.robot_model
+    robot = ClimbingRobot.from_scenario(scenario)
     win = scenario.preimage
     out_dir = Path(args.out)
     if out_dir.exists() and not out_dir.is_dir():
@@ -66,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     check_reachable(robot, win.theta0_range, win.thetadot0_range)
-    nominal = None if args.no_nominal else scenario.nominal_state()
+    nominal = None if args.no_nominal else nominal_state(scenario)
     n = args.resolution
     bar = None
     progress = False

@@ -1066,6 +1066,6 @@ def validate_plans(
     settings = ValidationSettings.from_scenario(scenario) if settings is None else settings
     if not plans:
         raise ConfigError("plans must hold at least one plan")
-    robot = scenario.robot_model
+    robot = ClimbingRobot.from_scenario(scenario)
     out = tuple(validate_plan(robot, p, settings, check, progress) for p in plans)
     return ValidationReport(settings=settings, robot=robot, plans=out)

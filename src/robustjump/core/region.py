@@ -746,10 +746,12 @@ def robust_window(scenario, polytope: Polytope, nominal: ArrayLike | None = None
     result : SynthesisResult or None
         The most-robust solution (``None`` when ``steps`` is 0).
     """
+    from robustjump.climbing.preimage import nominal_state
+    from robustjump.climbing.robot import ClimbingRobot
     from robustjump.core.synthesis import most_robust
 
-    x_op = np.asarray(scenario.nominal_state() if nominal is None else nominal, dtype=float)
-    robot = scenario.robot_model
+    x_op = np.asarray(nominal_state(scenario) if nominal is None else nominal, dtype=float)
+    robot = ClimbingRobot.from_scenario(scenario)
     system = robot.discrete_linearization(x_op, scenario.synthesis.dt)
     tau = robot.torque_limit
     try:
@@ -975,7 +977,7 @@ def convex_subset(
     ----------
     scenario : Scenario
     nominal : array_like, shape (2,), optional
-        The nominal detach state (default ``scenario.nominal_state()``).
+        The nominal detach state (default ``nominal_state(scenario)``).
     progress : bool
         Show a progress bar over the candidates on stderr.
     half_widths, grid, obstacle_margin, metric_axes, stretches, seed_shifts, \
@@ -1021,8 +1023,11 @@ max_iterations, shrink, max_shrinks
 
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
-    robot = scenario.robot_model
-    nominal = np.asarray(scenario.nominal_state() if nominal is None else nominal, float)
+    from robustjump.climbing.preimage import nominal_state
+    from robustjump.climbing.robot import ClimbingRobot
+
+    robot = ClimbingRobot.from_scenario(scenario)
+    nominal = np.asarray(nominal_state(scenario) if nominal is None else nominal, float)
     if nominal.shape != (2,):
         raise DimensionError(f"nominal must have shape (2,), got {nominal.shape}")
     lo, hi = nominal - half, nominal + half
@@ -1177,7 +1182,7 @@ def user_subset(
     F : array_like, shape (m, 2)
     g : array_like, shape (m,)
     nominal : array_like, shape (2,), optional
-        The nominal detach state (default ``scenario.nominal_state()``).
+        The nominal detach state (default ``nominal_state(scenario)``).
     certify_options : dict, optional
         Extra keyword arguments of :func:`certify_polytope`.
 
@@ -1201,8 +1206,11 @@ def user_subset(
         raise DimensionError(f"F must have shape (m, 2), got {F.shape}")
     if g.size != F.shape[0]:
         raise DimensionError(f"g must have {F.shape[0]} entries (rows of F), got {g.size}")
-    robot = scenario.robot_model
-    nominal = np.asarray(scenario.nominal_state() if nominal is None else nominal, float)
+    from robustjump.climbing.preimage import nominal_state
+    from robustjump.climbing.robot import ClimbingRobot
+
+    robot = ClimbingRobot.from_scenario(scenario)
+    nominal = np.asarray(nominal_state(scenario) if nominal is None else nominal, float)
     if nominal.shape != (2,):
         raise DimensionError(f"nominal must have shape (2,), got {nominal.shape}")
     poly = Polytope(F, g)

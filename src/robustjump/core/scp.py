@@ -970,7 +970,9 @@ def non_convex_most_robust(
     max_steps = scenario.synthesis.max_steps if max_steps is None else int(max_steps)
     if max_steps < 1:
         raise ConfigError(f"max_steps must be >= 1, got {max_steps}")
-    robot = scenario.robot_model
+    from robustjump.climbing.robot import ClimbingRobot
+
+    robot = ClimbingRobot.from_scenario(scenario)
     dt = scenario.synthesis.dt
     box = neighbourhood_box(scenario) if box is None else _check_box(box)
     x0_init, u_init = _init_plan(init)

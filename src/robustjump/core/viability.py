@@ -194,7 +194,9 @@ def neighbourhood_box(scenario: Scenario) -> FloatArray:
     ndarray, shape (2, 2)
         Rows: lower corner, upper corner, each ``(theta, thetadot)``.
     """
-    centre = np.asarray(scenario.nominal_state(), dtype=float)
+    from robustjump.climbing.preimage import nominal_state
+
+    centre = np.asarray(nominal_state(scenario), dtype=float)
     half = np.asarray(scenario.region.half_widths, dtype=float)
     return np.stack([centre - half, centre + half])
 
@@ -717,7 +719,9 @@ def viability_bound(
     -------
     ViabilityResult
     """
-    robot = scenario.robot_model
+    from robustjump.climbing.robot import ClimbingRobot
+
+    robot = ClimbingRobot.from_scenario(scenario)
     box = neighbourhood_box(scenario) if box is None else _check_box(box)
     nc = scenario.nonconvex
     if resolution is None:
