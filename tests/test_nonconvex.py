@@ -218,10 +218,11 @@ def test_bad_arguments_are_rejected(paper, box):
 # --------------------------------------------------------------------------- figure
 def test_figure_11_draws_both_windows(paper, result, convex_init, bound, tmp_path):
     from robustjump.plots.nonconvex import plot_non_convex
+    from robustjump.views import box_grid
 
+    grid = box_grid(ClimbingRobot.from_scenario(paper), result.box, resolution=41)
     drawn = plot_non_convex(
-        ClimbingRobot.from_scenario(paper), result, convex_states=convex_init.states,
-        viability=bound, resolution=41,
+        grid, result, convex_states=convex_init.states, viability=bound,
     )
     right = drawn["right"]
     line = right["non_convex"]["line"]

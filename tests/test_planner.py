@@ -179,10 +179,11 @@ def test_figure4_draws_the_stay_inside_the_preimage(plan):
     from robustjump.climbing.preimage import in_preimage
     from robustjump.core.simulate import time_in_preimage
     from robustjump.plots.swing import plot_arbitrary
+    from robustjump.views import swing_view
 
     stay = time_in_preimage(ROBOT, plan.trajectory)
     assert 0.0 < stay.duration < 1.0 and not stay.truncated
-    drawn = plot_arbitrary(ROBOT, plan.trajectory, time_in_preimage=stay, resolution=41)
+    drawn = plot_arbitrary(swing_view(ROBOT, plan.trajectory, stay=stay, resolution=41))
     inside = np.asarray(drawn["inside"].get_xydata())
     assert np.all(in_preimage(ROBOT, inside[1:-1, 0], inside[1:-1, 1]))
     assert f"{stay.duration:.3f} s" in drawn["annotation"].get_text()

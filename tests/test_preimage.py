@@ -329,11 +329,12 @@ def test_grid_round_trips(tmp_path):
 def test_plots_return_what_they_drew():
     import matplotlib.pyplot as plt
 
-    from robustjump.plots.preimage import plot_preimage, plot_preimage_zoom
+    from robustjump.plots.preimage import plot_preimage
+    from robustjump.views import box_grid, centred_box
 
     fig, ax = plt.subplots()
-    drawn = plot_preimage_zoom(PAPER, (1.3, -3.05), (0.2, 0.5), ax=ax, resolution=41,
-                               nominal=(1.3, -3.05))
+    zoom = box_grid(PAPER, centred_box((1.3, -3.05), (0.2, 0.5)), resolution=41)
+    drawn = plot_preimage(zoom, ax=ax, nominal=(1.3, -3.05))
     assert drawn["ax"] is ax and drawn["fill"] is not None and drawn["nominal"] is not None
     assert drawn["grid"].distance.shape == (41, 41)
     curves = [np.array([[1.2, -3.0], [1.3, -3.05]])]

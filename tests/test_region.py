@@ -319,15 +319,17 @@ def test_plot_subset_draws_subset_over_preimage(paper, paper_subset):
     import matplotlib.pyplot as plt
 
     from robustjump.plots.region import plot_subset
+    from robustjump.views import subset_grid
 
+    robot = ClimbingRobot.from_scenario(paper)
     fig, ax = plt.subplots()
-    out = plot_subset(paper_subset, ClimbingRobot.from_scenario(paper), ax=ax, resolution=41)
+    out = plot_subset(paper_subset, subset_grid(paper_subset, robot, 41), ax=ax)
     assert out["subset"] in ax.patches
     np.testing.assert_allclose(out["subset"].get_xy()[:-1], paper_subset.polytope.vertices())
     assert out["nominal"].get_xydata()[0] == pytest.approx(paper_subset.nominal)
     assert "preimage" in out and len(out["candidates"]) >= 1
     states = np.array([[1.3, -3.05], [1.29, -3.08]])
-    out2 = plot_subset(paper_subset.polytope, ClimbingRobot.from_scenario(paper), resolution=31,
+    out2 = plot_subset(paper_subset.polytope, subset_grid(paper_subset.polytope, robot, 31),
                        window_states=states, dt=0.01)
     assert "nominal" not in out2
     np.testing.assert_allclose(out2["window"].get_xydata(), states)

@@ -8,7 +8,9 @@ import pytest
 from robustjump import Scenario
 from robustjump.cli import main
 from robustjump.core.io import staged_output
-from robustjump.pipeline import STEPS, linear_time_in_set, run_pipeline, write_outputs
+from robustjump.measure import linear_time_in_set
+from robustjump.pipeline import STEPS, run_pipeline
+from robustjump.report import write_outputs
 
 FIGURES = [
     "fig3_preimage.png",
@@ -72,8 +74,8 @@ def test_targets_on_the_paper_scenario(pipeline):
     assert full >= 2 * arb
     # the full swing passes through the window start x0 of the robust window
     x0 = np.array(tr["most_robust"]["start"])
-    rec = pipeline.artifacts["records"]["most_robust_full"]
-    states = pipeline.artifacts["curves"]["most_robust_full"]["nonlinear"]
+    rec = pipeline.records["most_robust_full"]
+    states = pipeline.curves["most_robust_full"].nonlinear
     assert np.max(np.abs(states[rec.window_start_index] - x0)) < 1e-6
     assert np.max(np.abs(rec.torque)) <= Scenario.paper().robot.torque_limit + 1e-12
     # non-convex synthesis: longer than the convex window and close to the grid bound
@@ -147,3 +149,98 @@ def test_bad_config_is_one_line(tmp_path, capsys):
 
 def test_steps_are_named():
     assert len(STEPS) == 10 and STEPS[1].startswith("goal preimage")
+
+
+def test_outputs_are_drawn_without_computing(pipeline, tmp_path, monkeypatch):
+    """write_outputs only draws: no simulation, no preimage grid, no catch distance."""
+    import matplotlib.pyplot as plt
+
+    import robustjump.climbing.preimage
+    import robustjump.core.simulate
+    import robustjump.views
+
+    def forbidden(*_a, **_k):
+        raise AssertionError("drawing must not compute")
+
+    for module in (robustjump.climbing.preimage, robustjump.core.simulate, robustjump.views):
+        for name in ("simulate_swing", "time_in_preimage", "time_in_set",
+                     "compute_preimage_grid", "catch_distance"):
+            if hasattr(module, name):
+                monkeypatch.setattr(module, name, forbidden)
+    open_before = plt.get_fignums()
+    written = write_outputs(pipeline, tmp_path)
+    assert {p.name for p in written} >= set(FIGURES)
+    assert plt.get_fignums() == open_before  # no pyplot figure left open (or made)
+
+
+def test_no_module_selects_a_matplotlib_backend():
+    import subprocess
+    import sys
+
+    code = (
+        "import matplotlib; matplotlib.use('svg'); "
+        "import robustjump.report, robustjump.plots.validation, robustjump.plots.animation, "
+        "robustjump.cli, robustjump.commands.reproduce, robustjump.commands.plan, "
+        "robustjump.commands.preimage, robustjump.commands.validate; "
+        "print(matplotlib.get_backend())"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, check=True)
+    assert out.stdout.strip() == "svg"
+
+
+def test_a_failed_planar_step_is_recorded_not_dropped(tmp_path, monkeypatch):
+    import robustjump.core.planar
+    from robustjump.errors import InfeasibleError
+    from robustjump.pipeline import StepFailure
+
+    def broken(*_a, **_k):
+        raise InfeasibleError("synthetic planar failure", reason="no_one_step")
+
+    monkeypatch.setattr(robustjump.core.planar, "robust_entry_sets", broken)
+    result = run_pipeline(Scenario.paper(), preimage_resolution=30, non_convex=False)
+    assert result.robust.entry_sets is None
+    (failure,) = result.failures
+    assert failure == result.robust.entry_failure
+    assert failure.error == "InfeasibleError" and failure.message == "synthetic planar failure"
+    assert failure.step == STEPS[4]
+    assert StepFailure.from_dict(json.loads(json.dumps(failure.to_dict()))) == failure
+    checks = result.to_dict()["checks"]
+    assert "planar_most_robust_steps" not in checks
+    assert checks["planar_entry_sets_failure"]["message"] == "synthetic planar failure"
+    # the rest of the run is complete, and the failure reaches the files
+    assert result.records["most_robust"].window_steps > 0
+    write_outputs(result, tmp_path)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["checks"]["planar_entry_sets_failure"]["error"] == "InfeasibleError"
+    report = (tmp_path / "report.md").read_text()
+    assert "## Parts that failed" in report and "synthetic planar failure" in report
+    assert (tmp_path / "fig5_most_robust.png").stat().st_size > 0
+
+
+def test_the_cli_notes_a_failed_planar_step(pipeline, tmp_path, monkeypatch, capsys):
+    import dataclasses
+
+    import robustjump.pipeline
+    from robustjump.pipeline import StepFailure
+
+    failure = StepFailure(STEPS[4], "planar entry sets", "InfeasibleError", "synthetic")
+    failed = dataclasses.replace(pipeline, failures=(failure,))
+    monkeypatch.setattr(robustjump.pipeline, "run_pipeline", lambda *_a, **_k: failed)
+    out = tmp_path / "o"
+    assert main(["reproduce", "--out", str(out), "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert "NOTE: planar entry sets (most robust window (Figs. 5, 6)) failed: " \
+        "InfeasibleError: synthetic" in text
+    assert "synthetic" in (out / "report.md").read_text()
+
+
+def test_plan_records_round_trip(pipeline):
+    from robustjump.measure import EvaluatedPlan, PlanRecord
+
+    for name, plan in pipeline.plans.items():
+        back = PlanRecord.from_dict(json.loads(json.dumps(plan.record.to_dict())))
+        assert back.to_dict() == plan.record.to_dict(), name
+        again = EvaluatedPlan.from_dict(json.loads(json.dumps(plan.to_dict())))
+        np.testing.assert_array_equal(again.curves.nonlinear, plan.curves.nonlinear)
+        np.testing.assert_array_equal(again.curves.linear, plan.curves.linear)

@@ -13,6 +13,7 @@ import importlib
 import os
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from robustjump import __version__
 from robustjump.errors import RobustJumpError
@@ -24,7 +25,7 @@ COMMANDS: tuple[str, ...] = ("preimage", "plan", "reproduce", "validate")
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, status 2, like argparse but shorter
+    def error(self, message: str) -> NoReturn:  # one line, status 2, like argparse but shorter
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 

@@ -1601,7 +1601,7 @@ def nominal_state(scenario: Any) -> FloatArray:
     """The nominal detach state of a :class:`~robustjump.climbing.scenario.Scenario` (see there)."""
     nom, win = scenario.nominal, scenario.preimage
     th, rate = _nominal_cached(
-        ClimbingRobot.from_scenario(scenario), float(nom.theta0), nom.thetadot0, float(nom.thetadot0_hint),
-        tuple(win.theta0_range), tuple(win.thetadot0_range),
+        ClimbingRobot.from_scenario(scenario), float(nom.theta0), nom.thetadot0,
+        float(nom.thetadot0_hint), tuple(win.theta0_range), tuple(win.thetadot0_range),
     )
     return np.array([th, rate])

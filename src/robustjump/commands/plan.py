@@ -7,6 +7,7 @@ import dataclasses
 
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.commands._common import add_config_arg, load_scenario
+from robustjump.core import checks
 from robustjump.core.io import staged_output
 
 
@@ -43,10 +44,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan, measure, write the files and print a summary."""
+    # the planner loads ompl and the integrators: imported when the command runs
     from robustjump.climbing.planner import plan_swing
     from robustjump.core.simulate import time_in_preimage
+    from robustjump.plots.base import new_figure
     from robustjump.plots.swing import plot_arbitrary
+    from robustjump.views import swing_view
 
+    if args.time_limit is not None:
+        checks.positive(args.time_limit, "--time-limit")
+    if args.seed is not None:
+        checks.integer(args.seed, "--seed", 0)
     scenario = load_scenario(args)
     robot = ClimbingRobot.from_scenario(scenario)
     result = plan_swing(
@@ -61,16 +69,14 @@ def run(args: argparse.Namespace) -> int:
             "time_in_preimage": stay.to_dict(),
         },
     )
-    import matplotlib.pyplot as plt
-
+    view = swing_view(robot, traj, stay=stay)
     with staged_output(args.out) as stage:
         traj.to_json(stage / "arbitrary.json")
         traj.to_csv(stage / "arbitrary.csv")
-        drawn = plot_arbitrary(robot, traj, time_in_preimage=stay)
-        fig = drawn["ax"].figure
+        fig = new_figure()
+        plot_arbitrary(view, ax=fig.subplots())
         fig.tight_layout()
         fig.savefig(stage / "fig4_arbitrary.png", dpi=150)
-        plt.close(fig)
     xd = traj.detach_state
     print(
         f"Planned the arbitrary swing with {result.algorithm} (seed {result.seed}) in "

@@ -5,11 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
-from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.commands._common import add_config_arg, load_scenario
+from robustjump.core import checks
 from robustjump.core.io import staged_output
 from robustjump.errors import ConfigError
 
@@ -27,12 +29,13 @@ _BAR_THRESHOLD = 200_000
 
 def _resolution(text: str) -> int:
     try:
-        n = int(text)
+        value: object = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if n < 2:
-        raise argparse.ArgumentTypeError(f"must be at least 2, got {n}")
-    return n
+        value = text
+    try:
+        return checks.integer(value, "N", 2)
+    except ConfigError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -54,9 +57,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Compute the grid, write the files, print a summary; returns the exit status."""
-    import matplotlib.pyplot as plt
+    # numba and matplotlib load when the command runs, not for --help
+    from tqdm import tqdm
 
-    from robustjump.climbing.preimage import centre_curve, check_reachable, compute_preimage_grid
+    from robustjump.climbing.preimage import (
+        centre_curve,
+        check_reachable,
+        compute_preimage_grid,
+        nominal_state,
+    )
+    from robustjump.plots.base import new_figure
     from robustjump.plots.preimage import plot_preimage
 
     scenario = load_scenario(args)
@@ -71,10 +81,8 @@ def run(args: argparse.Namespace) -> int:
     nominal = None if args.no_nominal else nominal_state(scenario)
     n = args.resolution
     bar = None
-    progress = False
+    progress: Callable[[int], Any] | bool = False
     if n * n > _BAR_THRESHOLD:
-        from tqdm import tqdm
-
         bar = tqdm(total=n * n, desc="preimage", unit="state", unit_scale=True,
                    file=sys.stderr, mininterval=0.5, leave=False)
         progress = bar.update
@@ -90,7 +98,8 @@ def run(args: argparse.Namespace) -> int:
 
     with staged_output(out_dir) as stage:
         grid.save_npz(stage / "preimage.npz")
-        fig, ax = plt.subplots(figsize=(7.5, 5.5), constrained_layout=True)
+        fig = new_figure((7.5, 5.5), layout="constrained")
+        ax = fig.subplots()
         drawn = plot_preimage(grid, ax=ax, nominal=nominal, curves=curves)
         ax.set_title(
             rf"Goal preimage: peg B at {tuple(robot.peg_offset)} m, "
@@ -99,7 +108,6 @@ def run(args: argparse.Namespace) -> int:
         ax.legend(handles=drawn["legend_handles"], loc="upper right", fontsize=8,
                   framealpha=0.9)
         fig.savefig(stage / "fig3_preimage.png", dpi=150)
-        plt.close(fig)
     total = time.perf_counter() - t0
     print(f"wrote {out_dir / 'preimage.npz'} ({n} x {n} states) and "
           f"{out_dir / 'fig3_preimage.png'}")

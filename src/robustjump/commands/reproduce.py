@@ -7,6 +7,8 @@ import sys
 import time
 
 from robustjump.commands._common import add_config_arg, load_scenario
+from robustjump.core import checks
+from robustjump.core.io import staged_output
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,13 +35,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the pipeline and write its files."""
-    from robustjump.core.io import staged_output
-    from robustjump.pipeline import PipelineError, run_pipeline, write_outputs
+    # the pipeline loads the solvers and numba: imported when the command runs, not for --help
+    from robustjump.pipeline import STEPS, PipelineError, run_pipeline
+    from robustjump.report import write_outputs
 
-    if args.resolution < 10:
-        from robustjump.errors import ConfigError
-
-        raise ConfigError(f"--resolution must be at least 10, got {args.resolution}")
+    checks.integer(args.resolution, "--resolution", 10)
     scenario = load_scenario(args)
     t0 = time.perf_counter()
 
@@ -51,30 +51,28 @@ def run(args: argparse.Namespace) -> int:
     result = run_pipeline(scenario, seed=args.seed, report=report,
                           preimage_resolution=args.resolution,
                           non_convex=not args.no_non_convex)
-    from robustjump.pipeline import STEPS
-
-    report(len(STEPS), len(STEPS), STEPS[-1])
     with staged_output(args.out) as stage:
         try:
             write_outputs(result, stage)
-        except Exception as err:  # noqa: BLE001
-            raise PipelineError("figures, animation and report", err) from err
-    s = result.summary
-    tr = s["trajectories"]
-    t_arb = tr["arbitrary"]["time_in_preimage_nonlinear"]
-    t_mr = tr["most_robust_full"]["time_in_preimage_nonlinear"]
+        except Exception as err:  # noqa: BLE001 - every failure names its step
+            raise PipelineError(STEPS[-1], err) from err
+    tr = result.records
+    t_arb = tr["arbitrary"].time_in_preimage_nonlinear
+    full = tr["most_robust_full"]
+    t_mr = full.time_in_preimage_nonlinear
     print(f"wrote {args.out}/ in {time.perf_counter() - t0:.1f} s")
     print(f"  time in the goal preimage: arbitrary {t_arb:.4f} s, most robust {t_mr:.4f} s "
           f"(x{t_mr / t_arb if t_arb > 0 else float('inf'):.2f}; paper: 0.1 s vs 0.26 s)")
-    lin = tr["most_robust_full"]["time_in_subset_linear"]
-    non = tr["most_robust_full"]["time_in_subset_nonlinear"]
+    lin, non = full.time_in_subset_linear, full.time_in_subset_nonlinear
     if non + 1e-9 < lin:
         print(f"  NOTE: the nonlinear window falls short of the linear one: {non:.4f} s in the "
               f"convex subset against {lin:.4f} s on the linear model")
-    if "non_convex" in tr:
-        t_nc = tr["non_convex"]["time_in_preimage_nonlinear"]
-        nc = s["non_convex"]
+    if result.non_convex is not None:
+        t_nc = tr["non_convex"].time_in_preimage_nonlinear
+        nc = result.non_convex.to_dict()
         print(f"  non-convex synthesis: {nc['window_steps']} steps, {t_nc:.4f} s in the goal "
               f"preimage; grid bound {nc['viability_bound_steps']} steps "
               f"(achieved/bound {nc['achieved_over_bound']:.3f})")
+    for failure in result.failures:
+        print(f"  NOTE: {failure}; the run went on without it")
     return 0

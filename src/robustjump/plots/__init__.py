@@ -1,10 +1,10 @@
 """Figures of robustjump: the only subpackage that imports matplotlib.
 
-Importing it selects matplotlib's non-interactive ``Agg`` backend (a no-op when a
-backend is already in use).  One module per topic, e.g. :mod:`robustjump.plots.preimage`;
-every plotting function takes ``ax=None`` and returns what it drew.
+The plotting functions draw results and compute nothing: what needs the model (preimage
+backgrounds, continuous swings, animation frames) comes from :mod:`robustjump.views` or
+the pipeline's results.  They use matplotlib's object-oriented API (a
+:class:`matplotlib.figure.Figure` made without pyplot when no ``ax`` is given), so no
+backend is selected or needed: a notebook keeps its own.  One module per topic, e.g.
+:mod:`robustjump.plots.preimage`; every plotting function takes ``ax=None`` and returns
+what it drew.
 """
-
-import matplotlib
-
-matplotlib.use("Agg")

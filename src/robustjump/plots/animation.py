@@ -1,113 +1,65 @@
 """Animated GIF of a jump: swing, detach, free flight and catch, drawn with Pillow.
 
 Pillow draws each frame directly (no matplotlib), so a few hundred frames take well under a
-second and the bytes are deterministic for the same input.
+second and the bytes are deterministic for the same input.  The positions come from
+:func:`robustjump.views.jump_frames`; nothing here computes the motion.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
+from PIL import Image, ImageDraw
 
-from robustjump.climbing.robot import ClimbingRobot
+from robustjump.views import JumpFrames
 
-__all__ = ["jump_frames", "write_jump_gif"]
-
-
-def jump_frames(
-    robot: ClimbingRobot,
-    swing_states: ArrayLike,
-    dt: float,
-    detach_index: int,
-    flight_time: float,
-    *,
-    frame_dt: float = 0.04,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
-    """Positions of both ends at each frame.
-
-    Parameters
-    ----------
-    robot : ClimbingRobot
-    swing_states : array_like, shape (N + 1, 2)
-        Swing states at the control instants, from the start to at least ``detach_index``.
-    dt : float
-        Control step of ``swing_states``, s.
-    detach_index : int
-        Index of the detach state in ``swing_states``.
-    flight_time : float
-        Time from detach to the catch (or to the end of the animation), s.
-    frame_dt : float, optional
-        Time between frames, s.
-
-    Returns
-    -------
-    t : ndarray, shape (k,)
-        Frame times, s, from the start of the swing.
-    p1, p2 : ndarray, shape (k, 2)
-        Positions of end 1 and end 2 relative to peg A.
-    phase : list of str
-        ``"swing"``, ``"flight"`` or ``"caught"`` per frame.
-    """
-    x = np.asarray(swing_states, float)
-    t_detach = detach_index * dt
-    t_swing = np.arange(0.0, t_detach, frame_dt)
-    grid = np.arange(x.shape[0]) * dt
-    theta = np.interp(t_swing, grid, np.unwrap(x[:, 0]))
-    p1s, p2s = robot.end_positions_attached(theta)
-    th0, om0 = x[detach_index]
-    tf = np.append(np.arange(0.0, flight_time, frame_dt), flight_time)
-    p1f = robot.flight_end(th0, om0, tf, end=1)
-    p2f = robot.flight_end(th0, om0, tf, end=2)
-    hold = 12
-    t = np.concatenate([t_swing, t_detach + tf, np.full(hold, t_detach + flight_time)])
-    p1 = np.concatenate([p1s, p1f, np.repeat(p1f[-1:], hold, axis=0)])
-    p2 = np.concatenate([p2s, p2f, np.repeat(p2f[-1:], hold, axis=0)])
-    phase = ["swing"] * len(t_swing) + ["flight"] * len(tf) + ["caught"] * hold
-    return t, p1, p2, phase
+__all__ = ["write_jump_gif"]
 
 
 def write_jump_gif(
     path: str | Path,
-    robot: ClimbingRobot,
-    swing_states: ArrayLike,
-    dt: float,
-    detach_index: int,
-    flight_time: float,
+    frames: JumpFrames,
     *,
-    caught: bool = True,
     size: int = 360,
-    frame_dt: float = 0.04,
     title: str = "",
 ) -> int:
-    """Write the animation to ``path`` and return the number of frames.
+    """Write the animation of ``frames`` to ``path`` and return the number of frames.
 
     The pegs are drawn as circles (peg B with the catch radius), the bar as a line between
     its two end masses; the end that must catch peg B is drawn in red.
-    """
-    from PIL import Image, ImageDraw
 
-    t, p1, p2, phase = jump_frames(
-        robot, swing_states, dt, detach_index, flight_time, frame_dt=frame_dt
-    )
-    peg = np.asarray(robot.peg_offset)
+    Parameters
+    ----------
+    path : str or Path
+        The GIF to write.
+    frames : JumpFrames
+        Positions of both ends at each frame.
+    size : int
+        Width of the image, pixels.
+    title : str
+        Shown in the caption.
+    """
+    t, p1, p2, phase = frames.t, frames.p1, frames.p2, frames.phase
+    caught = frames.caught
+    peg = np.asarray(frames.peg)
     pts = np.concatenate([p1, p2, [[0.0, 0.0]], [peg]])
     lo = pts.min(axis=0) - 0.3
     hi = pts.max(axis=0) + 0.3
     span = float(max(hi - lo))
     scale = (size - 20) / span
 
-    def px(p: Sequence[float]) -> tuple[float, float]:
+    def px(p: ArrayLike) -> tuple[float, float]:
+        p = np.asarray(p, float)
         return (10 + (p[0] - lo[0]) * scale, size - 10 - (p[1] - lo[1]) * scale)
 
-    frames = []
+    images = []
     r_peg = max(3.0, 0.04 * scale)
-    r_catch = robot.catch_radius * scale
+    r_catch = frames.catch_radius * scale
     r_mass = max(3.0, 0.05 * scale)
-    catching = p2 if robot.catch_end == 2 else p1
-    other = p1 if robot.catch_end == 2 else p2
+    catching = p2 if frames.catch_end == 2 else p1
+    other = p1 if frames.catch_end == 2 else p2
     for k in range(len(t)):
         img = Image.new("P", (size, size + 22), 0)
         img.putpalette(
@@ -130,10 +82,10 @@ def write_jump_gif(
         label = {"swing": "swing", "flight": "free flight", "caught": "caught" if caught else
                  "missed"}[phase[k]]
         d.text((8, size + 4), f"t = {t[k]:5.2f} s   {label}   {title}", fill=1)
-        frames.append(img)
+        images.append(img)
     path = Path(path)
-    frames[0].save(
-        path, save_all=True, append_images=frames[1:], duration=int(frame_dt * 1000), loop=0,
-        optimize=False,
+    images[0].save(
+        path, save_all=True, append_images=images[1:], duration=int(frames.frame_dt * 1000),
+        loop=0, optimize=False,
     )
-    return len(frames)
+    return len(images)

@@ -1,7 +1,8 @@
 """Figure 11: the non-convex most-robust window on the true preimage, beside the convex one.
 
 Every function takes ``ax=None`` / ``axes=None`` (a new figure is made when omitted) and
-returns a dict of the artists it drew.
+returns a dict of the artists it drew.  The preimage shaded behind the windows is a grid
+over the result's box computed beforehand (:func:`robustjump.views.box_grid`).
 """
 
 from __future__ import annotations
@@ -9,38 +10,29 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure, SubFigure
+from matplotlib.patches import Polygon as MplPolygon
+from matplotlib.patches import Rectangle
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
+from robustjump.climbing.preimage import PreimageGrid
+from robustjump.plots.base import axes_or_new, new_figure
+from robustjump.plots.region import draw_preimage
 
-if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.climbing.robot import ClimbingRobot
+if TYPE_CHECKING:  # pragma: no cover - types only; drawing needs no solver
     from robustjump.core.scp import NonConvexResult
     from robustjump.core.viability import ViabilityResult
 
-__all__ = ["draw_window", "draw_non_convex", "plot_non_convex"]
+__all__ = ["box_background", "draw_window", "draw_non_convex", "plot_non_convex"]
 
 _NONCONVEX = "tab:red"
 _CONVEX = "tab:blue"
 
 
-def _ax(ax):
-    if ax is None:
-        _, ax = plt.subplots(figsize=(6.4, 4.8))
-    return ax
-
-
-def _box_background(robot: ClimbingRobot, box: np.ndarray, ax, resolution: int) -> dict[str, Any]:
-    """The preimage shaded over the box (exact catch margin), and the box outline."""
-    from robustjump.plots.region import draw_preimage
-
-    centre = 0.5 * (box[0] + box[1])
-    half = 0.5 * (box[1] - box[0])
-    out = dict(draw_preimage(robot, centre, half, ax=ax, resolution=resolution))
+def box_background(grid: PreimageGrid, box: np.ndarray, ax: Axes) -> dict[str, Any]:
+    """The preimage of ``grid`` shaded, the ``box`` (rows lower, upper) outlined."""
+    out = dict(draw_preimage(grid, ax=ax))
     rect = Rectangle(
         tuple(box[0]), *(box[1] - box[0]), fill=False, ls="--", lw=0.8, ec="0.35",
         label="neighbourhood box",
@@ -54,12 +46,13 @@ def _box_background(robot: ClimbingRobot, box: np.ndarray, ax, resolution: int) 
 
 
 def draw_window(
-    states: Any, ax=None, *, color: str = _NONCONVEX, label: str | None = None, **kw: Any
+    states: Any, ax: Axes | None = None, *, color: str = _NONCONVEX,
+    label: str | None = None, **kw: Any,
 ) -> dict[str, Any]:
     """Draw a window's states (line, markers, first state circled)."""
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     s = np.asarray(states, float).reshape(-1, 2)
-    style = {"lw": 1.6, "marker": ".", "ms": 4}
+    style: dict[str, Any] = {"lw": 1.6, "marker": ".", "ms": 4}
     style.update(kw)
     (line,) = ax.plot(s[:, 0], s[:, 1], color=color, label=label, **style)
     start = ax.plot(s[0, 0], s[0, 1], "o", mfc="none", mec=color, ms=8)[0]
@@ -67,22 +60,21 @@ def draw_window(
 
 
 def draw_non_convex(
-    robot: ClimbingRobot,
+    grid: PreimageGrid,
     result: NonConvexResult,
-    ax=None,
+    ax: Axes | None = None,
     *,
     convex_states: Any = None,
     polytope: Any = None,
     viability: ViabilityResult | None = None,
-    resolution: int = 301,
     legend: bool = True,
 ) -> dict[str, Any]:
     """One panel: the non-convex window on the true preimage, the convex one overlaid.
 
     Parameters
     ----------
-    robot : ClimbingRobot
-        Robot and jump whose preimage is shaded.
+    grid : PreimageGrid
+        The goal preimage over ``result.box``.
     result : NonConvexResult
         The non-convex window (its ``box`` sets the view).
     ax : matplotlib Axes, optional
@@ -92,8 +84,6 @@ def draw_non_convex(
         The convex subset (anything with ``vertices()``), outlined.
     viability : ViabilityResult, optional
         Grid bound: the cells where its longest windows start are marked.
-    resolution : int
-        Grid of the preimage shading.
     legend : bool
         Add a legend.
 
@@ -103,9 +93,9 @@ def draw_non_convex(
         ``"preimage"``, ``"box"``, ``"non_convex"``, and ``"convex"``, ``"subset"``,
         ``"bound_cells"``, ``"legend"`` when drawn.
     """
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     box = np.asarray(result.box, float)
-    out = _box_background(robot, box, ax, resolution)
+    out = box_background(grid, box, ax)
     if polytope is not None:
         patch = MplPolygon(
             np.asarray(polytope.vertices(), float), closed=True, fill=False, lw=1.0,
@@ -138,14 +128,13 @@ def draw_non_convex(
 
 
 def plot_non_convex(
-    robot: ClimbingRobot,
+    grid: PreimageGrid,
     result: NonConvexResult,
     *,
     convex_states: Any = None,
     polytope: Any = None,
     viability: ViabilityResult | None = None,
-    axes: Sequence[Any] | None = None,
-    resolution: int = 301,
+    axes: Sequence[Axes] | None = None,
 ) -> dict[str, Any]:
     """Figure 11: two panels, the convex window in its subset and the non-convex window.
 
@@ -156,7 +145,7 @@ def plot_non_convex(
 
     Parameters
     ----------
-    robot, result, convex_states, polytope, viability, resolution
+    grid, result, convex_states, polytope, viability
         See :func:`draw_non_convex`.
     axes : sequence of two Axes, optional
         Where to draw; a new 1 x 2 figure when omitted.
@@ -166,16 +155,18 @@ def plot_non_convex(
     dict
         ``"figure"``, ``"left"`` and ``"right"`` (the dicts of the two panels).
     """
+    fig: Figure | SubFigure
     if axes is None:
-        fig, axes = plt.subplots(1, 2, figsize=(12.0, 4.8), sharex=True, sharey=True)
+        fig = new_figure((12.0, 4.8))
+        left_ax, right_ax = fig.subplots(1, 2, sharex=True, sharey=True)
     else:
-        axes = list(axes)
-        if len(axes) != 2:
-            raise ValueError(f"axes must hold 2 Axes, got {len(axes)}")
-        fig = axes[0].figure
-    left_ax, right_ax = axes
+        pair = list(axes)
+        if len(pair) != 2:
+            raise ValueError(f"axes must hold 2 Axes, got {len(pair)}")
+        left_ax, right_ax = pair
+        fig = left_ax.figure
     box = np.asarray(result.box, float)
-    left = _box_background(robot, box, left_ax, resolution)
+    left = box_background(grid, box, left_ax)
     if polytope is not None:
         patch = MplPolygon(
             np.asarray(polytope.vertices(), float), closed=True, fill=False, lw=1.2,
@@ -196,8 +187,8 @@ def plot_non_convex(
     left_ax.set_title(title_left, fontsize=10)
 
     right = draw_non_convex(
-        robot, result, right_ax, convex_states=convex_states, polytope=None,
-        viability=viability, resolution=resolution,
+        grid, result, right_ax, convex_states=convex_states, polytope=None,
+        viability=viability,
     )
     parts = [f"curved preimage: {result.window_steps} steps ({result.window_s:.2f} s)"]
     if convex_states is not None:

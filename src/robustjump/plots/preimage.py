@@ -1,38 +1,35 @@
-"""Figure 3: the goal preimage in the plane of detach states, and zoomed backgrounds."""
+"""Figure 3: the goal preimage in the plane of detach states (also the figures' backgrounds).
+
+A zoomed background is the same drawing of a grid over a smaller box
+(:func:`robustjump.views.box_grid`).
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from typing import Any
 
-import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
+from matplotlib.patches import Patch
+from numpy.typing import ArrayLike
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import LineCollection  # noqa: E402
+from robustjump.climbing.preimage import PreimageGrid
+from robustjump.errors import ConfigError, DimensionError
+from robustjump.plots.base import axes_or_new
 
-from robustjump.climbing.preimage import PreimageGrid, compute_preimage_grid  # noqa: E402
-from robustjump.climbing.robot import ClimbingRobot  # noqa: E402
-from robustjump.errors import ConfigError, DimensionError  # noqa: E402
-
-__all__ = ["plot_preimage", "plot_preimage_zoom"]
+__all__ = ["plot_preimage"]
 
 FILL = "0.72"
 EDGE = "0.35"
 CENTRE = "0.15"
 
 
-def _ax(ax):
-    if ax is None:
-        _, ax = plt.subplots(figsize=(7.0, 5.0), constrained_layout=True)
-    return ax
-
-
 def plot_preimage(
     grid: PreimageGrid,
-    ax=None,
-    nominal: Sequence[float] | None = None,
+    ax: Axes | None = None,
+    nominal: ArrayLike | None = None,
     *,
     curves: Sequence[np.ndarray] | None = None,
     fill_color: str = FILL,
@@ -65,11 +62,12 @@ def plot_preimage(
     dict
         ``ax``, ``fill`` and ``edge`` (contour sets, ``None`` when the grid holds no
         preimage state), ``curves`` (LineCollection or ``None``), ``nominal`` (Line2D or
-        ``None``), ``legend_handles`` (artists to pass to ``ax.legend(handles=...)``).
+        ``None``), ``legend_handles`` (artists to pass to ``ax.legend(handles=...)``),
+        ``grid`` (the grid drawn).
     """
     if not isinstance(grid, PreimageGrid):
         raise ConfigError(f"grid must be a PreimageGrid, got {type(grid).__name__}")
-    ax = _ax(ax)
+    ax = axes_or_new(ax, (7.0, 5.0), layout="constrained")
     eps = grid.catch_radius
     X, Y = grid.theta0, grid.thetadot0
     D = grid.distance.T  # contour wants (rows = thetadot0, cols = theta0)
@@ -98,10 +96,8 @@ def plot_preimage(
                           zorder=5, label=f"nominal ({x[0]:.3f}, {x[1]:.3f})")
     ax.set_xlim(X[0], X[-1])
     ax.set_ylim(Y[0], Y[-1])
-    handles = []
+    handles: list[Any] = []
     if fill is not None:
-        from matplotlib.patches import Patch
-
         handles.append(Patch(facecolor=fill_color, edgecolor=edge_color,
                              label=rf"preimage (distance $\leq$ {eps:g} m)"))
     handles += [a for a in (lines, mark) if a is not None]
@@ -109,43 +105,4 @@ def plot_preimage(
         ax.set_xlabel(r"$\theta_0$ (rad)")
         ax.set_ylabel(r"$\dot\theta_0$ (rad/s)")
     return {"ax": ax, "fill": fill, "edge": edge, "curves": lines, "nominal": mark,
-            "legend_handles": handles}
-
-
-def plot_preimage_zoom(
-    robot: ClimbingRobot,
-    center: Sequence[float],
-    half_widths: Sequence[float],
-    ax=None,
-    resolution: int = 301,
-    *,
-    nominal: Sequence[float] | None = None,
-    end: int | None = None,
-    **style: Any,
-) -> dict[str, Any]:
-    """Shade the goal preimage in the box ``center +- half_widths`` (a figure background).
-
-    Computes an exact ``resolution x resolution`` grid of the box with
-    :func:`robustjump.climbing.preimage.compute_preimage_grid` and draws it with
-    :func:`plot_preimage` (extra keyword arguments are passed on).
-
-    Returns
-    -------
-    dict
-        What :func:`plot_preimage` returns, plus ``grid`` (the PreimageGrid).
-    """
-    c = np.asarray(center, float).reshape(-1)
-    hw = np.asarray(half_widths, float).reshape(-1)
-    if c.shape != (2,) or hw.shape != (2,):
-        raise DimensionError(
-            f"center and half_widths must have shape (2,), got {c.shape} and {hw.shape}"
-        )
-    if not np.all(hw > 0) or not np.all(np.isfinite(hw)) or not np.all(np.isfinite(c)):
-        raise ConfigError(f"half_widths must be finite and > 0, got {tuple(hw)}")
-    grid = compute_preimage_grid(
-        robot, (c[0] - hw[0], c[0] + hw[0]), (c[1] - hw[1], c[1] + hw[1]),
-        (int(resolution), int(resolution)), end=end,
-    )
-    drawn = plot_preimage(grid, ax=ax, nominal=nominal, **style)
-    drawn["grid"] = grid
-    return drawn
+            "legend_handles": handles, "grid": grid}

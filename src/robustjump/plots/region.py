@@ -1,50 +1,38 @@
 """The certified convex subset drawn over the goal preimage near the nominal state.
 
 This is the background of Figures 4, 5 and 8.  Every function takes ``ax=None`` (a new
-figure is made when omitted) and returns a dict of the artists it drew.
+figure is made when omitted) and returns a dict of the artists it drew.  The preimage
+behind the subset is a grid computed beforehand (:func:`robustjump.views.subset_grid`,
+:func:`robustjump.views.box_grid`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.patches import Polygon as MplPolygon
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
-
-if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.climbing.robot import ClimbingRobot
-    from robustjump.core.polytope import Polytope
-    from robustjump.core.region import ConvexSubsetResult
+from robustjump.climbing.preimage import PreimageGrid
+from robustjump.core.polytope import Polytope
+from robustjump.core.region import ConvexSubsetResult
+from robustjump.plots.base import axes_or_new, point
+from robustjump.plots.preimage import plot_preimage
 
 __all__ = ["draw_preimage", "plot_subset"]
 
 
-def _ax(ax):
-    if ax is None:
-        _, ax = plt.subplots(figsize=(6.4, 4.8))
-    return ax
+def draw_preimage(grid: PreimageGrid, ax: Axes | None = None) -> dict[str, Any]:
+    """Shade the goal preimage of ``grid`` (a zoomed background) and label the axes.
 
-
-def draw_preimage(
-    robot: ClimbingRobot,
-    center: Sequence[float],
-    half_widths: Sequence[float],
-    ax=None,
-    resolution: int = 161,
-) -> dict[str, Any]:
-    """Shade the goal preimage in the box ``center +- half_widths``.
-
-    See :func:`robustjump.plots.preimage.plot_preimage_zoom`.
+    Returns
+    -------
+    dict
+        ``"preimage"``: what :func:`robustjump.plots.preimage.plot_preimage` returns.
     """
-    from robustjump.plots.preimage import plot_preimage_zoom
-
-    ax = _ax(ax)
-    drawn = plot_preimage_zoom(robot, center, half_widths, ax=ax, resolution=resolution)
+    ax = axes_or_new(ax)
+    drawn = plot_preimage(grid, ax=ax)
     ax.set_xlabel(r"$\theta_0$ [rad]")
     ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
     return {"preimage": drawn}
@@ -56,15 +44,12 @@ def _patch(V: np.ndarray, **kw: Any) -> MplPolygon:
 
 def plot_subset(
     subset: ConvexSubsetResult | Polytope,
-    robot: ClimbingRobot,
-    ax=None,
+    grid: PreimageGrid,
+    ax: Axes | None = None,
     *,
-    center: Sequence[float] | None = None,
-    half_widths: Sequence[float] | None = None,
     candidates: bool = True,
     window_states: Any = None,
     dt: float | None = None,
-    resolution: int = 161,
     legend: bool = True,
 ) -> dict[str, Any]:
     """Draw a convex subset over the goal preimage near the nominal state.
@@ -76,12 +61,10 @@ def plot_subset(
         :func:`~robustjump.core.region.user_subset` (its chosen polytope, the other certified
         candidates, the nominal state, the window and certified margin in the legend), or
         a bare 2-D polytope.
-    robot : ClimbingRobot
-        Robot and jump whose preimage is shaded.
+    grid : PreimageGrid
+        The goal preimage over the view (its extent is the view), e.g.
+        :func:`robustjump.views.subset_grid`.
     ax : matplotlib Axes, optional
-    center, half_widths : sequence of float, optional
-        The window drawn; default the result's neighbourhood box, or 1.5 times the
-        polytope's bounding box about its centre.
     candidates : bool
         Also outline the result's other candidates (certified, or dominated: not
         certified because they could not beat the chosen one).
@@ -89,8 +72,6 @@ def plot_subset(
         A window to overlay, e.g. the ``states`` of the most-robust solution.
     dt : float, optional
         Its step, s, for the label (default the result's ``dt``).
-    resolution : int
-        Grid of the preimage shading.
     legend : bool
         Add a legend.
 
@@ -100,24 +81,15 @@ def plot_subset(
         ``"preimage"`` (and ``"preimage_edge"``), ``"subset"``, ``"candidates"`` (list),
         ``"window"`` and ``"nominal"`` when drawn, ``"legend"``.
     """
-    from robustjump.core.region import ConvexSubsetResult
-
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     out: dict[str, Any] = {}
+    nominal = None
     if isinstance(subset, ConvexSubsetResult):
         poly = subset.polytope
-        lo, hi = np.asarray(subset.box[0]), np.asarray(subset.box[1])
         nominal = np.asarray(subset.nominal, float)
-        default_center, default_half = nominal, 0.5 * (hi - lo)
     else:
         poly = subset
-        nominal = None
-        V = np.asarray(poly.vertices(), float)
-        lo, hi = V.min(axis=0), V.max(axis=0)
-        default_center, default_half = 0.5 * (lo + hi), 0.75 * (hi - lo)
-    c = default_center if center is None else np.asarray(center, float)
-    h = default_half if half_widths is None else np.asarray(half_widths, float)
-    out.update(draw_preimage(robot, c, h, ax=ax, resolution=resolution))
+    out.update(draw_preimage(grid, ax=ax))
 
     out["candidates"] = []
     if isinstance(subset, ConvexSubsetResult) and candidates:
@@ -129,8 +101,6 @@ def plot_subset(
                 continue
             if cand.get("same_as") is not None:
                 continue
-            from robustjump.core.polytope import Polytope
-
             Vc = Polytope(np.asarray(cand["F"]), np.asarray(cand["g"])).vertices()
             patch = _patch(Vc, fill=False, ec="tab:blue", lw=0.6, alpha=0.5,
                            label="other IRIS candidates" if first else None)
@@ -156,9 +126,9 @@ def plot_subset(
         out["window"] = ax.plot(X[:, 0], X[:, 1], ".-", color="tab:green", ms=4, lw=1.0,
                                 label=label)[0]
     if nominal is not None:
-        out["nominal"] = ax.plot(*nominal, "k*", ms=10, label="nominal detach state")[0]
-    ax.set_xlim(c[0] - h[0], c[0] + h[0])
-    ax.set_ylim(c[1] - h[1], c[1] + h[1])
+        out["nominal"] = ax.plot(*point(nominal), "k*", ms=10, label="nominal detach state")[0]
+    ax.set_xlim(grid.theta0[0], grid.theta0[-1])
+    ax.set_ylim(grid.thetadot0[0], grid.thetadot0[-1])
     ax.set_xlabel(r"$\theta_0$ [rad]")
     ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
     if legend:

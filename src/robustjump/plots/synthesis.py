@@ -11,11 +11,13 @@ from collections.abc import Sequence
 from typing import Any
 
 import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.lines import Line2D
+from matplotlib.patches import Polygon as MplPolygon
+from numpy.typing import ArrayLike
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Polygon as MplPolygon  # noqa: E402
+from robustjump.plots.base import axes_or_new, new_figure, point
 
 __all__ = [
     "draw_polytope",
@@ -28,15 +30,9 @@ __all__ = [
 ]
 
 
-def _ax(ax):
-    if ax is None:
-        _, ax = plt.subplots(figsize=(6.4, 4.8))
-    return ax
-
-
-def draw_polytope(poly, ax=None, **kw: Any) -> MplPolygon:
+def draw_polytope(poly: Any, ax: Axes | None = None, **kw: Any) -> MplPolygon:
     """Draw a 2-D polytope as a closed polygon."""
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     V = np.asarray(poly.vertices())
     style = {"fill": False, "lw": 1.5, "ec": "k"}
     style.update(kw)
@@ -45,22 +41,25 @@ def draw_polytope(poly, ax=None, **kw: Any) -> MplPolygon:
     return patch
 
 
-def draw_states(states, ax=None, *, marker: str = ".", label: str | None = None, **kw: Any):
+def draw_states(
+    states: ArrayLike, ax: Axes | None = None, *, marker: str = ".", label: str | None = None,
+    **kw: Any,
+) -> Line2D:
     """Draw a trajectory of (theta, thetadot) states as a line with markers."""
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     s = np.asarray(states, float)
     (line,) = ax.plot(s[:, 0], s[:, 1], marker=marker, ms=3, label=label, **kw)
     return line
 
 
 def plot_most_robust(
-    subset,
-    states,
+    subset: Any,
+    states: ArrayLike,
     *,
     entry_sets: Sequence[tuple[int, Any]] = (),
-    nominal: Sequence[float] | None = None,
+    nominal: ArrayLike | None = None,
     dt: float,
-    ax=None,
+    ax: Axes | None = None,
 ) -> dict[str, Any]:
     """Figure 5: the most-robust window inside the convex subset.
 
@@ -78,10 +77,10 @@ def plot_most_robust(
     dt : float
         Step, s (for the legend).
     """
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     out: dict[str, Any] = {}
     out["subset"] = draw_polytope(subset, ax, ec="k", label="convex subset")
-    cmap = plt.get_cmap("Oranges")
+    cmap = matplotlib.colormaps["Oranges"]
     for j, (k, K) in enumerate(entry_sets):
         if K is None or K.is_empty():
             continue
@@ -93,10 +92,10 @@ def plot_most_robust(
     s = np.asarray(states)
     steps = s.shape[0] - 1
     out["traj"] = draw_states(s, ax, color="tab:blue", label=f"most robust: {steps * dt:.2f} s")
-    out["x0"] = ax.plot(*s[0], "o", color="tab:green", label="x0 (window start)")[0]
-    out["xT"] = ax.plot(*s[-1], "s", color="tab:red", label="window end")[0]
+    out["x0"] = ax.plot(*point(s[0]), "o", color="tab:green", label="x0 (window start)")[0]
+    out["xT"] = ax.plot(*point(s[-1]), "s", color="tab:red", label="window end")[0]
     if nominal is not None:
-        out["nominal"] = ax.plot(*nominal, "k*", ms=10, label="nominal")[0]
+        out["nominal"] = ax.plot(*point(nominal), "k*", ms=10, label="nominal")[0]
     ax.set_xlabel(r"$\theta_0$ [rad]")
     ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
     ax.legend(loc="lower right", fontsize=7)
@@ -104,7 +103,8 @@ def plot_most_robust(
 
 
 def plot_linear_vs_nonlinear(
-    t_linear, linear, t_nonlinear, nonlinear, *, subset=None, axes=None
+    t_linear: ArrayLike, linear: ArrayLike, t_nonlinear: ArrayLike, nonlinear: ArrayLike, *,
+    subset: Any = None, axes: Sequence[Axes] | None = None,
 ) -> dict[str, Any]:
     """Figure 6: the most-robust window on the linear and on the nonlinear model.
 
@@ -112,7 +112,7 @@ def plot_linear_vs_nonlinear(
     against time.
     """
     if axes is None:
-        _, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+        axes = new_figure((11, 4.5)).subplots(1, 2)
     ax0, ax1 = axes
     out: dict[str, Any] = {}
     if subset is not None:
@@ -139,10 +139,11 @@ def plot_linear_vs_nonlinear(
 
 
 def plot_full_trajectories(
-    arbitrary, full, *, nominal=None, x0=None, window=None, ax=None
+    arbitrary: ArrayLike, full: ArrayLike, *, nominal: ArrayLike | None = None,
+    x0: ArrayLike | None = None, window: ArrayLike | None = None, ax: Axes | None = None,
 ) -> dict[str, Any]:
     """Figure 7: arbitrary and most-robust full swings from the start state."""
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     out: dict[str, Any] = {}
     a = np.asarray(arbitrary)
     f = np.asarray(full)
@@ -154,11 +155,11 @@ def plot_full_trajectories(
         w = np.asarray(window)
         out["window"] = ax.plot(w[:, 0], w[:, 1], "-", color="tab:orange", lw=3,
                                 label="robust window")[0]
-    out["start"] = ax.plot(*a[0], "ko", label="start")[0]
+    out["start"] = ax.plot(*point(a[0]), "ko", label="start")[0]
     if nominal is not None:
-        out["nominal"] = ax.plot(*nominal, "k*", ms=10, label="nominal")[0]
+        out["nominal"] = ax.plot(*point(nominal), "k*", ms=10, label="nominal")[0]
     if x0 is not None:
-        out["x0"] = ax.plot(*x0, "o", color="tab:green", label="x0")[0]
+        out["x0"] = ax.plot(*point(x0), "o", color="tab:green", label="x0")[0]
     ax.set_xlabel(r"$\theta$ [rad]")
     ax.set_ylabel(r"$\dot\theta$ [rad/s]")
     ax.legend(fontsize=8)
@@ -166,10 +167,11 @@ def plot_full_trajectories(
 
 
 def plot_most_precise(
-    subset, scaled, states, *, nominal=None, gamma: float, dt: float, ax=None
+    subset: Any, scaled: Any, states: ArrayLike, *, nominal: ArrayLike | None = None,
+    gamma: float, dt: float, ax: Axes | None = None,
 ) -> dict[str, Any]:
     """Figure 8: most-precise trajectory and the smallest scaled region that holds it."""
-    ax = _ax(ax)
+    ax = axes_or_new(ax)
     out: dict[str, Any] = {}
     out["subset"] = draw_polytope(subset, ax, label="convex subset")
     out["scaled"] = draw_polytope(
@@ -180,17 +182,20 @@ def plot_most_precise(
     out["traj"] = draw_states(s, ax, color="tab:blue",
                               label=f"most precise, T = {(s.shape[0] - 1) * dt:.2f} s")
     if nominal is not None:
-        out["nominal"] = ax.plot(*nominal, "k*", ms=10, label="nominal")[0]
+        out["nominal"] = ax.plot(*point(nominal), "k*", ms=10, label="nominal")[0]
     ax.set_xlabel(r"$\theta_0$ [rad]")
     ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
     ax.legend(loc="lower right", fontsize=7)
     return out
 
 
-def plot_tradeoff(window, min_input_norm, min_gamma, *, axes=None) -> dict[str, Any]:
+def plot_tradeoff(
+    window: ArrayLike, min_input_norm: ArrayLike, min_gamma: ArrayLike, *,
+    axes: Sequence[Axes] | None = None,
+) -> dict[str, Any]:
     """Figure 9: minimum input norm and minimum gamma against the required window T."""
     if axes is None:
-        _, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+        axes = new_figure((11, 4.2)).subplots(1, 2)
     ax0, ax1 = axes
     w = np.asarray(window)
     out = {

@@ -1,0 +1,300 @@
+"""What a pipeline run writes: ``report.md``, the figures, the animation and the JSON files.
+
+Everything here draws or formats a :class:`robustjump.pipeline.PipelineResult`; nothing is
+computed (the figures' backgrounds, the continuous swing of Fig. 4 and the animation's
+frames are the result's :class:`~robustjump.pipeline.FigureViews`).  The figures are made
+with matplotlib's object-oriented API, so no backend is selected here.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from robustjump.core.io import write_json
+from robustjump.core.polytope import Polytope
+from robustjump.pipeline import PipelineResult
+from robustjump.plots import nonconvex as pnc
+from robustjump.plots import preimage as ppre
+from robustjump.plots import region as preg
+from robustjump.plots import swing as pswing
+from robustjump.plots import synthesis as psyn
+from robustjump.plots.animation import write_jump_gif
+from robustjump.plots.base import new_figure
+
+__all__ = ["FIGURES", "render_report", "write_outputs"]
+
+#: The figures :func:`write_outputs` writes, in order.
+FIGURES: tuple[str, ...] = (
+    "fig3_preimage.png",
+    "fig4_arbitrary.png",
+    "fig5_most_robust.png",
+    "fig6_linear_vs_nonlinear.png",
+    "fig7_full_trajectories.png",
+    "fig8_most_precise.png",
+    "fig9_tradeoff.png",
+    "fig11_non_convex.png",
+)
+
+
+# --------------------------------------------------------------------------- report.md
+def _fmt(x: float | None, nd: int = 3) -> str:
+    return "n/a" if x is None else f"{x:.{nd}f}"
+
+
+def render_report(result: PipelineResult) -> str:
+    """``report.md``: the paper's numbers beside ours, the figures, and why they differ.
+
+    Optional parts of the run that failed are listed under their own heading.
+    """
+    s = result.to_dict()
+    tr = s["trajectories"]
+    arb, mr = tr["arbitrary"], tr["most_robust"]
+    mrf, mp = tr["most_robust_full"], tr["most_precise"]
+    t_arb = arb["time_in_preimage_nonlinear"]
+    t_mr = mrf["time_in_preimage_nonlinear"]
+    ratio = t_mr / t_arb if t_arb > 0 else float("inf")
+    sc = s["scenario"]
+    nom = s["nominal"]
+    lines = [
+        "# robustjump reproduction report",
+        "",
+        f"robustjump {s['robustjump_version']}. Scenario: L = {sc['robot']['length']} m, "
+        f"m = {sc['robot']['mass']} kg, g = {sc['robot']['gravity']} m/s², "
+        f"|τ| ≤ {sc['robot']['torque_limit']} N·m, peg B at {sc['jump']['peg_offset']} m, "
+        f"ε = {sc['jump']['catch_radius']} m, catching end {sc['jump']['catch_end']}, "
+        f"dt = {sc['synthesis']['dt']} s. Nominal detach state "
+        f"(θ0, θ̇0) = ({nom['theta0']:.4f}, {nom['thetadot0']:.4f}).",
+        "",
+        "## Paper vs robustjump",
+        "",
+        "| quantity | paper | robustjump |",
+        "|---|---|---|",
+        f"| arbitrary (planner) trajectory: time in the goal preimage | 0.1 s | "
+        f"{_fmt(t_arb)} s |",
+        f"| most-robust window in the convex subset (linear synthesis, at the control "
+        f"instants) | 0.26 s | {mr['window_steps'] * mr['dt']:.2f} s ({mr['window_steps']} "
+        "steps) |",
+        f"| most-robust trajectory: time in the convex subset (continuous linear model) | — | "
+        f"{_fmt(mr['time_in_subset_linear'])} s |",
+        f"| most-robust trajectory: time in the convex subset (nonlinear model) | — | "
+        f"{_fmt(mrf['time_in_subset_nonlinear'])} s |",
+        f"| most-robust trajectory: time in the goal preimage (nonlinear model) | — | "
+        f"{_fmt(t_mr)} s |",
+        f"| robustness gain (most robust / arbitrary, goal preimage) | > 2 (0.26 / 0.1) | "
+        f"{_fmt(ratio, 2)} |",
+        f"| most precise, T = {_fmt(mp.get('required_window', 0.1), 2)} s: minimum γ | "
+        f"not given | {_fmt(mp.get('gamma'), 4)} |",
+        f"| largest linear-vs-nonlinear deviation over the most-robust window | "
+        f"\"very close\" | {mr['max_linear_deviation']:.2e} |",
+    ]
+    nc = s.get("non_convex")
+    if nc is not None and "non_convex" in tr:
+        t_nc = tr["non_convex"]["time_in_preimage_nonlinear"]
+        lines += [
+            f"| non-convex synthesis: time in the goal preimage (nonlinear) | future work | "
+            f"{_fmt(t_nc)} s ({_fmt(t_nc / t_mr if t_mr > 0 else None, 2)}× the convex "
+            "most-robust) |",
+            f"| grid upper bound on any torque-bounded controller's window in the box | — | "
+            f"{nc['viability_bound_steps']} steps = {_fmt(nc['viability_bound_s'])} s (grid "
+            f"{nc['viability_resolution']}); non-convex window {nc['window_steps']} steps, "
+            f"achieved / bound = {_fmt(nc['achieved_over_bound'], 3)} |",
+        ]
+    lines += ["", "## Nonlinear validation", ""]
+    lin, non = mrf["time_in_subset_linear"], mrf["time_in_subset_nonlinear"]
+    if non + 1e-9 < lin:
+        lines.append(
+            f"**The nonlinear window falls short of the linear one**: under the same torque "
+            f"the nonlinear model stays {non:.4f} s in the convex subset against {lin:.4f} s "
+            "for the linear model."
+        )
+    else:
+        lines.append(
+            f"Under the same torque the nonlinear model stays {non:.4f} s in the convex subset "
+            f"(linear model: {lin:.4f} s); the largest deviation between the two over the "
+            f"window is {mr['max_linear_deviation']:.2e} (rad, rad/s)."
+        )
+    if result.failures:
+        lines += ["", "## Parts that failed", ""]
+        lines += [f"* **{f.part}** ({f.step}): {f.error}: {f.message}. The run went on "
+                  "without it." for f in result.failures]
+    lines += [
+        "",
+        "## Figures",
+        "",
+        "| | |",
+        "|---|---|",
+        "| ![Fig. 3](fig3_preimage.png) | ![Fig. 4](fig4_arbitrary.png) |",
+        "| ![Fig. 5](fig5_most_robust.png) | ![Fig. 6](fig6_linear_vs_nonlinear.png) |",
+        "| ![Fig. 7](fig7_full_trajectories.png) | ![Fig. 8](fig8_most_precise.png) |",
+        "| ![Fig. 9](fig9_tradeoff.png) | ![Fig. 11](fig11_non_convex.png) |",
+        "",
+        "![jump](jump.gif)",
+        "",
+        "## Where and why the numbers differ",
+        "",
+        "* The paper leaves gravity, the torque limit, ε and the time step open; this run uses "
+        "the values above. With L = 1 m and peg B at (2, −2) m the nominal detach state "
+        "(1.3, −3.2) lands the free end on peg B only at a low gravity, hence the lunar default.",
+        "* The paper's eq. 2 has a sign error (the term −θ̇0 t cos θ0 must be +θ̇0 t cos θ0); "
+        "with the corrected flight model (1.3, −3.2) lies just outside the ε = 0.1 m preimage, "
+        f"so the nominal rate is taken on the ε = 0 centre curve: θ̇0 = {nom['thetadot0']:.4f}.",
+        "* The arbitrary trajectory comes from a randomized planner: its time in the preimage "
+        "depends on the seed and on where the planner happens to cross the thin band.",
+        "* The paper does not say how its convex subset was built; the window it allows depends "
+        "on its shape. robustjump builds it with IRIS, certifies it against the exact catch "
+        "distance and picks the candidate with the longest most-robust window.",
+        "* Times in the preimage are measured on the continuous nonlinear trajectory (resolved "
+        "to 1e-4 s), the linear times on the continuous linear model; the window of the "
+        "synthesis itself is a whole number of steps of dt and constrains the states at the "
+        "control instants only, so the continuous trajectory can cut a corner of the subset "
+        "between two instants: that is why the continuous times in the subset are shorter than "
+        "the synthesised window. The time in the true preimage is longer, because the subset "
+        "is only part of the preimage.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- figures
+def _zoom(ax: Axes, poly: Polytope, pad: float = 0.25) -> None:
+    """Limit ``ax`` to the bounding box of a 2-D polytope, padded by a fraction of its size."""
+    V = np.asarray(poly.vertices())
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    m = pad * (hi - lo)
+    ax.set_xlim(lo[0] - m[0], hi[0] + m[0])
+    ax.set_ylim(lo[1] - 2 * m[1], hi[1] + m[1])
+
+
+def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
+    """Write every figure, ``summary.json``, ``timings.json``, ``report.md`` and ``jump.gif``.
+
+    ``out_dir`` must exist (use :func:`robustjump.core.io.staged_output` around this call so a
+    failure leaves the final folder untouched).
+
+    Parameters
+    ----------
+    result : PipelineResult
+        A run with its figure views (``result.views``).
+    out_dir : str or Path
+        The folder to write into.
+
+    Returns
+    -------
+    list of Path
+        The paths written.
+    """
+    views = result.views
+    if views is None:
+        raise ValueError("the result has no figure views; run the pipeline's last step")
+    out = Path(out_dir)
+    scenario = result.scenario
+    nominal = result.nominal
+    poly = result.subset.polytope
+    records, curves = result.records, result.curves
+    dt = scenario.synthesis.dt
+    written: list[Path] = []
+
+    def save(fig: Figure, name: str) -> None:
+        fig.tight_layout()
+        path = out / name
+        fig.savefig(path, dpi=110, metadata={"Software": None})
+        written.append(path)
+
+    # Fig. 3
+    fig = new_figure((7, 5))
+    ax = fig.subplots()
+    ppre.plot_preimage(result.preimage.grid, ax=ax, nominal=nominal)
+    ax.set_title("Fig. 3: goal preimage")
+    save(fig, "fig3_preimage.png")
+
+    # Fig. 4
+    fig = new_figure((7, 5))
+    ax = fig.subplots()
+    pswing.plot_arbitrary(views.swing, ax=ax,
+                          duration=records["arbitrary"].time_in_preimage_nonlinear)
+    ax.set_title("Fig. 4: arbitrary trajectory through the nominal detach state")
+    save(fig, "fig4_arbitrary.png")
+
+    # Fig. 5
+    mr = result.robust.most_robust
+    fig = new_figure((7, 5))
+    ax = fig.subplots()
+    preg.draw_preimage(views.zoom, ax=ax)
+    entry = result.robust.entry_sets
+    pairs = []
+    if entry is not None:
+        ks = sorted({max(1, mr.steps * q // 4) for q in (1, 2, 3)} | {mr.steps})
+        pairs = [(k, entry.sets[k]) for k in ks if k < len(entry.sets)]
+    psyn.plot_most_robust(poly, mr.states, entry_sets=pairs, nominal=nominal, dt=dt, ax=ax)
+    _zoom(ax, poly)
+    ax.set_title(f"Fig. 5: most-robust window, {mr.steps * dt:.2f} s in the convex subset")
+    save(fig, "fig5_most_robust.png")
+
+    # Fig. 6
+    fig = new_figure((11, 4.5))
+    axes = fig.subplots(1, 2)
+    t_ctrl = np.arange(mr.steps + 1) * dt
+    non = curves["most_robust"].nonlinear[: mr.steps + 1]
+    psyn.plot_linear_vs_nonlinear(t_ctrl, mr.states, t_ctrl, non, subset=poly, axes=axes)
+    axes[0].set_title("Fig. 6: most-robust window, linear vs nonlinear model")
+    save(fig, "fig6_linear_vs_nonlinear.png")
+
+    # Fig. 7
+    fig = new_figure((7, 5))
+    ax = fig.subplots()
+    arb_states = curves["arbitrary"].nonlinear[: records["arbitrary"].window_start_index + 1]
+    full = curves["most_robust_full"].nonlinear
+    rf = records["most_robust_full"]
+    ws, we = rf.window_start_index, rf.window_end_index
+    psyn.plot_full_trajectories(
+        arb_states, full[: we + 1], nominal=nominal, x0=mr.x0, window=full[ws : we + 1], ax=ax
+    )
+    ax.set_title("Fig. 7: full arbitrary and most-robust swings")
+    save(fig, "fig7_full_trajectories.png")
+
+    # Fig. 8
+    mp = result.most_precise
+    if mp.gamma is None:
+        raise ValueError("the most-precise result has no gamma")
+    fig = new_figure((7, 5))
+    ax = fig.subplots()
+    preg.draw_preimage(views.zoom, ax=ax)
+    psyn.plot_most_precise(poly, views.scaled_subset, mp.states, nominal=nominal,
+                           gamma=mp.gamma, dt=dt, ax=ax)
+    _zoom(ax, poly)
+    ax.set_title(f"Fig. 8: most-precise window, T = {mp.steps * dt:.2f} s")
+    save(fig, "fig8_most_precise.png")
+
+    # Fig. 9
+    t = result.tradeoff
+    fig = new_figure((11, 4.2))
+    axes = fig.subplots(1, 2)
+    psyn.plot_tradeoff(t.window, t.min_input_norm, t.min_gamma, axes=axes)
+    fig.suptitle("Fig. 9: trade-off between required robustness and the achievable objectives")
+    save(fig, "fig9_tradeoff.png")
+
+    # Fig. 11
+    if result.non_convex is not None and views.non_convex is not None:
+        fig = new_figure((12, 5))
+        axes = fig.subplots(1, 2)
+        pnc.plot_non_convex(
+            views.non_convex, result.non_convex.result,
+            convex_states=curves["most_robust"].nonlinear[: mr.steps + 1],
+            polytope=poly, viability=result.non_convex.viability, axes=axes,
+        )
+        save(fig, "fig11_non_convex.png")
+
+    # animation: the full most-robust plan, detach at the middle of its window
+    gif = out / "jump.gif"
+    write_jump_gif(gif, views.jump, title="most-robust plan")
+    written.append(gif)
+
+    write_json(out / "summary.json", result.to_dict())
+    write_json(out / "timings.json", result.timings)
+    (out / "report.md").write_text(render_report(result), "utf-8")
+    written += [out / "summary.json", out / "timings.json", out / "report.md"]
+    return written
