@@ -120,13 +120,14 @@ def main() -> None:
           f"would need about {uniform} evaluations ({uniform / cert.evaluations:.0f}x)")
 
     if args.figure:
-        import matplotlib.pyplot as plt
-
+        from robustjump.plots.base import new_figure
         from robustjump.plots.region import plot_subset
+        from robustjump.views import subset_grid
 
         _, sol = region.robust_window(scenario, res.polytope, nominal)
-        fig, ax = plt.subplots(figsize=(6.0, 4.6))
-        plot_subset(res, robot, ax=ax, resolution=241,
+        fig = new_figure((6.0, 4.6))
+        ax = fig.subplots()
+        plot_subset(res, subset_grid(res, robot, 241), ax=ax,
                     window_states=None if sol is None else sol.states)
         ax.set_title("Certified convex subset of the goal preimage (paper scenario)",
                      fontsize=10)

@@ -6,6 +6,8 @@ and from the builtin exception that matches its meaning, so callers can catch ei
 
 from __future__ import annotations
 
+from typing import Any
+
 __all__ = [
     "RobustJumpError",
     "ConfigError",
@@ -77,9 +79,21 @@ class CertificationError(RobustJumpError, ValueError):
 
 
 class PlanningError(RobustJumpError, RuntimeError):
-    """A planner failed; carries the closest approach it found when available."""
+    """A planner failed; carries the closest approach it found when available.
 
-    def __init__(self, message: str, closest_state=None, closest_distance: float | None = None):
+    Parameters
+    ----------
+    message : str
+        Human-readable reason.
+    closest_state : array_like, optional
+        The state closest to the target that the planner reached.
+    closest_distance : float, optional
+        Its distance to the target.
+    """
+
+    def __init__(
+        self, message: str, closest_state: Any = None, closest_distance: float | None = None
+    ):
         super().__init__(message)
         self.closest_state = closest_state
         self.closest_distance = closest_distance

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from robustjump.commands._common import add_config_arg, load_scenario
+from robustjump.core import checks
 from robustjump.core.io import staged_output, write_json
 from robustjump.errors import ConfigError
 
@@ -43,6 +44,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the validation; returns the exit status."""
+    # the figure is drawn with pyplot: a file, whatever backend the environment names
+    import matplotlib
+
+    matplotlib.use("Agg")
+    # tqdm, the Monte-Carlo engine and matplotlib load when the command runs, not for --help
     from tqdm import tqdm
 
     from robustjump.core.montecarlo import (
@@ -51,11 +57,12 @@ def run(args: argparse.Namespace) -> int:
         load_plans,
         validate_plans,
     )
+    from robustjump.plots.validation import save_validation_figure
 
-    if args.samples is not None and args.samples < 1:
-        raise ConfigError(f"--samples must be >= 1, got {args.samples}")
-    if args.seed is not None and args.seed < 0:
-        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
+    if args.samples is not None:
+        checks.integer(args.samples, "--samples", 1)
+    if args.seed is not None:
+        checks.integer(args.seed, "--seed", 0)
     plans_dir = Path(args.plans)
     if not plans_dir.is_dir():
         raise ConfigError(
@@ -81,8 +88,6 @@ def run(args: argparse.Namespace) -> int:
     data = report.to_dict()
     with staged_output(out_dir) as stage:
         write_json(stage / "validation.json", data)
-        from robustjump.plots.validation import save_validation_figure
-
         save_validation_figure(data, stage / "fig10_success_vs_jitter.png")
     elapsed = time.perf_counter() - t0
 
