@@ -244,3 +244,13 @@ def test_plan_records_round_trip(pipeline):
         again = EvaluatedPlan.from_dict(json.loads(json.dumps(plan.to_dict())))
         np.testing.assert_array_equal(again.curves.nonlinear, plan.curves.nonlinear)
         np.testing.assert_array_equal(again.curves.linear, plan.curves.linear)
+
+
+def test_step_results_round_trip(pipeline, tmp_path):
+    from robustjump.pipeline import TradeoffStep
+
+    t = pipeline.tradeoff
+    assert TradeoffStep.from_dict(json.loads(json.dumps(t.to_dict()))) == t
+    pipeline.save(tmp_path / "summary.json")
+    assert json.loads((tmp_path / "summary.json").read_text()) == json.loads(
+        json.dumps(pipeline.to_dict()))

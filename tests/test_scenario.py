@@ -127,3 +127,64 @@ def test_paper_values_and_partial_files(tmp_path):
     sc = Scenario.from_toml(p)
     assert sc.robot.gravity == 1.7 and sc.jump == paper.jump
     assert ClimbingRobot.from_scenario(paper.replace(jump={"catch_end": 1})).catch_end == 1
+
+
+# --------------------------------------------------------------------------- config machinery
+def test_config_machinery_is_generic(tmp_path):
+    """robustjump.config knows nothing of the robot: a toy two-section configuration."""
+    from dataclasses import dataclass, field
+    from typing import ClassVar
+
+    from robustjump.config import SectionedConfig, section_to_dict, set_field
+    from robustjump.core import checks
+
+    @dataclass(frozen=True)
+    class Arm:
+        reach: float = 1.0
+        joints: tuple[int, int] = (1, 2)
+
+        def __post_init__(self):
+            set_field(self, "reach", checks.positive(self.reach, "arm.reach"))
+            set_field(self, "joints", tuple(self.joints))
+
+    @dataclass(frozen=True)
+    class Name:
+        label: str = 'say "hi"'
+
+    @dataclass(frozen=True)
+    class Toy(SectionedConfig):
+        SECTIONS: ClassVar[dict[str, type]] = {"arm": Arm, "name": Name}
+        arm: Arm = field(default_factory=Arm)
+        name: Name = field(default_factory=Name)
+
+        def __post_init__(self):
+            self.check_sections()
+
+    toy = Toy.from_dict({"arm": {"reach": 2}})
+    assert toy.arm.reach == 2.0 and toy.name == Name()
+    assert section_to_dict(toy.arm) == {"reach": 2.0, "joints": [1, 2]}
+    path = tmp_path / "toy.toml"
+    path.write_text(toy.to_toml())
+    assert Toy.from_toml(path) == toy
+    assert toy.replace(arm={"reach": 3.0}).arm.reach == 3.0
+    assert toy.with_sections(name=Name("x")).name.label == "x"
+    with pytest.raises(ConfigError, match=r"arm\.reach must be > 0"):
+        toy.replace(arm={"reach": -1.0})
+    with pytest.raises(ConfigError, match=r"unknown key arm\.length; expected one of"):
+        Toy.from_dict({"arm": {"length": 1.0}})
+    with pytest.raises(ConfigError, match=r"unknown section \[leg\]"):
+        toy.replace(leg={})
+    with pytest.raises(ConfigError, match=r"\[name\] must be a table"):
+        Toy.from_dict({"name": "bob"})
+    with pytest.raises(ConfigError, match="arm must be a Arm"):
+        Toy(arm=Name())
+
+
+def test_toml_values_round_trip():
+    import tomllib
+
+    from robustjump.config import dump_toml
+
+    data = {"s": {"text": 'a "quoted" \\ path', "flag": True, "x": 0.1, "n": 3,
+                  "rows": [[1.0, 2.0], [3.0, 4.0]], "empty": []}}
+    assert tomllib.loads(dump_toml(data)) == data

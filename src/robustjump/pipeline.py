@@ -24,6 +24,7 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -35,6 +36,7 @@ from robustjump.climbing.preimage import PreimageGrid
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core import planar, region, scp, synthesis, viability
+from robustjump.core.io import write_json
 from robustjump.core.planar import RobustEntrySets
 from robustjump.core.polytope import Polytope
 from robustjump.core.region import ConvexSubsetResult
@@ -212,6 +214,12 @@ class TradeoffStep:
         return {"window": list(self.window), "min_input_norm": list(self.min_input_norm),
                 "min_gamma": list(self.min_gamma)}
 
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TradeoffStep:
+        """Inverse of :meth:`to_dict`."""
+        return cls(tuple(map(float, data["window"])), tuple(map(float, data["min_input_norm"])),
+                   tuple(map(float, data["min_gamma"])))
+
 
 @dataclass(frozen=True, eq=False)
 class NonConvexStep:
@@ -337,6 +345,10 @@ class PipelineResult:
     def summary(self) -> dict[str, Any]:
         """Same as :meth:`to_dict`."""
         return self.to_dict()
+
+    def save(self, path: str | Path) -> None:
+        """Write :meth:`to_dict` to ``path`` as JSON (``summary.json``)."""
+        write_json(path, self.to_dict())
 
 
 # --------------------------------------------------------------------------- running

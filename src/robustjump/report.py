@@ -293,7 +293,7 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     write_jump_gif(gif, views.jump, title="most-robust plan")
     written.append(gif)
 
-    write_json(out / "summary.json", result.to_dict())
+    result.save(out / "summary.json")
     write_json(out / "timings.json", result.timings)
     (out / "report.md").write_text(render_report(result), "utf-8")
     written += [out / "summary.json", out / "timings.json", out / "report.md"]

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.commands._common import add_config_arg, load_scenario
+from robustjump.commands.common import add_config_arg, load_scenario
 from robustjump.core import checks
 from robustjump.core.io import staged_output
 from robustjump.errors import ConfigError

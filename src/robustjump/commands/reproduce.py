@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from robustjump.commands._common import add_config_arg, load_scenario
+from robustjump.commands.common import add_config_arg, load_scenario
 from robustjump.core import checks
 from robustjump.core.io import staged_output
 

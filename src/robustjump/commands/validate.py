@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from robustjump.commands._common import add_config_arg, load_scenario
+from robustjump.commands.common import add_config_arg, load_scenario
 from robustjump.core import checks
 from robustjump.core.io import staged_output, write_json
 from robustjump.errors import ConfigError
