@@ -147,7 +147,7 @@ class SectionedConfig:
     SECTIONS: ClassVar[dict[str, type]] = {}
 
     def check_sections(self) -> None:
-        """Raise :class:`ConfigError` unless every section has its class."""
+        """Raise :class:`~robustjump.errors.ConfigError` unless every section has its class."""
         for name, cls in self.SECTIONS.items():
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(f"{name} must be a {cls.__name__}")

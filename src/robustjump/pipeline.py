@@ -316,12 +316,12 @@ class PipelineResult:
 
     @property
     def records(self) -> dict[str, PlanRecord]:
-        """Each plan's :class:`PlanRecord`, by name."""
+        """Each plan's :class:`~robustjump.measure.PlanRecord`, by name."""
         return {k: v.record for k, v in self.plans.items()}
 
     @property
     def curves(self) -> dict[str, PlanCurves]:
-        """Each plan's :class:`PlanCurves`, by name."""
+        """Each plan's :class:`~robustjump.measure.PlanCurves`, by name."""
         return {k: v.curves for k, v in self.plans.items()}
 
     def to_dict(self) -> dict[str, Any]:

@@ -142,7 +142,7 @@ class SwingView:
     detach: FloatArray
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of every array (the grid as :meth:`PreimageGrid.to_dict`)."""
+        """JSON-ready dict of every array (the grid as its own ``to_dict``)."""
         return {
             "grid": self.grid.to_dict(), "center": self.center.tolist(),
             "half_widths": self.half_widths.tolist(), "swing": self.swing.tolist(),

@@ -466,10 +466,12 @@ _SECTIONS: dict[str, type] = {
 class Scenario(SectionedConfig):
     """A complete, validated problem description of the climbing robot's jump.
 
-    Build one with :meth:`paper`, :meth:`from_toml`, :meth:`from_dict`, or directly from
-    its sections.  Instances are immutable; use :meth:`replace` to derive variants.  The
-    robot model is :meth:`robustjump.climbing.robot.ClimbingRobot.from_scenario`, the
-    nominal detach state :func:`robustjump.climbing.preimage.nominal_state`.
+    Build one with :meth:`paper`, :meth:`~robustjump.config.SectionedConfig.from_toml`,
+    :meth:`~robustjump.config.SectionedConfig.from_dict`, or directly from its sections.
+    Instances are immutable; use :meth:`~robustjump.config.SectionedConfig.replace` to
+    derive variants.  The robot model is
+    :meth:`robustjump.climbing.robot.ClimbingRobot.from_scenario`, the nominal detach state
+    :func:`robustjump.climbing.preimage.nominal_state`.
 
     Examples
     --------
