@@ -3,7 +3,7 @@
 On the embedded scenario (or ``--config``) and optionally on variants, measures in one run:
 
 * the paper's method, the baseline: the certified convex subset and its most-robust plan on
-  the linearised model (:func:`robustjump.core.region.convex_subset`), with the time that plan
+  the linearised model (:func:`robustjump.core.subset.convex_subset`), with the time that plan
   stays in the true preimage on the nonlinear model;
 * the non-convex SCP started from it (:func:`robustjump.core.scp.non_convex_most_robust`):
   window, verified time in the true preimage, wall time;
@@ -22,9 +22,11 @@ from __future__ import annotations
 import argparse
 import time
 
+from robustjump.climbing.preimage import nominal_state
+from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
-from robustjump.core.region import convex_subset, robust_window
 from robustjump.core.scp import non_convex_most_robust
+from robustjump.core.subset import convex_subset, robust_window
 from robustjump.core.viability import viability_bound
 
 VARIANTS = {
@@ -37,8 +39,11 @@ VARIANTS = {
 def measure(name: str, scenario: Scenario) -> None:
     dt = scenario.synthesis.dt
     t0 = time.perf_counter()
-    subset = convex_subset(scenario)
-    steps, init = robust_window(scenario, subset.polytope)
+    robot, nominal = ClimbingRobot.from_scenario(scenario), nominal_state(scenario)
+    max_steps = scenario.synthesis.max_steps
+    subset = convex_subset(robot, nominal, scenario.region.half_widths, scenario.region, dt,
+                           max_steps)
+    steps, init = robust_window(robot, subset.polytope, nominal, dt, max_steps)
     t_convex = time.perf_counter() - t0
     t0 = time.perf_counter()
     res = non_convex_most_robust(scenario, init)

@@ -1,4 +1,4 @@
-"""Benchmark of the certified convex subset (``robustjump.core.region``) on the paper scenario.
+"""Benchmark of the certified convex subset (``robustjump.core.subset``) on the paper scenario.
 
 Prints, measured in this run:
 
@@ -24,7 +24,8 @@ import numpy as np
 from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
-from robustjump.core import region
+from robustjump.core import iris, subset
+from robustjump.core.certify import certify_polytope
 from robustjump.core.ellipsoid import max_volume_inscribed_ellipsoid
 
 
@@ -49,12 +50,17 @@ def main() -> None:
     scenario = Scenario.paper()
     nominal = np.asarray(nominal_state(scenario), float)
     robot = ClimbingRobot.from_scenario(scenario)
+    dt, max_steps = scenario.synthesis.dt, scenario.synthesis.max_steps
+
+    def convex_subset() -> subset.ConvexSubsetResult:
+        return subset.convex_subset(robot, nominal, scenario.region.half_widths,
+                                    scenario.region, dt, max_steps)
 
     # ---------------------------------------------------------------- whole pipeline
     times, res = [], None
     for _ in range(args.repeats):
         t0 = time.perf_counter()
-        res = region.convex_subset(scenario, nominal=nominal)
+        res = convex_subset()
         times.append(time.perf_counter() - t0)
     assert res is not None
     print(f"convex_subset (paper scenario): median {statistics.median(times):.2f} s over "
@@ -75,17 +81,17 @@ def main() -> None:
 
     # ---------------------------------------------------------------- MVIE solver
     polys = []
-    orig = region.max_volume_inscribed_ellipsoid
+    orig = iris.max_volume_inscribed_ellipsoid
 
     def spy(F, g, **kw):
         polys.append((np.array(F), np.array(g), kw.get("start")))
         return orig(F, g, **kw)
 
-    region.max_volume_inscribed_ellipsoid = spy
+    iris.max_volume_inscribed_ellipsoid = spy
     try:
-        region.convex_subset(scenario, nominal=nominal)
+        convex_subset()
     finally:
-        region.max_volume_inscribed_ellipsoid = orig
+        iris.max_volume_inscribed_ellipsoid = orig
     ours, warm, theirs, diff = [], [], [], []
     for F, g, start in polys:
         t0 = time.perf_counter()
@@ -107,7 +113,7 @@ def main() -> None:
     # ---------------------------------------------------------------- certification
     for frac in (0.5, 0.0):
         t0 = time.perf_counter()
-        cert = region.certify_polytope(robot, res.polytope, target_fraction=frac)
+        cert = certify_polytope(robot, res.polytope, target_fraction=frac)
         dt = time.perf_counter() - t0
         print(f"certify chosen subset, target_fraction={frac}: {cert.evaluations} "
               f"evaluations, {dt * 1e3:.0f} ms, certified margin "
@@ -124,7 +130,7 @@ def main() -> None:
         from robustjump.plots.region import plot_subset
         from robustjump.views import subset_grid
 
-        _, sol = region.robust_window(scenario, res.polytope, nominal)
+        _, sol = subset.robust_window(robot, res.polytope, nominal, dt, max_steps)
         fig = new_figure((6.0, 4.6))
         ax = fig.subplots()
         plot_subset(res, subset_grid(res, robot, 241), ax=ax,

@@ -7,7 +7,7 @@ import pytest
 from scipy.spatial import ConvexHull
 
 from robustjump import DimensionError, Polytope, RegionError
-from robustjump.core.polytope import _clip_polygon, _convex_hull_2d
+from robustjump.core.polytope import clip_polygon, convex_hull_2d
 
 
 def signed_area(V):
@@ -153,13 +153,13 @@ def test_from_box_errors_and_round_trip():
 # --------------------------------------------------------------------------- polygon helpers
 def test_clip_polygon_handles_degenerate_cases():
     square = np.array([[0.0, 0], [1, 0], [1, 1], [0, 1]])
-    out = _clip_polygon(square, np.array([1.0, 1.0]) / np.sqrt(2), 1 / np.sqrt(2), 1e-12)
+    out = clip_polygon(square, np.array([1.0, 1.0]) / np.sqrt(2), 1 / np.sqrt(2), 1e-12)
     np.testing.assert_allclose(out, [[0, 0], [1, 0], [0, 1]], atol=1e-12)
     seg = np.array([[0.0, 0.0], [2.0, 0.0]])
-    np.testing.assert_allclose(_clip_polygon(seg, np.array([1.0, 0.0]), 1.0, 1e-12),
+    np.testing.assert_allclose(clip_polygon(seg, np.array([1.0, 0.0]), 1.0, 1e-12),
                                [[0, 0], [1, 0]])
-    assert _clip_polygon(seg, np.array([1.0, 0.0]), -1.0, 1e-12).shape == (0, 2)
+    assert clip_polygon(seg, np.array([1.0, 0.0]), -1.0, 1e-12).shape == (0, 2)
     point = np.array([[0.5, 0.5]])
-    assert _clip_polygon(point, np.array([1.0, 0.0]), 0.5, 1e-12).shape == (1, 2)
-    hull = _convex_hull_2d(np.array([[0, 0], [1, 0], [2, 0], [1, 1e-15]]), 1e-12)
+    assert clip_polygon(point, np.array([1.0, 0.0]), 0.5, 1e-12).shape == (1, 2)
+    hull = convex_hull_2d(np.array([[0, 0], [1, 0], [2, 0], [1, 1e-15]]), 1e-12)
     np.testing.assert_allclose(hull, [[0, 0], [2, 0]])

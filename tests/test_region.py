@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -11,20 +12,35 @@ import pytest
 from robustjump.climbing.preimage import catch_margin, nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
+from robustjump.core.certify import certify_polytope
 from robustjump.core.ellipsoid import Ellipsoid, max_volume_inscribed_ellipsoid
+from robustjump.core.iris import iris, sample_obstacles, separating_hyperplanes
 from robustjump.core.polytope import Polytope
-from robustjump.core.region import (
-    ConvexSubsetResult,
-    _cell_bounds,
-    certify_polytope,
-    convex_subset,
-    iris,
-    robust_window,
-    sample_obstacles,
-    separating_hyperplanes,
-    user_subset,
-)
+from robustjump.core.subset import ConvexSubsetResult
+from robustjump.core.subset import convex_subset as _convex_subset
+from robustjump.core.subset import robust_window as _robust_window
+from robustjump.core.subset import user_subset as _user_subset
 from robustjump.errors import CertificationError, ConfigError, DimensionError, RegionError
+
+
+def convex_subset(scenario, *, certify_all=False, certify_options=None, **region):
+    """The convex subset of a scenario, with ``[region]`` values overridden."""
+    settings = dataclasses.replace(scenario.region, **region) if region else scenario.region
+    return _convex_subset(
+        ClimbingRobot.from_scenario(scenario), nominal_state(scenario), settings.half_widths,
+        settings, scenario.synthesis.dt, scenario.synthesis.max_steps,
+        certify_all=certify_all, certify_options=certify_options,
+    )
+
+
+def user_subset(scenario, F, g):
+    return _user_subset(ClimbingRobot.from_scenario(scenario), F, g, nominal_state(scenario),
+                        scenario.synthesis.dt, scenario.synthesis.max_steps)
+
+
+def robust_window(scenario, polytope, nominal):
+    return _robust_window(ClimbingRobot.from_scenario(scenario), polytope, nominal,
+                          scenario.synthesis.dt, scenario.synthesis.max_steps)
 
 
 def _random_points_in(poly: Polytope, k: int, rng: np.random.Generator) -> np.ndarray:
@@ -144,7 +160,8 @@ def test_cell_lower_bound_never_exceeds_the_true_margin(paper, nominal):
     centres = nominal + rng.uniform(-1, 1, size=(k, 2)) * [0.5, 1.0]
     half = rng.uniform(0.0, 1.0, size=(k, 2)) * [0.02, 0.04]
     x = centres + rng.uniform(-1, 1, size=(k, 2)) * half
-    _, lower, _, _, _ = _cell_bounds(robot, centres, half)
+    upper, _ = robot.margin_upper_bound(centres, half)
+    lower = -upper
     true = catch_margin(robot, x[:, 0], x[:, 1])
     used = lower >= 0.0
     assert used.sum() > 50

@@ -126,9 +126,9 @@ def test_failed_step_leaves_existing_folder_untouched(tmp_path, monkeypatch, cap
     def broken(*_a, **_k):
         raise ValueError("synthetic failure")
 
-    import robustjump.core.region
+    import robustjump.core.subset
 
-    monkeypatch.setattr(robustjump.core.region, "convex_subset", broken)
+    monkeypatch.setattr(robustjump.core.subset, "convex_subset", broken)
     status = main(["reproduce", "--out", str(out), "--resolution", "40", "--quiet"])
     err = capsys.readouterr().err
     assert status == 2

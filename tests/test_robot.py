@@ -108,3 +108,78 @@ def test_robot_from_scenario_and_bad_values():
         ClimbingRobot(length=-1.0)
     with pytest.raises(ConfigError, match="catch_end"):
         ClimbingRobot(catch_end=3)
+
+
+# --------------------------------------------------------------------------- margin bounds
+def _random_robot(rng):
+    return ClimbingRobot(
+        length=float(rng.uniform(0.5, 1.5)), mass=1.0, gravity=float(rng.uniform(1.0, 9.81)),
+        torque_limit=5.0, peg_offset=(float(rng.uniform(0.5, 2.5)), float(rng.uniform(-2.5, 0.5))),
+        catch_radius=float(rng.uniform(0.05, 0.2)), catch_end=int(rng.integers(1, 3)),
+    )
+
+
+def _boxes_near_the_preimage(robot, rng, k):
+    """Box centres: half near the preimage boundary (smallest |margin| of a grid), half anywhere."""
+    th = rng.uniform(-np.pi, np.pi, 20000)
+    om = rng.uniform(-8.0, 8.0, 20000)
+    m = robot.goal_margin(np.stack([th, om], axis=1))
+    near = np.argsort(np.abs(m))[: k // 2]
+    anywhere = rng.integers(0, th.size, k - k // 2)
+    idx = np.concatenate([near, anywhere])
+    centres = np.stack([th[idx], om[idx]], axis=1)
+    half = rng.uniform(0.0, 1.0, size=(k, 2)) * [0.04, 0.15]
+    return centres, half
+
+
+def _sampled_margins(robot, centres, half, rng, per_box):
+    """The goal margin at the corners and at random points of every box: (k, per_box + 4)."""
+    corners = np.array([[-1, -1], [-1, 1], [1, -1], [1, 1]], float)
+    u = np.concatenate([np.broadcast_to(corners, (centres.shape[0], 4, 2)),
+                        rng.uniform(-1, 1, size=(centres.shape[0], per_box, 2))], axis=1)
+    x = centres[:, None, :] + u * half[:, None, :]
+    return robot.goal_margin(x.reshape(-1, 2)).reshape(x.shape[:2])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_margin_bounds_enclose_the_margin_sampled_in_each_box(seed):
+    rng = np.random.default_rng(100 + seed)
+    robot = ClimbingRobot() if seed == 0 else _random_robot(rng)
+    centres, half = _boxes_near_the_preimage(robot, rng, 400)
+    m = _sampled_margins(robot, centres, half, rng, 40)
+    upper, weights = robot.margin_upper_bound(centres, half)
+    lower = robot.margin_lower_bound(centres, half)
+    assert upper.shape == lower.shape == (400,) and weights.shape == (400, 2)
+    assert np.all(weights >= 0.0)
+    # the catch distance is exact to 1e-11 m; the bounds must hold beyond that
+    assert np.all(upper >= m.max(axis=1) - 1e-10)
+    assert np.all(lower <= m.min(axis=1) + 1e-10)
+    # the weights are what the half-widths add: the bound at the centre itself is tight
+    centre_m = robot.goal_margin(centres)
+    lip = upper <= 0.0
+    assert np.all(np.abs(upper - weights.sum(axis=1) - centre_m)[lip] < 1e-9)
+    # informative, not just valid: some boxes are proven inside, some outside
+    assert np.any(upper < 0.0) or np.all(m.min(axis=1) > 0.0)
+    assert np.sum(lower > 0.0) >= 100
+    zero = robot.margin_upper_bound(centres, np.zeros_like(half))[0]
+    np.testing.assert_allclose(zero[centre_m < 0.0], centre_m[centre_m < 0.0], atol=1e-9)
+
+
+def test_margin_lower_bound_of_a_box_far_below_the_peg_is_positive():
+    robot = ClimbingRobot()
+    # hanging still: the robot falls straight down, far from peg B at (2, -2)
+    lower = robot.margin_lower_bound([[-np.pi / 2, 0.0]], [[0.01, 0.01]])
+    m = robot.goal_margin(np.array([[-np.pi / 2, 0.0]]))
+    assert 0.0 < lower[0] <= m[0]
+
+
+def test_robot_defaults_are_the_scenario_sections():
+    from robustjump.climbing.scenario import JumpParams, RobotParams
+
+    r, j = RobotParams(), JumpParams()
+    robot = ClimbingRobot()
+    assert (robot.length, robot.mass, robot.gravity, robot.torque_limit) == (
+        r.length, r.mass, r.gravity, r.torque_limit)
+    assert (robot.peg_offset, robot.catch_radius, robot.catch_end) == (
+        j.peg_offset, j.catch_radius, j.catch_end)
+    assert ClimbingRobot.from_scenario(Scenario.paper()) == robot

@@ -186,7 +186,7 @@ def test_robot_discrete_linearisation_tracks_the_nonlinear_swing():
     robot = ClimbingRobot()
     x_op = np.array([1.3, -3.056])
     dt = 0.01
-    ds = robot.discrete_linearization(x_op, dt, tau_op=0.0)
+    ds = robot.discrete_linearization(x_op, dt, torque_op=0.0)
     assert isinstance(ds, AffineSystem) and ds.dt == dt
     np.testing.assert_allclose(ds.A, robot.linearize(x_op).discretize(dt).A)
     x, tau = x_op + np.array([0.02, 0.05]), 2.0

@@ -25,7 +25,7 @@ from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core import checks
 from robustjump.core.plan import SwingTrajectory
 from robustjump.core.polytope import Polytope
-from robustjump.core.region import ConvexSubsetResult
+from robustjump.core.subset import ConvexSubsetResult
 from robustjump.core.simulate import TimeInSet, simulate_swing, time_in_preimage
 from robustjump.errors import DimensionError
 
@@ -91,7 +91,7 @@ def subset_grid(
     """The preimage grid behind :func:`robustjump.plots.region.plot_subset`.
 
     The view is ``center +- half_widths``; by default the neighbourhood box of a
-    :class:`~robustjump.core.region.ConvexSubsetResult`, or 1.5 times the bounding box of a
+    :class:`~robustjump.core.subset.ConvexSubsetResult`, or 1.5 times the bounding box of a
     bare polytope about its centre.
     """
     if isinstance(subset, ConvexSubsetResult):

@@ -1,7 +1,14 @@
-"""Compiled (numba) kernel of :func:`robustjump.climbing.preimage.catch_distance`.
+"""Compiled (numba) kernel of :func:`robustjump.climbing.catch.catch_distance`.
 
-Imported lazily by :mod:`robustjump.climbing.preimage`; the pure-numpy engine there is the
-fallback when numba is unavailable.  Per detach state, in double precision:
+Imported by :mod:`robustjump.climbing.catch` only when numba is installed (an optional
+dependency); the pure-numpy engine (:mod:`robustjump.climbing.catch_numpy`) is the fallback.
+The flight itself is not written here: the closed forms of :mod:`robustjump.climbing.flight`
+are compiled as they are.  Every function is cached on disk (``cache=True``), so a second
+process compiles nothing.  numba keys that cache on this file alone: after editing
+:mod:`robustjump.climbing.flight`, touch this file (or delete its ``__pycache__/*.nbi``)
+so that the kernel is compiled again with the new closed forms.
+
+Per detach state, in double precision:
 
 1. the exact distance at both ends of the flight ``[0, t_end]``;
 2. an upper bound ``U`` from two trial times (where the centre of mass is closest to the
@@ -30,6 +37,15 @@ import math
 import numpy as np
 from numba import njit
 
+from robustjump.climbing import flight
+
+_inline = njit(cache=True, nogil=True, inline="always", fastmath={"contract"})
+_end_terms = _inline(flight.end_terms)
+_end_higher = _inline(flight.end_higher_derivatives)
+_half_second = _inline(flight.half_second_derivative)
+_detach_motion = _inline(flight.detach_motion)
+_discriminant = _inline(flight.flight_end_discriminant)
+
 _REC_TOL = 1e-13
 _NEWTON_TOL = 1e-12
 _STACK = 256
@@ -38,19 +54,9 @@ _STACK = 256
 @njit(cache=True, nogil=True, inline="always", fastmath={"contract"})
 def _point(w, r0x, r0y, v0x, v0y, g, sh, t, cph, sph):
     """q, q', q'' pieces at time t given cos/sin of the link angle there."""
-    ux = sh * cph
-    uy = sh * sph
-    rx = r0x + v0x * t
-    ry = r0y + (v0y - 0.5 * g * t) * t
-    qx = rx + ux
-    qy = ry + uy
-    dqx = v0x - w * uy
-    dqy = v0y - g * t + w * ux
-    w2 = w * w
-    # q'' = (-w^2 ux, -g - w^2 uy)
+    rx, ry, qx, qy, dqx, dqy = _end_terms(r0x, r0y, v0x, v0y, w, g, sh * cph, sh * sph, t)
     g1 = qx * dqx + qy * dqy
-    v2 = dqx * dqx + dqy * dqy
-    g2 = v2 - w2 * (qx * ux + qy * uy) - g * qy
+    v2, g2 = _half_second(qx, qy, dqx, dqy, w, g, sh * cph, sh * sph)
     d = math.sqrt(qx * qx + qy * qy)
     return d, g1, g2, v2, rx * rx + ry * ry
 
@@ -60,20 +66,12 @@ def _halley(th, w, r0x, r0y, v0x, v0y, g, sh, lo, hi, t):
     """Safeguarded Halley on f'/2 in [lo, hi] with f'(lo) < 0 < f'(hi); best (d, t)."""
     bd = np.inf
     bt = t
-    w2 = w * w
-    w3 = w2 * w
     for _ in range(60):
         phi = th + w * t
         ux = sh * math.cos(phi)
         uy = sh * math.sin(phi)
-        rx = r0x + v0x * t
-        ry = r0y + (v0y - 0.5 * g * t) * t
-        qx = rx + ux
-        qy = ry + uy
-        dqx = v0x - w * uy
-        dqy = v0y - g * t + w * ux
-        ddqx = -w2 * ux
-        ddqy = -g - w2 * uy
+        _, _, qx, qy, dqx, dqy = _end_terms(r0x, r0y, v0x, v0y, w, g, ux, uy, t)
+        ddqx, ddqy, d3x, d3y = _end_higher(w, g, ux, uy)
         f = qx * qx + qy * qy
         d = math.sqrt(f)
         if d < bd:
@@ -81,7 +79,7 @@ def _halley(th, w, r0x, r0y, v0x, v0y, g, sh, lo, hi, t):
             bt = t
         g1 = qx * dqx + qy * dqy
         g2 = dqx * dqx + dqy * dqy + qx * ddqx + qy * ddqy
-        g3 = 3.0 * (dqx * ddqx + dqy * ddqy) + qx * (w3 * uy) - qy * (w3 * ux)
+        g3 = 3.0 * (dqx * ddqx + dqy * ddqy) + qx * d3x + qy * d3y
         if g1 < 0.0:
             lo = t
         else:
@@ -165,11 +163,10 @@ def catch_one(th, w, h, g, eps, px, py, s, K, phase_step, path_step, stack):
     sh = s * h
     ct = math.cos(th)
     st = math.sin(th)
-    r0x = h * ct - px
-    r0y = h * st - py
-    v0x = -h * w * st
-    v0y = h * w * ct
-    disc = v0y * v0y + 2.0 * g * (r0y + h + eps)
+    cx, cy, v0x, v0y = _detach_motion(ct, st, w, h)
+    r0x = cx - px
+    r0y = cy - py
+    disc = _discriminant(r0y, v0y, h, g, eps)
     te = 0.0
     if disc >= 0.0:
         te = max((v0y + math.sqrt(disc)) / g, 0.0)

@@ -31,21 +31,29 @@ has :math:`-\dot\theta_0 t\cos\theta_0`, which does not match the velocity at de
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.errors import ConfigError, DimensionError
-
-if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.climbing.scenario import Scenario
+from robustjump.climbing.catch import catch_distance
+from robustjump.climbing.flight import catch_time_bound, end_position, end_sign
+from robustjump.climbing.scenario import JumpParams, RobotParams, Scenario
+from robustjump.core import checks
+from robustjump.core.systems import AffineSystem, ContinuousAffineSystem
+from robustjump.errors import DimensionError
 
 __all__ = ["ClimbingRobot"]
 
 FloatArray = NDArray[np.float64]
+
+#: The defaults of :class:`ClimbingRobot` are the scenario's (one place for them).
+_ROBOT = RobotParams()
+_JUMP = JumpParams()
+#: Accuracy of the catch distance covered by :meth:`ClimbingRobot.margin_lower_bound`, m.
+_DISTANCE_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -55,43 +63,42 @@ class ClimbingRobot:
     Parameters
     ----------
     length, mass, gravity, torque_limit : float
-        See :class:`robustjump.climbing.scenario.RobotParams`.
+        See :class:`robustjump.climbing.scenario.RobotParams` (the defaults are its).
     peg_offset : tuple of float
         Peg B relative to peg A, m.
     catch_radius : float
         Catch radius epsilon, m.
     catch_end : int
-        End that must catch peg B (1 or 2).
+        End that must catch peg B (1 or 2).  The jump's defaults are those of
+        :class:`robustjump.climbing.scenario.JumpParams`.
     """
 
-    length: float = 1.0
-    mass: float = 1.0
-    gravity: float = 1.62
-    torque_limit: float = 5.0
-    peg_offset: tuple[float, float] = (2.0, -2.0)
-    catch_radius: float = 0.1
-    catch_end: int = 2
+    length: float = _ROBOT.length
+    mass: float = _ROBOT.mass
+    gravity: float = _ROBOT.gravity
+    torque_limit: float = _ROBOT.torque_limit
+    peg_offset: tuple[float, float] = _JUMP.peg_offset
+    catch_radius: float = _JUMP.catch_radius
+    catch_end: int = _JUMP.catch_end
     _inv_inertia: float = field(init=False, repr=False, compare=False, default=0.0)
     _g_over_l: float = field(init=False, repr=False, compare=False, default=0.0)
 
     def __post_init__(self) -> None:
         for name in ("length", "mass", "gravity", "torque_limit", "catch_radius"):
-            v = float(getattr(self, name))
-            if not np.isfinite(v) or v <= 0:
-                raise ConfigError(f"{name} must be a finite number > 0, got {v}")
-        if self.catch_end not in (1, 2):
-            raise ConfigError(f"catch_end must be 1 or 2, got {self.catch_end!r}")
-        peg = tuple(float(v) for v in self.peg_offset)
-        if len(peg) != 2 or not all(np.isfinite(peg)):
-            raise ConfigError(f"peg_offset must be two finite numbers, got {self.peg_offset!r}")
-        object.__setattr__(self, "peg_offset", peg)
+            object.__setattr__(self, name, checks.positive(getattr(self, name), name))
+        object.__setattr__(self, "catch_end", checks.integer(self.catch_end, "catch_end", 1, 2))
+        object.__setattr__(self, "peg_offset", checks.vector(self.peg_offset, "peg_offset", 2))
         object.__setattr__(self, "_inv_inertia", 1.0 / (self.mass * self.length**2))
         object.__setattr__(self, "_g_over_l", self.gravity / self.length)
 
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> ClimbingRobot:
         """The robot and jump of a :class:`~robustjump.climbing.scenario.Scenario`."""
-        r, j = scenario.robot, scenario.jump
+        return cls.from_sections(scenario.robot, scenario.jump)
+
+    @classmethod
+    def from_sections(cls, r: RobotParams, j: JumpParams) -> ClimbingRobot:
+        """The robot of a ``[robot]`` and a ``[jump]`` section."""
         return cls(
             length=r.length,
             mass=r.mass,
@@ -108,15 +115,15 @@ class ClimbingRobot:
         """Moment of inertia about peg A, :math:`mL^2`."""
         return self.mass * self.length**2
 
-    def swing_rhs(self, x: ArrayLike, tau: ArrayLike = 0.0) -> FloatArray:
-        r"""Continuous-time swing dynamics :math:`\dot x = f(x, \tau)` (eq. 8).
+    def swing_rhs(self, x: ArrayLike, torque: ArrayLike = 0.0) -> FloatArray:
+        r"""Continuous-time swing dynamics :math:`\dot x = f(x, u)` (eq. 8).
 
         Parameters
         ----------
         x : array_like, shape (..., 2)
             States :math:`(\theta, \dot\theta)`.
-        tau : array_like, broadcastable to ``x[..., 0]``
-            Torque, N m.
+        torque : array_like, broadcastable to ``x[..., 0]``
+            Torque at peg A, N m.
 
         Returns
         -------
@@ -126,11 +133,13 @@ class ClimbingRobot:
         if x.shape[-1:] != (2,):
             raise DimensionError(f"x must have last dimension 2, got shape {x.shape}")
         th, om = x[..., 0], x[..., 1]
-        acc = -(self.gravity / self.length) * np.cos(th) + np.asarray(tau, float) / self.inertia
+        acc = -(self.gravity / self.length) * np.cos(th) + np.asarray(torque, float) / self.inertia
         return np.stack(np.broadcast_arrays(om, acc), axis=-1)
 
-    def swing_jacobians(self, x: ArrayLike, tau: ArrayLike = 0.0) -> tuple[FloatArray, FloatArray]:
-        r"""Jacobians :math:`\partial f/\partial x` (2x2) and :math:`\partial f/\partial\tau` (2x1).
+    def swing_jacobians(
+        self, x: ArrayLike, torque: ArrayLike = 0.0
+    ) -> tuple[FloatArray, FloatArray]:
+        r"""Jacobians :math:`\partial f/\partial x` (2x2) and :math:`\partial f/\partial u` (2x1).
 
         At a single state ``x`` of shape (2,), eqs. 10 and 11 of the paper.
         """
@@ -155,8 +164,7 @@ class ClimbingRobot:
             np.asarray(theta0, float), np.asarray(thetadot0, float), np.asarray(t, float)
         )
         h = 0.5 * self.length
-        cx = h * np.cos(th) - h * om * t * np.sin(th)
-        cy = h * np.sin(th) + h * om * t * np.cos(th) - 0.5 * self.gravity * t * t
+        cx, cy = end_position(np.cos(th), np.sin(th), 0.0, 0.0, h, 0.0, om, self.gravity, t)
         return np.stack([cx, cy], axis=-1)
 
     def flight_end(
@@ -173,16 +181,15 @@ class ClimbingRobot:
         end : {1, 2}, optional
             Which end; defaults to :attr:`catch_end`.
         """
-        end = self.catch_end if end is None else end
-        if end not in (1, 2):
-            raise ConfigError(f"end must be 1 or 2, got {end!r}")
+        s = end_sign(self, end)
         th, om, t = np.broadcast_arrays(
             np.asarray(theta0, float), np.asarray(thetadot0, float), np.asarray(t, float)
         )
-        c = self.flight_com(th, om, t)
+        h = 0.5 * self.length
         phi = th + om * t
-        s = 0.5 * self.length * (1.0 if end == 2 else -1.0)
-        return c + s * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+        x, y = end_position(np.cos(th), np.sin(th), np.cos(phi), np.sin(phi), h, h * s, om,
+                            self.gravity, t)
+        return np.stack([x, y], axis=-1)
 
     def catch_test(
         self, theta0: ArrayLike, thetadot0: ArrayLike, t: ArrayLike, end: int | None = None
@@ -242,11 +249,135 @@ class ClimbingRobot:
 
     def goal_margin(self, x: ArrayLike) -> FloatArray:
         """Catch distance minus the catch radius, m: ``<= 0`` exactly when the jump succeeds."""
-        from robustjump.climbing.preimage import catch_distance  # TODO(layout): no cycle
-
         x = np.asarray(x, dtype=float)
         d = catch_distance(self, x[..., 0], x[..., 1]).distance
         return np.asarray(d, dtype=float) - self.catch_radius
+
+    def margin_upper_bound(
+        self, centres: ArrayLike, half_widths: ArrayLike
+    ) -> tuple[FloatArray, FloatArray]:
+        r"""Certified upper bound of the goal margin over boxes (see :meth:`margin_bounds`).
+
+        Returns
+        -------
+        upper : ndarray, shape (k,)
+        weights : ndarray, shape (k, 2)
+        """
+        _, upper, weights = self.margin_bounds(centres, half_widths)
+        return upper, weights
+
+    def margin_bounds(
+        self, centres: ArrayLike, half_widths: ArrayLike
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        r"""The goal margin at box centres and its certified upper bound over the boxes.
+
+        One catch-distance evaluation serves both (the certifier uses this optional
+        method of the contract when a system has it).  The bound holds over the boxes
+        ``centre +- half_width``.
+
+        With :math:`q(x, t) = p(x, t) - p_B` and the catch time :math:`t_c` of the centre
+        :math:`c`, the mean-value theorem along the segment from :math:`c` to :math:`x`
+        gives :math:`|q(x, t_c)| \le |q(c, t_c)| + L_\theta r_\theta + L_{\dot\theta}
+        r_{\dot\theta}` with :math:`L_\theta = \tfrac L2 (2 + |\dot\theta_0|_{\max}
+        t_c)`, :math:`L_{\dot\theta} = L t_c` (the partial derivatives of :math:`p` are
+        sums of unit vectors with these weights), and the catch distance of :math:`x` is
+        at most :math:`|q(x, t_c)|`.  :math:`|q(c, t_c)|` is recomputed from the closed
+        form, so the bound does not depend on how accurately :math:`t_c` minimises.  The
+        argument needs :math:`t_c` inside the flight of :math:`x`, which holds when the bound
+        is :math:`\le 0` (:math:`|q(x, t_c)| \le \varepsilon` keeps the centre of mass above
+        the level where the flight ends); where it is positive, the larger of it and the
+        bound from the distance at detach (:math:`t = 0`) is returned.
+
+        Parameters
+        ----------
+        centres, half_widths : array_like, shape (k, 2)
+
+        Returns
+        -------
+        margin : ndarray, shape (k,)
+            :meth:`goal_margin` at the centres, m.
+        upper : ndarray, shape (k,)
+            Bound of ``distance - catch_radius`` on each box, m.
+        weights : ndarray, shape (k, 2)
+            :math:`L_\theta r_\theta` and :math:`L_{\dot\theta} r_{\dot\theta}`, m; where
+            ``upper <= 0``, ``upper - weights.sum(axis=1)`` bounds the margin at the centre.
+        """
+        c = np.asarray(centres, dtype=float).reshape(-1, 2)
+        half = np.asarray(half_widths, dtype=float).reshape(-1, 2)
+        th, om = c[:, 0], c[:, 1]
+        cd = catch_distance(self, th, om)
+        t = np.asarray(cd.time, dtype=float)
+        h = 0.5 * self.length
+        sh = h * end_sign(self)
+        ct, st = np.cos(th), np.sin(th)
+        phi = th + om * t
+        px, py = self.peg_offset
+        x, y = end_position(ct, st, np.cos(phi), np.sin(phi), h, sh, om, self.gravity, t)
+        f = np.hypot(x - px, y - py)
+        l_th = h * (2.0 + (np.abs(om) + half[:, 1]) * t)
+        l_om = 2.0 * h * t
+        weights = np.stack([l_th * half[:, 0], l_om * half[:, 1]], axis=1)
+        # rounding of f, computed with the closed-form flight, is far below 1e-12 m
+        upper = f - self.catch_radius + weights.sum(axis=1) + 1e-12
+        # Only a bound <= 0 puts t_c inside the flight of every state of the box; elsewhere
+        # the distance at detach (t = 0 is in every flight) bounds the catch distance.
+        far = upper > 0.0
+        if np.any(far):
+            cf, sf = ct[far], st[far]
+            x0, y0 = end_position(cf, sf, cf, sf, h, sh, om[far], self.gravity, 0.0)
+            reach = (h + sh) * half[far, 0]
+            d0 = np.hypot(x0 - px, y0 - py)
+            upper[far] = np.maximum(upper[far], d0 + reach - self.catch_radius + 1e-12)
+        return np.asarray(cd.distance, dtype=float) - self.catch_radius, upper, weights
+
+    def margin_lower_bound(self, centres: ArrayLike, half_widths: ArrayLike) -> FloatArray:
+        r"""Certified lower bound of the goal margin over boxes ``centre +- half_width``.
+
+        Let :math:`\lambda = \varepsilon` and :math:`T` bound the flight times at which a
+        state of the box comes within :math:`\varepsilon + \lambda` of peg B
+        (:func:`~robustjump.climbing.flight.catch_time_bound`).  Up to :math:`T` the end of
+        any state of the box is within :math:`\mathrm{pad} = \tfrac L2 (2 + |\dot\theta_0|
+        _{\max} T) r_\theta + L T r_{\dot\theta}` of the centre's end; after it, farther
+        than :math:`\varepsilon + \lambda` from the peg.  With :math:`D` the centre's
+        distance minimised over a flight that lasts until it is farther than
+        :math:`\varepsilon' = \varepsilon + \lambda + \max \mathrm{pad} + 10^{-9}`,
+
+        .. math:: m(x) \ge \min(\min(D, \varepsilon') - \mathrm{pad}, \varepsilon + \lambda)
+                  - \varepsilon - 10^{-9},
+
+        the last term covering the accuracy of the catch distance.  Boxes from which no end
+        ever comes within :math:`\varepsilon + \lambda` get :math:`\lambda`.
+
+        Parameters
+        ----------
+        centres, half_widths : array_like, shape (k, 2)
+
+        Returns
+        -------
+        ndarray, shape (k,)
+            m; ``> 0`` proves that no state of the box is in the goal preimage.
+        """
+        c = np.asarray(centres, dtype=float).reshape(-1, 2)
+        half = np.asarray(half_widths, dtype=float).reshape(-1, 2)
+        th, om = c[:, 0], c[:, 1]
+        h_th, h_om = half[:, 0], half[:, 1]
+        eps = self.catch_radius
+        lam = eps
+        tbar = catch_time_bound(self, th - h_th, th + h_th, om - h_om, om + h_om,
+                                radius=eps + lam)
+        out = np.full(th.shape, lam)
+        near = np.flatnonzero(np.isfinite(tbar))
+        if near.size == 0:
+            return out
+        tb = tbar[near]
+        w = np.abs(om[near]) + h_om[near]
+        pad = 0.5 * self.length * (2.0 + w * tb) * h_th[near] + self.length * tb * h_om[near]
+        wide_eps = eps + lam + float(pad.max()) + _DISTANCE_TOL
+        wide = dataclasses.replace(self, catch_radius=wide_eps)
+        d = np.asarray(catch_distance(wide, th[near], om[near]).distance, dtype=float)
+        bound = np.minimum(np.minimum(d, wide_eps) - pad, eps + lam)
+        out[near] = bound - eps - _DISTANCE_TOL
+        return out
 
     def after_transition(self, x: ArrayLike, t: ArrayLike) -> FloatArray:
         """Both ends in free flight ``t`` s after letting go at ``x``: shape (T, 2, 2)."""
@@ -257,38 +388,38 @@ class ClimbingRobot:
         )
 
     # ------------------------------------------------------------------ linear models
-    def linearize(self, x_op: ArrayLike, tau_op: float = 0.0):
-        r"""Analytic linearisation of the swing about ``(x_op, tau_op)`` (eqs. 9-12).
+    def linearize(self, x_op: ArrayLike, torque_op: float = 0.0) -> ContinuousAffineSystem:
+        r"""Analytic linearisation of the swing about ``(x_op, torque_op)`` (eqs. 9-12).
 
         The operating point need not be an equilibrium.  The model is returned in absolute
-        coordinates, :math:`\dot x \approx A x + B \tau + c` with :math:`A` of eq. 10,
-        :math:`B` of eq. 11 and :math:`c = f(x_{op}, \tau_{op}) - A x_{op} - B \tau_{op}`
+        coordinates, :math:`\dot x \approx A x + B u + c` with :math:`A` of eq. 10,
+        :math:`B` of eq. 11 and :math:`c = f(x_{op}, u_{op}) - A x_{op} - B u_{op}`
         (eq. 12's :math:`B_2` is :math:`f(x_{op}, 0)`, the drift at the operating point).
 
         Parameters
         ----------
         x_op : array_like, shape (2,)
             Operating state :math:`(\theta_0, \dot\theta_0)`.
-        tau_op : float
+        torque_op : float
             Operating torque, N m.
 
         Returns
         -------
         robustjump.core.systems.ContinuousAffineSystem
         """
-        from robustjump.core.systems import ContinuousAffineSystem
-
         x_op = np.asarray(x_op, dtype=float)
-        A, B = self.swing_jacobians(x_op, tau_op)
-        f0 = self.swing_rhs(x_op, tau_op)
-        tau = np.array([float(tau_op)])
-        return ContinuousAffineSystem(A, B, f0 - A @ x_op - B @ tau)
+        A, B = self.swing_jacobians(x_op, torque_op)
+        f0 = self.swing_rhs(x_op, torque_op)
+        u_op = np.array([float(torque_op)])
+        return ContinuousAffineSystem(A, B, f0 - A @ x_op - B @ u_op)
 
-    def discrete_linearization(self, x_op: ArrayLike, dt: float, tau_op: float = 0.0):
+    def discrete_linearization(
+        self, x_op: ArrayLike, dt: float, torque_op: float = 0.0
+    ) -> AffineSystem:
         """:meth:`linearize`, then exact zero-order-hold discretisation with step ``dt``.
 
         Returns
         -------
         robustjump.core.systems.AffineSystem
         """
-        return self.linearize(x_op, tau_op).discretize(dt)
+        return self.linearize(x_op, torque_op).discretize(dt)

@@ -329,7 +329,7 @@ REGION_AXES: tuple[str, ...] = ("preimage", "flow-", "flow0", "flow+")
 
 @dataclass(frozen=True)
 class RegionParams:
-    """The convex subset of the goal preimage (:mod:`robustjump.core.region`).
+    """The convex subset of the goal preimage (:mod:`robustjump.core.subset`).
 
     Attributes
     ----------

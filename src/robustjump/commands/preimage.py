@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     nominal = None if args.no_nominal else nominal_state(scenario)
     n = args.resolution
     bar = None
-    progress: Callable[[int], Any] | bool = False
+    progress: Callable[[int], Any] | None = None
     if n * n > _BAR_THRESHOLD:
         bar = tqdm(total=n * n, desc="preimage", unit="state", unit_scale=True,
                    file=sys.stderr, mininterval=0.5, leave=False)

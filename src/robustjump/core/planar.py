@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.core.polytope import Polytope, _clip_polygon, _convex_hull_2d, _hrep_from_hull
-from robustjump.core.synthesis import _problem, _steps
+from robustjump.core.polytope import Polytope, clip_polygon, convex_hull_2d, hrep_from_hull
+from robustjump.core.synthesis import problem, step_count
 from robustjump.errors import ConfigError, DimensionError
 
 __all__ = ["RobustEntrySets", "robust_entry_sets"]
@@ -140,7 +140,7 @@ def robust_entry_sets(
     ConfigError
         If an input bound is infinite or ``max_steps`` is invalid.
     """
-    prob = _problem(system, region, u_min, u_max)
+    prob = problem(system, region, u_min, u_max)
     sys_ = prob.system
     if sys_.nx != 2:
         raise DimensionError(
@@ -148,13 +148,14 @@ def robust_entry_sets(
         )
     if not (np.all(np.isfinite(prob.u_lo)) and np.all(np.isfinite(prob.u_hi))):
         raise ConfigError("u_min and u_max must be finite for the planar recursion")
-    max_steps = _steps(max_steps, "max_steps")
+    max_steps = step_count(max_steps, "max_steps")
     A, B, c = sys_.A, sys_.B, sys_.c
+    assert c is not None  # AffineSystem always sets c
     Vp = np.asarray(prob.region.vertices(), float)
     scale = max(1.0, float(np.max(np.abs(Vp))))
     tol_len = float(tol) * scale
     corners = np.array(list(itertools.product(*zip(prob.u_lo, prob.u_hi, strict=True))))
-    Z = _convex_hull_2d(corners @ B.T, tol_len)  # vertices of the zonotope B U
+    Z = convex_hull_2d(corners @ B.T, tol_len)  # vertices of the zonotope B U
     shift = -Z - c  # K + shift = K (+) (-B U) - c
 
     vertices: list[FloatArray] = [Vp]
@@ -162,7 +163,7 @@ def robust_entry_sets(
     K = Vp
     for k in range(1, max_steps + 1):
         pts = (K[:, None, :] + shift[None, :, :]).reshape(-1, 2)
-        Fk, gk = _hrep_from_hull(_convex_hull_2d(pts, tol_len))
+        Fk, gk = hrep_from_hull(convex_hull_2d(pts, tol_len))
         Fpre = Fk @ A  # Pre(K) = {x : Fk (A x) <= gk}
         norms = np.linalg.norm(Fpre, axis=1)
         Knew = Vp
@@ -172,19 +173,19 @@ def robust_entry_sets(
                     Knew = np.zeros((0, 2))
                     break
                 continue
-            Knew = _clip_polygon(Knew, a / nrm, b / nrm, tol_len)
+            Knew = clip_polygon(Knew, a / nrm, b / nrm, tol_len)
             if Knew.shape[0] == 0:
                 break
         if Knew.shape[0] == 0:
             break
-        Knew = _convex_hull_2d(Knew, tol_len)
+        Knew = convex_hull_2d(Knew, tol_len)
         if Knew.shape == K.shape and np.max(np.abs(Knew - K)) <= tol_len:
             converged_at = k - 1
             vertices.extend([K] * (max_steps - k + 1))
             break
         vertices.append(Knew)
         K = Knew
-    sets = (prob.region,) + tuple(Polytope(*_hrep_from_hull(V)) for V in vertices[1:])
+    sets = (prob.region,) + tuple(Polytope(*hrep_from_hull(V)) for V in vertices[1:])
     n = len(vertices) - 1
     return RobustEntrySets(
         sets=sets,

@@ -19,106 +19,22 @@ import functools
 from dataclasses import dataclass
 from typing import Any
 
-import highspy
 import numpy as np
-import scipy.sparse
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core.solvers import solve_lp
 from robustjump.errors import DimensionError, RegionError
 
-__all__ = ["Polytope"]
+__all__ = ["Polytope", "convex_hull_2d", "hrep_from_hull", "clip_polygon"]
 
 FloatArray = NDArray[np.float64]
-
-# HiGHS does not accept feasibility tolerances below 1e-10.
-_LP_TOL = 1e-10
-
-
-def _new_highs() -> Any:
-    """A silent HiGHS instance.
-
-    The core object is used when available: the Python wrapper ``highspy.Highs`` prints a
-    banner from its constructor, before any option can switch the output off.
-    """
-    try:
-        from highspy._core import _Highs
-    except ImportError:  # pragma: no cover - other highspy layouts
-        h = highspy.Highs()
-    else:
-        h = _Highs()
-    h.setOptionValue("output_flag", False)
-    return h
-
-
-# --------------------------------------------------------------------------- HiGHS helper
-@dataclass(frozen=True)
-class _LPResult:
-    status: str  # "optimal", "infeasible", "unbounded" or HiGHS' own wording
-    x: FloatArray | None
-    objective: float
-
-
-def _solve_lp(
-    cost: ArrayLike,
-    A: ArrayLike | scipy.sparse.spmatrix | None,
-    row_lower: ArrayLike | None,
-    row_upper: ArrayLike | None,
-    col_lower: ArrayLike,
-    col_upper: ArrayLike,
-    tol: float = _LP_TOL,
-) -> _LPResult:
-    """Minimise ``cost @ x`` subject to ``row_lower <= A x <= row_upper`` and column bounds.
-
-    Infinite bounds are ``+-inf``.  An "unbounded or infeasible" answer of the presolver is
-    resolved by a second run without presolve.
-    """
-    cost = np.asarray(cost, float)
-    n = cost.size
-    h = _new_highs()
-    h.setOptionValue("primal_feasibility_tolerance", tol)
-    h.setOptionValue("dual_feasibility_tolerance", tol)
-    lp = highspy.HighsLp()
-    lp.num_col_ = n
-    lp.col_cost_ = cost
-    lp.col_lower_ = np.asarray(col_lower, float)
-    lp.col_upper_ = np.asarray(col_upper, float)
-    if A is None:
-        M = scipy.sparse.csc_matrix((0, n))
-        lo = up = np.zeros(0)
-    else:
-        M = scipy.sparse.csc_matrix(A)
-        lo = np.asarray(row_lower, float)
-        up = np.asarray(row_upper, float)
-    lp.num_row_ = M.shape[0]
-    lp.row_lower_ = lo
-    lp.row_upper_ = up
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.start_ = M.indptr.astype(np.int32)
-    lp.a_matrix_.index_ = M.indices.astype(np.int32)
-    lp.a_matrix_.value_ = M.data.astype(float)
-    h.passModel(lp)
-    h.run()
-    status = h.getModelStatus()
-    if status == highspy.HighsModelStatus.kUnboundedOrInfeasible:
-        h.setOptionValue("presolve", "off")
-        h.run()
-        status = h.getModelStatus()
-    if status == highspy.HighsModelStatus.kOptimal:
-        x = np.array(h.getSolution().col_value, dtype=float)
-        return _LPResult("optimal", x, float(h.getInfo().objective_function_value))
-    if status == highspy.HighsModelStatus.kInfeasible:
-        return _LPResult("infeasible", None, np.inf)
-    if status == highspy.HighsModelStatus.kUnbounded:
-        return _LPResult("unbounded", None, -np.inf)
-    return _LPResult(h.modelStatusToString(status), None, np.nan)
-
 
 # --------------------------------------------------------------------------- planar helpers
 def _cross(o: FloatArray, a: FloatArray, b: FloatArray) -> float:
     return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
 
 
-def _convex_hull_2d(points: ArrayLike, tol: float) -> FloatArray:
+def convex_hull_2d(points: ArrayLike, tol: float) -> FloatArray:
     """Counter-clockwise hull vertices of planar points (Andrew's monotone chain).
 
     A point within distance ``tol`` of the line through its neighbours is dropped, as are
@@ -156,7 +72,7 @@ def _convex_hull_2d(points: ArrayLike, tol: float) -> FloatArray:
     return H
 
 
-def _hrep_from_hull(V: FloatArray) -> tuple[FloatArray, FloatArray]:
+def hrep_from_hull(V: FloatArray) -> tuple[FloatArray, FloatArray]:
     """H-representation (unit rows) of the convex hull of CCW vertices ``V`` (k >= 1)."""
     k = V.shape[0]
     if k >= 3:
@@ -178,7 +94,7 @@ def _hrep_from_hull(V: FloatArray) -> tuple[FloatArray, FloatArray]:
     raise RegionError("cannot build a polygon from zero vertices")
 
 
-def _clip_polygon(V: FloatArray, a: FloatArray, b: float, tol: float) -> FloatArray:
+def clip_polygon(V: FloatArray, a: FloatArray, b: float, tol: float) -> FloatArray:
     """Clip the convex polygon with CCW vertices ``V`` by the half-plane ``a @ x <= b``.
 
     Vertices within ``tol`` (in units of ``a @ x``) of the line count as inside.  Works for
@@ -305,7 +221,7 @@ class Polytope:
 
     # ------------------------------------------------------------------ cached geometry
     @functools.cached_property
-    def _unit_rows(self) -> tuple[FloatArray, FloatArray, bool]:
+    def unit_rows(self) -> tuple[FloatArray, FloatArray, bool]:
         """Rows scaled to unit norm, zero rows dropped; flag: a zero row has g < 0."""
         norms = np.linalg.norm(self.F, axis=1)
         keep = norms > 0
@@ -314,7 +230,7 @@ class Polytope:
 
     @functools.cached_property
     def _chebyshev(self) -> tuple[str, FloatArray | None, float]:
-        Fn, gn, bad = self._unit_rows
+        Fn, gn, bad = self.unit_rows
         n = self.dim
         if bad:
             return "infeasible", None, -np.inf
@@ -323,11 +239,11 @@ class Polytope:
         A = np.hstack([Fn, np.ones((Fn.shape[0], 1))])
         cost = np.zeros(n + 1)
         cost[-1] = -1.0
-        res = _solve_lp(
+        res = solve_lp(
             cost, A, np.full(Fn.shape[0], -np.inf), gn,
             np.r_[np.full(n, -np.inf), 0.0], np.full(n + 1, np.inf),
         )
-        if res.status == "optimal":
+        if res.status == "optimal" and res.x is not None:
             return "optimal", res.x[:n], max(float(res.x[n]), 0.0) + 0.0
         if res.status == "unbounded":
             return "unbounded", None, np.inf
@@ -345,18 +261,19 @@ class Polytope:
             return True
         if self._chebyshev[0] == "unbounded":
             return False
-        Fn, _, _ = self._unit_rows
+        Fn, _, _ = self.unit_rows
         m, n = Fn.shape
         if m <= n or np.linalg.matrix_rank(Fn) < n:
             return False
         # The rows positively span R^n iff some strictly positive combination vanishes.
-        res = _solve_lp(np.ones(m), Fn.T, np.zeros(n), np.zeros(n), np.ones(m),
+        res = solve_lp(np.ones(m), Fn.T, np.zeros(n), np.zeros(n), np.ones(m),
                         np.full(m, np.inf))
         return res.status == "optimal"
 
     @functools.cached_property
-    def _vertices(self) -> FloatArray:
-        Fn, gn, _ = self._unit_rows
+    def vertices_array(self) -> FloatArray:
+        """Vertices of a planar polytope, counter-clockwise (cached; see :meth:`vertices`)."""
+        Fn, gn, _ = self.unit_rows
         m = Fn.shape[0]
         scale = max(1.0, float(np.max(np.abs(gn))) if m else 1.0)
         tol = 1e-9 * scale
@@ -371,7 +288,7 @@ class Polytope:
         )
         if pts.shape[0]:
             pts = pts[np.max(pts @ Fn.T - gn, axis=1) <= tol]
-        V = _convex_hull_2d(pts, tol)
+        V = convex_hull_2d(pts, tol)
         if V.shape[0] == 0:
             # numerically a point where no two lines cross cleanly: use the Chebyshev centre
             V = np.asarray(self._chebyshev[1], float).reshape(1, 2)
@@ -397,6 +314,7 @@ class Polytope:
             raise RegionError("the polytope is empty: it has no Chebyshev centre")
         if status == "unbounded":
             raise RegionError("the polytope contains arbitrarily large balls (it is unbounded)")
+        assert center is not None
         return center.copy(), radius
 
     def is_empty(self) -> bool:
@@ -430,14 +348,14 @@ class Polytope:
         self._require_2d_bounded("vertices()")
         if self._empty:
             return np.zeros((0, 2))
-        return self._vertices.copy()
+        return self.vertices_array.copy()
 
     def area(self) -> float:
         """Area of a bounded 2-D polytope (0 when empty or flat)."""
         self._require_2d_bounded("area()")
         if self._empty:
             return 0.0
-        V = self._vertices
+        V = self.vertices_array
         if V.shape[0] < 3:
             return 0.0
         x, y = V[:, 0], V[:, 1]
@@ -489,7 +407,7 @@ class Polytope:
         """
         if self._empty:
             return self
-        Fn, gn, _ = self._unit_rows
+        Fn, gn, _ = self.unit_rows
         # exact duplicates first
         key = np.round(np.hstack([Fn, gn[:, None]]), 12)
         _, first = np.unique(key, axis=0, return_index=True)
@@ -502,7 +420,7 @@ class Polytope:
             others[i] = False
             upper = np.append(gn[others], gn[i] + 1.0)
             A = np.vstack([Fn[others], Fn[i]])
-            res = _solve_lp(-Fn[i], A, np.full(A.shape[0], -np.inf), upper,
+            res = solve_lp(-Fn[i], A, np.full(A.shape[0], -np.inf), upper,
                             np.full(n, -np.inf), np.full(n, np.inf))
             if res.status == "optimal" and -res.objective <= gn[i] + tol:
                 keep[i] = False
@@ -545,8 +463,8 @@ class Polytope:
         if not np.all(np.isfinite(V)):
             raise DimensionError("V must contain only finite numbers")
         scale = max(1.0, float(np.max(np.abs(V))))
-        H = _convex_hull_2d(V, tol * scale)
-        return cls(*_hrep_from_hull(H))
+        H = convex_hull_2d(V, tol * scale)
+        return cls(*hrep_from_hull(H))
 
     # ------------------------------------------------------------------ serialisation
     def to_dict(self) -> dict[str, Any]:

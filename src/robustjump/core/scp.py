@@ -53,7 +53,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.core.polytope import _new_highs
+from robustjump.core.solvers import new_highs
 from robustjump.core.viability import _check_box, neighbourhood_box, step_map
 from robustjump.errors import ConfigError, DimensionError, InfeasibleError
 
@@ -612,7 +612,7 @@ class _SCP:
         self.x_scale = 0.1 * half
         # keep planned states off the box faces by a hair (rounding)
         self.box_tol = 1e-9 * np.maximum(1.0, np.abs(box).max(axis=0))
-        self.highs = _new_highs()
+        self.highs = new_highs()
         self.log: list[dict[str, Any]] = []
         self.t_lp = 0.0
         self.t_geom = 0.0

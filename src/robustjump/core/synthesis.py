@@ -50,7 +50,8 @@ import numpy as np
 import scipy.sparse
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.core.polytope import Polytope, _new_highs, _solve_lp
+from robustjump.core.polytope import Polytope
+from robustjump.core.solvers import new_highs, solve_lp
 from robustjump.core.systems import AffineSystem, as_affine_system
 from robustjump.errors import (
     ConfigError,
@@ -62,6 +63,9 @@ from robustjump.errors import (
 )
 
 __all__ = [
+    "Problem",
+    "problem",
+    "step_count",
     "SynthesisResult",
     "feasible_trajectory",
     "min_norm_trajectory",
@@ -209,7 +213,8 @@ class SynthesisResult:
 
 
 # --------------------------------------------------------------------------- validation
-def _steps(value: Any, name: str) -> int:
+def step_count(value: Any, name: str) -> int:
+    """``value`` as a number of steps: an integer >= 0 (integral floats are accepted)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         if isinstance(value, (float, np.floating)) and float(value).is_integer():
             value = int(value)
@@ -254,8 +259,8 @@ def _bounds(u_min: ArrayLike, u_max: ArrayLike, nu: int) -> tuple[FloatArray, Fl
 
 
 @dataclass(frozen=True)
-class _Problem:
-    """Validated inputs shared by every problem."""
+class Problem:
+    """Validated inputs shared by every synthesis problem (see :func:`problem`)."""
 
     system: AffineSystem
     region: Polytope
@@ -266,7 +271,14 @@ class _Problem:
     x_ref: FloatArray  # Chebyshev centre of the region, anchor of the probe QP
 
 
-def _problem(system: Any, region: Any, u_min: ArrayLike, u_max: ArrayLike) -> _Problem:
+def problem(system: Any, region: Any, u_min: ArrayLike, u_max: ArrayLike) -> Problem:
+    """Check a system, a bounded non-empty region and input bounds; the shared inputs.
+
+    Raises
+    ------
+    DimensionError, RegionError, EmptyRegionError, ConfigError
+        On a mismatch of dimensions, an unbounded or empty region, or bad bounds.
+    """
     system = as_affine_system(system)
     if not isinstance(region, Polytope):
         if hasattr(region, "F") and hasattr(region, "g"):
@@ -282,9 +294,9 @@ def _problem(system: Any, region: Any, u_min: ArrayLike, u_max: ArrayLike) -> _P
     if not region.is_bounded():
         raise RegionError("the region is unbounded; synthesis needs a bounded polytope")
     u_lo, u_hi = _bounds(u_min, u_max, system.nu)
-    Fn, gn, _ = region._unit_rows
+    Fn, gn, _ = region.unit_rows
     x_ref, _ = region.chebyshev_center()
-    return _Problem(system, region, Fn, gn, u_lo, u_hi, x_ref)
+    return Problem(system, region, Fn, gn, u_lo, u_hi, x_ref)
 
 
 # --------------------------------------------------------------------------- prediction
@@ -298,6 +310,7 @@ class _Prediction:
 
     def __init__(self, system: AffineSystem, F: FloatArray, g: FloatArray, n_max: int):
         A, B, c = system.A, system.B, system.c
+        assert c is not None  # AffineSystem always sets c
         m, nx = F.shape
         nu = B.shape[1]
         # F A^t for t = 0..n_max by repeated squaring (log2(n_max) batched products)
@@ -339,7 +352,7 @@ class _Prediction:
 class _Workspace:
     """Prediction data grown on demand (doubling) for one validated problem."""
 
-    def __init__(self, prob: _Problem):
+    def __init__(self, prob: Problem):
         self.prob = prob
         self.pred: _Prediction | None = None
 
@@ -351,6 +364,7 @@ class _Workspace:
 
     def rows(self, n: int) -> tuple[FloatArray, FloatArray]:
         self.reserve(n)
+        assert self.pred is not None
         return self.pred.rows(n)
 
 
@@ -375,7 +389,7 @@ def _qp_daqp(
     f = np.zeros(nz)
     if probe:
         f[:nx] = -ws.prob.x_ref
-        settings = {"eps_prox": 0.0}
+        settings: dict[str, Any] = {"eps_prox": 0.0}
     else:
         H[:nx, :nx] = 0.0
         settings = {"eps_prox": _EPS_PROX, "eta_prox": _ETA_PROX}
@@ -401,7 +415,7 @@ def _lp_feasible(ws: _Workspace, n: int, u_lo: FloatArray, u_hi: FloatArray) -> 
     """Feasibility of length n by an LP with HiGHS (fallback of the DAQP probe)."""
     M, b = ws.rows(n)
     nx, nu = ws.prob.system.nx, ws.prob.system.nu
-    res = _solve_lp(
+    res = solve_lp(
         np.zeros(nx + n * nu), M, np.full(b.size, -np.inf), b,
         np.concatenate([np.full(nx, -np.inf), np.tile(u_lo, n)]),
         np.concatenate([np.full(nx, np.inf), np.tile(u_hi, n)]),
@@ -418,7 +432,7 @@ def _qp_highs(
     M, b = ws.rows(n)
     nx, nu = ws.prob.system.nx, ws.prob.system.nu
     nz = nx + n * nu
-    h = _new_highs()
+    h = new_highs()
     h.setOptionValue("primal_feasibility_tolerance", 1e-10)
     h.setOptionValue("time_limit", _HIGHS_TIME_LIMIT)
     model = highspy.HighsModel()
@@ -461,7 +475,7 @@ class _Trajectory:
     residual: float
 
 
-def _trajectory(prob: _Problem, z: FloatArray, n: int, region: Polytope | None = None,
+def _trajectory(prob: Problem, z: FloatArray, n: int, region: Polytope | None = None,
                 ) -> _Trajectory:
     """Re-simulate ``z = (x0, u)`` and measure its largest constraint violation."""
     sys_ = prob.system
@@ -477,20 +491,21 @@ def _trajectory(prob: _Problem, z: FloatArray, n: int, region: Polytope | None =
     return _Trajectory(x0, u, states, res)
 
 
-def _verified(prob: _Problem, ws: _Workspace, n: int, z: FloatArray, solver: str, tol: float,
+def _verified(prob: Problem, ws: _Workspace, n: int, z: FloatArray, solver: str, tol: float,
               ) -> tuple[_Trajectory, str]:
     """Re-simulate a Problem-3 answer; re-solve with HiGHS if it violates ``tol``."""
     traj = _trajectory(prob, z, n)
     if traj.residual > tol and solver != "highs":
         status, z2 = _qp_highs(ws, n, prob.u_lo, prob.u_hi)
         if status == "optimal":
+            assert z2 is not None
             traj2 = _trajectory(prob, z2, n)
             if traj2.residual < traj.residual:
                 return traj2, "highs"
     return traj, solver
 
 
-def _feasible(prob: _Problem, ws: _Workspace, n: int, tol: float, free_inputs: bool = False,
+def _feasible(prob: Problem, ws: _Workspace, n: int, tol: float, free_inputs: bool = False,
               ) -> bool:
     """Whether a window of n steps exists (with or without the input bounds)."""
     if n == 0:
@@ -503,7 +518,7 @@ def _feasible(prob: _Problem, ws: _Workspace, n: int, tol: float, free_inputs: b
     return status == "optimal"
 
 
-def _min_norm(prob: _Problem, ws: _Workspace, n: int, tol: float, known_feasible: bool = False,
+def _min_norm(prob: Problem, ws: _Workspace, n: int, tol: float, known_feasible: bool = False,
               start: FloatArray | None = None) -> tuple[str, _Trajectory | None, str]:
     """Problem 3 at length n, verified: (status, trajectory, solver).
 
@@ -525,12 +540,13 @@ def _min_norm(prob: _Problem, ws: _Workspace, n: int, tol: float, known_feasible
                 f"neither DAQP nor HiGHS solved the {n}-step minimum-norm problem "
                 f"(HiGHS: {status})"
             )
+    assert z is not None
     traj, solver = _verified(prob, ws, n, z, solver, tol)
     return "optimal", traj, solver
 
 
 # --------------------------------------------------------------------------- search
-def _drift_bound(prob: _Problem) -> int | None:
+def _drift_bound(prob: Problem) -> int | None:
     """Upper bound on the window length from a monotone drift (2-D regions), or None.
 
     For a direction w, if every step from a state of the region under an admissible input
@@ -542,8 +558,9 @@ def _drift_bound(prob: _Problem) -> int | None:
     lo_l, hi_l = prob.u_lo.tolist(), prob.u_hi.tolist()
     if sys_.nx != 2 or not all(map(math.isfinite, lo_l + hi_l)):
         return None
-    verts = prob.region._vertices.tolist()
+    verts = prob.region.vertices_array.tolist()
     (a11, a12), (a21, a22) = sys_.A.tolist()
+    assert sys_.c is not None
     c1, c2 = sys_.c.tolist()
     B1, B2 = sys_.B.tolist()
     um = [0.5 * (h + lo) for lo, h in zip(lo_l, hi_l, strict=True)]
@@ -573,7 +590,7 @@ def _drift_bound(prob: _Problem) -> int | None:
     return int(math.floor(best * (1 + 1e-9) + 1e-9))
 
 
-def _longest(prob: _Problem, ws: _Workspace, max_steps: int, tol: float, hint: int | None,
+def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: int | None,
              ) -> tuple[int, _Trajectory | None, str, list[tuple[int, bool]]]:
     """Largest feasible length <= max_steps, with its verified minimum-norm trajectory.
 
@@ -622,14 +639,16 @@ def _longest(prob: _Problem, ws: _Workspace, max_steps: int, tol: float, hint: i
             top = hi if top is None else min(top, hi)
     if lo == 0:
         return 0, None, "none", probes
+    traj: _Trajectory | None
     if lo_is_final:
+        assert z_lo is not None
         traj, solver = _verified(prob, ws, lo, z_lo, "daqp", tol)
     else:
         _, traj, solver = _min_norm(prob, ws, lo, tol, known_feasible=True, start=z_lo)
     return lo, traj, solver, probes
 
 
-def _diagnose(prob: _Problem, ws: _Workspace, steps: int, tol: float) -> InfeasibleError:
+def _diagnose(prob: Problem, ws: _Workspace, steps: int, tol: float) -> InfeasibleError:
     """The reason why no window of ``steps`` steps exists."""
     longest, _, _, _ = _longest(prob, ws, steps - 1, tol, _drift_bound(prob))
     if longest == 0:
@@ -698,16 +717,17 @@ def feasible_trajectory(
         For inconsistent shapes or invalid bounds / steps; the message names the argument.
     """
     t0 = time.perf_counter()
-    prob = _problem(system, region, u_min, u_max)
-    steps = _steps(steps, "steps")
+    prob = problem(system, region, u_min, u_max)
+    steps = step_count(steps, "steps")
     ws = _Workspace(prob)
+    traj: _Trajectory | None
     if steps == 0:
         center, _ = prob.region.chebyshev_center()
         traj, solver = _trajectory(prob, center, 0), "highs"
     else:
         M, b = ws.rows(steps)
         nx, nu = prob.system.nx, prob.system.nu
-        res = _solve_lp(
+        res = solve_lp(
             np.zeros(nx + steps * nu), M, np.full(b.size, -np.inf), b,
             np.concatenate([np.full(nx, -np.inf), np.tile(prob.u_lo, steps)]),
             np.concatenate([np.full(nx, np.inf), np.tile(prob.u_hi, steps)]),
@@ -719,6 +739,7 @@ def feasible_trajectory(
             if traj is None:
                 raise _diagnose(prob, ws, steps, tol)
         else:
+            assert res.x is not None
             traj, solver = _trajectory(prob, res.x, steps), "highs"
     return SynthesisResult(
         problem="feasible", steps=steps, x0=traj.x0, u=traj.u, states=traj.states,
@@ -737,8 +758,8 @@ def min_norm_trajectory(
     :math:`\\|u\\|_2` (the input sequence is unique, ``x0`` may not be).
     """
     t0 = time.perf_counter()
-    prob = _problem(system, region, u_min, u_max)
-    steps = _steps(steps, "steps")
+    prob = problem(system, region, u_min, u_max)
+    steps = step_count(steps, "steps")
     ws = _Workspace(prob)
     status, traj, solver = _min_norm(prob, ws, steps, tol)
     if traj is None:
@@ -779,14 +800,15 @@ def most_robust(
         ``max_steps >= 1``); EmptyRegionError for an empty region.
     """
     t0 = time.perf_counter()
-    prob = _problem(system, region, u_min, u_max)
-    max_steps = _steps(max_steps, "max_steps")
+    prob = problem(system, region, u_min, u_max)
+    max_steps = step_count(max_steps, "max_steps")
     ws = _Workspace(prob)
     n, traj, solver, probes = _longest(prob, ws, max_steps, tol, _drift_bound(prob))
     if n == 0:
         if max_steps >= 1:
             raise _diagnose(prob, ws, 1, tol)
         status, traj, solver = _min_norm(prob, ws, 0, tol)
+    assert traj is not None
     reached = n == max_steps
     return SynthesisResult(
         problem="most_robust", steps=n, x0=traj.x0, u=traj.u, states=traj.states,
@@ -827,8 +849,8 @@ def most_precise(
         If ``center`` is not in the interior of the region.
     """
     t0 = time.perf_counter()
-    prob = _problem(system, region, u_min, u_max)
-    steps = _steps(steps, "steps")
+    prob = problem(system, region, u_min, u_max)
+    steps = step_count(steps, "steps")
     nx, nu = prob.system.nx, prob.system.nu
     xc = np.asarray(center, dtype=float)
     if xc.shape != (nx,):
@@ -843,18 +865,20 @@ def most_precise(
     ws = _Workspace(prob)
     M, b = ws.rows(steps)
     # F x(t) - F xc <= gamma (g - F xc)  <=>  M z - gamma * tile(slack) <= F xc - e_t
+    assert ws.pred is not None
     e = ws.pred.offset[: steps + 1]
     rhs = (prob.Fn @ xc)[None, :] - e
     A = np.hstack([M, -np.tile(slack, steps + 1)[:, None]])
     cost = np.zeros(nx + steps * nu + 1)
     cost[-1] = 1.0
-    res = _solve_lp(
+    res = solve_lp(
         cost, A, np.full(A.shape[0], -np.inf), rhs.reshape(-1),
         np.concatenate([np.full(nx, -np.inf), np.tile(prob.u_lo, steps), [0.0]]),
         np.concatenate([np.full(nx, np.inf), np.tile(prob.u_hi, steps), [np.inf]]),
     )
     if res.status != "optimal":
         raise RobustJumpError(f"the most-precise LP did not solve (HiGHS status {res.status!r})")
+    assert res.x is not None
     gamma = float(res.x[-1])
     scaled = prob.region.scale(gamma, xc)
     traj = _trajectory(prob, res.x[:-1], steps, region=scaled)

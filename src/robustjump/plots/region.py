@@ -16,7 +16,7 @@ from matplotlib.patches import Polygon as MplPolygon
 
 from robustjump.climbing.preimage import PreimageGrid
 from robustjump.core.polytope import Polytope
-from robustjump.core.region import ConvexSubsetResult
+from robustjump.core.subset import ConvexSubsetResult
 from robustjump.plots.base import axes_or_new, point
 from robustjump.plots.preimage import plot_preimage
 
@@ -57,8 +57,8 @@ def plot_subset(
     Parameters
     ----------
     subset : ConvexSubsetResult or Polytope
-        A result of :func:`robustjump.core.region.convex_subset` /
-        :func:`~robustjump.core.region.user_subset` (its chosen polytope, the other certified
+        A result of :func:`robustjump.core.subset.convex_subset` /
+        :func:`~robustjump.core.subset.user_subset` (its chosen polytope, the other certified
         candidates, the nominal state, the window and certified margin in the legend), or
         a bare 2-D polytope.
     grid : PreimageGrid
