@@ -39,8 +39,8 @@ from robustjump.core import planar, scp, synthesis, viability
 from robustjump.core.io import write_json
 from robustjump.core.planar import RobustEntrySets
 from robustjump.core.polytope import Polytope
-from robustjump.core.subset import ConvexSubsetResult, convex_subset
 from robustjump.core.scp import NonConvexResult
+from robustjump.core.subset import ConvexSubsetResult, convex_subset
 from robustjump.core.synthesis import SynthesisResult
 from robustjump.core.systems import AffineSystem, ContinuousAffineSystem
 from robustjump.core.viability import ViabilityResult

@@ -25,8 +25,8 @@ from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core import checks
 from robustjump.core.plan import SwingTrajectory
 from robustjump.core.polytope import Polytope
-from robustjump.core.subset import ConvexSubsetResult
 from robustjump.core.simulate import TimeInSet, simulate_swing, time_in_preimage
+from robustjump.core.subset import ConvexSubsetResult
 from robustjump.errors import DimensionError
 
 __all__ = [
