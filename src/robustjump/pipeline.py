@@ -36,11 +36,12 @@ from robustjump.climbing.preimage import PreimageGrid
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core import planar, scp, synthesis, viability
+from robustjump.core import subset as subsets
 from robustjump.core.io import write_json
 from robustjump.core.planar import RobustEntrySets
 from robustjump.core.polytope import Polytope
 from robustjump.core.scp import NonConvexResult
-from robustjump.core.subset import ConvexSubsetResult, convex_subset
+from robustjump.core.subset import ConvexSubsetResult
 from robustjump.core.synthesis import SynthesisResult
 from robustjump.core.systems import AffineSystem, ContinuousAffineSystem
 from robustjump.core.viability import ViabilityResult
@@ -438,8 +439,8 @@ def run_pipeline(
         checks["planner_arrival_error"] = float(plan.arrival_error)
 
     with steps.step(STEPS[3]):
-        sub = convex_subset(robot, nominal, scenario.region.half_widths, scenario.region, dt,
-                            scenario.synthesis.max_steps)
+        sub = subsets.convex_subset(robot, nominal, scenario.region.half_widths,
+                                    scenario.region, dt, scenario.synthesis.max_steps)
         poly = sub.polytope
         csys = robot.linearize(nominal)
         dsys = csys.discretize(dt)
