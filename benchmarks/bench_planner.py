@@ -22,7 +22,7 @@ from robustjump.climbing.planner import plan_swing
 from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
-from robustjump.core.simulate import time_in_preimage
+from robustjump.core.timing import time_in_goal
 from robustjump.errors import PlanningError
 
 
@@ -41,7 +41,7 @@ def run(scenario: Scenario, algorithm: str, seeds: range) -> dict[str, np.ndarra
         search.append(res.planning_time)
         total.append(res.total_time)
         arrival.append(res.arrival_error)
-        stay.append(time_in_preimage(robot, res.trajectory).duration)
+        stay.append(time_in_goal(robot, res.trajectory).duration)
     return {
         "ok": np.array(ok),
         "search": np.array(search),

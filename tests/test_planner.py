@@ -12,7 +12,8 @@ from robustjump.climbing.planner import PlanResult, load_ompl, plan_swing, steer
 from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
-from robustjump.core.simulate import rollout_batch, simulate_swing
+from robustjump.core.integrate import rollout
+from robustjump.core.integrate import simulate as simulate_swing
 from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
 
 PAPER = Scenario.paper()
@@ -37,7 +38,7 @@ def test_arrival_within_1e6_checked_by_an_independent_integrator(plan):
     assert np.max(np.abs(traj.detach_state - NOMINAL)) <= 1e-6
     # fixed-step RK4 (a different integrator) from the start under the planned torques
     n = traj.detach_index
-    rk4 = rollout_batch(ROBOT, traj.start[None], traj.torque[None, :n], traj.dt, substeps=20)[0]
+    rk4 = rollout(ROBOT, traj.start[None], traj.torque[None, :n], traj.dt, substeps=20)[0]
     assert np.max(np.abs(rk4[-1] - NOMINAL)) <= 1e-6
     assert np.max(np.abs(rk4 - traj.states[: n + 1])) <= 1e-8
     assert np.array_equal(traj.start, PAPER.start.state)
@@ -177,7 +178,7 @@ def test_figure4_draws_the_stay_inside_the_preimage(plan):
     import matplotlib.pyplot as plt
 
     from robustjump.climbing.preimage import in_preimage
-    from robustjump.core.simulate import time_in_preimage
+    from robustjump.core.timing import time_in_goal as time_in_preimage
     from robustjump.plots.swing import plot_arbitrary
     from robustjump.views import swing_view
 

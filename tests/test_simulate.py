@@ -1,4 +1,5 @@
-"""Nonlinear rollouts and time-in-set (robustjump.core.simulate)."""
+"""Nonlinear rollouts of the swing (robustjump.core.integrate) and time-in-set
+(robustjump.core.timing)."""
 
 from __future__ import annotations
 
@@ -10,12 +11,9 @@ from scipy.integrate import solve_ivp
 
 from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.core.simulate import (
-    TimeInSet,
-    rollout_batch,
-    simulate_swing,
-    time_in_set,
-)
+from robustjump.core.integrate import rollout
+from robustjump.core.integrate import simulate as simulate_swing
+from robustjump.core.timing import TimeInSet, time_in_set
 from robustjump.errors import ConfigError, DimensionError
 
 ROBOT = ClimbingRobot()  # the paper's robot: L = 1, m = 1, g = 1.62, |tau| <= 5
@@ -87,8 +85,8 @@ def test_dense_output_agrees_with_states_and_between_instants():
 def test_simulate_swing_rejects_bad_arguments():
     with pytest.raises(DimensionError, match="x0 must have shape"):
         simulate_swing(ROBOT, [0.0, 0.0, 0.0], [0.0], 0.01)
-    with pytest.raises(DimensionError, match="torque must be one-dimensional"):
-        simulate_swing(ROBOT, [0.0, 0.0], [[0.0]], 0.01)
+    with pytest.raises(DimensionError, match="u must have shape"):
+        simulate_swing(ROBOT, [0.0, 0.0], [[0.0, 1.0]], 0.01)
     with pytest.raises(ConfigError, match="dt must be"):
         simulate_swing(ROBOT, [0.0, 0.0], [0.0], 0.0)
 
@@ -98,7 +96,7 @@ def test_rollout_batch_matches_adaptive_integrator():
     rng = np.random.default_rng(3)
     x0 = np.column_stack([rng.uniform(-2, 2, 5), rng.uniform(-3, 3, 5)])
     u = rng.uniform(-5, 5, (5, 60))
-    out = rollout_batch(ROBOT, x0, u, 0.01, substeps=4)
+    out = rollout(ROBOT, x0, u, 0.01, substeps=4)
     assert out.shape == (5, 61, 2)
     for i in range(5):
         ref = simulate_swing(ROBOT, x0[i], u[i], 0.01).states
@@ -108,20 +106,21 @@ def test_rollout_batch_matches_adaptive_integrator():
 def test_rollout_batch_shared_torque_and_shape_errors():
     x0 = np.array([[-1.0, 0.0], [0.5, 1.0]])
     u = np.linspace(-2, 2, 30)
-    shared = rollout_batch(ROBOT, x0, u, 0.01)
-    each = rollout_batch(ROBOT, x0, np.tile(u, (2, 1)), 0.01)
+    shared = rollout(ROBOT, x0, u, 0.01)
+    each = rollout(ROBOT, x0, np.tile(u, (2, 1)), 0.01)
     assert np.array_equal(shared, each)
-    with pytest.raises(DimensionError, match=r"x0 must have shape \(k, 2\)"):
-        rollout_batch(ROBOT, [0.0, 0.0], u, 0.01)
-    with pytest.raises(DimensionError, match="torque must have shape"):
-        rollout_batch(ROBOT, x0, np.zeros((3, 30)), 0.01)
+    with pytest.raises(DimensionError, match=r"x0 must have shape \(2,\) or \(k, 2\)"):
+        rollout(ROBOT, [[[0.0, 0.0]]], u, 0.01)
+    with pytest.raises(DimensionError, match="u must have shape"):
+        rollout(ROBOT, x0, np.zeros((3, 30)), 0.01)
     with pytest.raises(ConfigError, match="substeps"):
-        rollout_batch(ROBOT, x0, u, 0.01, substeps=0)
+        rollout(ROBOT, x0, u, 0.01, substeps=0)
 
 
 # --------------------------------------------------------------------------- time_in_set
 def band(lo: float, hi: float):
-    def member(theta, thetadot):
+    def member(x):
+        theta = x[..., 0]
         return (theta >= lo) & (theta <= hi)
 
     return member
@@ -151,13 +150,14 @@ def test_time_in_set_uniform_acceleration_closed_form():
 def test_time_in_set_detects_an_exit_between_two_samples():
     # theta = 0.1 + 2 t crosses the forbidden strip 0.503 < theta < 0.509 during t in
     # (0.2015, 0.2045), strictly between the control instants 0.20 and 0.21.
-    def member(theta, thetadot):
+    def member(x):
+        theta = x[..., 0]
         return (theta >= 0.0) & ~((theta > 0.503) & (theta < 0.509))
 
     n, dt = 60, 0.01
     res = time_in_set(ROTOR, (0.1, 2.0), np.zeros(n), dt, 10, member)
     sampled = 0.1 + 2.0 * dt * np.arange(n + 1)
-    assert np.all(member(sampled, 0 * sampled))  # a sample-point test sees no exit at all
+    assert np.all(member(np.stack([sampled, 0 * sampled], axis=-1)))  # a sample-point test sees no exit at all
     assert res.t_exit == pytest.approx(0.2015 - 0.1, abs=1e-6)
     assert not res.truncated_end
     assert res.truncated_start  # in the set since instant 0
@@ -202,7 +202,7 @@ def test_time_in_set_outside_truncated_and_errors():
     with pytest.raises(ConfigError, match="resolution"):
         time_in_set(ROTOR, (0.0, 1.0), np.zeros(n), dt, 0, band(0, 1), resolution=0.0)
     with pytest.raises(DimensionError, match="member must return one bool per state"):
-        time_in_set(ROTOR, (0.0, 1.0), np.zeros(n), dt, 0, lambda th, om: True)
+        time_in_set(ROTOR, (0.0, 1.0), np.zeros(n), dt, 0, lambda x: True)
 
 
 # --------------------------------------------------------------------------- goal preimage
@@ -210,7 +210,7 @@ def test_time_in_preimage_against_dense_sampling_and_extension():
     from robustjump.climbing.preimage import in_preimage
     from robustjump.climbing.scenario import Scenario
     from robustjump.core.plan import SwingTrajectory
-    from robustjump.core.simulate import time_in_preimage
+    from robustjump.core.timing import time_in_goal as time_in_preimage
 
     sc = Scenario.paper()
     nominal = nominal_state(sc)
@@ -242,14 +242,13 @@ def test_time_in_preimage_against_dense_sampling_and_extension():
 
 def test_time_in_set_reuses_given_states():
     from robustjump import ClimbingRobot, ConfigError, DimensionError
-    from robustjump.core.simulate import simulate_swing, time_in_set
 
     robot = ClimbingRobot()
     x0 = np.array([1.2, -3.0])
     u = np.full(30, 0.5)
 
-    def member(th, om):
-        return th > 0.9
+    def member(x):
+        return x[..., 0] > 0.9
 
     states = simulate_swing(robot, x0, u, 0.01).states
     a = time_in_set(robot, x0, u, 0.01, 5, member)

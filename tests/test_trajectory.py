@@ -10,7 +10,7 @@ import pytest
 
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core.plan import SwingTrajectory
-from robustjump.core.simulate import simulate_swing
+from robustjump.core.integrate import simulate as simulate_swing
 from robustjump.errors import ConfigError, DimensionError
 
 ROBOT = ClimbingRobot()

@@ -22,8 +22,9 @@ from scipy.linalg import expm
 from robustjump.climbing.preimage import in_preimage
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core.polytope import Polytope
-from robustjump.core.simulate import simulate_swing, time_in_set
+from robustjump.core.integrate import simulate
 from robustjump.core.systems import ContinuousAffineSystem
+from robustjump.core.timing import time_in_set
 
 __all__ = [
     "EvaluatedPlan",
@@ -319,14 +320,14 @@ def evaluate_plan(
     if u.size < need:
         u = np.concatenate([u, np.full(need - u.size, u[-1])])
     x_start = np.asarray(start, float)
-    states = simulate_swing(robot, x_start, u, dt).states
+    states = simulate(robot, x_start, u, dt).states
     mid = window_start_index + window_steps // 2
 
-    def member_pre(th: FloatArray, om: FloatArray) -> NDArray[np.bool_]:
-        return np.asarray(in_preimage(robot, th, om), bool)
+    def member_pre(x: FloatArray) -> NDArray[np.bool_]:
+        return np.asarray(in_preimage(robot, x[..., 0], x[..., 1]), bool)
 
-    def member_sub(th: FloatArray, om: FloatArray) -> NDArray[np.bool_]:
-        return subset.contains(np.stack([th, om], axis=-1))
+    def member_sub(x: FloatArray) -> NDArray[np.bool_]:
+        return subset.contains(x)
 
     t_pre = time_in_set(robot, x_start, u, dt, mid, member_pre, resolution=resolution,
                         states=states)

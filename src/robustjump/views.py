@@ -25,8 +25,9 @@ from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core import checks
 from robustjump.core.plan import SwingTrajectory
 from robustjump.core.polytope import Polytope
-from robustjump.core.simulate import TimeInSet, simulate_swing, time_in_preimage
+from robustjump.core.integrate import simulate
 from robustjump.core.subset import ConvexSubsetResult
+from robustjump.core.timing import TimeInSet, time_in_goal
 from robustjump.errors import DimensionError
 
 __all__ = [
@@ -171,7 +172,7 @@ def swing_view(
         The swing.
     stay : TimeInSet, optional
         Its stay in the goal preimage about the detach instant
-        (:func:`robustjump.core.simulate.time_in_preimage`); computed when omitted.
+        (:func:`robustjump.core.timing.time_in_goal`); computed when omitted.
     center : array_like, shape (2,), optional
         Centre of the view; defaults to the detach state.
     half_widths : array_like, shape (2,)
@@ -185,16 +186,16 @@ def swing_view(
     h = 0.5 * (box[1] - box[0])
     grid = box_grid(robot, box, resolution)
     if stay is None:
-        stay = time_in_preimage(robot, traj)
+        stay = time_in_goal(robot, traj)
     # continuous trajectory over the instants whose states come near the view
     near = np.flatnonzero(np.all(np.abs(traj.states - c) <= 1.5 * h, axis=1))
     k0 = int(near.min()) if near.size else traj.detach_index
     k1 = int(near.max()) if near.size else traj.detach_index
     k0 = max(0, min(k0, traj.detach_index) - 1)
     k1 = min(traj.n_steps, max(k1, traj.detach_index) + 1)
-    dense = simulate_swing(robot, traj.states[k0], traj.torque[k0:k1], traj.dt, dense=True).dense
+    dense = simulate(robot, traj.states[k0], traj.torque[k0:k1], traj.dt, dense=True).dense
     if dense is None:  # pragma: no cover - dense=True always returns one
-        raise DimensionError("simulate_swing returned no dense output")
+        raise DimensionError("simulate returned no dense output")
     t_det = (traj.detach_index - k0) * traj.dt
     t_end = (k1 - k0) * traj.dt
     t_before = np.linspace(0.0, t_det, max(2, 40 * (traj.detach_index - k0)))

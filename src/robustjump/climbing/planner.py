@@ -21,7 +21,7 @@ state in two stages.
    the swing equals the nominal state; the Jacobian comes from the variational equations,
    each step is a bound-constrained least-squares problem (torque bounds enforced), and
    the residual is measured with the adaptive integrator of
-   :func:`robustjump.core.simulate.simulate_swing`.
+   :func:`robustjump.core.integrate.simulate`.
 
 The returned trajectory continues past the detach instant with its last torque held, up
 to ``synthesis.max_window`` (see :meth:`SwingTrajectory.extended`).
@@ -42,7 +42,7 @@ from scipy.optimize import lsq_linear
 from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core.plan import SwingTrajectory
-from robustjump.core.simulate import simulate_swing
+from robustjump.core import integrate
 from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -231,60 +231,23 @@ class PlanResult:
 
 
 # --------------------------------------------------------------------------- steering
-def _step_sensitivities(
-    robot: ClimbingRobot, states: FloatArray, torque: FloatArray, dt: float, substeps: int
-) -> tuple[FloatArray, FloatArray]:
-    """Per-step Jacobians of the flow map, vectorised over the steps.
-
-    Returns ``A`` (K, 2, 2) = d x_{k+1} / d x_k and ``b`` (K, 2) = d x_{k+1} / d tau_k,
-    from RK4 on the state together with its variational equations.
-    """
-    g_over_l = robot.gravity / robot.length
-    inv_i = 1.0 / robot.inertia
-    k = torque.size
-    y = np.zeros((k, 8))  # theta, thetadot, Phi (row-major 2x2), s (2)
-    y[:, :2] = states
-    y[:, 2] = 1.0
-    y[:, 5] = 1.0
-    acc = torque * inv_i
-
-    def f(y: FloatArray) -> FloatArray:
-        th, om = y[:, 0], y[:, 1]
-        a21 = g_over_l * np.sin(th)
-        d = np.empty_like(y)
-        d[:, 0] = om
-        d[:, 1] = acc - g_over_l * np.cos(th)
-        # Phi' = A Phi with A = [[0, 1], [a21, 0]]
-        d[:, 2] = y[:, 4]
-        d[:, 3] = y[:, 5]
-        d[:, 4] = a21 * y[:, 2]
-        d[:, 5] = a21 * y[:, 3]
-        # s' = A s + B with B = [0, 1/I]
-        d[:, 6] = y[:, 7]
-        d[:, 7] = a21 * y[:, 6] + inv_i
-        return d
-
-    h = dt / substeps
-    for _ in range(substeps):
-        k1 = f(y)
-        k2 = f(y + 0.5 * h * k1)
-        k3 = f(y + 0.5 * h * k2)
-        k4 = f(y + h * k3)
-        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return y[:, 2:6].reshape(k, 2, 2), y[:, 6:8]
-
-
 def _arrival_jacobian(
     robot: ClimbingRobot, states: FloatArray, torque: FloatArray, dt: float, n_last: int
 ) -> FloatArray:
-    """d x_N / d tau_j for the last ``n_last`` steps, shape (2, n_last)."""
+    """d x_N / d tau_j for the last ``n_last`` steps, shape (2, n_last).
+
+    The per-step derivatives of the RK4 map (8 steps per interval) come from
+    :func:`robustjump.core.integrate.step`, vectorised over the steps.
+    """
     n = torque.size
     lo = n - n_last
-    A, b = _step_sensitivities(robot, states[lo:n], torque[lo:n], dt, substeps=8)
+    _, A, B = integrate.step(
+        robot, states[lo:n], torque[lo:n, None], dt, substeps=8, sensitivities=True
+    )
     J = np.empty((2, n_last))
     M = np.eye(2)
     for i in range(n_last - 1, -1, -1):
-        J[:, i] = M @ b[i]
+        J[:, i] = M @ B[i, :, 0]
         M = M @ A[i]
     return J
 
@@ -341,7 +304,7 @@ def steer_arrival(
     if n == 0:
         raise ConfigError("torque must have at least one step to steer")
     m = int(min(max(1, steer_steps), n))
-    states = simulate_swing(robot, start, u, dt, rtol=rtol, atol=atol).states
+    states = integrate.simulate(robot, start, u, dt, rtol=rtol, atol=atol).states
     r = states[-1] - target
     err = float(np.max(np.abs(r)))
     it = 0
@@ -362,7 +325,7 @@ def steer_arrival(
         for _ in range(8):
             trial = u.copy()
             trial[n - m :] = np.clip(u[n - m :] + step * du, -lim, lim)
-            tstates = simulate_swing(robot, start, trial, dt, rtol=rtol, atol=atol).states
+            tstates = integrate.simulate(robot, start, trial, dt, rtol=rtol, atol=atol).states
             tr = tstates[-1] - target
             terr = float(np.max(np.abs(tr)))
             if terr < err:
@@ -508,7 +471,7 @@ def plan_swing(
         )
         torque = np.repeat(path_u, path_d)
         if torque.size:
-            planned = simulate_swing(robot, start, torque, dt).states
+            planned = integrate.simulate(robot, start, torque, dt).states
         else:
             planned = start.reshape(1, 2)
         end = planned[-1]
@@ -591,32 +554,18 @@ def _search(
 ) -> tuple[FloatArray, NDArray[np.int_], str, bool, float]:
     """Run OMPL; returns torques and step counts of the path's controls, the status text,
     whether the solution is exact, and the search wall time."""
-    g_over_l = robot.gravity / robot.length
-    inv_i = 1.0 / robot.inertia
     lim = float(robot.torque_limit)
     th_lo, th_hi = float(theta_bounds[0]), float(theta_bounds[1])
     z_lim = float(om_lim * scale)
     scale = float(scale)
     dt = float(dt)
+    advance = integrate.scalar_stepper(robot)
 
-    # The callbacks capture plain floats only: no OMPL object, hence no reference cycle
-    # through C++ that Python's garbage collector could not see.
+    # The callbacks capture plain floats and a closure over the robot only: no OMPL object,
+    # hence no reference cycle through C++ that Python's garbage collector could not see.
     def propagate(state: Any, control: Any, duration: float, result: Any) -> None:
-        th = state[0]
-        om = state[1] / scale
-        a = control[0] * inv_i
         n = max(1, round(duration / dt)) * substeps
-        h = duration / n
-        for _ in range(n):
-            k1t, k1o = om, a - g_over_l * math.cos(th)
-            k2t = om + 0.5 * h * k1o
-            k2o = a - g_over_l * math.cos(th + 0.5 * h * k1t)
-            k3t = om + 0.5 * h * k2o
-            k3o = a - g_over_l * math.cos(th + 0.5 * h * k2t)
-            k4t = om + h * k3o
-            k4o = a - g_over_l * math.cos(th + h * k3t)
-            th += (h / 6.0) * (k1t + 2.0 * k2t + 2.0 * k3t + k4t)
-            om += (h / 6.0) * (k1o + 2.0 * k2o + 2.0 * k3o + k4o)
+        th, om = advance((state[0], state[1] / scale), (control[0],), duration, n)
         result[0] = th
         result[1] = om * scale
 

@@ -46,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     """Plan, measure, write the files and print a summary."""
     # the planner loads ompl and the integrators: imported when the command runs
     from robustjump.climbing.planner import plan_swing
-    from robustjump.core.simulate import time_in_preimage
+    from robustjump.core.timing import time_in_goal
     from robustjump.plots.base import new_figure
     from robustjump.plots.swing import plot_arbitrary
     from robustjump.views import swing_view
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     result = plan_swing(
         scenario, seed=args.seed, algorithm=args.algorithm, time_limit=args.time_limit
     )
-    stay = time_in_preimage(robot, result.trajectory)
+    stay = time_in_goal(robot, result.trajectory)
     traj = dataclasses.replace(
         result.trajectory,
         metadata={

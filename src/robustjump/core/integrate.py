@@ -20,7 +20,7 @@ time-first: a plan of ``N`` steps has inputs of shape ``(N, m)`` and states of s
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,6 +41,9 @@ __all__ = [
     "simulate",
     "interval_solution",
     "inputs_array",
+    "ode_rhs",
+    "rollout_scalar",
+    "scalar_stepper",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -150,7 +153,8 @@ def rollout(
     x0 : array_like, shape (n,) or (k, n)
         Initial state(s).
     u : array_like, shape (N, m), (k, N, m), or (N,) / (k, N) when ``m = 1``
-        Inputs, one row per control interval (shared by the batch when 2-D).
+        Inputs, one row per control interval; ``(N, m)`` (and ``(N,)``) is shared by a
+        batch.  With ``m = 1`` and a batch, a 2-D ``u`` is read as ``(k, N)``.
     dt : float
         Control step, s.
     substeps : int
@@ -175,7 +179,9 @@ def rollout(
     if not np.all(np.isfinite(x)):
         raise ConfigError("x0 must be finite")
     uu = np.asarray(u, dtype=float)
-    if m == 1 and uu.ndim == (2 if batch else 1) and not (uu.ndim == 2 and not batch):
+    if m == 1 and uu.ndim == 1:  # (N,): one input sequence, shared by a batch
+        uu = uu[:, None]
+    elif m == 1 and batch and uu.ndim == 2:  # (k, N)
         uu = uu[..., None]
     if batch:
         if uu.ndim == 2:
@@ -283,15 +289,37 @@ class PiecewiseDense:
         return out.reshape(t.shape + (n,))
 
 
+def ode_rhs(system: Maneuver, u: ArrayLike) -> Callable[[float, FloatArray], FloatArray]:
+    """Right-hand side ``fun(t, x)`` for scipy's integrators under the held input ``u``.
+
+    Uses the system's optional ``dynamics_scalar`` (Python floats: much cheaper per call
+    for a small system) and falls back to :meth:`Maneuver.dynamics`.
+    """
+    uu = np.asarray(u, dtype=float).reshape(system.input_dim)
+    fs = getattr(system, "dynamics_scalar", None)
+    if fs is not None:
+        ut = tuple(uu.tolist())
+
+        def fun_scalar(_t: float, y: FloatArray) -> FloatArray:
+            return np.array(fs(tuple(y.tolist()), ut))
+
+        return fun_scalar
+
+    def fun(_t: float, y: FloatArray) -> FloatArray:
+        return np.asarray(system.dynamics(y, uu), dtype=float)
+
+    return fun
+
+
 def interval_solution(
     system: Maneuver, x: FloatArray, u: FloatArray, dt: float, rtol: float, atol: float
 ) -> Any:
-    """DOP853 solution on ``[0, dt]`` from ``x`` under the held input ``u`` (shape (m,))."""
+    """DOP853 solution on ``[0, dt]`` from ``x`` under the held input ``u`` (shape (m,)).
 
-    def fun(_t: float, y: FloatArray) -> FloatArray:
-        return np.asarray(system.dynamics(y, u), dtype=float)
-
-    sol = solve_ivp(fun, (0.0, dt), x, method="DOP853", rtol=rtol, atol=atol,
+    Returns scipy's ``OdeResult``; ``.sol(s)`` is the continuous solution, ``.y[:, -1]`` the
+    state at ``dt``.
+    """
+    sol = solve_ivp(ode_rhs(system, u), (0.0, dt), x, method="DOP853", rtol=rtol, atol=atol,
                     dense_output=True)
     if not sol.success:  # pragma: no cover - smooth bounded dynamics
         raise RobustJumpError(f"integration failed: {sol.message}")
@@ -341,14 +369,14 @@ def simulate(
             pieces.append(sol.sol)
             states[k + 1] = sol.y[:, -1]
         return Simulation(dt, uu, states, PiecewiseDense(dt, pieces, states))
-    held = np.zeros(system.input_dim)
+    rhs: list[Callable[[float, FloatArray], FloatArray]] = [ode_rhs(system, uu[0])] if N else []
 
-    def fun(_t: float, y: FloatArray) -> FloatArray:
-        return np.asarray(system.dynamics(y, held), dtype=float)
+    def fun(t: float, y: FloatArray) -> FloatArray:
+        return rhs[0](t, y)
 
     solver = ode(fun).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=100000)
     for k in range(N):
-        held[:] = uu[k]
+        rhs[0] = ode_rhs(system, uu[k])
         solver.set_initial_value(states[k], 0.0)
         states[k + 1] = solver.integrate(dt)
         if not solver.successful():  # pragma: no cover - smooth bounded dynamics
@@ -357,55 +385,95 @@ def simulate(
 
 
 # --------------------------------------------------------------------------- one trajectory, fast
+ScalarAdvance = Callable[[Sequence[float], Sequence[float], float, int], tuple[float, ...]]
+
+
+def scalar_stepper(system: Maneuver) -> ScalarAdvance:
+    """A one-state RK4 map in Python floats: ``advance(x, u, duration, steps) -> x_next``.
+
+    ``advance`` takes ``steps`` RK4 steps of length ``duration / steps`` from the state
+    ``x`` (a sequence of ``n`` floats) under the held input ``u`` (``m`` floats) and returns
+    the state as a tuple.  It calls the system's optional ``dynamics_scalar(x, u) -> tuple``
+    (the same arithmetic as :func:`step`, without numpy's per-call overhead) and falls back
+    to :func:`step` when the system has none.  It is the inner loop of
+    :func:`rollout_scalar` and of sampling-based planners' propagators.
+    """
+    f = getattr(system, "dynamics_scalar", None)
+    if f is None:
+
+        def advance_array(
+            x: Sequence[float], u: Sequence[float], duration: float, steps: int
+        ) -> tuple[float, ...]:
+            out = step(system, np.asarray(x, float), np.asarray(u, float), duration, steps)
+            assert isinstance(out, np.ndarray)
+            return tuple(out.tolist())
+
+        return advance_array
+    if system.state_dim == 2:  # unrolled: the hot loop of planar systems
+
+        def advance2(
+            x: Sequence[float], u: Sequence[float], duration: float, steps: int
+        ) -> tuple[float, ...]:
+            a, b = x
+            h = duration / steps
+            h2, h6 = 0.5 * h, h / 6.0
+            for _ in range(steps):
+                p1, q1 = f((a, b), u)
+                p2, q2 = f((a + h2 * p1, b + h2 * q1), u)
+                p3, q3 = f((a + h2 * p2, b + h2 * q2), u)
+                p4, q4 = f((a + h * p3, b + h * q3), u)
+                a += h6 * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
+                b += h6 * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
+            return a, b
+
+        return advance2
+    rng = range(system.state_dim)
+
+    def advance(
+        x: Sequence[float], u: Sequence[float], duration: float, steps: int
+    ) -> tuple[float, ...]:
+        h = duration / steps
+        h2, h6 = 0.5 * h, h / 6.0
+        y = tuple(x)
+        for _ in range(steps):
+            k1 = f(y, u)
+            k2 = f(tuple([y[i] + h2 * k1[i] for i in rng]), u)
+            k3 = f(tuple([y[i] + h2 * k2[i] for i in rng]), u)
+            k4 = f(tuple([y[i] + h * k3[i] for i in rng]), u)
+            y = tuple([y[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) for i in rng])
+        return y
+
+    return advance
+
+
 def rollout_scalar(
     system: Maneuver, x0: ArrayLike, u: ArrayLike, dt: float, substeps: int = 4
 ) -> FloatArray:
     """:func:`rollout` of one trajectory in Python floats (same arithmetic, no sensitivities).
 
     A sequential trajectory of a small system is dominated by numpy's per-call overhead;
-    this path calls the system's optional ``dynamics_scalar(x, u) -> tuple`` on tuples of
-    floats instead (falling back to :func:`rollout` when the system has none).  It is the
-    path of the planner's propagator and of the SCP's rollouts.
+    this path steps with :func:`scalar_stepper` (the system's optional ``dynamics_scalar``
+    on tuples of floats; :func:`rollout` when the system has none).  It is the path of the
+    SCP's rollouts.
 
     Returns
     -------
     ndarray, shape (N + 1, n)
     """
-    f = getattr(system, "dynamics_scalar", None)
     uu = inputs_array(system, u)
-    if f is None:
+    if getattr(system, "dynamics_scalar", None) is None:
         out = rollout(system, x0, uu, dt, substeps)
         assert isinstance(out, np.ndarray)
         return out
     n = system.state_dim
-    x = tuple(float(v) for v in checks.state(x0, n))
+    x: tuple[float, ...] = tuple(float(v) for v in checks.state(x0, n))
     s = _substeps(substeps)
-    h = checks.step_length(dt) / s
-    h2, h6 = 0.5 * h, h / 6.0
+    dt = checks.step_length(dt)
+    advance = scalar_stepper(system)
     N = uu.shape[0]
     X = np.empty((N + 1, n))
     X[0] = x
-    if n == 2:  # unrolled: the planner's and the SCP's hot loop for planar systems
-        a, b = x
-        for j in range(N):
-            uj = tuple(uu[j].tolist())
-            for _ in range(s):
-                p1, q1 = f((a, b), uj)
-                p2, q2 = f((a + h2 * p1, b + h2 * q1), uj)
-                p3, q3 = f((a + h2 * p2, b + h2 * q2), uj)
-                p4, q4 = f((a + h * p3, b + h * q3), uj)
-                a += h6 * (p1 + 2.0 * p2 + 2.0 * p3 + p4)
-                b += h6 * (q1 + 2.0 * q2 + 2.0 * q3 + q4)
-            X[j + 1, 0], X[j + 1, 1] = a, b
-        return X
-    rng = range(n)
     for j in range(N):
-        uj = tuple(uu[j].tolist())
-        for _ in range(s):
-            k1 = f(x, uj)
-            k2 = f(tuple([x[i] + h2 * k1[i] for i in rng]), uj)
-            k3 = f(tuple([x[i] + h2 * k2[i] for i in rng]), uj)
-            k4 = f(tuple([x[i] + h * k3[i] for i in rng]), uj)
-            x = tuple([x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) for i in rng])
+        x = advance(x, tuple(uu[j].tolist()), dt, s)
         X[j + 1] = x
     return X

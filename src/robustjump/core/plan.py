@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core.integrate import simulate
 from robustjump.core.io import to_jsonable
 from robustjump.errors import ConfigError, DimensionError
 
@@ -174,8 +175,6 @@ class SwingTrajectory:
             Time after the detach instant the trajectory must cover, s (e.g.
             ``scenario.synthesis.max_window``).
         """
-        from robustjump.core.simulate import simulate_swing
-
         max_window = float(max_window)
         if not math.isfinite(max_window) or max_window < 0.0:
             raise ConfigError(f"max_window must be a finite number >= 0, got {max_window}")
@@ -186,7 +185,7 @@ class SwingTrajectory:
         if extra <= 0:
             return self
         tail_u = np.full(extra, self.torque[-1])
-        tail = simulate_swing(robot, self.states[-1], tail_u, self.dt).states
+        tail = simulate(robot, self.states[-1], tail_u, self.dt).states
         return SwingTrajectory(
             dt=self.dt,
             start=self.start,
@@ -199,9 +198,7 @@ class SwingTrajectory:
 
     def resimulated(self, robot: ClimbingRobot) -> SwingTrajectory:
         """The same start and torques with every state re-integrated by the nonlinear model."""
-        from robustjump.core.simulate import simulate_swing
-
-        states = simulate_swing(robot, self.start, self.torque, self.dt).states
+        states = simulate(robot, self.start, self.torque, self.dt).states
         return SwingTrajectory(
             self.dt,
             self.start,
@@ -355,14 +352,13 @@ class SwingTrajectory:
 
         ``detach_index`` defaults to the last instant.
         """
-        from robustjump.core.simulate import simulate_swing
-
-        sim = simulate_swing(robot, start, torque, dt)
-        n = sim.torque.size
+        sim = simulate(robot, start, torque, dt)
+        u = sim.u[:, 0]
+        n = u.size
         return cls(
             dt,
             sim.states[0],
-            sim.torque,
+            u,
             sim.states,
             n if detach_index is None else detach_index,
             label,

@@ -32,7 +32,7 @@ gets a larger margin at the offending states and the iteration goes on.  Only ve
 windows are accepted.  The length then grows one step at a time (warm start: the last
 accepted plan with one step appended, or prepended by integrating backwards), and stops
 at the first length SCP cannot make feasible.  The final plan is verified once more with
-an independent adaptive integrator (:func:`robustjump.core.simulate.time_in_set`, DOP853); if
+an independent adaptive integrator (:func:`robustjump.core.timing.time_in_set`, DOP853); if
 that check were ever to disagree, the previous accepted plan would be returned instead.
 The result therefore never claims a window the re-simulation does not confirm, and it is
 never shorter than the verified part of the initial (convex) plan.
@@ -53,7 +53,9 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core.integrate import simulate
 from robustjump.core.solvers import new_highs
+from robustjump.core.timing import time_in_set
 from robustjump.core.viability import _check_box, neighbourhood_box, step_map
 from robustjump.errors import ConfigError, DimensionError, InfeasibleError
 
@@ -455,7 +457,7 @@ class NonConvexResult:
     time_in_preimage : float
         Continuous time from ``x_0`` until the nonlinear state (torque held at ``u[-1]``
         after the window) leaves the goal preimage, resolved to ``resolution`` (DOP853,
-        :func:`robustjump.core.simulate.time_in_set`), s.
+        :func:`robustjump.core.timing.time_in_set`), s.
     min_margin : float
         Smallest catch margin ``eps - distance`` over the sampled window, m.
     box : ndarray, shape (2, 2)
@@ -877,13 +879,13 @@ def _time_in(
 ) -> dict[str, Any]:
     """Continuous stay from ``x0`` (last torque held afterwards) in the preimage [and box].
 
-    :func:`robustjump.core.simulate.time_in_set` at instant 0 (DOP853); the held-torque
+    :func:`robustjump.core.timing.time_in_set` at instant 0 (DOP853); the held-torque
     continuation grows until the state leaves the set or ``max_window`` is covered.
     """
     from robustjump.climbing.preimage import in_preimage
-    from robustjump.core.simulate import time_in_set
 
-    def member(th: FloatArray, om: FloatArray) -> NDArray[np.bool_]:
+    def member(x: FloatArray) -> NDArray[np.bool_]:
+        th, om = x[..., 0], x[..., 1]
         inside = np.asarray(in_preimage(robot, th, om), dtype=bool)
         if box is not None:
             inside &= (th >= box[0, 0]) & (th <= box[1, 0]) & (om >= box[0, 1]) & (om <= box[1, 1])
@@ -1037,14 +1039,12 @@ def non_convex_most_robust(
             break
 
     # ---- final, independent verification (adaptive integrator, continuous time)
-    from robustjump.core.simulate import simulate_swing
-
     t_v = time.perf_counter()
     rejected = 0
     while True:
         x0, u = accepted[-1]
         n = u.size
-        sim = simulate_swing(robot, x0, u, dt)
+        sim = simulate(robot, x0, u, dt)
         X_rk4, _, _ = _rollout(robot, x0, u, dt, jacobian=False)
         in_box = _time_in(robot, x0, u, dt, n * dt, box, resolution)
         chk = scp.verify(x0, u)
