@@ -7,7 +7,7 @@ from scipy.linalg import solve_discrete_are
 
 from robustjump import ClimbingRobot, ConfigError, DimensionError
 from robustjump.core.montecarlo import NoiseModel, Plan, nominal_states, simulate_swings
-from robustjump.core.tvlqr import LQRWeights, design_tvlqr, discretise_swing_step
+from robustjump.core.tvlqr import LQRWeights, design_tvlqr, discretise_step
 
 
 def _analytic_phi(a, t):
@@ -25,7 +25,7 @@ def _analytic_phi(a, t):
 def test_zoh_discretisation_matches_closed_form(theta):
     robot = ClimbingRobot(length=0.8, mass=1.5, gravity=3.0)
     dt = 0.05
-    Phi, Gam = discretise_swing_step(robot, [theta, -2.0], dt)
+    Phi, Gam = discretise_step(robot, [theta, -2.0], [0.0], dt)
     a = robot.gravity / robot.length * np.sin(theta)
     B = np.array([0.0, 1.0 / robot.inertia])
     Gam_ref, _ = quad_vec(lambda s: _analytic_phi(a, s) @ B, 0.0, dt, epsabs=1e-14)
@@ -40,10 +40,10 @@ def test_gains_converge_to_the_infinite_horizon_lqr_at_an_equilibrium():
     X = np.tile([-np.pi / 2, 0.0], (N + 1, 1))
     w = LQRWeights(q=(50.0, 5.0), r=2.0, qf=(50.0, 5.0))
     ctrl = design_tvlqr(robot, X, np.zeros(N), dt, w)
-    Phi, Gam = discretise_swing_step(robot, X[0], dt)
+    Phi, Gam = discretise_step(robot, X[0], [0.0], dt)
     P = solve_discrete_are(Phi, Gam, np.diag(w.q), np.array([[w.r]]))
     K_ref = np.linalg.solve(w.r + Gam.T @ P @ Gam, Gam.T @ P @ Phi)[0]
-    np.testing.assert_allclose(ctrl.gains[0], K_ref, rtol=1e-8)
+    np.testing.assert_allclose(ctrl.gains[0, 0], K_ref, rtol=1e-8)
     np.testing.assert_allclose(ctrl.cost_to_go[0], P, rtol=1e-8)
     assert ctrl.riccati_residual < 1e-12
     assert ctrl.min_eigenvalue > 0
@@ -102,7 +102,8 @@ def test_command_is_vectorised_and_saturated():
     X = np.tile([0.0, 0.0], (4, 1))
     ctrl = design_tvlqr(robot, X, np.zeros(3), 0.01)
     u = ctrl.command(1, np.array([[0.0, 0.0], [1.0, 1.0], [-1.0, -1.0]]))
-    assert u.shape == (3,)
+    assert u.shape == (3, 1)
+    u = u[:, 0]
     assert u[0] == 0.0 and u[1] == -1.0 and u[2] == 1.0
     with pytest.raises(DimensionError, match="k must be in"):
         ctrl.command(3, [0.0, 0.0])
@@ -114,8 +115,8 @@ def test_bad_inputs_are_named():
     robot = ClimbingRobot()
     with pytest.raises(DimensionError, match="states must have shape"):
         design_tvlqr(robot, np.zeros((3, 2)), np.zeros(3), 0.01)
-    with pytest.raises(DimensionError, match="torque must have shape"):
-        design_tvlqr(robot, np.zeros((3, 2)), np.zeros((2, 1)), 0.01)
+    with pytest.raises(DimensionError, match="u must have shape"):
+        design_tvlqr(robot, np.zeros((3, 2)), np.zeros((2, 2)), 0.01)
     with pytest.raises(ConfigError, match="dt must be"):
         design_tvlqr(robot, np.zeros((3, 2)), np.zeros(2), 0.0)
     with pytest.raises(ConfigError, match="lqr r"):
@@ -133,8 +134,8 @@ def test_riccati_recursion_along_a_curved_swing_matches_a_direct_loop():
     ctrl = design_tvlqr(robot, X, plan.torque_sequence(60), plan.dt, w)
     S = np.diag(w.qf)
     for k in range(59, -1, -1):
-        Phi, Gam = discretise_swing_step(robot, 0.5 * (X[k] + X[k + 1]), plan.dt)
+        Phi, Gam = discretise_step(robot, 0.5 * (X[k] + X[k + 1]), [0.0], plan.dt)
         K = np.linalg.solve(w.r + Gam.T @ S @ Gam, Gam.T @ S @ Phi)
         S = np.diag(w.q) + Phi.T @ S @ Phi - Phi.T @ S @ Gam @ K
-        np.testing.assert_allclose(ctrl.gains[k], K[0], rtol=1e-9)
+        np.testing.assert_allclose(ctrl.gains[k], K, rtol=1e-9)
     np.testing.assert_allclose(ctrl.cost_to_go[0], S, rtol=1e-9)

@@ -717,8 +717,8 @@ def _simulate_block(robot: ClimbingRobot, plan: Plan, n: int, last_step: int,
                 v = rng_meas.standard_normal((n, 2))
                 dth += sig_m[0] * v[:, 0]
                 dom += sig_m[1] * v[:, 1]
-            g = controller.gains[k]
-            u_raw = controller.nominal_torque[k] - g[0] * dth - g[1] * dom
+            g = controller.gains[k, 0]
+            u_raw = controller.nominal_u[k, 0] - g[0] * dth - g[1] * dom
             u = np.clip(u_raw, -limit, limit)
             n_sat += int(np.count_nonzero(u != u_raw))
         max_cmd = max(max_cmd, float(np.max(np.abs(u))))
@@ -1008,7 +1008,7 @@ def validate_plan(
         tracking=tracking,
         controller={"riccati_residual": ctrl.riccati_residual,
                     "min_eigenvalue": ctrl.min_eigenvalue,
-                    "max_abs_gain": np.max(np.abs(ctrl.gains), axis=0).tolist(),
+                    "max_abs_gain": np.max(np.abs(ctrl.gains[:, 0]), axis=0).tolist(),
                     "steps": ctrl.steps},
         samples=n,
     )
