@@ -220,3 +220,99 @@ def test_as_affine_system_duck_typing():
 
     np.testing.assert_array_equal(as_affine_system(WithOffset()).c, [1.0, 2.0])
     assert as_affine_system(s) is s
+
+
+# --------------------------------------------------------------------------- python-control
+def test_from_statespace_round_trip_with_python_control():
+    control = pytest.importorskip("control")
+    rng = np.random.default_rng(11)
+    A, B = rng.normal(size=(4, 4)), rng.normal(size=(4, 2))
+    ss = control.ss(A, B, np.eye(4), np.zeros((4, 2)), 0.05)
+    s = AffineSystem.from_statespace(ss)
+    assert isinstance(s, AffineSystem) and s.dt == 0.05
+    assert np.array_equal(s.A, A) and np.array_equal(s.B, B) and not np.any(s.c)
+    back = s.to_statespace()
+    assert isinstance(back, control.StateSpace) and back.dt == 0.05
+    assert np.array_equal(back.A, A) and np.array_equal(back.B, B)
+    assert np.array_equal(back.C, np.eye(4)) and not np.any(back.D)
+    # same response as python-control's own simulation (full-state output)
+    u = rng.normal(size=(2, 30))
+    x0 = rng.normal(size=4)
+    resp = control.forced_response(ss, U=u, X0=x0)
+    assert np.allclose(s.simulate(x0, u.T)[:-1], resp.states.T, atol=1e-12)
+    # with an affine term: kept on the way in, appended as an input column on the way out
+    c = rng.normal(size=4)
+    sc = AffineSystem.from_statespace(ss, c=c)
+    assert np.array_equal(sc.c, c)
+    with pytest.raises(ConfigError, match="affine_input=True"):
+        sc.to_statespace()
+    aug = sc.to_statespace(affine_input=True)
+    assert np.array_equal(aug.B, np.column_stack([B, c]))
+    x = rng.normal(size=4)
+    assert np.allclose(sc.step(x, [0.3, -0.2]), aug.A @ x + aug.B @ [0.3, -0.2, 1.0])
+    # an unspecified sample time (dt = True) is discrete without a value
+    assert AffineSystem.from_statespace(control.ss(A, B, np.eye(4), 0, True)).dt is None
+    assert AffineSystem(A, B).to_statespace().dt is True
+
+
+def test_continuous_from_statespace_and_exact_discretisation():
+    control = pytest.importorskip("control")
+    rng = np.random.default_rng(12)
+    A, B = rng.normal(size=(3, 3)), rng.normal(size=(3, 1))
+    cs = control.ss(A, B, np.eye(3), np.zeros((3, 1)))
+    cont = ContinuousAffineSystem.from_statespace(cs)
+    assert np.array_equal(cont.A, A) and np.array_equal(cont.B, B)
+    back = cont.to_statespace()
+    assert back.dt == 0 and np.array_equal(back.A, A)
+    # a continuous StateSpace discretised on the way in equals python-control's ZOH
+    d = AffineSystem.from_statespace(cs, dt=0.1)
+    ref = control.c2d(cs, 0.1, method="zoh")
+    assert np.allclose(d.A, ref.A, atol=1e-13) and np.allclose(d.B, ref.B, atol=1e-13)
+    assert d.dt == 0.1
+    with pytest.raises(ConfigError, match="continuous-time"):
+        AffineSystem.from_statespace(cs)
+    with pytest.raises(ConfigError, match="discrete-time"):
+        ContinuousAffineSystem.from_statespace(control.ss(A, B, np.eye(3), 0, 0.1))
+
+
+def test_from_statespace_duck_typing_and_errors():
+    class Plain:
+        A = np.eye(2)
+        B = np.ones((2, 1))
+        C = np.eye(2)
+        D = np.zeros((2, 1))
+        dt = 0.2
+
+    s = AffineSystem.from_statespace(Plain())
+    assert s.dt == 0.2 and np.array_equal(s.B, np.ones((2, 1)))
+
+    class NoC:
+        A = np.eye(2)
+        B = np.ones((2, 1))
+        dt = 0.2
+
+    with pytest.raises(ConfigError, match=r"lacks \.C, \.D"):
+        AffineSystem.from_statespace(NoC())
+
+    class BadD(Plain):
+        D = np.zeros((2, 2))
+
+    with pytest.raises(DimensionError, match="D must have shape"):
+        AffineSystem.from_statespace(BadD())
+
+
+def test_to_statespace_without_python_control(monkeypatch):
+    import builtins
+
+    from robustjump.errors import DependencyError
+
+    real_import = builtins.__import__
+
+    def fake_import(name, *args, **kwargs):
+        if name == "control" or name.startswith("control."):
+            raise ImportError("No module named 'control'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", fake_import)
+    with pytest.raises(DependencyError, match="pip install control"):
+        AffineSystem(np.eye(2), np.ones((2, 1))).to_statespace()

@@ -22,6 +22,8 @@ input sequences ``(steps, nu)``.
   paper, moved to absolute coordinates).
 * :func:`as_affine_system` -- accepts any object with ``.A`` and ``.B`` (and optionally
   ``.c``), e.g. a discrete-time python-control ``StateSpace``, without importing its library.
+* ``from_statespace`` / ``to_statespace`` on both classes -- to and from python-control's
+  ``StateSpace`` (an optional dependency, imported only by ``to_statespace``).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.errors import ConfigError, DimensionError
+from robustjump.errors import ConfigError, DependencyError, DimensionError
 
 __all__ = [
     "AffineSystem",
@@ -135,6 +137,58 @@ class _MatrixValue:
         return True
 
     __hash__ = None  # type: ignore[assignment]
+
+
+# --------------------------------------------------------------------------- python-control
+def _statespace_parts(sys: Any) -> tuple[FloatArray, FloatArray, Any]:
+    """``(A, B, dt)`` of a state-space object (duck-typed on ``.A .B .C .D .dt``)."""
+    missing = [name for name in ("A", "B", "C", "D") if not hasattr(sys, name)]
+    if missing:
+        raise ConfigError(
+            f"a state-space system needs matrices .A, .B, .C and .D; "
+            f"{type(sys).__name__} lacks {', '.join('.' + m for m in missing)}"
+        )
+    A = _as_float(sys.A, "A")
+    B = _as_float(sys.B, "B")
+    C = _as_float(sys.C, "C")
+    D = _as_float(sys.D, "D")
+    if C.ndim != 2 or A.ndim != 2 or C.shape[1] != A.shape[0]:
+        raise DimensionError(f"C must have {A.shape[0]} columns, got shape {C.shape}")
+    if D.ndim != 2 or B.ndim != 2 or D.shape != (C.shape[0], B.shape[1]):
+        raise DimensionError(f"D must have shape ({C.shape[0]}, {B.shape[1]}), got {D.shape}")
+    return A, B, getattr(sys, "dt", None)
+
+
+def _is_continuous(dt: Any) -> bool:
+    """python-control's convention: ``dt`` 0 (or ``None``) is continuous time."""
+    return dt is None or (not isinstance(dt, bool) and float(dt) == 0.0)
+
+
+def _control_module() -> Any:
+    """Import python-control, an optional dependency (hence the function-level import)."""
+    try:
+        import control
+    except ImportError as err:
+        raise DependencyError(
+            "converting to a python-control StateSpace needs the optional package `control`; "
+            "install it with `pip install control` (or `pip install robustjump[test]`)"
+        ) from err
+    return control
+
+
+def _to_statespace(
+    A: FloatArray, B: FloatArray, c: FloatArray, dt: Any, affine_input: bool
+) -> Any:
+    control = _control_module()
+    if np.any(c != 0.0):
+        if not affine_input:
+            raise ConfigError(
+                "the system has an affine term c, which a StateSpace cannot hold; pass "
+                "affine_input=True to append c as a last input column (held at 1)"
+            )
+        B = np.column_stack([B, c])
+    nx = A.shape[0]
+    return control.ss(A, B, np.eye(nx), np.zeros((nx, B.shape[1])), dt)
 
 
 # --------------------------------------------------------------------------- discrete
@@ -264,6 +318,66 @@ class AffineSystem(_MatrixValue):
         """Inverse of :meth:`to_dict`."""
         return cls(data["A"], data["B"], data.get("c"), data.get("dt"))
 
+    @classmethod
+    def from_statespace(
+        cls, sys: Any, c: ArrayLike | None = None, *, dt: float | None = None
+    ) -> AffineSystem:
+        """A discrete-time affine system from a state-space object (e.g. ``control.ss``).
+
+        Reads ``.A`` and ``.B`` (``.C`` and ``.D``, the outputs, are checked for shape and
+        otherwise not used: the affine systems of robustjump act on the full state).  The
+        library of ``sys`` is not imported.
+
+        Parameters
+        ----------
+        sys : StateSpace-like
+            Discrete time (``sys.dt > 0``, or ``True`` for an unspecified sample time), or
+            continuous time (``sys.dt == 0``), which is then discretised exactly with the
+            sample time ``dt`` (:meth:`ContinuousAffineSystem.discretize`).
+        c : array_like, shape (nx,), optional
+            Affine term (a StateSpace has none); zero when omitted.
+        dt : float, optional
+            Sample time for a continuous-time ``sys``.
+
+        Raises
+        ------
+        ConfigError
+            If ``sys`` is continuous-time and no ``dt`` is given, or lacks a matrix.
+        """
+        A, B, sys_dt = _statespace_parts(sys)
+        if _is_continuous(sys_dt):
+            if dt is None:
+                raise ConfigError(
+                    "sys is continuous-time (dt = 0); pass dt= to discretise it, or use "
+                    "ContinuousAffineSystem.from_statespace"
+                )
+            return ContinuousAffineSystem(A, B, c).discretize(dt)
+        sample = None if isinstance(sys_dt, bool) else float(sys_dt)
+        return cls(A, B, c, dt=sample)
+
+    def to_statespace(self, affine_input: bool = False) -> Any:
+        """This system as a discrete-time python-control ``StateSpace`` (outputs: the state).
+
+        The sample time is :attr:`dt` (``True``, unspecified, when it is ``None``).
+
+        Parameters
+        ----------
+        affine_input : bool
+            Append a nonzero affine term ``c`` as a last input column (to be held at 1);
+            without it a nonzero ``c`` is refused.
+
+        Raises
+        ------
+        DependencyError
+            If python-control is not installed.
+        ConfigError
+            If ``c`` is nonzero and ``affine_input`` is false.
+        """
+        assert self.c is not None
+        return _to_statespace(
+            self.A, self.B, self.c, True if self.dt is None else self.dt, affine_input
+        )
+
 
 # --------------------------------------------------------------------------- continuous
 @dataclass(frozen=True, eq=False)
@@ -339,6 +453,32 @@ class ContinuousAffineSystem(_MatrixValue):
     def from_dict(cls, data: dict[str, Any]) -> ContinuousAffineSystem:
         """Inverse of :meth:`to_dict`."""
         return cls(data["A"], data["B"], data.get("c"))
+
+    @classmethod
+    def from_statespace(cls, sys: Any, c: ArrayLike | None = None) -> ContinuousAffineSystem:
+        """A continuous-time affine system from a state-space object with ``dt == 0``.
+
+        See :meth:`AffineSystem.from_statespace`; ``c`` is the affine term.
+
+        Raises
+        ------
+        ConfigError
+            If ``sys`` is discrete-time.
+        """
+        A, B, sys_dt = _statespace_parts(sys)
+        if not _is_continuous(sys_dt):
+            raise ConfigError(
+                f"sys is discrete-time (dt = {sys_dt}); use AffineSystem.from_statespace"
+            )
+        return cls(A, B, c)
+
+    def to_statespace(self, affine_input: bool = False) -> Any:
+        """This system as a continuous-time python-control ``StateSpace`` (``dt = 0``).
+
+        See :meth:`AffineSystem.to_statespace`.
+        """
+        assert self.c is not None
+        return _to_statespace(self.A, self.B, self.c, 0, affine_input)
 
 
 # --------------------------------------------------------------------------- linearisation
