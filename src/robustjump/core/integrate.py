@@ -157,7 +157,8 @@ def rollout(
         Initial state(s).
     u : array_like, shape (N, m), (k, N, m), or (N,) / (k, N) when ``m = 1``
         Inputs, one row per control interval; ``(N, m)`` (and ``(N,)``) is shared by a
-        batch.  With ``m = 1`` and a batch, a 2-D ``u`` is read as ``(k, N)``.
+        batch.  With ``m = 1`` and a batch of ``k``, a 2-D ``u`` with ``k`` rows is read
+        as ``(k, N)``.
     dt : float
         Control step, s.
     substeps : int
@@ -184,7 +185,7 @@ def rollout(
     uu = np.asarray(u, dtype=float)
     if m == 1 and uu.ndim == 1:  # (N,): one input sequence, shared by a batch
         uu = uu[:, None]
-    elif m == 1 and batch and uu.ndim == 2:  # (k, N)
+    elif m == 1 and batch and uu.ndim == 2 and uu.shape[0] == x.shape[0]:  # (k, N)
         uu = uu[..., None]
     if batch:
         if uu.ndim == 2:
