@@ -57,7 +57,7 @@ def test_step_sensitivities_match_central_differences(name):
 def test_rollout_sensitivities_chain_to_the_trajectory_derivative(name):
     system = SYSTEMS[name]
     rng = np.random.default_rng(2)
-    n, m = system.state_dim, system.input_dim
+    m = system.input_dim
     x0, _ = random_point(system, rng)
     u = rng.uniform(-2, 2, (12, m))
     X, A, B = integrate.rollout(system, x0, u, 0.02, 2, sensitivities=True)
@@ -109,9 +109,8 @@ def test_rollout_scalar_equals_rollout(name):
     # without the fast path, rollout_scalar is rollout itself
     plain = NoScalar(inputs=system.input_dim) if system.state_dim == 4 else None
     if plain is not None:
-        assert np.array_equal(
-            integrate.rollout_scalar(plain, x0, u, 0.01, 4), integrate.rollout(plain, x0, u, 0.01, 4)
-        )
+        fast = integrate.rollout_scalar(plain, x0, u, 0.01, 4)
+        assert np.array_equal(fast, integrate.rollout(plain, x0, u, 0.01, 4))
 
 
 def test_scalar_stepper_matches_step_and_a_hand_written_rk4():

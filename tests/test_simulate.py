@@ -157,7 +157,8 @@ def test_time_in_set_detects_an_exit_between_two_samples():
     n, dt = 60, 0.01
     res = time_in_set(ROTOR, (0.1, 2.0), np.zeros(n), dt, 10, member)
     sampled = 0.1 + 2.0 * dt * np.arange(n + 1)
-    assert np.all(member(np.stack([sampled, 0 * sampled], axis=-1)))  # a sample-point test sees no exit at all
+    # a sample-point test sees no exit at all
+    assert np.all(member(np.stack([sampled, 0 * sampled], axis=-1)))
     assert res.t_exit == pytest.approx(0.2015 - 0.1, abs=1e-6)
     assert not res.truncated_end
     assert res.truncated_start  # in the set since instant 0

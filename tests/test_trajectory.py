@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.core.plan import SwingTrajectory
 from robustjump.core.integrate import simulate as simulate_swing
+from robustjump.core.plan import SwingTrajectory
 from robustjump.errors import ConfigError, DimensionError
 
 ROBOT = ClimbingRobot()

@@ -41,8 +41,8 @@ from scipy.optimize import lsq_linear
 
 from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.core.plan import SwingTrajectory
 from robustjump.core import integrate
+from robustjump.core.plan import SwingTrajectory
 from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
 
 if TYPE_CHECKING:  # pragma: no cover

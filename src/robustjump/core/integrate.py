@@ -263,7 +263,7 @@ class Simulation:
     @property
     def times(self) -> FloatArray:
         """Control instants ``k dt``, shape (N + 1,)."""
-        return self.dt * np.arange(self.states.shape[0])
+        return self.dt * np.arange(self.states.shape[0], dtype=float)
 
 
 class PiecewiseDense:
@@ -376,15 +376,17 @@ def simulate(
     fs = getattr(system, "dynamics_scalar", None)
     if fs is not None:  # the held input is passed as a tuple of floats (f_params)
 
-        def fun(_t: float, y: FloatArray, u: tuple[float, ...]) -> FloatArray:
+        def fun_scalar(_t: float, y: FloatArray, u: Any) -> FloatArray:
             return np.array(fs(tuple(y.tolist()), u))
 
+        fun: Callable[[float, FloatArray, Any], FloatArray] = fun_scalar
         held: list[Any] = [tuple(row) for row in uu.tolist()]
     else:
 
-        def fun(_t: float, y: FloatArray, u: FloatArray) -> FloatArray:
+        def fun_array(_t: float, y: FloatArray, u: Any) -> FloatArray:
             return np.asarray(system.dynamics(y, u), dtype=float)
 
+        fun = fun_array
         held = list(uu)
     solver = ode(fun).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=100000)
     for k in range(N):
@@ -428,7 +430,7 @@ class _Inliner(ast.NodeTransformer):
     def visit_Attribute(self, node: ast.Attribute) -> ast.AST:
         if isinstance(node.value, ast.Name) and node.value.id == self.me:
             value = getattr(self.system, node.attr, None)
-            if type(value) not in (int, float):
+            if not isinstance(value, (int, float)) or isinstance(value, bool):
                 self.ok = False
                 return node
             self.params[node.attr] = float(value)

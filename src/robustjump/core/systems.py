@@ -123,6 +123,13 @@ class _MatrixValue:
     """Equality and hashing by the numerical content of the matrices."""
 
     _fields: tuple[str, ...] = ()
+    c: FloatArray | None
+
+    @property
+    def offset(self) -> FloatArray:
+        """The affine term ``c`` as an array (zero when it was omitted)."""
+        assert self.c is not None  # set by __post_init__
+        return self.c
 
     def __eq__(self, other: object) -> bool:
         if type(other) is not type(self):
@@ -157,6 +164,10 @@ def _statespace_parts(sys: Any) -> tuple[FloatArray, FloatArray, Any]:
     if D.ndim != 2 or B.ndim != 2 or D.shape != (C.shape[0], B.shape[1]):
         raise DimensionError(f"D must have shape ({C.shape[0]}, {B.shape[1]}), got {D.shape}")
     return A, B, getattr(sys, "dt", None)
+
+
+def _offset(c: ArrayLike | None) -> FloatArray | None:
+    return None if c is None else _as_float(c, "c")
 
 
 def _is_continuous(dt: Any) -> bool:
@@ -255,7 +266,7 @@ class AffineSystem(_MatrixValue):
         """
         x = _state(x, self.nx, "x")
         u = _input(u, self.nu, "u")
-        return x @ self.A.T + u @ self.B.T + self.c
+        return x @ self.A.T + u @ self.B.T + self.offset
 
     def simulate(self, x0: ArrayLike, u: ArrayLike) -> FloatArray:
         r"""States ``x(0..steps)`` from ``x0`` under the input sequence ``u``.
@@ -309,7 +320,7 @@ class AffineSystem(_MatrixValue):
         return {
             "A": self.A.tolist(),
             "B": self.B.tolist(),
-            "c": self.c.tolist(),
+            "c": self.offset.tolist(),
             "dt": self.dt,
         }
 
@@ -351,9 +362,9 @@ class AffineSystem(_MatrixValue):
                     "sys is continuous-time (dt = 0); pass dt= to discretise it, or use "
                     "ContinuousAffineSystem.from_statespace"
                 )
-            return ContinuousAffineSystem(A, B, c).discretize(dt)
+            return ContinuousAffineSystem(A, B, _offset(c)).discretize(dt)
         sample = None if isinstance(sys_dt, bool) else float(sys_dt)
-        return cls(A, B, c, dt=sample)
+        return cls(A, B, _offset(c), dt=sample)
 
     def to_statespace(self, affine_input: bool = False) -> Any:
         """This system as a discrete-time python-control ``StateSpace`` (outputs: the state).
@@ -373,9 +384,8 @@ class AffineSystem(_MatrixValue):
         ConfigError
             If ``c`` is nonzero and ``affine_input`` is false.
         """
-        assert self.c is not None
         return _to_statespace(
-            self.A, self.B, self.c, True if self.dt is None else self.dt, affine_input
+            self.A, self.B, self.offset, True if self.dt is None else self.dt, affine_input
         )
 
 
@@ -418,7 +428,7 @@ class ContinuousAffineSystem(_MatrixValue):
         r"""Right-hand side :math:`A x + B u + c`, broadcasting, shape (..., nx)."""
         x = _state(x, self.nx, "x")
         u = _input(u, self.nu, "u")
-        return x @ self.A.T + u @ self.B.T + self.c
+        return x @ self.A.T + u @ self.B.T + self.offset
 
     def discretize(self, dt: float) -> AffineSystem:
         """Exact zero-order-hold discretisation with sample time ``dt``.
@@ -447,7 +457,7 @@ class ContinuousAffineSystem(_MatrixValue):
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-serialisable dict."""
-        return {"A": self.A.tolist(), "B": self.B.tolist(), "c": self.c.tolist()}
+        return {"A": self.A.tolist(), "B": self.B.tolist(), "c": self.offset.tolist()}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ContinuousAffineSystem:
@@ -470,15 +480,14 @@ class ContinuousAffineSystem(_MatrixValue):
             raise ConfigError(
                 f"sys is discrete-time (dt = {sys_dt}); use AffineSystem.from_statespace"
             )
-        return cls(A, B, c)
+        return cls(A, B, _offset(c))
 
     def to_statespace(self, affine_input: bool = False) -> Any:
         """This system as a continuous-time python-control ``StateSpace`` (``dt = 0``).
 
         See :meth:`AffineSystem.to_statespace`.
         """
-        assert self.c is not None
-        return _to_statespace(self.A, self.B, self.c, 0, affine_input)
+        return _to_statespace(self.A, self.B, self.offset, 0, affine_input)
 
 
 # --------------------------------------------------------------------------- linearisation
