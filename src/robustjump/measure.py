@@ -21,8 +21,8 @@ from scipy.linalg import expm
 
 from robustjump.climbing.preimage import in_preimage
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.core.polytope import Polytope
 from robustjump.core.integrate import simulate
+from robustjump.core.polytope import Polytope
 from robustjump.core.systems import ContinuousAffineSystem
 from robustjump.core.timing import time_in_set
 

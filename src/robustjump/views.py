@@ -23,9 +23,9 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.climbing.preimage import PreimageGrid, catch_distance, compute_preimage_grid
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core import checks
+from robustjump.core.integrate import simulate
 from robustjump.core.plan import SwingTrajectory
 from robustjump.core.polytope import Polytope
-from robustjump.core.integrate import simulate
 from robustjump.core.subset import ConvexSubsetResult
 from robustjump.core.timing import TimeInSet, time_in_goal
 from robustjump.errors import DimensionError
