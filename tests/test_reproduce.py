@@ -156,14 +156,16 @@ def test_outputs_are_drawn_without_computing(pipeline, tmp_path, monkeypatch):
     import matplotlib.pyplot as plt
 
     import robustjump.climbing.preimage
-    import robustjump.core.simulate
+    import robustjump.core.integrate
+    import robustjump.core.timing
     import robustjump.views
 
     def forbidden(*_a, **_k):
         raise AssertionError("drawing must not compute")
 
-    for module in (robustjump.climbing.preimage, robustjump.core.simulate, robustjump.views):
-        for name in ("simulate_swing", "time_in_preimage", "time_in_set",
+    for module in (robustjump.climbing.preimage, robustjump.core.integrate,
+                   robustjump.core.timing, robustjump.views):
+        for name in ("simulate", "time_in_goal", "time_in_set",
                      "compute_preimage_grid", "catch_distance"):
             if hasattr(module, name):
                 monkeypatch.setattr(module, name, forbidden)
