@@ -36,7 +36,8 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.errors import ConfigError, DependencyError, DimensionError
+from robustjump.core import statespace
+from robustjump.errors import ConfigError, DimensionError
 
 __all__ = [
     "AffineSystem",
@@ -144,62 +145,6 @@ class _MatrixValue:
         return True
 
     __hash__ = None  # type: ignore[assignment]
-
-
-# --------------------------------------------------------------------------- python-control
-def _statespace_parts(sys: Any) -> tuple[FloatArray, FloatArray, Any]:
-    """``(A, B, dt)`` of a state-space object (duck-typed on ``.A .B .C .D .dt``)."""
-    missing = [name for name in ("A", "B", "C", "D") if not hasattr(sys, name)]
-    if missing:
-        raise ConfigError(
-            f"a state-space system needs matrices .A, .B, .C and .D; "
-            f"{type(sys).__name__} lacks {', '.join('.' + m for m in missing)}"
-        )
-    A = _as_float(sys.A, "A")
-    B = _as_float(sys.B, "B")
-    C = _as_float(sys.C, "C")
-    D = _as_float(sys.D, "D")
-    if C.ndim != 2 or A.ndim != 2 or C.shape[1] != A.shape[0]:
-        raise DimensionError(f"C must have {A.shape[0]} columns, got shape {C.shape}")
-    if D.ndim != 2 or B.ndim != 2 or D.shape != (C.shape[0], B.shape[1]):
-        raise DimensionError(f"D must have shape ({C.shape[0]}, {B.shape[1]}), got {D.shape}")
-    return A, B, getattr(sys, "dt", None)
-
-
-def _offset(c: ArrayLike | None) -> FloatArray | None:
-    return None if c is None else _as_float(c, "c")
-
-
-def _is_continuous(dt: Any) -> bool:
-    """python-control's convention: ``dt`` 0 (or ``None``) is continuous time."""
-    return dt is None or (not isinstance(dt, bool) and float(dt) == 0.0)
-
-
-def _control_module() -> Any:
-    """Import python-control, an optional dependency (hence the function-level import)."""
-    try:
-        import control
-    except ImportError as err:
-        raise DependencyError(
-            "converting to a python-control StateSpace needs the optional package `control`; "
-            "install it with `pip install control` (or `pip install robustjump[test]`)"
-        ) from err
-    return control
-
-
-def _to_statespace(
-    A: FloatArray, B: FloatArray, c: FloatArray, dt: Any, affine_input: bool
-) -> Any:
-    control = _control_module()
-    if np.any(c != 0.0):
-        if not affine_input:
-            raise ConfigError(
-                "the system has an affine term c, which a StateSpace cannot hold; pass "
-                "affine_input=True to append c as a last input column (held at 1)"
-            )
-        B = np.column_stack([B, c])
-    nx = A.shape[0]
-    return control.ss(A, B, np.eye(nx), np.zeros((nx, B.shape[1])), dt)
 
 
 # --------------------------------------------------------------------------- discrete
@@ -355,16 +300,16 @@ class AffineSystem(_MatrixValue):
         ConfigError
             If ``sys`` is continuous-time and no ``dt`` is given, or lacks a matrix.
         """
-        A, B, sys_dt = _statespace_parts(sys)
-        if _is_continuous(sys_dt):
+        A, B, sys_dt = statespace.matrices(sys)
+        if statespace.is_continuous(sys_dt):
             if dt is None:
                 raise ConfigError(
                     "sys is continuous-time (dt = 0); pass dt= to discretise it, or use "
                     "ContinuousAffineSystem.from_statespace"
                 )
-            return ContinuousAffineSystem(A, B, _offset(c)).discretize(dt)
+            return ContinuousAffineSystem(A, B, statespace.offset(c)).discretize(dt)
         sample = None if isinstance(sys_dt, bool) else float(sys_dt)
-        return cls(A, B, _offset(c), dt=sample)
+        return cls(A, B, statespace.offset(c), dt=sample)
 
     def to_statespace(self, affine_input: bool = False) -> Any:
         """This system as a discrete-time python-control ``StateSpace`` (outputs: the state).
@@ -384,7 +329,7 @@ class AffineSystem(_MatrixValue):
         ConfigError
             If ``c`` is nonzero and ``affine_input`` is false.
         """
-        return _to_statespace(
+        return statespace.to_statespace(
             self.A, self.B, self.offset, True if self.dt is None else self.dt, affine_input
         )
 
@@ -475,19 +420,19 @@ class ContinuousAffineSystem(_MatrixValue):
         ConfigError
             If ``sys`` is discrete-time.
         """
-        A, B, sys_dt = _statespace_parts(sys)
-        if not _is_continuous(sys_dt):
+        A, B, sys_dt = statespace.matrices(sys)
+        if not statespace.is_continuous(sys_dt):
             raise ConfigError(
                 f"sys is discrete-time (dt = {sys_dt}); use AffineSystem.from_statespace"
             )
-        return cls(A, B, _offset(c))
+        return cls(A, B, statespace.offset(c))
 
     def to_statespace(self, affine_input: bool = False) -> Any:
         """This system as a continuous-time python-control ``StateSpace`` (``dt = 0``).
 
         See :meth:`AffineSystem.to_statespace`.
         """
-        return _to_statespace(self.A, self.B, self.offset, 0, affine_input)
+        return statespace.to_statespace(self.A, self.B, self.offset, 0, affine_input)
 
 
 # --------------------------------------------------------------------------- linearisation
