@@ -341,3 +341,28 @@ def test_plots_return_what_they_drew():
     drawn2 = plot_preimage(drawn["grid"], curves=curves)
     assert len(drawn2["curves"].get_segments()) == 1
     plt.close("all")
+
+
+def test_compiled_kernel_is_cached_on_disk():
+    # a second process loads the kernel from numba's disk cache and compiles nothing
+    pytest.importorskip("numba")
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import robustjump
+
+    code = ("from robustjump.climbing.robot import ClimbingRobot\n"
+            "from robustjump.climbing.catch import catch_distance\n"
+            "catch_distance(ClimbingRobot(), 1.3, -3.0, engine='numba')\n")
+    src = str(Path(robustjump.__file__).resolve().parents[1])
+    env = {**os.environ, "NUMBA_DEBUG_CACHE": "1",
+           "PYTHONPATH": os.pathsep.join([src, os.environ.get("PYTHONPATH", "")])}
+    logs = []
+    for _ in range(2):
+        run = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, timeout=300, check=True)
+        logs.append(run.stdout + run.stderr)
+    assert "catch_many" in logs[1] and "data loaded" in logs[1]
+    assert "data saved" not in logs[1]
