@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from fourstate import PointMassTarget
 
 from robustjump.core.certify import Certificate, boundary_samples, bounding_box, certify_polytope
 from robustjump.core.maneuver import check_maneuver
 from robustjump.core.polytope import Polytope
+from robustjump.core.subset import ConvexSubsetResult, convex_subset, robust_window
 
 
 class PlanarThrow:
@@ -157,3 +160,67 @@ def test_dimension_of_the_polytope_must_match_the_system():
 
     with pytest.raises(DimensionError, match="4-D"):
         certify_polytope(SYSTEM, Polytope.from_box(np.zeros(2), np.ones(2)))
+
+
+# ----------------------------------------------------------------- the shared 4-state system
+@dataclass(frozen=True)
+class _Settings:
+    """``[region]``-like settings for a four-state box."""
+
+    F: tuple = ()
+    g: tuple = ()
+    grid: tuple = (5, 5, 5, 5)
+    obstacle_margin: float = 0.05
+    metric_axes: tuple = ("preimage", "flow0")
+    stretches: tuple = (3.0,)
+    seed_shifts: tuple = (0.0,)
+    max_iterations: tuple = (3,)
+    shrink: float = 0.9
+    max_shrinks: int = 20
+
+
+def _on_target(system: PointMassTarget) -> np.ndarray:
+    """A state whose ball lands on the target."""
+    T, g = system.flight_time, system.gravity
+    p = np.array([0.5, 0.2])
+    v = (np.asarray(system.target) - p + [0.0, 0.5 * g * T * T]) / T
+    return np.concatenate([p, v])
+
+
+def test_certification_of_the_point_mass_maneuver():
+    system = PointMassTarget()
+    x0 = _on_target(system)
+    assert system.goal_margin(x0) == pytest.approx(-system.radius)
+    rng = np.random.default_rng(5)
+    good = _random_polytope(rng, x0, 0.03)
+    cert = certify_polytope(system, good, initial_cells=4)
+    assert cert.certified, cert.describe()
+    pts = _points_in(good, rng, 2000)
+    assert (-system.goal_margin(pts)).min() >= cert.margin_lower_bound
+    bad = _random_polytope(rng, x0, 0.4)
+    cert = certify_polytope(system, bad, initial_cells=4)
+    assert not cert.certified and cert.reason == "counterexample"
+    assert system.goal_margin(np.asarray(cert.worst_point)) > 0.0
+
+
+def test_convex_subset_of_a_four_state_maneuver():
+    system = PointMassTarget()
+    x0 = _on_target(system)
+    half = np.array([0.2, 0.2, 0.4, 0.4])
+    res = convex_subset(system, x0, half, _Settings(), 0.02, 60,
+                        certify_options={"initial_cells": 4})
+    P = res.polytope
+    assert P.dim == 4 and P.contains(x0, tol=0.0)
+    assert res.certificate.certified and res.certificate.margin_lower_bound > 0.0
+    lo, hi = bounding_box(P)
+    assert np.all(lo >= x0 - half - 1e-9) and np.all(hi <= x0 + half + 1e-9)
+    pts = _points_in(P, np.random.default_rng(6), 2000)
+    assert pts.shape[0] > 200
+    assert np.all(system.goal_margin(pts) < 0.0)  # an independent check of the certificate
+    steps, sol = robust_window(system, P, x0, 0.02, 60)
+    assert steps == res.window_steps > 0
+    assert np.all(P.F @ sol.states.T <= P.g[:, None] + 1e-9)
+    assert res.candidates[res.chosen]["area"] > 0.0  # the 4-D volume
+    back = ConvexSubsetResult.from_dict(json.loads(json.dumps(res.to_dict())))
+    np.testing.assert_array_equal(back.F, res.F)
+    assert back.nominal == res.nominal and len(back.nominal) == 4
