@@ -5,9 +5,11 @@ On the embedded scenario (or ``--config``) and optionally on variants, measures 
 * the paper's method, the baseline: the certified convex subset and its most-robust plan on
   the linearised model (:func:`robustjump.core.subset.convex_subset`), with the time that plan
   stays in the true preimage on the nonlinear model;
-* the non-convex SCP started from it (:func:`robustjump.core.scp.non_convex_most_robust`):
+* the non-convex SCP started from it (:func:`robustjump.core.scp.non_convex_most_robust`,
+  through :func:`robustjump.climbing.nonconvex.non_convex_window`):
   window, verified time in the true preimage, wall time;
-* the grid upper bound (:func:`robustjump.core.viability.viability_bound`) at the configured
+* the grid upper bound (:func:`robustjump.core.viability.viability_bound`, through
+  :func:`robustjump.climbing.nonconvex.grid_bound`) at the configured
   resolution and at twice it (convergence), wall time;
 
 and prints the ratios SCP / convex and SCP / bound.
@@ -22,12 +24,11 @@ from __future__ import annotations
 import argparse
 import time
 
+from robustjump.climbing.nonconvex import grid_bound, non_convex_window
 from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
-from robustjump.core.scp import non_convex_most_robust
 from robustjump.core.subset import convex_subset, robust_window
-from robustjump.core.viability import viability_bound
 
 VARIANTS = {
     "gravity 1.7": {"robot": {"gravity": 1.7}},
@@ -46,14 +47,14 @@ def measure(name: str, scenario: Scenario) -> None:
     steps, init = robust_window(robot, subset.polytope, nominal, dt, max_steps)
     t_convex = time.perf_counter() - t0
     t0 = time.perf_counter()
-    res = non_convex_most_robust(scenario, init)
+    res = non_convex_window(scenario, init)
     t_scp = time.perf_counter() - t0
     t0 = time.perf_counter()
-    bound = viability_bound(scenario)
+    bound = grid_bound(scenario)
     t_bound = time.perf_counter() - t0
     n_th, n_om = bound.resolution
     t0 = time.perf_counter()
-    fine = viability_bound(scenario, resolution=(2 * n_th, 2 * n_om))
+    fine = grid_bound(scenario, resolution=(2 * n_th, 2 * n_om))
     t_fine = time.perf_counter() - t0
 
     print(f"== {name}")

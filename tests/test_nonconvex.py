@@ -10,19 +10,21 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
+import robustjump.core.scp as nc
+from robustjump.climbing.band import goal_constraints, signed_offset
+from robustjump.climbing.nonconvex import (
+    grid_bound,
+    neighbourhood_box,
+    non_convex_window,
+    scp_settings,
+)
 from robustjump.climbing.preimage import catch_distance, nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core.polytope import Polytope
-from robustjump.core.scp import (
-    NonConvexResult,
-    WindowCheck,
-    check_window,
-    non_convex_most_robust,
-    signed_offset,
-)
+from robustjump.core.scp import NonConvexResult, ScpSettings, non_convex_most_robust
 from robustjump.core.synthesis import most_robust
-from robustjump.core.viability import neighbourhood_box, viability_bound
+from robustjump.core.windowcheck import WindowCheck, check_window
 from robustjump.errors import ConfigError, DimensionError, InfeasibleError
 
 DT = 0.01
@@ -45,6 +47,7 @@ def _independent_check(robot, x0, u, dt, box, step=5e-5):
     box, and the states at the control instants.
     """
     x = np.asarray(x0, float)
+    u = np.asarray(u, float).reshape(-1)
     states = [x]
     pts = []
     m = int(round(dt / step))
@@ -90,12 +93,12 @@ def convex_init(paper: Scenario):
 
 @pytest.fixture(scope="module")
 def result(paper: Scenario, convex_init) -> NonConvexResult:
-    return non_convex_most_robust(paper, convex_init)
+    return non_convex_window(paper, convex_init)
 
 
 @pytest.fixture(scope="module")
 def bound(paper: Scenario):
-    return viability_bound(paper)
+    return grid_bound(paper)
 
 
 # --------------------------------------------------------------------------- geometry
@@ -184,10 +187,12 @@ def test_tight_box_window_is_verified_and_below_its_bound(paper):
     nominal = nominal_state(paper)
     tight = np.array([nominal - [0.08, 0.3], nominal + [0.08, 0.3]])
     x0 = nominal.copy()
-    res = non_convex_most_robust(paper, (x0, np.zeros(3)), box=tight, margin=0.0)
+    res = non_convex_window(
+        paper, (x0, np.zeros(3)), box=tight, settings=scp_settings(paper.nonconvex, margin=0.0)
+    )
     dmax, in_box, _ = _independent_check(robot, res.x0, res.u, DT, tight)
     assert dmax <= robot.catch_radius and in_box
-    grid = viability_bound(paper, box=tight, resolution=(400, 600))
+    grid = grid_bound(paper, box=tight, resolution=(400, 600))
     assert 1 <= res.window_steps <= grid.bound_steps
     assert np.all((res.states >= tight[0]) & (res.states <= tight[1]))
 
@@ -195,24 +200,34 @@ def test_tight_box_window_is_verified_and_below_its_bound(paper):
 def test_an_unverifiable_initial_plan_is_an_error(paper, box):
     far = np.array([1.3, -2.0])  # inside the box, far outside the band
     with pytest.raises(InfeasibleError, match="first state") as info:
-        non_convex_most_robust(paper, (far, np.zeros(5)), box=box, max_iter=3)
+        non_convex_window(
+            paper, (far, np.zeros(5)), box=box, settings=scp_settings(paper.nonconvex, max_iter=3)
+        )
     assert info.value.reason == "init_outside"
 
 
 def test_bad_arguments_are_rejected(paper, box):
     x0 = nominal_state(paper)
-    with pytest.raises(ConfigError, match="torque_limit"):
-        non_convex_most_robust(paper, (x0, np.full(3, 9.0)), box=box)
+    with pytest.raises(ConfigError, match="input bounds"):
+        non_convex_window(paper, (x0, np.full(3, 9.0)), box=box)
     with pytest.raises(ConfigError, match="init must be"):
-        non_convex_most_robust(paper, "plan", box=box)
+        non_convex_window(paper, "plan", box=box)
     with pytest.raises(DimensionError, match="init x0"):
-        non_convex_most_robust(paper, (np.zeros(3), np.zeros(3)), box=box)
+        non_convex_window(paper, (np.zeros(3), np.zeros(3)), box=box)
     with pytest.raises(ConfigError, match="max_iter"):
-        non_convex_most_robust(paper, (x0, np.zeros(3)), box=box, max_iter=0)
+        non_convex_window(
+            paper, (x0, np.zeros(3)), box=box, settings=scp_settings(paper.nonconvex, max_iter=0)
+        )
     with pytest.raises(ConfigError, match="margin"):
-        non_convex_most_robust(paper, (x0, np.zeros(3)), box=box, margin=-1.0)
+        non_convex_window(
+            paper, (x0, np.zeros(3)), box=box, settings=scp_settings(paper.nonconvex, margin=-1.0)
+        )
     with pytest.raises(DimensionError, match="box must have shape"):
-        non_convex_most_robust(paper, (x0, np.zeros(3)), box=np.zeros(3))
+        non_convex_window(paper, (x0, np.zeros(3)), box=np.zeros(3))
+    with pytest.raises(DimensionError, match="init u"):
+        non_convex_window(paper, (x0, np.zeros((3, 2))), box=box)
+    with pytest.raises(ConfigError, match="check_resolution"):
+        ScpSettings(check_resolution=0.0)
 
 
 # --------------------------------------------------------------------------- figure
@@ -236,20 +251,155 @@ def test_figure_11_draws_both_windows(paper, result, convex_init, bound, tmp_pat
 
 def test_a_window_the_final_resimulation_rejects_is_never_returned(paper, box, monkeypatch):
     """Make the adaptive check reject every window longer than 12 steps."""
-    import robustjump.core.scp as nc
+    real = nc.stays_in_goal
 
-    real = nc._time_in
+    def strict(system, x0, u, dt, sets, resolution=1e-4):
+        stays, states = real(system, x0, u, dt, sets, resolution)
+        if sets[0][1] is not None and len(u) > 12:
+            stays[0] = dict(stays[0], t_exit=0.5 * len(u) * dt)
+        return stays, states
 
-    def strict(robot, x0, u, dt, max_window, box_, resolution):
-        out = real(robot, x0, u, dt, max_window, box_, resolution)
-        if box_ is not None and u.size > 12:
-            out = dict(out, t_exit=0.5 * u.size * dt)
-        return out
-
-    monkeypatch.setattr(nc, "_time_in", strict)
+    monkeypatch.setattr(nc, "stays_in_goal", strict)
     x0 = nominal_state(paper)
-    res = nc.non_convex_most_robust(paper, (x0, np.zeros(3)), box=box, max_steps=16)
+    res = non_convex_window(paper, (x0, np.zeros(3)), box=box, max_steps=16)
     assert res.window_steps <= 12
     assert res.verification["rejected_by_final_check"] >= 1
-    dmax, in_box, _ = _independent_check(ClimbingRobot.from_scenario(paper), res.x0, res.u, DT, box)
-    assert dmax <= ClimbingRobot.from_scenario(paper).catch_radius and in_box
+    robot = ClimbingRobot.from_scenario(paper)
+    dmax, in_box, _ = _independent_check(robot, res.x0, res.u, DT, box)
+    assert dmax <= robot.catch_radius and in_box
+
+
+# --------------------------------------------------------------------------- goal constraints
+def test_goal_constraints_are_the_band_boundaries_near_each_state(paper):
+    """The two linear constraints at x: tangent to the boundaries s = +-eps, gradients of s."""
+    robot = ClimbingRobot.from_scenario(paper)
+    eps = robot.catch_radius
+    rng = np.random.default_rng(8)
+    nominal = nominal_state(paper)
+    x = nominal + rng.uniform([-0.15, -0.08], [0.15, 0.08], size=(40, 2))
+    d, s, grad = signed_offset(robot, x)
+    near = d < 2 * eps
+    assert near.sum() > 10
+    x, d, s, grad = x[near], d[near], s[near], grad[near]
+    values, gradients = robot.goal_constraints(x)
+    assert values.shape == (len(x), 2) and gradients.shape == (len(x), 2, 2)
+    assert np.array_equal(values, goal_constraints(robot, x)[0])
+    # to first order in the distance to its boundary, each constraint is s - eps (resp.
+    # -s - eps) with gradient ds/dx (resp. -ds/dx)
+    for q, sign in enumerate((1.0, -1.0)):
+        exact = sign * s - eps
+        assert np.all(np.abs(values[:, q] - exact) <= 0.25 * exact**2 + 1e-6)
+        err = np.abs(gradients[:, q] - sign * grad).max(axis=1)
+        assert np.all(err <= 0.5 * np.abs(exact) + 1e-4)
+    # both hold exactly where the state is in the preimage (away from the boundary)
+    clear = np.abs(d - eps) > 3e-3
+    assert np.array_equal(values[clear].max(axis=1) <= 0, d[clear] <= eps)
+    # the tangent points lie on the boundaries: stepping to where a constraint is zero
+    # along its gradient lands on |s| = eps
+    for q in range(2):
+        g = gradients[:, q]
+        y = x - (values[:, q] / np.einsum("ij,ij->i", g, g))[:, None] * g
+        assert np.allclose(np.abs(signed_offset(robot, y)[1]), eps, atol=2e-4)
+
+
+# --------------------------------------------------------------------------- any dimension
+class _CartArm:
+    """A 4-state, 2-input system with a curved goal band (for the generic SCP).
+
+    Carriage position ``p`` and speed ``v`` (input ``u_0``, friction), an arm angle ``q``
+    and rate ``w`` (input ``u_1``, gravity, pushed by the carriage).  A release succeeds when
+    the horizontal speed of the arm's tip, ``h(x) = v + 0.5 w cos q``, is within ``0.05`` of
+    ``1``: goal margin ``|h - 1| - 0.05``.
+    """
+
+    state_dim = 4
+    input_dim = 2
+    angle_coordinates = (2,)
+    state_names = ("p", "v", "q", "w")
+    state_units = ("m", "m/s", "rad", "rad/s")
+    input_names = ("force", "torque")
+    input_units = ("N", "N m")
+    input_lower = np.array([-2.0, -2.0])
+    input_upper = np.array([2.0, 2.0])
+    target, width = 1.0, 0.05
+
+    def dynamics(self, x, u):
+        x, u = np.asarray(x, float), np.asarray(u, float)
+        p, v, q, w = np.moveaxis(x, -1, 0)
+        a = u[..., 0] - 0.2 * v
+        b = u[..., 1] - 3.0 * np.sin(q) + 0.5 * v
+        return np.stack(np.broadcast_arrays(v, a, w, b), axis=-1)
+
+    def jacobians(self, x, u):
+        x = np.asarray(x, float)
+        lead = np.broadcast_shapes(x.shape[:-1], np.shape(u)[:-1])
+        A = np.zeros(lead + (4, 4))
+        A[..., 0, 1] = 1.0
+        A[..., 1, 1] = -0.2
+        A[..., 2, 3] = 1.0
+        A[..., 3, 2] = -3.0 * np.cos(x[..., 2])
+        A[..., 3, 1] = 0.5
+        B = np.zeros(lead + (4, 2))
+        B[..., 1, 0] = 1.0
+        B[..., 3, 1] = 1.0
+        return A, B
+
+    def tip_speed(self, x):
+        x = np.asarray(x, float)
+        return x[..., 1] + 0.5 * x[..., 3] * np.cos(x[..., 2])
+
+    def goal_margin(self, x):
+        return np.abs(self.tip_speed(x) - self.target) - self.width
+
+    def goal_constraints(self, x):
+        x = np.asarray(x, float)
+        h = self.tip_speed(x) - self.target
+        g = np.zeros(x.shape[:-1] + (4,))
+        g[..., 1] = 1.0
+        g[..., 2] = -0.5 * x[..., 3] * np.sin(x[..., 2])
+        g[..., 3] = 0.5 * np.cos(x[..., 2])
+        values = np.stack([h - self.width, -h - self.width], axis=-1)
+        return values, np.stack([g, -g], axis=-2)
+
+
+def test_scp_lengthens_a_window_of_a_four_state_system():
+    system = _CartArm()
+    nominal = np.array([-0.2, 0.8, 0.3, 0.45])
+    box = np.array([nominal - [0.3, 0.4, 0.6, 1.5], nominal + [0.5, 0.4, 0.6, 1.5]])
+    dt = 0.02
+    init = (nominal, np.zeros((12, 2)))  # drifts out of the band after a few steps
+    accepted = []
+
+    def progress(steps, total, *, success, x0, u):
+        assert total == 25
+        if success:
+            accepted.append((x0.copy(), u.copy()))
+
+    settings = ScpSettings(check_resolution=1e-3)
+    res = non_convex_most_robust(system, init, box, dt, settings, max_steps=25, progress=progress)
+    assert res.verification["window_check"]["ok"]
+    assert res.u.shape == (res.window_steps, 2) and res.states.shape == (res.window_steps + 1, 4)
+    assert 0 <= res.init_verified_steps < res.init_steps
+    assert res.window_steps > res.init_steps
+    # the linear programmes did the work: some LP step was accepted
+    assert any(e["accepted"] and e["lp_status"] != "none" for e in res.iterations)
+    assert res.window_steps == 25  # the box allows longer windows: the cap is reached
+    assert res.verification["rk4_vs_dop853"] < 1e-9
+    assert len(accepted) >= 2 and (accepted[-1][1] == res.u).all()
+
+    # every accepted window is inside the goal and the box on the nonlinear model,
+    # re-simulated with scipy's DOP853 and sampled densely
+    for x0, u in accepted:
+        assert np.all(u >= system.input_lower) and np.all(u <= system.input_upper)
+        x = x0
+        for uk in u:
+            sol = solve_ivp(
+                lambda _t, y, uk=uk: system.dynamics(y, uk), (0.0, dt), x, method="DOP853",
+                rtol=1e-11, atol=1e-12, dense_output=True,
+            )
+            P = sol.sol(np.linspace(0.0, dt, 41)).T
+            assert system.goal_margin(P).max() <= 0.0
+            assert np.all((P >= box[0]) & (P <= box[1]))
+            x = sol.y[:, -1]
+    # the stay in the goal, measured independently, covers the window
+    assert res.time_in_preimage >= res.window_s - 1e-9

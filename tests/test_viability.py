@@ -9,17 +9,18 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from robustjump.climbing.cells import swing_step_enclosure
+from robustjump.climbing.flight import catch_time_bound
+from robustjump.climbing.nonconvex import grid_bound, neighbourhood_box
 from robustjump.climbing.preimage import catch_distance, nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
+from robustjump.core import integrate
 from robustjump.core.viability import (
+    StepEnclosure,
     ViabilityResult,
-    catch_time_bound,
-    neighbourhood_box,
-    preimage_cell_test,
-    step_map,
+    box_cell_test,
     strip_cell_test,
-    viability_bound,
     viability_kernel,
 )
 from robustjump.errors import ConfigError, DimensionError
@@ -34,10 +35,16 @@ def paper() -> Scenario:
 
 @pytest.fixture(scope="module")
 def paper_bound(paper: Scenario) -> ViabilityResult:
-    return viability_bound(paper)
+    return grid_bound(paper)
 
 
 # --------------------------------------------------------------------------- step map
+def step_map(robot, x, tau, dt, substeps=4, jacobian=False):
+    """The grid's one-step map: :func:`robustjump.core.integrate.step` with a scalar torque."""
+    u = np.asarray(tau, float)[..., None]
+    return integrate.step(robot, x, u, dt, substeps, sensitivities=jacobian)
+
+
 def test_step_map_matches_an_adaptive_integration_of_eq8():
     robot = ClimbingRobot()
     rng = np.random.default_rng(1)
@@ -56,6 +63,7 @@ def test_step_map_jacobians_match_finite_differences():
     robot = ClimbingRobot()
     x = np.array([1.1, -3.2])
     nxt, A, B = step_map(robot, x, 2.0, DT, jacobian=True)
+    B = B[:, 0]
     assert np.array_equal(nxt, step_map(robot, x, 2.0, DT))
     e = 1e-6
     for j in range(2):
@@ -73,7 +81,9 @@ def test_step_map_rejects_bad_input():
     with pytest.raises(DimensionError, match="last dimension 2"):
         step_map(robot, np.zeros(3), 0.0, DT)
     with pytest.raises(ConfigError, match="dt must be"):
-        step_map(robot, np.zeros(2), 0.0, -1.0)
+        integrate.rollout(robot, np.zeros(2), np.zeros((1, 1)), -1.0)
+    with pytest.raises(ConfigError, match="dt must be"):
+        swing_step_enclosure(robot, -1.0)
     with pytest.raises(ConfigError, match="substeps"):
         step_map(robot, np.zeros(2), 0.0, DT, substeps=0)
 
@@ -94,8 +104,8 @@ def test_strip_window_of_a_near_double_integrator_is_bounded_tightly():
     previous = None
     for n_theta in (250, 1000, 4000):
         res = viability_kernel(
-            robot, box, DT, strip_cell_test((-1.1, -0.9)), resolution=(n_theta, 100),
-            n_torque=2, max_steps=400,
+            robot, box, DT, strip_cell_test((-1.1, -0.9)), swing_step_enclosure(robot, DT),
+            resolution=(n_theta, 100), input_segments=2, max_steps=400,
         )
         d_theta = 1.0 / n_theta
         slack = math.floor((1.0 + 2 * d_theta) / (0.9 * DT - 1.01 * d_theta))
@@ -112,7 +122,7 @@ def test_an_invariant_kernel_is_reported_as_capped():
     robot = ClimbingRobot()
     res = viability_kernel(
         robot, np.array([[0.0, -0.5], [1.0, 0.5]]), DT, strip_cell_test((-0.2, 0.2)),
-        resolution=(80, 80), max_steps=50,
+        swing_step_enclosure(robot, DT), resolution=(80, 80), max_steps=50,
     )
     assert res.fixed_point and res.capped
     assert res.bound_steps == 50
@@ -122,7 +132,7 @@ def test_an_empty_target_gives_a_zero_bound():
     robot = ClimbingRobot()
     res = viability_kernel(
         robot, np.array([[0.0, -0.5], [1.0, 0.5]]), DT, strip_cell_test((3.0, 4.0)),
-        resolution=(40, 40),
+        swing_step_enclosure(robot, DT), resolution=(40, 40),
     )
     assert res.bound_steps == 0 and res.kernel_sizes == (0,)
 
@@ -204,7 +214,6 @@ def test_paper_bound_summary_and_json(paper: Scenario, paper_bound):
 def test_preimage_cell_test_is_conservative_at_cell_scale(paper: Scenario):
     """A cell whose centre is just outside the band but whose corner is inside is kept."""
     robot = ClimbingRobot.from_scenario(paper)
-    test = preimage_cell_test(robot)
     th = 1.3
     om = np.linspace(-3.3, -2.8, 2001)
     d = catch_distance(robot, th, om).distance
@@ -212,7 +221,8 @@ def test_preimage_cell_test_is_conservative_at_cell_scale(paper: Scenario):
     h = 0.01
     centre = np.array([edge - 0.9 * h])  # centre outside, upper part of the cell inside
     assert catch_distance(robot, th, centre).distance[0] > robot.catch_radius
-    assert test(np.array([th]), centre, 0.001, h)[0]
+    lower = robot.margin_lower_bound(np.array([[th, centre[0]]]), np.array([[0.001, h]]))
+    assert lower[0] <= 0.0
 
 
 # --------------------------------------------------------------------------- bad input
@@ -220,15 +230,88 @@ def test_bad_arguments_are_rejected(paper: Scenario):
     robot = ClimbingRobot.from_scenario(paper)
     box = neighbourhood_box(paper)
     test = strip_cell_test((-1.0, 1.0))
+    enc = swing_step_enclosure(robot, DT)
     with pytest.raises(DimensionError, match="box must have shape"):
-        viability_kernel(robot, np.zeros(4), DT, test)
+        viability_kernel(robot, np.zeros(4), DT, test, enc)
     with pytest.raises(ConfigError, match="lower < upper"):
-        viability_kernel(robot, box[::-1], DT, test)
+        viability_kernel(robot, box[::-1], DT, test, enc)
     with pytest.raises(ConfigError, match="resolution"):
-        viability_kernel(robot, box, DT, test, resolution=(10,))
+        viability_kernel(robot, box, DT, test, enc, resolution=(10,))
     with pytest.raises(ConfigError, match="resolution entries"):
-        viability_kernel(robot, box, DT, test, resolution=(10, 1))
-    with pytest.raises(ConfigError, match="n_torque"):
-        viability_kernel(robot, box, DT, test, n_torque=0)
+        viability_kernel(robot, box, DT, test, enc, resolution=(10, 1))
+    with pytest.raises(ConfigError, match="input_segments"):
+        viability_kernel(robot, box, DT, test, enc, input_segments=0)
     with pytest.raises(ConfigError, match=r"sqrt\(g/L\) \* dt < 2"):
-        viability_kernel(ClimbingRobot(gravity=100.0), box, 0.5, test)
+        viability_kernel(
+            ClimbingRobot(gravity=100.0), box, 0.5, test,
+            swing_step_enclosure(ClimbingRobot(gravity=100.0), 0.5),
+        )
+    with pytest.raises(DimensionError, match="growth must have shape"):
+        viability_kernel(robot, box, DT, test, StepEnclosure(np.eye(3)))
+    with pytest.raises(ConfigError, match="non-negative"):
+        StepEnclosure(-np.eye(2))
+
+
+# --------------------------------------------------------------------------- other systems
+class _DriftTwoInputs:
+    """``x1' = 1``, ``x2' = u0 + u1 - 1.5`` with ``0 <= u <= 1``: only both inputs together
+    can hold ``x2`` still, so the input sub-boxes of the image enclosure must span both."""
+
+    state_dim = 2
+    input_dim = 2
+    input_lower = np.zeros(2)
+    input_upper = np.ones(2)
+
+    def dynamics(self, x, u):
+        x, u = np.asarray(x, float), np.asarray(u, float)
+        one, drift = np.broadcast_arrays(np.ones(x.shape[:-1]), u[..., 0] + u[..., 1] - 1.5)
+        return np.stack([one, drift], axis=-1)
+
+
+def test_two_inputs_hold_a_strip_for_the_whole_box():
+    """The longest window is 100 steps (theta crosses the unit box at speed 1, dt = 0.01,
+    with u = (0.75, 0.75) holding x2 in the strip); one input alone would leave the strip
+    within 20 steps.  The grid bound must cover 100 and stay close to it."""
+    system = _DriftTwoInputs()
+    box = np.array([[0.0, -0.5], [1.0, 0.5]])
+    res = viability_kernel(
+        system, box, DT, strip_cell_test((-0.05, 0.05)), StepEnclosure(np.eye(2)),
+        resolution=(1000, 100), input_segments=2, max_steps=300,
+    )
+    assert res.input_segments == 2
+    assert 100 <= res.bound_steps <= 112
+    assert not res.capped
+    # a box target: the same answer as its strip within the box
+    same = viability_kernel(
+        system, box, DT, box_cell_test([-np.inf, -0.05], [np.inf, 0.05]),
+        StepEnclosure(np.eye(2)), resolution=(1000, 100), input_segments=2, max_steps=300,
+    )
+    assert same.bound_steps == res.bound_steps
+
+
+def test_the_grid_needs_two_states():
+    class FourStates(_DriftTwoInputs):
+        state_dim = 4
+
+    with pytest.raises(DimensionError, match="2 states, got 4"):
+        viability_kernel(
+            FourStates(), np.array([[0.0, 0.0], [1.0, 1.0]]), DT, strip_cell_test((0, 1)),
+            StepEnclosure(np.eye(2)),
+        )
+
+
+def test_paper_bound_is_33_steps(paper_bound):
+    """The value of the embedded scenario (1200 x 1500 cells, 4 torque sub-ranges)."""
+    assert paper_bound.bound_steps == 33
+
+
+def test_margin_lower_bound_is_below_the_margin_on_every_cell_state(paper: Scenario):
+    robot = ClimbingRobot.from_scenario(paper)
+    rng = np.random.default_rng(6)
+    centres = nominal_state(paper) + rng.uniform([-0.3, -0.6], [0.3, 0.6], size=(400, 2))
+    half = np.array([0.004, 0.006])
+    lower = robot.margin_lower_bound(centres, np.broadcast_to(half, centres.shape))
+    assert (lower <= 0.0).any() and (lower > 0.0).any()
+    corners = centres[:, None, :] + half * rng.uniform(-1.0, 1.0, size=(400, 30, 2))
+    margin = robot.goal_margin(corners)
+    assert np.all(lower[:, None] <= margin + 1e-12)

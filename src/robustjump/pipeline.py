@@ -31,11 +31,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robustjump import __version__
-from robustjump.climbing import planner, preimage
+from robustjump.climbing import nonconvex, planner, preimage
 from robustjump.climbing.preimage import PreimageGrid
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
-from robustjump.core import planar, scp, synthesis, viability
+from robustjump.core import planar, synthesis
 from robustjump.core import subset as subsets
 from robustjump.core.io import write_json
 from robustjump.core.planar import RobustEntrySets
@@ -504,10 +504,10 @@ def run_pipeline(
     nc_step: NonConvexStep | None = None
     if non_convex:
         with steps.step(STEPS[8]):
-            nc = scp.non_convex_most_robust(scenario, mr)
-            vb = viability.viability_bound(scenario)
+            nc = nonconvex.non_convex_window(scenario, mr)
+            vb = nonconvex.grid_bound(scenario)
             nc_step = NonConvexStep(nc, vb)
-            evaluate("non_convex", nc.x0, nc.u, 0, nc.window_steps,
+            evaluate("non_convex", nc.x0, nc.u[:, 0], 0, nc.window_steps,
                      extra={"min_margin": rounded(nc.min_margin, 10)})
     else:
         steps.i += 1

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.climbing import band
 from robustjump.climbing.catch import catch_distance
 from robustjump.climbing.flight import catch_time_bound, end_position, end_sign
 from robustjump.climbing.scenario import JumpParams, RobotParams, Scenario
@@ -252,6 +253,13 @@ class ClimbingRobot:
         x = np.asarray(x, dtype=float)
         d = catch_distance(self, x[..., 0], x[..., 1]).distance
         return np.asarray(d, dtype=float) - self.catch_radius
+
+    def goal_constraints(self, x: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """The band's two boundary tangents near each state.
+
+        See :func:`robustjump.climbing.band.goal_constraints`.
+        """
+        return band.goal_constraints(self, x)
 
     def margin_upper_bound(
         self, centres: ArrayLike, half_widths: ArrayLike

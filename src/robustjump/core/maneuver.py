@@ -95,6 +95,27 @@ class Maneuver(Protocol):
         r"""Goal margin :math:`m(x)`, shape ``x.shape[:-1]``; :math:`\le 0` iff success."""
         ...
 
+    def goal_constraints(self, x: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        r"""Local linear constraints whose conjunction is the goal preimage near each state.
+
+        For every state ``x`` (shape ``(..., n)``) a few smooth constraints, linearised:
+        near ``x`` the goal preimage is :math:`\{x + \delta : g(x) + G(x)\,\delta \le 0\}`
+        (all rows), in the units of the goal margin so that tightening every row by the
+        same amount tightens the preimage evenly.  The model need not be the Taylor
+        expansion at ``x``: a tangent plane at the nearest boundary point is better (for
+        the climber: the tangent lines of the band's two boundaries, signed offset
+        :math:`s \mp \varepsilon`; for a throw: :math:`\pm(x_{cross} - x_T) - w`).
+        Sequential convex programming (:mod:`robustjump.core.scp`) uses it.
+
+        Returns
+        -------
+        values : ndarray, shape (..., c)
+            :math:`g(x)`.
+        gradients : ndarray, shape (..., c, n)
+            :math:`G(x)`.
+        """
+        ...
+
     def margin_upper_bound(
         self, centres: ArrayLike, half_widths: ArrayLike
     ) -> tuple[FloatArray, FloatArray]:
@@ -180,7 +201,8 @@ def check_maneuver(system: object, at: ArrayLike | None = None) -> Maneuver:
             for name in (
                 "state_dim", "input_dim", "angle_coordinates", "state_names", "input_names",
                 "state_units", "input_units", "input_lower", "input_upper", "dynamics",
-                "jacobians", "goal_margin", "margin_upper_bound", "margin_lower_bound",
+                "jacobians", "goal_margin", "goal_constraints", "margin_upper_bound",
+                "margin_lower_bound",
                 "after_transition",
             )
             if not hasattr(system, name)

@@ -1,0 +1,120 @@
+"""The non-convex synthesis and its grid bound for a climbing scenario.
+
+Wiring only: the scenario's robot, step, box and ``[nonconvex]`` section turned into the
+arguments of the robot-agnostic algorithms :func:`robustjump.core.scp.non_convex_most_robust`
+and :func:`robustjump.core.viability.viability_bound`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robustjump.climbing.cells import swing_step_enclosure
+from robustjump.climbing.preimage import nominal_state
+from robustjump.climbing.robot import ClimbingRobot
+from robustjump.climbing.scenario import NonConvexParams, Scenario
+from robustjump.core.scp import NonConvexResult, ScpSettings, non_convex_most_robust
+from robustjump.core.viability import ViabilityResult, check_box, viability_bound
+
+__all__ = ["neighbourhood_box", "scp_settings", "non_convex_window", "grid_bound"]
+
+
+def neighbourhood_box(scenario: Scenario) -> NDArray[np.float64]:
+    """The neighbourhood box of the synthesis: nominal state +- ``region.half_widths``.
+
+    Returns
+    -------
+    ndarray, shape (2, 2)
+        Rows: lower corner, upper corner, each ``(theta, thetadot)``.
+    """
+    centre = np.asarray(nominal_state(scenario), dtype=float)
+    half = np.asarray(scenario.region.half_widths, dtype=float)
+    return np.stack([centre - half, centre + half])
+
+
+def scp_settings(params: NonConvexParams, **changes: Any) -> ScpSettings:
+    """The SCP settings of a ``[nonconvex]`` section, with optional overrides."""
+    values: dict[str, Any] = {
+        "max_iter": params.scp_max_iter,
+        "margin": params.margin,
+        "trust_region": params.trust_region,
+        "check_resolution": params.check_resolution,
+    }
+    values.update(changes)
+    return ScpSettings(**values)
+
+
+def non_convex_window(
+    scenario: Scenario,
+    init: Any,
+    *,
+    box: ArrayLike | None = None,
+    settings: ScpSettings | None = None,
+    max_steps: int | None = None,
+    progress: Callable[..., None] | None = None,
+) -> NonConvexResult:
+    """:func:`~robustjump.core.scp.non_convex_most_robust` on a scenario's robot.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    init : SynthesisResult or tuple (x0, u)
+        The initial plan.
+    box : array_like, shape (2, 2), optional
+        Default :func:`neighbourhood_box`.
+    settings : ScpSettings, optional
+        Default :func:`scp_settings` of ``scenario.nonconvex``.
+    max_steps : int, optional
+        Default ``synthesis.max_steps``.
+    progress : callable, optional
+        See :func:`~robustjump.core.scp.non_convex_most_robust`.
+    """
+    syn = scenario.synthesis
+    return non_convex_most_robust(
+        ClimbingRobot.from_scenario(scenario),
+        init,
+        neighbourhood_box(scenario) if box is None else check_box(box),
+        syn.dt,
+        scp_settings(scenario.nonconvex) if settings is None else settings,
+        max_steps=syn.max_steps if max_steps is None else max_steps,
+        max_window=syn.max_window,
+        progress=progress,
+    )
+
+
+def grid_bound(
+    scenario: Scenario,
+    *,
+    box: ArrayLike | None = None,
+    resolution: tuple[int, int] | None = None,
+    max_steps: int | None = None,
+) -> ViabilityResult:
+    """:func:`~robustjump.core.viability.viability_bound` on a scenario's robot.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    box : array_like, shape (2, 2), optional
+        Default :func:`neighbourhood_box`.
+    resolution : (int, int), optional
+        Default ``nonconvex.grid_resolution``.
+    max_steps : int, optional
+        Default ``synthesis.max_steps``.
+    """
+    robot = ClimbingRobot.from_scenario(scenario)
+    nc = scenario.nonconvex
+    dt = scenario.synthesis.dt
+    grid = (nc.grid_resolution[0], nc.grid_resolution[1])
+    return viability_bound(
+        robot,
+        neighbourhood_box(scenario) if box is None else box,
+        dt,
+        swing_step_enclosure(robot, dt),
+        resolution=grid if resolution is None else resolution,
+        input_segments=nc.grid_torque_segments,
+        max_steps=scenario.synthesis.max_steps if max_steps is None else max_steps,
+    )
