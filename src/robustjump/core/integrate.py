@@ -105,8 +105,12 @@ def step(
     s = _substeps(substeps)
     lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], np.shape(dt))
     x = np.broadcast_to(x, lead + (n,)).astype(float, copy=True)
-    u = np.broadcast_to(u, lead + (m,))
-    h = np.broadcast_to(np.asarray(dt, dtype=float) / s, lead)[..., None]
+    # u keeps its own leading shape: the system broadcasts it (a held input is often shared)
+    h: Any
+    if np.ndim(dt) == 0:  # one step length: a scalar (cheaper than an array of copies)
+        h = float(dt) / s
+    else:
+        h = np.broadcast_to(np.asarray(dt, dtype=float) / s, lead)[..., None]
     f = system.dynamics
     if not sensitivities:
         for _ in range(s):
@@ -119,7 +123,7 @@ def step(
     # tangent T = d x / d (x0, u), shape (..., n, n + m), propagated with the stages
     T = np.zeros(lead + (n, n + m))
     T[..., :, :n] = np.eye(n)
-    hh = h[..., None]
+    hh = h if np.ndim(h) == 0 else h[..., None]
     jac = system.jacobians
 
     def stage(xs: FloatArray, Ts: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -338,9 +338,10 @@ def _image_boxes(
     ).reshape((segments + 1,) * m + centres.shape)
     lo, hi = imgs, imgs
     for ax in range(m):
-        a, b = np.arange(segments), np.arange(1, segments + 1)
-        lo = np.minimum(lo.take(a, axis=ax), lo.take(b, axis=ax))
-        hi = np.maximum(hi.take(a, axis=ax), hi.take(b, axis=ax))
+        first = (slice(None),) * ax + (slice(0, segments),)
+        second = (slice(None),) * ax + (slice(1, segments + 1),)
+        lo = np.minimum(lo[first], lo[second])
+        hi = np.maximum(hi[first], hi[second])
     return lo.reshape((-1,) + centres.shape), hi.reshape((-1,) + centres.shape)
 
 
