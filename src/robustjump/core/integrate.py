@@ -106,11 +106,10 @@ def step(
     lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], np.shape(dt))
     x = np.broadcast_to(x, lead + (n,)).astype(float, copy=True)
     # u keeps its own leading shape: the system broadcasts it (a held input is often shared)
-    h: Any
-    if np.ndim(dt) == 0:  # one step length: a scalar (cheaper than an array of copies)
-        h = float(dt) / s
-    else:
-        h = np.broadcast_to(np.asarray(dt, dtype=float) / s, lead)[..., None]
+    dt_arr = np.asarray(dt, dtype=float)
+    h: float | FloatArray = (  # one step length stays a scalar (cheaper than an array of copies)
+        float(dt_arr) / s if dt_arr.ndim == 0 else np.broadcast_to(dt_arr / s, lead)[..., None]
+    )
     f = system.dynamics
     if not sensitivities:
         for _ in range(s):
@@ -123,7 +122,7 @@ def step(
     # tangent T = d x / d (x0, u), shape (..., n, n + m), propagated with the stages
     T = np.zeros(lead + (n, n + m))
     T[..., :, :n] = np.eye(n)
-    hh = h if np.ndim(h) == 0 else h[..., None]
+    hh = h if isinstance(h, float) else h[..., None]
     jac = system.jacobians
 
     def stage(xs: FloatArray, Ts: FloatArray) -> tuple[FloatArray, FloatArray]:
