@@ -53,6 +53,14 @@ class PlanarThrow:
         land = x[..., :2] + self.T * x[..., 2:]
         return np.linalg.norm(land - self.target, axis=-1) - self.radius
 
+    def goal_constraints(self, x):
+        # one smooth constraint, the margin itself, linearised at x
+        x = np.asarray(x, float)
+        off = x[..., :2] + self.T * x[..., 2:] - self.target
+        e = off / np.maximum(np.linalg.norm(off, axis=-1, keepdims=True), 1e-300)
+        grad = np.concatenate([e, self.T * e], axis=-1)
+        return self.goal_margin(x)[..., None], grad[..., None, :]
+
     def margin_upper_bound(self, centres, half_widths):
         h = np.asarray(half_widths, float)
         weights = np.concatenate([h[:, :2], self.T * h[:, 2:]], axis=1)
