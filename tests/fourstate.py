@@ -156,6 +156,14 @@ class PointMassTarget:
         q = self.landing(x)
         return np.hypot(q[..., 0] - self.target[0], q[..., 1] - self.target[1]) - self.radius
 
+    def goal_constraints(self, x: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """One smooth constraint, the margin itself, and its gradient: (..., 1), (..., 1, 4)."""
+        q = self.landing(x)
+        off = q - np.asarray(self.target, dtype=float)
+        e = off / np.maximum(np.hypot(off[..., 0], off[..., 1]), 1e-300)[..., None]
+        grad = np.concatenate([e, self.flight_time * e], axis=-1)
+        return self.goal_margin(x)[..., None], grad[..., None, :]
+
     def _spread(self, half: FloatArray) -> FloatArray:
         T = self.flight_time
         return np.stack([half[..., 0], half[..., 1], T * half[..., 2], T * half[..., 3]], -1)

@@ -387,19 +387,47 @@ def test_scp_lengthens_a_window_of_a_four_state_system():
     assert res.verification["rk4_vs_dop853"] < 1e-9
     assert len(accepted) >= 2 and (accepted[-1][1] == res.u).all()
 
-    # every accepted window is inside the goal and the box on the nonlinear model,
-    # re-simulated with scipy's DOP853 and sampled densely
+    # every accepted window is inside the goal and the box on the nonlinear model
     for x0, u in accepted:
         assert np.all(u >= system.input_lower) and np.all(u <= system.input_upper)
-        x = x0
-        for uk in u:
-            sol = solve_ivp(
-                lambda _t, y, uk=uk: system.dynamics(y, uk), (0.0, dt), x, method="DOP853",
-                rtol=1e-11, atol=1e-12, dense_output=True,
-            )
-            P = sol.sol(np.linspace(0.0, dt, 41)).T
-            assert system.goal_margin(P).max() <= 0.0
-            assert np.all((P >= box[0]) & (P <= box[1]))
-            x = sol.y[:, -1]
+        assert _inside_on_nonlinear_model(system, x0, u, dt, box)
     # the stay in the goal, measured independently, covers the window
     assert res.time_in_preimage >= res.window_s - 1e-9
+
+
+def _inside_on_nonlinear_model(system, x0, u, dt, box, samples=41):
+    """Re-simulate with scipy's DOP853 (not the package's integrators), sample densely:
+    every sample in the goal preimage and in the box?"""
+    x = np.asarray(x0, float)
+    for uk in u:
+        sol = solve_ivp(
+            lambda _t, y, uk=uk: system.dynamics(y, uk), (0.0, dt), x, method="DOP853",
+            rtol=1e-11, atol=1e-12, dense_output=True,
+        )
+        P = sol.sol(np.linspace(0.0, dt, samples)).T
+        if system.goal_margin(P).max() > 0.0 or not np.all((P >= box[0]) & (P <= box[1])):
+            return False
+        x = sol.y[:, -1]
+    return True
+
+
+def test_scp_on_the_shared_four_state_test_system():
+    """The point mass of tests/fourstate.py (one thrust input, a disc-shaped goal)."""
+    from fourstate import PointMassTarget
+
+    system = PointMassTarget(inputs=1)
+    x0 = np.array([0.5, 0.2, 1.0, 0.85])  # lands on the target
+    assert system.goal_margin(x0) == pytest.approx(-system.radius)
+    box = np.array([x0 - 0.6, x0 + 0.6])
+    dt = 0.02
+    res = non_convex_most_robust(
+        system, (x0, np.zeros((20, 1))), box, dt, ScpSettings(check_resolution=1e-3),
+        max_steps=40,
+    )
+    assert 0 <= res.init_verified_steps < res.init_steps == 20
+    assert res.verification["window_check"]["ok"]
+    assert res.window_steps > res.init_steps
+    assert any(e["accepted"] and e["lp_status"] != "none" for e in res.iterations)
+    assert _inside_on_nonlinear_model(system, res.x0, res.u, dt, box)
+    # the growth stopped at the first length SCP could not verify (or at the cap)
+    assert res.window_steps == 40 or not res.lengths[-1]["success"]
