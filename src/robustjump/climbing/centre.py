@@ -16,6 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.optimize import minimize_scalar
 
 from robustjump.climbing.catch import catch_distance
 from robustjump.climbing.flight import end_jacobian, end_position, end_sign
@@ -216,8 +217,6 @@ def auto_thetadot0(
             f"{om[i]:.4f} rad/s, above catch_radius = {robot.catch_radius} m"
         )
     i = int(cand[np.argmin(np.abs(om[cand] - hint))])
-    from scipy.optimize import minimize_scalar
-
     a, b = om[max(i - 1, 0)], om[min(i + 1, om.size - 1)]
     r = minimize_scalar(
         lambda x: float(catch_distance(robot, theta0, x, end=end).distance),

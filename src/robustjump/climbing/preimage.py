@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import minimize
 
 from robustjump.climbing.catch import (
     CatchDistance,
@@ -289,8 +290,6 @@ def nearest_preimage_state(
     s = end_sign(robot, end)
     best = np.array(cands[0][:2])
     best_gap = float(gap(best))
-    from scipy.optimize import minimize
-
     for c in cands[:6]:
         def obj(z):
             return ((z[0] - x[0]) / sc[0]) ** 2 + ((z[1] - x[1]) / sc[1]) ** 2

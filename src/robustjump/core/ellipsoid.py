@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import linprog
 
 from robustjump.errors import DimensionError, RegionError
 
@@ -167,8 +168,6 @@ def _sym_basis(n: int) -> FloatArray:
 
 def _chebyshev_ball(A: FloatArray, b: FloatArray) -> tuple[FloatArray, float]:
     """Centre and radius of the largest ball in {A x <= b} (rows of A have unit norm)."""
-    from scipy.optimize import linprog
-
     n = A.shape[1]
     cost = np.zeros(n + 1)
     cost[-1] = -1.0
