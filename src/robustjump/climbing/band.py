@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.climbing.catch import catch_distance
+from robustjump.climbing.flight import end_jacobian, end_position, end_sign
 
 if TYPE_CHECKING:  # pragma: no cover
     from robustjump.climbing.robot import ClimbingRobot
@@ -43,7 +44,7 @@ FloatArray = NDArray[np.float64]
 def flight_jet(
     robot: ClimbingRobot, th: FloatArray, om: FloatArray, t: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """The catching end in flight and its derivatives.
+    """The catching end in flight and its derivatives (:mod:`robustjump.climbing.flight`).
 
     Parameters
     ----------
@@ -60,19 +61,15 @@ def flight_jet(
         rate, and its velocity, at flight time ``t``.
     """
     h = 0.5 * robot.length
-    sig = 1.0 if robot.catch_end == 2 else -1.0
+    sh = h * end_sign(robot)
     phi = th + om * t
     c0, s0 = np.cos(th), np.sin(th)
     c1, s1 = np.cos(phi), np.sin(phi)
     g = robot.gravity
-    px = h * c0 - h * om * t * s0 + sig * h * c1
-    py = h * s0 + h * om * t * c0 - 0.5 * g * t * t + sig * h * s1
-    dth = np.stack(
-        [-h * s0 - h * om * t * c0 - sig * h * s1, h * c0 - h * om * t * s0 + sig * h * c1], -1
-    )
-    dom = np.stack([-h * t * s0 - sig * h * t * s1, h * t * c0 + sig * h * t * c1], -1)
-    vel = np.stack([-h * om * s0 - sig * h * om * s1, h * om * c0 - g * t + sig * h * om * c1], -1)
-    return np.stack([px, py], -1), dth, dom, vel
+    px, py = end_position(c0, s0, c1, s1, h, sh, om, g, t)
+    jx_th, jy_th, jx_w, jy_w, jx_t, jy_t = end_jacobian(c0, s0, c1, s1, h, sh, om, g, t)
+    return (np.stack([px, py], -1), np.stack([jx_th, jy_th], -1), np.stack([jx_w, jy_w], -1),
+            np.stack([jx_t, jy_t], -1))
 
 
 def signed_offset(robot: ClimbingRobot, x: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
