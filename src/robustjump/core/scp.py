@@ -54,6 +54,7 @@ import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.core import checks, integrate
+from robustjump.core.codegen import ScalarAdvance
 from robustjump.core.maneuver import Maneuver, input_bounds
 from robustjump.core.scp_result import NonConvexResult
 from robustjump.core.solvers import new_highs
@@ -139,6 +140,7 @@ class _SCP:
         self.x_scale = 0.1 * half
         # keep planned states off the box faces by a hair (rounding)
         self.box_tol = 1e-9 * np.maximum(1.0, np.abs(box).max(axis=0))
+        self.advance = integrate.scalar_stepper(system)
         self.highs = new_highs()
         self.log: list[dict[str, Any]] = []
         self.t_lp = 0.0
@@ -147,8 +149,17 @@ class _SCP:
 
     # ---------------------------------------------------------------- model
     def rollout(self, x0: FloatArray, u: FloatArray) -> FloatArray:
-        """States (N + 1, n) of the RK4 step map."""
-        return integrate.rollout_scalar(self.system, x0, u, self.dt, self.settings.substeps)
+        """States (N + 1, n) of the RK4 step map (:func:`robustjump.core.integrate.rollout_scalar`,
+        with the stepper made once per problem)."""
+        N = u.shape[0]
+        X = np.empty((N + 1, self.n))
+        x: tuple[float, ...] = tuple(x0.tolist())
+        X[0] = x
+        dt, s = self.dt, self.settings.substeps
+        for j in range(N):
+            x = self.advance(x, tuple(u[j].tolist()), dt, s)
+            X[j + 1] = x
+        return X
 
     def sensitivities(self, X: FloatArray, u: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``A_k`` (N, n, n) and ``B_k`` (N, n, m) along a rollout, vectorised over k."""
@@ -299,7 +310,7 @@ class _SCP:
         s = self.settings
         chk = check_window(
             self.system, x0, u, self.dt, self.box, resolution=s.check_resolution, tol=s.tol,
-            substeps=s.substeps,
+            substeps=s.substeps, states=self.rollout(x0, u),
         )
         self.t_verify += time.perf_counter() - t0
         return chk
@@ -377,7 +388,8 @@ class _SCP:
 
 
 def _previous_state(
-    system: Maneuver, x: FloatArray, u: FloatArray, dt: float, substeps: int
+    system: Maneuver, advance: ScalarAdvance, x: FloatArray, u: FloatArray,
+    dt: float, substeps: int,
 ) -> FloatArray:
     """The state one step before ``x`` under the held input ``u`` (the step map inverted).
 
@@ -386,9 +398,9 @@ def _previous_state(
     """
     y = np.asarray(integrate.step(system, x, u, -dt, substeps))
     _, A, _ = integrate.step(system, y, u, dt, substeps, sensitivities=True)
-    held = u[None, :]
+    held = tuple(u.tolist())
     for _ in range(5):
-        fx = integrate.rollout_scalar(system, y, held, dt, substeps)[1]
+        fx = np.array(advance(tuple(y.tolist()), held, dt, substeps))
         step = np.linalg.solve(A, fx - x)
         if not np.any(step):
             break  # a fixed point: further steps change nothing
@@ -525,7 +537,7 @@ def non_convex_most_robust(
         starts = {
             "append": (x0b.copy(), np.concatenate([ub, last])),
             "prepend": (
-                _previous_state(system, x0b, first[0], dt, substeps),
+                _previous_state(system, scp.advance, x0b, first[0], dt, substeps),
                 np.concatenate([first, ub]),
             ),
         }

@@ -144,6 +144,7 @@ def check_window(
     resolution: float = 1e-4,
     tol: float = 1e-9,
     substeps: int = 4,
+    states: FloatArray | None = None,
 ) -> WindowCheck:
     """Check a window on the nonlinear model: continuous state in the preimage and the box.
 
@@ -165,6 +166,9 @@ def check_window(
         Required goal margin, in the units of the margin.
     substeps : int
         RK4 steps per interval.
+    states : ndarray, shape (N + 1, n), optional
+        The RK4 states at the control instants, when the caller has them
+        (:func:`robustjump.core.integrate.rollout_scalar` of the window otherwise).
 
     Returns
     -------
@@ -172,7 +176,7 @@ def check_window(
     """
     x0 = checks.state(x0, system.state_dim)
     uu = integrate.inputs_array(system, u)
-    X = integrate.rollout_scalar(system, x0, uu, dt, substeps)
+    X = integrate.rollout_scalar(system, x0, uu, dt, substeps) if states is None else states
     t, P = dense_states(system, X, uu, dt, resolution, substeps)
     margin = -np.asarray(system.goal_margin(P), dtype=float)
     box_margin = np.minimum(P - box[0], box[1] - P).min(axis=1)
