@@ -3,8 +3,9 @@
 A flight check answers: from this detach state, does the catching end come within epsilon
 of peg B during the free flight?  Three ways, measured in the same run on the same states:
 
-* ``flight_check`` (robustjump.core.montecarlo): the exact closed-form catch distance of
-  ``robustjump.climbing.preimage`` (compiled engine), thresholded at epsilon;
+* ``goal_margin <= 0`` (the robot's goal margin, the success test of
+  robustjump.core.montecarlo): the exact closed-form catch distance of
+  ``robustjump.climbing.preimage`` (compiled engine) minus epsilon;
 * the same with the pure-numpy engine of ``catch_distance`` (``engine="numpy"``);
 * baseline: per sample, ``scipy.integrate.solve_ivp`` (DOP853, rtol = atol = 1e-10, steps
   of at most 0.02 s) of the flight written as centre of mass + link angle (c'' = -g e_y,
@@ -30,7 +31,6 @@ from scipy.integrate import solve_ivp
 from robustjump import Scenario
 from robustjump.climbing.preimage import catch_distance, nominal_state
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.core.montecarlo import flight_check
 
 
 def baseline_check(robot, theta0: float, thetadot0: float, t_end: float) -> bool:
@@ -103,7 +103,8 @@ def main() -> None:
     print(f"machine: {os.cpu_count()} cores; {n} states per set; nominal detach state "
           f"({nominal[0]:.4f}, {nominal[1]:.4f})")
     for name, (th, om) in sets.items():
-        fast, ok = rate(lambda th=th, om=om: flight_check(robot, th, om), n, args.repeat)
+        x = np.stack([th, om], axis=-1)
+        fast, ok = rate(lambda x=x: robot.goal_margin(x) <= 0.0, n, args.repeat)
         k = min(n, 200_000)  # the numpy engine is slower: fewer states
         thk, omk = th[:k], om[:k]
         numpy_rate, d = rate(
@@ -117,12 +118,12 @@ def main() -> None:
         base_rate = m / (time.perf_counter() - t0)
         agree = np.mean(base == ok[:m])
         print(f"\n[{name}]  in preimage: {100 * ok.mean():.2f}%")
-        print(f"  flight_check (compiled closed form): {fast:12,.0f} checks/s")
+        print(f"  goal_margin (compiled closed form):  {fast:12,.0f} checks/s")
         print(f"  numpy engine of catch_distance:      {numpy_rate:12,.0f} checks/s"
               f"   (same answers: {same})")
         print(f"  solve_ivp per sample (baseline):     {base_rate:12,.0f} checks/s"
               f"   (agrees on {100 * agree:.1f}% of {m})")
-        print(f"  ratio flight_check / baseline: {fast / base_rate:,.0f}x;"
+        print(f"  ratio goal_margin / baseline: {fast / base_rate:,.0f}x;"
               f"  numpy engine / baseline: {numpy_rate / base_rate:,.0f}x")
 
 

@@ -6,7 +6,8 @@ from scipy.integrate import quad_vec
 from scipy.linalg import solve_discrete_are
 
 from robustjump import ClimbingRobot, ConfigError, DimensionError
-from robustjump.core.montecarlo import NoiseModel, Plan, nominal_states, simulate_swings
+from robustjump.core.montecarlo import NoiseModel, nominal_states, simulate_batch
+from robustjump.core.plan import Plan
 from robustjump.core.tvlqr import LQRWeights, design_tvlqr, discretise_step
 
 
@@ -52,7 +53,8 @@ def test_gains_converge_to_the_infinite_horizon_lqr_at_an_equilibrium():
 
 def _swing_plan(robot, steps=120):
     """A swing from hanging at rest under a constant torque: a plan with a real trajectory."""
-    return Plan("swing", 0.01, (-np.pi / 2, 0.0), tuple([2.0] * steps), 80, 20)
+    return Plan.from_inputs(robot, (-np.pi / 2, 0.0), np.full(steps, 2.0), 0.01, 80, 20,
+                            label="swing")
 
 
 def test_tvlqr_reduces_tracking_error_and_respects_torque_bounds():
@@ -63,8 +65,8 @@ def test_tvlqr_reduces_tracking_error_and_respects_torque_bounds():
     ctrl = design_tvlqr(robot, X, plan.torque_sequence(N), plan.dt)
     noise = NoiseModel(torque_noise=0.3, initial_error=(0.02, 0.05),
                        measurement_noise=(0.001, 0.005))
-    open_b = simulate_swings(robot, plan, 400, N, noise, 7, None, first_step=0)
-    closed_b = simulate_swings(robot, plan, 400, N, noise, 7, ctrl, first_step=0)
+    open_b = simulate_batch(robot, plan, 400, N, noise, 7, None, first_step=0)
+    closed_b = simulate_batch(robot, plan, 400, N, noise, 7, ctrl, first_step=0)
     err_open = np.sqrt(np.mean((open_b.states - X[:, None]) ** 2, axis=1))
     err_closed = np.sqrt(np.mean((closed_b.states - X[:, None]) ** 2, axis=1))
     # same initial errors (common random numbers), then feedback shrinks them
@@ -81,7 +83,7 @@ def test_saturation_is_active_and_bounded_with_a_tight_limit():
     N = 120
     X = nominal_states(robot, plan, N)
     ctrl = design_tvlqr(robot, X, plan.torque_sequence(N), plan.dt)
-    b = simulate_swings(robot, plan, 200, N, NoiseModel(initial_error=(0.05, 0.2)), 3, ctrl)
+    b = simulate_batch(robot, plan, 200, N, NoiseModel(initial_error=(0.05, 0.2)), 3, ctrl)
     assert b.saturated_fraction > 0.01
     assert b.max_abs_command == pytest.approx(robot.torque_limit)
     assert np.all(np.abs(b.commands) <= robot.torque_limit)
@@ -93,7 +95,7 @@ def test_noise_free_closed_loop_reproduces_the_plan():
     N = 120
     X = nominal_states(robot, plan, N)
     ctrl = design_tvlqr(robot, X, plan.torque_sequence(N), plan.dt)
-    b = simulate_swings(robot, plan, 3, N, NoiseModel(), 0, ctrl)
+    b = simulate_batch(robot, plan, 3, N, NoiseModel(), 0, ctrl)
     np.testing.assert_allclose(b.states, np.broadcast_to(X[:, None], b.states.shape), atol=1e-12)
 
 

@@ -55,7 +55,7 @@ def test_trajectory_continues_with_the_last_torque_held(plan):
     n = traj.detach_index
     assert traj.n_steps == n + PAPER.synthesis.max_steps
     assert np.all(traj.torque[n:] == traj.torque[n - 1])
-    tail = simulate_swing(ROBOT, traj.states[n], traj.torque[n:], traj.dt).states
+    tail = simulate_swing(ROBOT, traj.states[n], traj.torque[n:, 0], traj.dt).states
     assert np.array_equal(tail, traj.states[n:])
 
 
@@ -196,14 +196,14 @@ def test_figure4_draws_the_stay_inside_the_preimage(plan):
 # --------------------------------------------------------------------------- command
 def test_plan_command_writes_trajectory_and_figure(tmp_path, capsys):
     from robustjump.cli import main
-    from robustjump.core.plan import SwingTrajectory
+    from robustjump.core.plan import Plan
 
     out = tmp_path / "out"
     assert main(["plan", "--seed", "3", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "RRT (seed 3)" in text and "stays in the goal preimage for" in text
-    traj = SwingTrajectory.from_json(out / "arbitrary.json")
-    assert SwingTrajectory.from_csv(out / "arbitrary.csv") == traj
+    traj = Plan.from_json(out / "arbitrary.json")
+    assert Plan.from_csv(out / "arbitrary.csv") == traj
     assert np.max(np.abs(traj.detach_state - NOMINAL)) <= 1e-6
     stay = traj.metadata["time_in_preimage"]
     assert f"{stay['duration']:.4f} s" in text

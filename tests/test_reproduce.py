@@ -74,7 +74,7 @@ def test_targets_on_the_paper_scenario(pipeline):
     assert full >= 2 * arb
     # the full swing passes through the window start x0 of the robust window
     x0 = np.array(tr["most_robust"]["start"])
-    rec = pipeline.records["most_robust_full"]
+    rec = pipeline.plans["most_robust_full"].plan
     states = pipeline.curves["most_robust_full"].nonlinear
     assert np.max(np.abs(states[rec.window_start_index] - x0)) < 1e-6
     assert np.max(np.abs(rec.torque)) <= Scenario.paper().robot.torque_limit + 1e-12
@@ -211,7 +211,7 @@ def test_a_failed_planar_step_is_recorded_not_dropped(tmp_path, monkeypatch):
     assert "planar_most_robust_steps" not in checks
     assert checks["planar_entry_sets_failure"]["message"] == "synthetic planar failure"
     # the rest of the run is complete, and the failure reaches the files
-    assert result.records["most_robust"].window_steps > 0
+    assert result.plans["most_robust"].plan.window_steps > 0
     write_outputs(result, tmp_path)
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["checks"]["planar_entry_sets_failure"]["error"] == "InfeasibleError"
@@ -238,12 +238,17 @@ def test_the_cli_notes_a_failed_planar_step(pipeline, tmp_path, monkeypatch, cap
 
 
 def test_plan_records_round_trip(pipeline):
-    from robustjump.measure import EvaluatedPlan, PlanRecord
+    from robustjump.measure import EvaluatedPlan, PlanMetrics
 
     for name, plan in pipeline.plans.items():
-        back = PlanRecord.from_dict(json.loads(json.dumps(plan.record.to_dict())))
-        assert back.to_dict() == plan.record.to_dict(), name
+        back = PlanMetrics.from_dict(json.loads(json.dumps(plan.metrics.to_dict())))
+        assert back.to_dict() == plan.metrics.to_dict(), name
+        # the summary.json entry reads back into the same metrics
+        entry = json.loads(json.dumps(plan.summary_entry()))
+        assert PlanMetrics.from_dict(entry).to_dict() == plan.metrics.to_dict(), name
+        assert plan.plan.label == name
         again = EvaluatedPlan.from_dict(json.loads(json.dumps(plan.to_dict())))
+        assert again.plan == plan.plan, name
         np.testing.assert_array_equal(again.curves.nonlinear, plan.curves.nonlinear)
         np.testing.assert_array_equal(again.curves.linear, plan.curves.linear)
 

@@ -210,7 +210,7 @@ def test_time_in_set_outside_truncated_and_errors():
 def test_time_in_preimage_against_dense_sampling_and_extension():
     from robustjump.climbing.preimage import in_preimage
     from robustjump.climbing.scenario import Scenario
-    from robustjump.core.plan import SwingTrajectory
+    from robustjump.core.plan import Plan
     from robustjump.core.timing import time_in_goal as time_in_preimage
 
     sc = Scenario.paper()
@@ -219,7 +219,7 @@ def test_time_in_preimage_against_dense_sampling_and_extension():
     # (theta(t) -> theta(-t), thetadot -> -thetadot solves the same unforced dynamics).
     back = simulate_swing(ROBOT, (nominal[0], -nominal[1]), np.zeros(20), 0.01).states[-1]
     start = (back[0], -back[1])
-    traj = SwingTrajectory.from_torque(ROBOT, start, np.zeros(20), 0.01)
+    traj = Plan.from_inputs(ROBOT, start, np.zeros(20), 0.01)
     assert np.allclose(traj.detach_state, nominal, atol=1e-9)
 
     cut = time_in_preimage(ROBOT, traj)
@@ -228,7 +228,7 @@ def test_time_in_preimage_against_dense_sampling_and_extension():
     assert not full.truncated
     # oracle: membership sampled every 1e-5 s along the dense solution
     ext = traj.extended(ROBOT, 0.5)
-    sim = simulate_swing(ROBOT, ext.start, ext.torque, ext.dt, dense=True)
+    sim = simulate_swing(ROBOT, ext.start, ext.torque[:, 0], ext.dt, dense=True)
     t = np.arange(0.0, ext.duration, 1e-5)
     x = sim.dense(t)
     inside = in_preimage(ROBOT, x[:, 0], x[:, 1])

@@ -1,36 +1,78 @@
-"""Monte-Carlo validation of swing plans (robustjump.core.montecarlo) and `robustjump validate`."""
+"""Monte-Carlo validation of plans (robustjump.core.validation) and `robustjump validate`."""
 
+import dataclasses
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
+from scipy.special import betaincinv, ndtri
 from scipy.stats import binomtest
 
 from robustjump import ClimbingRobot, ConfigError, DimensionError, Scenario
 from robustjump.cli import main
+from robustjump.climbing.plans import load_plans, load_summary_plans
 from robustjump.climbing.preimage import catch_distance
+from robustjump.climbing.scenario import ValidateParams
+from robustjump.core.integrate import advance
 from robustjump.core.montecarlo import (
     NoiseModel,
-    Plan,
-    SwingBatch,
-    ValidationSettings,
-    binomial_ci,
-    detach_states,
-    flight_check,
-    integrate_swing,
-    load_plans,
+    SampleBatch,
     nominal_states,
-    validate_plan,
-    validate_plans,
+    transition_states,
 )
+from robustjump.core.plan import Plan
+from robustjump.core.stats import binomial_ci
+from robustjump.core.validation import ValidationSettings, validate_plan, validate_plans
 
 NOMINAL = np.array([1.3, -3.06])  # inside the paper's goal preimage (checked below)
 
 
+def flight_check(robot, th, om):
+    """A transition succeeds where the goal margin is <= 0."""
+    return robot.goal_margin(np.stack(np.broadcast_arrays(th, om), axis=-1)) <= 0.0
+
+
+def _plan(robot, name, dt, start, torque, window_start_index, window_steps):
+    return Plan.from_inputs(robot, start, np.asarray(torque, float), dt, window_start_index,
+                            window_steps, label=name)
+
+
 # ----------------------------------------------------------------------------- statistics
+def _wilson(k, n, confidence):
+    """Wilson score interval without continuity correction (Newcombe 1998), by hand."""
+    z = float(ndtri(0.5 + 0.5 * confidence))
+    p = k / n
+    denom = 2.0 * (n + z * z)
+    center = (2.0 * n * p + z * z) / denom
+    delta = z / denom * math.sqrt(4.0 * n * p * (1.0 - p) + z * z)
+    return (0.0 if k == 0 else center - delta), (1.0 if k == n else center + delta)
+
+
+def _clopper_pearson(k, n, confidence):
+    """Exact interval from the quantiles of the beta distribution."""
+    alpha = 0.5 * (1.0 - confidence)
+    lo = 0.0 if k == 0 else float(betaincinv(k, n - k + 1, alpha))
+    hi = 1.0 if k == n else float(betaincinv(k + 1, n - k, 1.0 - alpha))
+    return lo, hi
+
+
+@pytest.mark.parametrize("n", [1, 7, 100, 10000])
+@pytest.mark.parametrize("confidence", [0.9, 0.95, 0.99])
+def test_confidence_intervals_match_an_independent_computation(n, confidence):
+    for k in sorted({0, 1, n // 3, n // 2, n - 1, n}):
+        if not 0 <= k <= n:
+            continue
+        for method, oracle in (("wilson", _wilson), ("clopper-pearson", _clopper_pearson)):
+            ref_lo, ref_hi = oracle(k, n, confidence)
+            lo, hi = binomial_ci(k, n, confidence, method)
+            assert lo == pytest.approx(ref_lo, abs=1e-12), (k, n, method)
+            assert hi == pytest.approx(ref_hi, abs=1e-12), (k, n, method)
+
+
 @pytest.mark.parametrize("n", [1, 7, 100, 10000])
 @pytest.mark.parametrize("confidence", [0.9, 0.95, 0.99])
 def test_confidence_intervals_match_scipy(n, confidence):
@@ -75,15 +117,15 @@ def _reference_swing(robot, x0, torque, dt, t_end):
 def test_batched_rk4_matches_adaptive_integration():
     robot = ClimbingRobot()
     rng = np.random.default_rng(1)
-    plan = Plan("p", 0.01, (-np.pi / 2, 0.0), tuple(rng.uniform(-5, 5, 150)), 0, 0)
+    plan = _plan(robot, "p", 0.01, (-np.pi / 2, 0.0), rng.uniform(-5, 5, 150), 0, 0)
     X = nominal_states(robot, plan, 150, substeps=2)
-    ref = _reference_swing(robot, plan.start, plan.torque, plan.dt, 1.5)
+    ref = _reference_swing(robot, plan.start, plan.torque[:, 0], plan.dt, 1.5)
     assert np.max(np.abs(X[-1] - ref)) < 1e-7
     # a partial step of a batch, per-sample step length
     x = rng.uniform([-2, -4], [2, 4], (5, 2))
     tau = rng.uniform(-5, 5, 5)
     h = rng.uniform(0, 0.01, 5)
-    out = integrate_swing(robot, x, tau, h, substeps=2)
+    out = advance(robot, x, tau[:, None], h, substeps=2)
     for i in range(5):
         sol = solve_ivp(lambda _t, s, i=i: robot.swing_rhs(s, tau[i]), (0, h[i]), x[i],
                         method="DOP853", rtol=1e-13, atol=1e-13)
@@ -92,18 +134,18 @@ def test_batched_rk4_matches_adaptive_integration():
 
 def test_detach_states_interpolate_between_steps_and_hold_the_last_torque():
     robot = ClimbingRobot()
-    plan = Plan("p", 0.01, (-1.0, 2.0), (1.0, -2.0, 3.0), 0, 0)
-    assert plan.torque_sequence(5).tolist() == [1.0, -2.0, 3.0, 3.0, 3.0]
+    plan = _plan(robot, "p", 0.01, (-1.0, 2.0), (1.0, -2.0, 3.0), 0, 0)
+    assert plan.torque_sequence(5)[:, 0].tolist() == [1.0, -2.0, 3.0, 3.0, 3.0]
     X = nominal_states(robot, plan, 6)
     tau = plan.torque_sequence(6)
-    b = SwingBatch(0.01, 0, X[:, None], tau[:, None], tau[:, None], 3.0, 0.0)
+    b = SampleBatch(0.01, 0, X[:, None], tau[:, None], tau[:, None], 3.0, 0.0)
     t = np.array([0.0, 0.005, 0.0237, 0.0561, 0.06])
-    got = detach_states(b, robot, t)
+    got = transition_states(robot, b, t)
     for ti, xi in zip(t, got, strict=True):
-        np.testing.assert_allclose(xi, _reference_swing(robot, plan.start, plan.torque, 0.01, ti),
-                                   atol=1e-9)
-    with pytest.raises(DimensionError, match="detach_times must lie in"):
-        detach_states(b, robot, np.array([0.07]))
+        np.testing.assert_allclose(
+            xi, _reference_swing(robot, plan.start, plan.torque[:, 0], 0.01, ti), atol=1e-9)
+    with pytest.raises(DimensionError, match="times must lie in"):
+        transition_states(robot, b, np.array([0.07]))
 
 
 # ----------------------------------------------------------------------------- plans
@@ -112,30 +154,35 @@ def _plan_through(robot, x_mid, lead=0.5, tau=1.0, dt=0.01, after=20, name="p"):
     sol = solve_ivp(lambda _t, s: robot.swing_rhs(s, tau), (0.0, -lead), x_mid,
                     method="DOP853", rtol=1e-12, atol=1e-12)
     steps = int(round(lead / dt))
-    return Plan(name, dt, tuple(sol.y[:, -1]), tuple([tau] * (steps + after)), steps - 4, 8)
+    return _plan(robot, name, dt, sol.y[:, -1], [tau] * (steps + after), steps - 4, 8)
 
 
 def _summary(tmp_path, plans, scenario=None):
     scenario = Scenario.paper() if scenario is None else scenario
-    entries = {p.name: {k: v for k, v in p.to_dict().items() if k != "name"} for p in plans}
+    entries = {p.label: p.compact_dict() for p in plans}
     path = Path(tmp_path) / "summary.json"
     path.write_text(json.dumps({"scenario": scenario.to_dict(), "trajectories": entries}))
     return path
 
 
 def test_plan_validation_and_loading(tmp_path):
+    two = [(0.0, 0.0), (0.0, 0.0)]
     with pytest.raises(ConfigError, match="dt must be"):
-        Plan("x", 0.0, (0, 0), (1.0,), 0, 0)
+        Plan(0.0, (0, 0), (1.0,), two, 0, 0, "x")
     with pytest.raises(ConfigError, match="window_steps"):
-        Plan("x", 0.01, (0, 0), (1.0,), 0, -1)
-    with pytest.raises(ConfigError, match="torque must be"):
-        Plan("x", 0.01, (0, 0), (), 0, 0)
+        Plan(0.01, (0, 0), (1.0,), two, 0, -1, "x")
+    with pytest.raises(DimensionError, match="torque must be"):
+        Plan(0.01, (0, 0), np.zeros((0, 1)), two[:1], 0, 0, "x")
+    (tmp_path / "lacks").mkdir()
+    (tmp_path / "lacks" / "summary.json").write_text(json.dumps({"trajectories": {"x": {
+        "dt": 0.01, "start": [0, 0], "window_start_index": 0, "window_steps": 0}}}))
     with pytest.raises(ConfigError, match=r"trajectories.x lacks torque"):
-        Plan.from_summary_entry("x", {"dt": 0.01, "start": [0, 0], "window_start_index": 0,
-                                      "window_steps": 0})
+        load_plans(tmp_path / "lacks")
     with pytest.raises(ConfigError, match="cannot read plans file"):
-        load_plans(tmp_path / "nothing.json")
+        load_summary_plans(tmp_path / "nothing.json")
     (tmp_path / "bad.json").write_text("{")
+    with pytest.raises(ConfigError, match="not valid JSON"):
+        load_summary_plans(tmp_path / "bad.json")
     with pytest.raises(ConfigError, match="not valid JSON"):
         load_plans(tmp_path / "bad.json")
     robot = ClimbingRobot.from_scenario(Scenario.paper())
@@ -161,9 +208,9 @@ def test_zero_jitter_catches_iff_the_window_middle_is_in_the_preimage():
 
 
 def _band_check(lo, hi):
-    """Stand-in flight check: success when theta0 lies in [lo, hi]."""
-    def check(_robot, th, _om):
-        return (th >= lo) & (th <= hi)
+    """Stand-in success check: success when theta0 lies in [lo, hi]."""
+    def check(x):
+        return (x[:, 0] >= lo) & (x[:, 0] <= hi)
     return check
 
 
@@ -171,7 +218,7 @@ def test_jitter_success_matches_the_exact_fraction_of_time_in_a_set():
     """With a set {theta in [lo, hi]} the success rate is the fraction of [t_c - J, t_c + J]
     that the continuous swing spends in it, computed here by root finding on solve_ivp."""
     robot = ClimbingRobot()
-    plan = Plan("swing", 0.01, (-np.pi / 2, 0.0), tuple([2.0] * 150), 80, 20)  # t_c = 0.9 s
+    plan = _plan(robot, "swing", 0.01, (-np.pi / 2, 0.0), [2.0] * 150, 80, 20)  # t_c = 0.9 s
     sol = solve_ivp(lambda _t, s: robot.swing_rhs(s, 2.0), (0, 1.5), plan.start,
                     method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True)
     th = lambda t: sol.sol(t)[0]  # noqa: E731 - increasing on [0.5, 1.3]
@@ -193,7 +240,7 @@ def test_jitter_success_matches_the_exact_fraction_of_time_in_a_set():
 
 def test_window_alone_plans_are_evaluated_only_where_they_are_defined():
     robot = ClimbingRobot()
-    plan = Plan("alone", 0.01, (-np.pi / 2, 0.0), tuple([2.0] * 20), 0, 10)  # t_c = 0.05
+    plan = _plan(robot, "alone", 0.01, (-np.pi / 2, 0.0), [2.0] * 20, 0, 10)  # t_c = 0.05
     s = ValidationSettings(samples=50, jitter=(0.0, 0.04, 0.05, 0.1),
                            controller_rates=(5.0, 10.0, 50.0), noise_jitter=0.2,
                            torque_noise_levels=(0.0,), measurement_noise_scales=(0.0,))
@@ -208,7 +255,7 @@ def test_window_alone_plans_are_evaluated_only_where_they_are_defined():
 def _small_settings(**kw):
     base = dict(samples=300, seed=3, jitter=(0.0, 0.05, 0.1), controller_rates=(10.0,),
                 torque_noise_levels=(0.0, 0.5), measurement_noise_scales=(0.0, 2.0),
-                noise=NoiseModel(0.3, (0.01, 0.05), (0.002, 0.01)))
+                torque_noise=0.3, initial_error=(0.01, 0.05), measurement_noise=(0.002, 0.01))
     base.update(kw)
     return ValidationSettings(**base)
 
@@ -219,13 +266,13 @@ def test_report_is_deterministic_and_follows_the_schema():
     plans = [_plan_through(robot, NOMINAL, name="a"), _plan_through(robot, NOMINAL, tau=-1.0,
                                                                    name="b")]
     s = _small_settings()
-    d1 = validate_plans(sc, plans, s).to_dict()
-    d2 = validate_plans(sc, plans, s).to_dict()
+    d1 = validate_plans(robot, plans, s).to_dict()
+    d2 = validate_plans(robot, plans, s).to_dict()
     assert json.dumps(d1, sort_keys=True) == json.dumps(d2, sort_keys=True)
-    d3 = validate_plans(sc, plans, _small_settings(seed=4)).to_dict()
+    d3 = validate_plans(robot, plans, _small_settings(seed=4)).to_dict()
     assert json.dumps(d1, sort_keys=True) != json.dumps(d3, sort_keys=True)
     # a plan's numbers do not depend on which other plans are validated with it
-    d4 = validate_plans(sc, plans[1:], s).to_dict()
+    d4 = validate_plans(robot, plans[1:], s).to_dict()
     assert d4["plans"]["b"] == d1["plans"]["b"]
 
     for name in ("a", "b"):
@@ -318,15 +365,15 @@ def test_swings_do_not_depend_on_the_number_of_threads(monkeypatch):
     import robustjump.core.montecarlo as V
 
     robot = ClimbingRobot()
-    plan = Plan("swing", 0.01, (-np.pi / 2, 0.0), tuple([2.0] * 30), 10, 10)
+    plan = _plan(robot, "swing", 0.01, (-np.pi / 2, 0.0), [2.0] * 30, 10, 10)
     noise = NoiseModel(0.3, (0.01, 0.05), (0.002, 0.01))
     runs = []
     for workers in (1, 2):
-        monkeypatch.setattr(V, "_WORKERS", workers)
-        b = V.simulate_swings(robot, plan, V._SIM_BLOCK + 7, 30, noise, 11, None, 5)
+        monkeypatch.setattr(V, "WORKERS", workers)
+        b = V.simulate_batch(robot, plan, V.SIM_BLOCK + 7, 30, noise, 11, None, 5)
         runs.append(b.states)
     np.testing.assert_array_equal(runs[0], runs[1])
-    assert runs[0].shape == (26, V._SIM_BLOCK + 7, 2)
+    assert runs[0].shape == (26, V.SIM_BLOCK + 7, 2)
 
 
 @pytest.mark.parametrize("change, message", [
@@ -350,8 +397,143 @@ def test_validate_section_maps_to_settings():
     sc = Scenario.paper().replace(validate={
         "samples": 123, "seed": 9, "torque_noise": 0.7, "lqr_q": [1.0, 2.0],
         "ci_method": "clopper-pearson"})
-    s = ValidationSettings.from_scenario(sc)
+    s = sc.validate
+    assert isinstance(s, ValidationSettings)
     assert (s.samples, s.seed, s.noise.torque_noise, s.lqr.q, s.ci_method) == (
         123, 9, 0.7, (1.0, 2.0), "clopper-pearson")
-    assert ValidationSettings.from_scenario(Scenario.paper()) == ValidationSettings()
+    assert Scenario.paper().validate == ValidateParams()
+    assert dataclasses.astuple(Scenario.paper().validate) == dataclasses.astuple(
+        ValidationSettings())
     assert s.with_overrides(samples=5).samples == 5 and s.with_overrides(seed=1).seed == 1
+
+
+# ----------------------------------------------------------------------------- plan files
+def _small_scenario():
+    return Scenario.paper().replace(validate={
+        "jitter": [0.0, 0.1], "controller_rates": [10.0], "torque_noise_levels": [0.2],
+        "measurement_noise_scales": [1.0]})
+
+
+def test_cli_validates_plan_files_as_it_validates_summary_entries(tmp_path, capsys):
+    sc = _small_scenario()
+    robot = ClimbingRobot.from_scenario(sc)
+    a = dataclasses.replace(_plan_through(robot, NOMINAL, name="a"),
+                            metadata={"scenario": sc.to_dict()})
+    b = _plan_through(robot, NOMINAL, tau=-1.0, name="b")
+    a.save(tmp_path / "a.json")
+    b.save(tmp_path / "b.csv")
+    run = tmp_path / "run"
+    run.mkdir()
+    _summary(run, [a, b], sc)
+    cfg = tmp_path / "small.toml"
+    cfg.write_text(sc.to_toml())
+    common = ["--samples", "150", "--seed", "2"]
+
+    def validate(*plans, config=True):
+        out = tmp_path / f"out{len(list(tmp_path.iterdir()))}"
+        args = ["validate", "--plans", *map(str, plans), "--out", str(out), *common]
+        assert main(args + (["--config", str(cfg)] if config else [])) == 0
+        return json.loads((out / "validation.json").read_text())["plans"]
+
+    from_summary = validate(run)
+    assert set(from_summary) == {"a", "b"}
+    # the JSON plan file carries its scenario; the CSV one is validated on --config's
+    assert validate(tmp_path / "a.json", config=False)["a"] == from_summary["a"]
+    both = validate(tmp_path / "a.json", tmp_path / "b.csv")
+    assert both == from_summary
+    assert "validated 2 plans" in capsys.readouterr().out
+    # a missing plan file is one line, status 2
+    assert main(["validate", "--plans", str(tmp_path / "none.json")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "does not exist" in err[0]
+
+
+def test_cli_validates_what_the_plan_command_writes(tmp_path, capsys):
+    out = tmp_path / "planned"
+    assert main(["plan", "--seed", "3", "--out", str(out)]) == 0
+    cfg = tmp_path / "small.toml"
+    cfg.write_text(_small_scenario().to_toml())
+    results = []
+    for name in ("arbitrary.json", "arbitrary.csv"):
+        dest = tmp_path / name.replace(".", "_")
+        assert main(["validate", "--plans", str(out / name), "--config", str(cfg), "--out",
+                     str(dest), "--samples", "100"]) == 0
+        results.append(json.loads((dest / "validation.json").read_text()))
+    assert results[0]["plans"] == results[1]["plans"]
+    p = results[0]["plans"]["arbitrary"]
+    assert p["window_steps"] == 0 and p["samples"] == 100
+    # the plan ends exactly on the nominal state, inside the goal preimage
+    assert p["success_rate"][0] == 1.0
+    assert "validated 1 plans" in capsys.readouterr().out
+
+
+# ----------------------------------------------------------------------------- any system
+class Glider:
+    """Three states (x, v, phi), two inputs: xdot = v, vdot = u0, phidot = u1 - phi.
+
+    A transition succeeds where ``|x - 1| <= 0.1``.
+    """
+
+    state_dim = 3
+    input_dim = 2
+    angle_coordinates = ()
+    state_names = ("x", "v", "phi")
+    input_names = ("force", "rate")
+    state_units = ("m", "m/s", "rad")
+    input_units = ("N", "rad/s")
+    input_lower = np.array([-1.0, -1.0])
+    input_upper = np.array([1.0, 1.0])
+
+    def dynamics(self, x, u):
+        x, u = np.asarray(x, float), np.asarray(u, float)
+        return np.stack(np.broadcast_arrays(x[..., 1], u[..., 0], u[..., 1] - x[..., 2]), -1)
+
+    def jacobians(self, x, u):
+        lead = np.broadcast_shapes(np.shape(x)[:-1], np.shape(u)[:-1])
+        A = np.zeros(lead + (3, 3))
+        A[..., 0, 1] = 1.0
+        A[..., 2, 2] = -1.0
+        B = np.zeros(lead + (3, 2))
+        B[..., 1, 0] = 1.0
+        B[..., 2, 1] = 1.0
+        return A, B
+
+    def goal_margin(self, x):
+        return np.abs(np.asarray(x, float)[..., 0] - 1.0) - 0.1
+
+
+def test_validation_of_a_three_state_two_input_system():
+    """Coasting at 2 m/s from x = 0 the glider is within 0.1 of x = 1 for t in [0.45, 0.55]
+    s: with the transition commanded at 0.5 s and jittered by U(-J, J) the success
+    probability is min(1, 0.05 / J)."""
+    sys3 = Glider()
+    plan = Plan.from_inputs(sys3, (0.0, 2.0, 0.3), np.zeros((60, 2)), 0.01, 45, 10, "glide")
+    s = ValidationSettings(samples=4000, seed=1, jitter=(0.0, 0.05, 0.1, 0.2),
+                           controller_rates=(5.0,), torque_noise=0.05,
+                           torque_noise_levels=(0.0, 0.1), initial_error=(0.01, 0.02, 0.0),
+                           measurement_noise=(0.001, 0.001, 0.001),
+                           measurement_noise_scales=(1.0,), lqr_q=(100.0, 10.0, 1.0),
+                           lqr_qf=(100.0, 10.0, 1.0), noise_jitter=0.05)
+    rep = validate_plans(sys3, [plan], s)
+    v = rep.plan("glide")
+    assert v.jitter == (0.0, 0.05, 0.1, 0.2)  # half the window (0.05) already listed
+    for J, e in zip(v.jitter, v.noise_free, strict=True):
+        expected = 1.0 if J <= 0.05 else 0.05 / J
+        widen = 0.5 * (e.ci_high - e.ci_low)
+        assert e.ci_low - widen <= expected <= e.ci_high + widen, (J, e.rate)
+    assert v.noise_free[0].rate == 1.0 and v.noise_free[1].rate == 1.0
+    assert v.rate_estimates[0].rate == pytest.approx(0.05 / 0.1, abs=0.05)  # 5 Hz: +-0.1 s
+    d = rep.to_dict()
+    assert d["system"]["state_names"] == ["x", "v", "phi"]
+    tr = d["plans"]["glide"]["tracking"]
+    assert len(tr["closed_loop_rms"]) == 3
+    assert tr["closed_loop_rms"][0] < tr["open_loop_rms"][0]  # feedback on position
+    assert tr["closed_loop_max_abs_command"] <= 1.0
+    json.dumps(d, allow_nan=False)
+    with pytest.raises(DimensionError, match="validate.initial_error must have 3 entries"):
+        validate_plans(sys3, [plan], ValidationSettings(samples=10))
+    with pytest.raises(ConfigError, match="validate.lqr_q must have 3 entries"):
+        ValidationSettings(initial_error=(0.0, 0.0, 0.0), measurement_noise=(0.0,) * 3,
+                           lqr_q=(1.0, 1.0), lqr_qf=(1.0,) * 3)
+    with pytest.raises(ConfigError, match="distinct labels"):
+        validate_plans(sys3, [plan, plan], s)

@@ -4,8 +4,8 @@
 nonlinear swing and on the local linear model, and measures the longest contiguous time
 around the middle of its window that each stays in the convex subset, and that the
 nonlinear model stays in the true goal preimage.  It returns an :class:`EvaluatedPlan`:
-the :class:`PlanRecord` that ``summary.json`` stores and the :class:`PlanCurves` the
-figures draw.
+the :class:`~robustjump.core.plan.Plan` as measured and its :class:`PlanMetrics` (together
+the plan's entry of ``summary.json``), and the :class:`PlanCurves` the figures draw.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from scipy.linalg import expm
 from robustjump.climbing.preimage import in_preimage
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core.integrate import simulate
+from robustjump.core.plan import Plan
 from robustjump.core.polytope import Polytope
 from robustjump.core.systems import ContinuousAffineSystem
 from robustjump.core.timing import time_in_set
@@ -29,7 +30,7 @@ from robustjump.core.timing import time_in_set
 __all__ = [
     "EvaluatedPlan",
     "PlanCurves",
-    "PlanRecord",
+    "PlanMetrics",
     "evaluate_plan",
     "linear_time_in_set",
     "rounded",
@@ -122,22 +123,15 @@ def linear_time_in_set(
 
 
 # --------------------------------------------------------------------------- results
-@dataclass(frozen=True, eq=False)
-class PlanRecord:
-    """One plan as ``summary.json`` stores it, with its measured times.
+@dataclass(frozen=True)
+class PlanMetrics:
+    """What :func:`evaluate_plan` measured on one plan.
+
+    With the plan's :meth:`~robustjump.core.plan.Plan.compact_dict` it makes the plan's
+    entry of ``summary.json`` (:meth:`EvaluatedPlan.summary_entry`).
 
     Attributes
     ----------
-    dt : float
-        Control step, s.
-    start : ndarray, shape (2,)
-        First state of the plan (absolute).
-    torque : ndarray, shape (N,)
-        Piecewise-constant torque from ``start``, N m, including the held extension past
-        the window (or past the detach instant for the arbitrary plan).
-    window_start_index, window_steps : int
-        The robust window is ``states[window_start_index : window_start_index +
-        window_steps + 1]``; the arbitrary plan has its detach index and 0.
     time_in_subset_linear, time_in_subset_nonlinear, time_in_preimage_nonlinear : float
         Longest contiguous time, around the middle of the window, that the linear model,
         resp. the nonlinear model, stays in the convex subset, and that the nonlinear model
@@ -148,11 +142,6 @@ class PlanRecord:
         Further JSON-ready entries of the plan's ``summary.json`` record.
     """
 
-    dt: float
-    start: FloatArray
-    torque: FloatArray
-    window_start_index: int
-    window_steps: int
     time_in_subset_linear: float
     time_in_subset_nonlinear: float
     time_in_preimage_nonlinear: float
@@ -160,51 +149,31 @@ class PlanRecord:
     extra: dict[str, Any] = field(default_factory=dict)
 
     _KEYS = (
-        "dt", "start", "torque", "window_start_index", "window_steps",
         "time_in_subset_linear", "time_in_subset_nonlinear", "time_in_preimage_nonlinear",
         "max_linear_deviation",
     )
 
-    @property
-    def window_middle_index(self) -> int:
-        """Control instant at the middle of the window (rounded down)."""
-        return self.window_start_index + self.window_steps // 2
-
-    @property
-    def window_end_index(self) -> int:
-        """Control instant at the end of the window."""
-        return self.window_start_index + self.window_steps
-
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict with the keys of ``summary.json``."""
-        out: dict[str, Any] = {
-            "dt": self.dt,
-            "start": [float(v) for v in self.start],
-            "torque": [float(v) for v in self.torque],
-            "window_start_index": int(self.window_start_index),
-            "window_steps": int(self.window_steps),
+        return {
             "time_in_subset_linear": self.time_in_subset_linear,
             "time_in_subset_nonlinear": self.time_in_subset_nonlinear,
             "time_in_preimage_nonlinear": self.time_in_preimage_nonlinear,
             "max_linear_deviation": self.max_linear_deviation,
+            **self.extra,
         }
-        out.update(self.extra)
-        return out
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> PlanRecord:
-        """Inverse of :meth:`to_dict` (keys beyond the fixed ones go to ``extra``)."""
+    def from_dict(cls, data: Mapping[str, Any]) -> PlanMetrics:
+        """Inverse of :meth:`to_dict` (keys beyond the fixed ones go to ``extra``; the
+        plan's own keys of a ``summary.json`` entry are skipped)."""
+        plan_keys = ("dt", "start", "torque", "window_start_index", "window_steps")
         return cls(
-            dt=float(data["dt"]),
-            start=np.asarray(data["start"], float),
-            torque=np.asarray(data["torque"], float),
-            window_start_index=int(data["window_start_index"]),
-            window_steps=int(data["window_steps"]),
             time_in_subset_linear=float(data["time_in_subset_linear"]),
             time_in_subset_nonlinear=float(data["time_in_subset_nonlinear"]),
             time_in_preimage_nonlinear=float(data["time_in_preimage_nonlinear"]),
             max_linear_deviation=float(data["max_linear_deviation"]),
-            extra={k: v for k, v in data.items() if k not in cls._KEYS},
+            extra={k: v for k, v in data.items() if k not in (*cls._KEYS, *plan_keys)},
         )
 
 
@@ -241,19 +210,27 @@ class PlanCurves:
 
 @dataclass(frozen=True, eq=False)
 class EvaluatedPlan:
-    """A plan's :class:`PlanRecord` and its :class:`PlanCurves`."""
+    """A :class:`~robustjump.core.plan.Plan` as measured, its :class:`PlanMetrics` and its
+    :class:`PlanCurves`."""
 
-    record: PlanRecord
+    plan: Plan
+    metrics: PlanMetrics
     curves: PlanCurves
 
+    def summary_entry(self) -> dict[str, Any]:
+        """The plan's entry of ``summary.json``: the plan without states, and its metrics."""
+        return {**self.plan.compact_dict(), **self.metrics.to_dict()}
+
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: ``record`` and ``curves``."""
-        return {"record": self.record.to_dict(), "curves": self.curves.to_dict()}
+        """JSON-ready dict: ``plan``, ``metrics`` and ``curves``."""
+        return {"plan": self.plan.to_dict(), "metrics": self.metrics.to_dict(),
+                "curves": self.curves.to_dict()}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> EvaluatedPlan:
         """Inverse of :meth:`to_dict`."""
-        return cls(PlanRecord.from_dict(data["record"]), PlanCurves.from_dict(data["curves"]))
+        return cls(Plan.from_dict(dict(data["plan"])), PlanMetrics.from_dict(data["metrics"]),
+                   PlanCurves.from_dict(data["curves"]))
 
 
 # --------------------------------------------------------------------------- evaluation
@@ -271,6 +248,7 @@ def evaluate_plan(
     box: tuple[ArrayLike, ArrayLike] | None = None,
     resolution: float = 1e-4,
     extra: dict[str, Any] | None = None,
+    label: str = "",
 ) -> EvaluatedPlan:
     """Measure a plan on the linear and nonlinear models.
 
@@ -304,12 +282,15 @@ def evaluate_plan(
     resolution : float
         Time resolution of the stays, s.
     extra : dict, optional
-        Further entries of the record.
+        Further entries of the metrics.
+    label : str
+        Label of the plan.
 
     Returns
     -------
     EvaluatedPlan
-        The record and the curves.
+        The plan as measured (the held torque included, its nonlinear states), its metrics
+        and the curves.
     """
     u = np.asarray(torque, float)
     if u.ndim == 2 and u.shape[1] == 1:
@@ -344,16 +325,13 @@ def evaluate_plan(
     n_sub = max(1, math.ceil(dt / resolution - 1e-9))
     lin_ctrl = lin[::n_sub][window_start_index - j : window_start_index - j + window_steps + 1]
     dev = float(np.max(np.abs(lin_ctrl - states[window_start_index : end + 1])))
-    record = PlanRecord(
-        dt=float(dt),
-        start=x_start,
-        torque=u,
-        window_start_index=int(window_start_index),
-        window_steps=int(window_steps),
+    plan = Plan(float(dt), x_start, u, states, int(window_start_index), int(window_steps),
+                label, state_names=robot.state_names, input_names=robot.input_names)
+    metrics = PlanMetrics(
         time_in_subset_linear=rounded(t_lin, 6),
         time_in_subset_nonlinear=rounded(t_sub.duration, 6),
         time_in_preimage_nonlinear=rounded(t_pre.duration, 6),
         max_linear_deviation=rounded(dev, 10),
         extra=dict(extra or {}),
     )
-    return EvaluatedPlan(record, PlanCurves(states, t_grid + j * dt, lin))
+    return EvaluatedPlan(plan, metrics, PlanCurves(states, t_grid + j * dt, lin))

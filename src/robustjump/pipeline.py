@@ -38,6 +38,7 @@ from robustjump.climbing.scenario import Scenario
 from robustjump.core import planar, synthesis
 from robustjump.core import subset as subsets
 from robustjump.core.io import write_json
+from robustjump.core.plan import Plan
 from robustjump.core.planar import RobustEntrySets
 from robustjump.core.polytope import Polytope
 from robustjump.core.scp import NonConvexResult
@@ -46,7 +47,7 @@ from robustjump.core.synthesis import SynthesisResult
 from robustjump.core.systems import AffineSystem, ContinuousAffineSystem
 from robustjump.core.viability import ViabilityResult
 from robustjump.errors import RobustJumpError
-from robustjump.measure import EvaluatedPlan, PlanCurves, PlanRecord, evaluate_plan, rounded
+from robustjump.measure import EvaluatedPlan, PlanCurves, PlanMetrics, evaluate_plan, rounded
 from robustjump.views import JumpFrames, SwingView, box_grid, centred_box, jump_frames, swing_view
 
 __all__ = [
@@ -316,9 +317,14 @@ class PipelineResult:
     timings: dict[str, float] = field(default_factory=dict)
 
     @property
-    def records(self) -> dict[str, PlanRecord]:
-        """Each plan's :class:`~robustjump.measure.PlanRecord`, by name."""
-        return {k: v.record for k, v in self.plans.items()}
+    def metrics(self) -> dict[str, PlanMetrics]:
+        """Each plan's :class:`~robustjump.measure.PlanMetrics`, by name."""
+        return {k: v.metrics for k, v in self.plans.items()}
+
+    @property
+    def plan_objects(self) -> dict[str, Plan]:
+        """Each :class:`~robustjump.core.plan.Plan` as measured, by name."""
+        return {k: v.plan for k, v in self.plans.items()}
 
     @property
     def curves(self) -> dict[str, PlanCurves]:
@@ -337,7 +343,7 @@ class PipelineResult:
         }
         if self.non_convex is not None:
             out["non_convex"] = self.non_convex.to_dict()
-        out["trajectories"] = {k: v.to_dict() for k, v in self.records.items()}
+        out["trajectories"] = {k: v.summary_entry() for k, v in self.plans.items()}
         out["checks"] = {k: (rounded(v, 12) if isinstance(v, float) else v)
                          for k, v in self.checks.items()}
         return out
@@ -450,7 +456,7 @@ def run_pipeline(
 
     def evaluate(name: str, start: Any, u: Any, i0: int, n: int, **kw: Any) -> None:
         plans[name] = evaluate_plan(robot, poly, csys, start, u, dt, i0, n, hold_after=hold,
-                                    **kw)
+                                    label=name, **kw)
 
     with steps.step(STEPS[4]):
         d = arb.detach_index
@@ -473,7 +479,7 @@ def run_pipeline(
         robust = RobustWindowStep(mr, entry, entry_failure)
 
     with steps.step(STEPS[5]):
-        steer = planner.steer_arrival(robot, arb.start, arb.torque[:d], dt, mr.x0)
+        steer = planner.steer_arrival(robot, arb.start, arb.torque[:d, 0], dt, mr.x0)
         if not steer.converged:
             raise RobustJumpError(
                 f"could not steer the planned swing to the window start x0 = {mr.x0.tolist()} "
@@ -522,7 +528,7 @@ def run_pipeline(
             non_convex=None if nc_step is None
             else box_grid(robot, np.asarray(nc_step.result.box, float),
                           NON_CONVEX_VIEW_RESOLUTION),
-            jump=jump_frames(robot, full.curves.nonlinear, dt, full.record.window_middle_index),
+            jump=jump_frames(robot, full.curves.nonlinear, dt, full.plan.detach_index),
         )
 
     return PipelineResult(

@@ -194,7 +194,7 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     scenario = result.scenario
     nominal = result.nominal
     poly = result.subset.polytope
-    records, curves = result.records, result.curves
+    metrics, plans, curves = result.metrics, result.plan_objects, result.curves
     dt = scenario.synthesis.dt
     written: list[Path] = []
 
@@ -215,7 +215,7 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     fig = new_figure((7, 5))
     ax = fig.subplots()
     pswing.plot_arbitrary(views.swing, ax=ax,
-                          duration=records["arbitrary"].time_in_preimage_nonlinear)
+                          duration=metrics["arbitrary"].time_in_preimage_nonlinear)
     ax.set_title("Fig. 4: arbitrary trajectory through the nominal detach state")
     save(fig, "fig4_arbitrary.png")
 
@@ -246,9 +246,9 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     # Fig. 7
     fig = new_figure((7, 5))
     ax = fig.subplots()
-    arb_states = curves["arbitrary"].nonlinear[: records["arbitrary"].window_start_index + 1]
+    arb_states = curves["arbitrary"].nonlinear[: plans["arbitrary"].window_start_index + 1]
     full = curves["most_robust_full"].nonlinear
-    rf = records["most_robust_full"]
+    rf = plans["most_robust_full"]
     ws, we = rf.window_start_index, rf.window_end_index
     psyn.plot_full_trajectories(
         arb_states, full[: we + 1], nominal=nominal, x0=mr.x0, window=full[ws : we + 1], ax=ax

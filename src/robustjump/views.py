@@ -24,7 +24,7 @@ from robustjump.climbing.preimage import PreimageGrid, catch_distance, compute_p
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core import checks
 from robustjump.core.integrate import simulate
-from robustjump.core.plan import SwingTrajectory
+from robustjump.core.plan import Plan
 from robustjump.core.polytope import Polytope
 from robustjump.core.subset import ConvexSubsetResult
 from robustjump.core.timing import TimeInSet, time_in_goal
@@ -155,7 +155,7 @@ class SwingView:
 
 def swing_view(
     robot: ClimbingRobot,
-    traj: SwingTrajectory,
+    traj: Plan,
     *,
     stay: TimeInSet | None = None,
     center: ArrayLike | None = None,
@@ -168,7 +168,7 @@ def swing_view(
     ----------
     robot : ClimbingRobot
         Model and jump.
-    traj : SwingTrajectory
+    traj : Plan
         The swing.
     stay : TimeInSet, optional
         Its stay in the goal preimage about the detach instant

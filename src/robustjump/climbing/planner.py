@@ -24,7 +24,7 @@ state in two stages.
    :func:`robustjump.core.integrate.simulate`.
 
 The returned trajectory continues past the detach instant with its last torque held, up
-to ``synthesis.max_window`` (see :meth:`SwingTrajectory.extended`).
+to ``synthesis.max_window`` (see :meth:`robustjump.core.plan.Plan.extended`).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from scipy.optimize import lsq_linear
 from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core import integrate
-from robustjump.core.plan import SwingTrajectory
+from robustjump.core.plan import Plan
 from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -138,7 +138,7 @@ class PlanResult:
 
     Attributes
     ----------
-    trajectory : SwingTrajectory
+    trajectory : Plan
         The swing, ``states[detach_index]`` = the nominal state, continued with the last
         torque held up to ``synthesis.max_window`` after the detach instant.
     algorithm : str
@@ -167,7 +167,7 @@ class PlanResult:
         ``arrival_error <= arrival_tolerance`` and ``max_abs_torque <= torque_limit``.
     """
 
-    trajectory: SwingTrajectory
+    trajectory: Plan
     algorithm: str
     seed: int
     target: FloatArray
@@ -212,7 +212,7 @@ class PlanResult:
     def from_dict(cls, data: dict[str, Any]) -> PlanResult:
         """Inverse of :meth:`to_dict`."""
         return cls(
-            trajectory=SwingTrajectory.from_dict(data["trajectory"]),
+            trajectory=Plan.from_dict(data["trajectory"]),
             algorithm=str(data["algorithm"]),
             seed=int(data["seed"]),
             target=np.asarray(data["target"], float),
@@ -506,8 +506,9 @@ def plan_swing(
             "seed": seed,
             "target": target.tolist(),
         }
-        traj = SwingTrajectory(
-            dt, start, steer.torque, steer.states, n, label="arbitrary", metadata=metadata
+        traj = Plan(
+            dt, start, steer.torque, steer.states, n, label="arbitrary", metadata=metadata,
+            state_names=robot.state_names, input_names=robot.input_names,
         ).extended(robot, scenario.synthesis.max_window)
         arrival = float(np.max(np.abs(traj.detach_state - target)))
         max_tau = traj.max_abs_torque()

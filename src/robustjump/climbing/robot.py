@@ -225,10 +225,16 @@ class ClimbingRobot:
         r"""The swing :math:`\dot x = f(x, u)` with ``u`` of shape ``(..., 1)`` (contract form)."""
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
-        th = x[..., 0]
-        acc = u[..., 0] / self.inertia - (self.gravity / self.length) * np.cos(th)
-        om, acc = np.broadcast_arrays(x[..., 1], acc)
-        return np.stack([om, acc], axis=-1)
+        lead = x.shape[:-1]
+        if u.shape[:-1] != lead:
+            lead = np.broadcast_shapes(lead, u.shape[:-1])
+        out = np.empty(lead + (2,))
+        out[..., 0] = x[..., 1]
+        # acc = u / I - (g / L) cos(theta), written in place (the hot loop of the batches)
+        acc = np.cos(x[..., 0])
+        acc *= self._g_over_l
+        np.subtract(u[..., 0] / self.inertia, acc, out=out[..., 1])
+        return out
 
     def dynamics_scalar(
         self, x: tuple[float, ...], u: tuple[float, ...]

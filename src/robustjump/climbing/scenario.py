@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 
 from robustjump.config import SectionedConfig, parse_toml, set_field
 from robustjump.core import checks
+from robustjump.core.validation import ValidationSettings
 from robustjump.errors import ConfigError
 
 __all__ = [
@@ -204,74 +205,17 @@ class PreimageParams:
 
 
 @dataclass(frozen=True)
-class ValidateParams:
+class ValidateParams(ValidationSettings):
     """Monte-Carlo validation and closed-loop execution (``robustjump validate``).
 
-    Attributes
-    ----------
-    samples, seed : int
-        Monte-Carlo samples per point; root seed.
-    jitter : tuple of float
-        Half-widths J, s, of the uniform detach-time error about the window's middle.
-    controller_rates : tuple of float
-        Rates f, Hz, of a digital controller that commands the detach (+-1/(2f)).
-    torque_noise : float
-        Std of the white torque noise per control step, N m (noisy curves).
-    torque_noise_levels : tuple of float
-        Torque-noise stds of the torque-noise sweep, N m.
-    initial_error, measurement_noise : tuple of float
-        Stds (theta rad, thetadot rad/s) of the start-state error and of the state the
-        closed-loop controller measures at each step.
-    measurement_noise_scales : tuple of float
-        Multipliers of ``measurement_noise`` in the measurement-noise sweep.
-    noise_jitter : float
-        Detach jitter J of the two noise sweeps, s.
-    lqr_q, lqr_r, lqr_qf : float
-        Time-varying LQR weights: state (theta, thetadot), torque, terminal state.
-    substeps : int
-        Runge-Kutta steps per control step.
-    confidence : float
-        Level of the confidence intervals.
-    ci_method : str
-        ``"wilson"`` or ``"clopper-pearson"``.
+    The fields and their checks are those of
+    :class:`robustjump.core.validation.ValidationSettings`; the per-state vectors
+    (``initial_error``, ``measurement_noise``, ``lqr_q``, ``lqr_qf``) have the climber's two
+    entries (theta rad, thetadot rad/s).
     """
 
-    samples: int = 10000
-    seed: int = 0
-    jitter: tuple[float, ...] = (*(round(0.0025 * i, 10) for i in range(8)),
-                                 *(round(0.01 * i, 10) for i in range(2, 21)))
-    controller_rates: tuple[float, ...] = (5.0, 10.0, 20.0, 50.0)
-    torque_noise: float = 0.2
-    torque_noise_levels: tuple[float, ...] = (0.0, 0.1, 0.2, 0.5, 1.0)
-    initial_error: tuple[float, float] = (0.005, 0.02)
-    measurement_noise: tuple[float, float] = (0.002, 0.01)
-    measurement_noise_scales: tuple[float, ...] = (0.0, 1.0, 2.0, 5.0, 10.0)
-    noise_jitter: float = 0.05
-    lqr_q: tuple[float, float] = (2500.0, 100.0)
-    lqr_r: float = 1.0
-    lqr_qf: tuple[float, float] = (2500.0, 100.0)
-    substeps: int = 1
-    confidence: float = 0.95
-    ci_method: str = "wilson"
+    state_dim: ClassVar[int | None] = 2
 
-    def __post_init__(self) -> None:
-        put = functools.partial(set_field, self)
-        put("samples", checks.integer(self.samples, "validate.samples", 1))
-        put("seed", checks.integer(self.seed, "validate.seed", 0))
-        put("substeps", checks.integer(self.substeps, "validate.substeps", 1))
-        for key in ("jitter", "torque_noise_levels", "measurement_noise_scales"):
-            put(key, checks.number_list(getattr(self, key), f"validate.{key}", lower=0.0))
-        put("controller_rates", checks.number_list(
-            self.controller_rates, "validate.controller_rates", lower=0.0, strict=True))
-        for key in ("initial_error", "measurement_noise", "lqr_q", "lqr_qf"):
-            put(key, _bounded_vector(getattr(self, key), f"validate.{key}", 2, lower=0.0,
-                                     strict=False))
-        for key in ("torque_noise", "noise_jitter"):
-            put(key, checks.non_negative(getattr(self, key), f"validate.{key}"))
-        put("lqr_r", checks.positive(self.lqr_r, "validate.lqr_r"))
-        put("confidence",
-            checks.in_open_interval(self.confidence, "validate.confidence", 0.0, 1.0))
-        checks.choice(self.ci_method, "validate.ci_method", ("wilson", "clopper-pearson"))
 
 @dataclass(frozen=True)
 class PlannerParams:

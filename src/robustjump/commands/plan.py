@@ -67,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
             **result.trajectory.metadata,
             "plan": result.summary(),
             "time_in_preimage": stay.to_dict(),
+            "scenario": scenario.to_dict(),
         },
     )
     view = swing_view(robot, traj, stay=stay)

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
             write_outputs(result, stage)
         except Exception as err:  # noqa: BLE001 - every failure names its step
             raise PipelineError(STEPS[-1], err) from err
-    tr = result.records
+    tr = result.metrics
     t_arb = tr["arbitrary"].time_in_preimage_nonlinear
     full = tr["most_robust_full"]
     t_mr = full.time_in_preimage_nonlinear

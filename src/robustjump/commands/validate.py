@@ -1,8 +1,9 @@
-"""``robustjump validate``: Monte-Carlo success rates of a reproduce run's plans."""
+"""``robustjump validate``: Monte-Carlo success rates of planned swings, open and closed loop."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -13,13 +14,14 @@ from robustjump.core.io import staged_output, write_json
 from robustjump.errors import ConfigError
 
 DESCRIPTION = """\
-For every plan of a reproduce run (DIR/summary.json), estimate by Monte Carlo the
-probability that the catching end comes within epsilon of peg B when the detach instant
-jitters (uniform in +-J about the middle of the plan's window), when a digital controller
-at f Hz commands the detach (+-1/(2f)), and under torque noise, an initial-state error and
-measurement noise, open loop and with a time-varying LQR along the plan.  Writes
-validation.json and fig10_success_vs_jitter.png.  Settings: the [validate] section of the
-scenario (--config, else the scenario stored in summary.json)."""
+For every plan of a reproduce run (DIR/summary.json), or of plan files written by
+`robustjump plan` (.json or .csv), estimate by Monte Carlo the probability that the
+catching end comes within epsilon of peg B when the detach instant jitters (uniform in +-J
+about the middle of the plan's window), when a digital controller at f Hz commands the
+detach (+-1/(2f)), and under torque noise, an initial-state error and measurement noise,
+open loop and with a time-varying LQR along the plan.  Writes validation.json and
+fig10_success_vs_jitter.png.  Settings: the [validate] section of the scenario (--config,
+else the scenario stored with the plans)."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -30,11 +32,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description=DESCRIPTION,
     )
     add_config_arg(p)
-    p.add_argument("--plans", metavar="DIR", default="results",
-                   help="folder holding summary.json from `robustjump reproduce` "
-                        "(default: results)")
+    p.add_argument("--plans", metavar="PATH", nargs="+", default=["results"],
+                   help="folder holding summary.json from `robustjump reproduce`, or one or "
+                        "more plan files from `robustjump plan` (default: results)")
     p.add_argument("--out", metavar="DIR", default=None,
-                   help="output folder (default: the plans folder)")
+                   help="output folder (default: the plans folder, or that of the first "
+                        "plan file)")
     p.add_argument("--samples", type=int, default=None,
                    help="Monte-Carlo samples per point (default: validate.samples)")
     p.add_argument("--seed", type=int, default=None,
@@ -51,25 +54,24 @@ def run(args: argparse.Namespace) -> int:
     # tqdm, the Monte-Carlo engine and matplotlib load when the command runs, not for --help
     from tqdm import tqdm
 
-    from robustjump.core.montecarlo import (
-        ValidationSettings,
-        count_points,
-        load_plans,
-        validate_plans,
-    )
+    from robustjump.climbing.plans import load_plans
+    from robustjump.climbing.robot import ClimbingRobot
+    from robustjump.core.validation import count_points, validate_plans
     from robustjump.plots.validation import save_validation_figure
 
     if args.samples is not None:
         checks.integer(args.samples, "--samples", 1)
     if args.seed is not None:
         checks.integer(args.seed, "--seed", 0)
-    plans_dir = Path(args.plans)
-    if not plans_dir.is_dir():
-        raise ConfigError(
-            f"--plans: folder {str(plans_dir)!r} does not exist; run `robustjump reproduce "
-            f"--out {plans_dir}` first"
-        )
-    plan_set = load_plans(plans_dir / "summary.json")
+    sources = [Path(p) for p in args.plans]
+    for src in sources:
+        if not src.exists():
+            what = "folder" if not src.suffix else "file"
+            raise ConfigError(
+                f"--plans: {what} {str(src)!r} does not exist; run `robustjump reproduce "
+                f"--out {src}` or `robustjump plan` first"
+            )
+    plan_set = load_plans(sources)
     if args.config:
         scenario = load_scenario(args)
         if (scenario.robot, scenario.jump) != (plan_set.scenario.robot, plan_set.scenario.jump):
@@ -77,15 +79,19 @@ def run(args: argparse.Namespace) -> int:
                   "the plans were made for; validating on the --config model", file=sys.stderr)
     else:
         scenario = plan_set.scenario
-    settings = ValidationSettings.from_scenario(scenario).with_overrides(args.samples, args.seed)
-    out_dir = Path(args.out) if args.out else plans_dir
+    settings = scenario.validate.with_overrides(args.samples, args.seed)
+    robot = ClimbingRobot.from_scenario(scenario)
+    first = sources[0]
+    out_dir = Path(args.out) if args.out else (first if first.is_dir() else first.parent)
 
     t0 = time.perf_counter()
     total = count_points(plan_set.plans, settings)
     with tqdm(total=total, desc="validate", unit="point", file=sys.stderr,
               mininterval=0.5) as bar:
-        report = validate_plans(scenario, plan_set.plans, settings, progress=bar.update)
+        report = validate_plans(robot, plan_set.plans, settings, progress=bar.update)
     data = report.to_dict()
+    data["robot"] = {f.name: getattr(robot, f.name) for f in dataclasses.fields(robot)
+                     if not f.name.startswith("_")}
     with staged_output(out_dir) as stage:
         write_json(stage / "validation.json", data)
         save_validation_figure(data, stage / "fig10_success_vs_jitter.png")
@@ -106,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
         except ValueError:
             noisy = ""
         upto = f"J evaluated up to {max(d['jitter']):g} s" if d["jitter"] else "no J evaluable"
-        print(f"  {pv.plan.name:18s} half window {d['half_window']:.3f} s, "
+        print(f"  {pv.plan.label:18s} half window {d['half_window']:.3f} s, "
               f"{upto}: {below_txt}{noisy}")
     print(f"wrote {out_dir / 'validation.json'} and {out_dir / 'fig10_success_vs_jitter.png'}")
     return 0

@@ -1,21 +1,32 @@
-"""The swing trajectory: a piecewise-constant torque, the states it produces, the detach instant.
+"""The plan: a piecewise-constant input, the states it produces, and a transition window.
 
-A :class:`SwingTrajectory` of ``N`` control steps holds the torque ``torque[k]`` applied on
-``[k dt, (k + 1) dt)`` and the states ``states[k]`` at the control instants ``k dt``
-(shape ``(N + 1, 2)``, time-first).  ``states[detach_index]`` is the nominal detach state.
-Steps after the detach instant describe what happens if the detach comes late: the paper
-assumes the torque input does not change until the detach actually happens, so
-:meth:`SwingTrajectory.extended` continues the trajectory with its last torque held.
+A :class:`Plan` of ``N`` control steps, for a system of ``n`` states and ``m`` inputs, holds
+the input ``torque[k]`` (shape ``(N, m)``) applied on ``[k dt, (k + 1) dt)`` and the states
+``states[k]`` at the control instants ``k dt`` (shape ``(N + 1, n)``, time-first).  The
+transition (for the climber: the detach) should happen within the window of control
+instants ``window_start_index .. window_start_index + window_steps``; a plan with a single
+transition instant has ``window_steps = 0``.  It is commanded at the middle of the window
+(:attr:`Plan.detach_time`).  Steps after the window describe what happens if the transition
+comes late: the input does not change until the transition actually happens, so
+:meth:`Plan.extended` continues the plan with its last input held.
+
+The same object travels from the planner through synthesis and validation to the report.
 
 Files
 -----
-JSON (:meth:`~SwingTrajectory.to_json`): one object with ``format``, ``label``, ``dt``,
-``detach_index``, ``start``, ``torque``, ``states`` and free-form ``metadata``.
+JSON (:meth:`~Plan.to_json`): one object with ``format`` (``"robustjump.plan"``), ``label``,
+``dt``, ``window_start_index``, ``window_steps``, ``state_names``, ``input_names``,
+``start``, ``torque`` (one row of ``m`` numbers per step), ``states`` and free-form
+``metadata``.
 
-CSV (:meth:`~SwingTrajectory.to_csv`): a comment line
-``# robustjump swing trajectory: dt=..., detach_index=..., label=...`` then the header
-``t,theta,thetadot,torque`` and one row per control instant; the torque column of the last
-row is empty (no torque is applied after the last instant).
+CSV (:meth:`~Plan.to_csv`): a comment line
+``# robustjump plan: dt=..., window_start_index=..., window_steps=..., label=...`` then the
+header ``t``, one column per state, one per input, and one row per control instant; the
+input columns of the last row are empty (no input is applied after the last instant).
+
+Both readers also accept the files of earlier versions (format
+``"robustjump.swing_trajectory"``, CSV comment ``# robustjump swing trajectory: dt=...,
+detach_index=..., label=...``): their detach instant becomes a window of 0 steps.
 """
 
 from __future__ import annotations
@@ -25,81 +36,101 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.core.integrate import simulate
+from robustjump.core import checks, integrate
 from robustjump.core.io import to_jsonable
+from robustjump.core.maneuver import Maneuver
 from robustjump.errors import ConfigError, DimensionError
 
-if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.climbing.robot import ClimbingRobot
-
-__all__ = ["SwingTrajectory"]
+__all__ = ["Plan"]
 
 FloatArray = NDArray[np.float64]
 
-_FORMAT = "robustjump.swing_trajectory"
-_CSV_TAG = "# robustjump swing trajectory:"
+FORMAT = "robustjump.plan"
+#: Format name of the files written before the plan type was shared by every system.
+LEGACY_FORMAT = "robustjump.swing_trajectory"
+CSV_TAG = "# robustjump plan:"
+LEGACY_CSV_TAG = "# robustjump swing trajectory:"
+
+
+def _names(values: Any, name: str, size: int) -> tuple[str, ...]:
+    out = tuple(values)
+    if out and (len(out) != size or not all(isinstance(v, str) and v for v in out)):
+        raise ConfigError(f"{name} must be {size} non-empty strings, got {list(out)!r}")
+    return out
 
 
 @dataclass(frozen=True, eq=False)
-class SwingTrajectory:
-    """A swing under piecewise-constant torque, with its detach instant.
+class Plan:
+    """A planned motion under a piecewise-constant input, with its transition window.
 
     Parameters
     ----------
     dt : float
         Control step, s.
-    start : array_like, shape (2,)
+    start : array_like, shape (n,)
         State at instant 0; must equal ``states[0]``.
-    torque : array_like, shape (N,)
-        Torque held on each control interval, N m.
-    states : array_like, shape (N + 1, 2)
+    torque : array_like, shape (N, m)
+        Input held on each control interval (``(N,)`` is read as ``m = 1``).
+    states : array_like, shape (N + 1, n)
         States at the control instants.
-    detach_index : int
-        Index of the nominal detach instant, ``0 <= detach_index <= N``.
+    window_start_index : int
+        First control instant of the transition window.
+    window_steps : int
+        Length of the window in steps (0: a single transition instant);
+        ``window_start_index + window_steps <= N``.
     label : str
         Short name (e.g. ``"arbitrary"``).
     metadata : dict
-        Free-form JSON-serialisable information (how the trajectory was made); not part
-        of equality.
+        Free-form JSON-serialisable information (how the plan was made).
+    state_names, input_names : tuple of str
+        Column names of the files (the system's names); empty: ``x0..``, ``u0..``.
+
+    Notes
+    -----
+    Equality compares ``dt``, the window, ``label`` and the arrays; names and metadata
+    describe the plan and are not compared.
     """
 
     dt: float
     start: FloatArray
     torque: FloatArray
     states: FloatArray
-    detach_index: int
+    window_start_index: int
+    window_steps: int = 0
     label: str = ""
     metadata: dict[str, Any] = field(default_factory=dict)
+    state_names: tuple[str, ...] = ()
+    input_names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        dt = float(self.dt)
-        if not math.isfinite(dt) or dt <= 0.0:
-            raise ConfigError(f"dt must be a finite number > 0, got {self.dt!r}")
-        start = np.array(self.start, dtype=float)
-        if start.shape != (2,):
-            raise DimensionError(f"start must have shape (2,), got {start.shape}")
-        torque = np.array(self.torque, dtype=float)
-        if torque.ndim != 1:
-            raise DimensionError(f"torque must have shape (N,), got {torque.shape}")
-        n = torque.size
-        states = np.array(self.states, dtype=float)
-        if states.shape != (n + 1, 2):
+        dt = checks.step_length(self.dt)
+        states = checks.array(self.states, "states")
+        if states.ndim != 2 or states.shape[1] < 1:
+            raise DimensionError(f"states must have shape (N + 1, n), got {states.shape}")
+        n = states.shape[1]
+        start = checks.array(self.start, "start", (n,))
+        torque = checks.array(self.torque, "torque")
+        if torque.ndim == 1:
+            torque = torque[:, None]
+        if torque.ndim != 2 or torque.shape[0] < 1 or torque.shape[1] < 1:
             raise DimensionError(
-                f"states must have shape ({n + 1}, 2) for {n} torques, got {states.shape}"
+                f"torque must be an (N, m) array with N >= 1, got shape {np.shape(self.torque)}"
             )
-        for name, arr in (("start", start), ("torque", torque), ("states", states)):
-            if not np.all(np.isfinite(arr)):
-                raise ConfigError(f"{name} must be finite")
+        steps = torque.shape[0]
+        if states.shape[0] != steps + 1:
+            raise DimensionError(
+                f"states must have shape ({steps + 1}, {n}) for {steps} input steps, "
+                f"got {states.shape}"
+            )
         if not np.allclose(start, states[0], rtol=0.0, atol=1e-9):
             raise ConfigError(f"start {start} must equal states[0] {states[0]}")
-        di = self.detach_index
-        if isinstance(di, bool) or not isinstance(di, (int, np.integer)) or not 0 <= di <= n:
-            raise ConfigError(f"detach_index must be an integer in [0, {n}], got {di!r}")
+        w0 = checks.integer(self.window_start_index, "window_start_index", 0, steps)
+        w = checks.integer(self.window_steps, "window_steps", 0, steps - w0)
         if not isinstance(self.label, str):
             raise ConfigError(f"label must be a string, got {type(self.label).__name__}")
         if not isinstance(self.metadata, dict):
@@ -110,15 +141,21 @@ class SwingTrajectory:
         object.__setattr__(self, "start", start)
         object.__setattr__(self, "torque", torque)
         object.__setattr__(self, "states", states)
-        object.__setattr__(self, "detach_index", int(di))
+        object.__setattr__(self, "window_start_index", w0)
+        object.__setattr__(self, "window_steps", w)
+        object.__setattr__(self, "state_names", _names(self.state_names, "state_names", n))
+        object.__setattr__(
+            self, "input_names", _names(self.input_names, "input_names", torque.shape[1])
+        )
 
     # ------------------------------------------------------------------ values
     def __eq__(self, other: object) -> bool:
-        if not isinstance(other, SwingTrajectory):
+        if not isinstance(other, Plan):
             return NotImplemented
         return (
             self.dt == other.dt
-            and self.detach_index == other.detach_index
+            and self.window_start_index == other.window_start_index
+            and self.window_steps == other.window_steps
             and self.label == other.label
             and np.array_equal(self.start, other.start)
             and np.array_equal(self.torque, other.torque)
@@ -128,111 +165,208 @@ class SwingTrajectory:
     __hash__ = None  # type: ignore[assignment]
 
     @property
+    def state_dim(self) -> int:
+        """Number of states ``n``."""
+        return int(self.states.shape[1])
+
+    @property
+    def input_dim(self) -> int:
+        """Number of inputs ``m``."""
+        return int(self.torque.shape[1])
+
+    @property
     def n_steps(self) -> int:
         """Number of control steps ``N``."""
-        return int(self.torque.size)
+        return int(self.torque.shape[0])
 
     @property
     def times(self) -> FloatArray:
         """Control instants ``k dt``, shape (N + 1,)."""
-        return self.dt * np.arange(self.n_steps + 1)
-
-    @property
-    def detach_time(self) -> float:
-        """Time of the nominal detach instant, s."""
-        return self.detach_index * self.dt
-
-    @property
-    def detach_state(self) -> FloatArray:
-        """``states[detach_index]``."""
-        return self.states[self.detach_index]
+        return self.dt * np.arange(self.n_steps + 1, dtype=float)
 
     @property
     def duration(self) -> float:
         """Total duration ``N dt``, s."""
         return self.n_steps * self.dt
 
+    @property
+    def window_end_index(self) -> int:
+        """Last control instant of the window, ``window_start_index + window_steps``."""
+        return self.window_start_index + self.window_steps
+
+    @property
+    def window_duration(self) -> float:
+        """Length of the window, s."""
+        return self.window_steps * self.dt
+
+    @property
+    def detach_index(self) -> int:
+        """Control instant at the middle of the window (rounded down)."""
+        return self.window_start_index + self.window_steps // 2
+
+    @property
+    def detach_time(self) -> float:
+        """Commanded transition instant: the middle of the window, s after ``start``."""
+        return (self.window_start_index + 0.5 * self.window_steps) * self.dt
+
+    @property
+    def detach_state(self) -> FloatArray:
+        """``states[detach_index]``."""
+        return self.states[self.detach_index]
+
     def max_abs_torque(self) -> float:
-        """Largest torque magnitude, N m (0 for an empty trajectory)."""
-        return float(np.max(np.abs(self.torque))) if self.n_steps else 0.0
+        """Largest input magnitude over every step and coordinate."""
+        return float(np.max(np.abs(self.torque)))
 
-    # ------------------------------------------------------------------ derived trajectories
-    def extended(self, robot: ClimbingRobot, max_window: float) -> SwingTrajectory:
-        """Continue past the detach instant with the last torque held.
+    def torque_sequence(self, steps: int) -> FloatArray:
+        """The input of the first ``steps`` steps, shape (steps, m), the last one held."""
+        if steps <= self.n_steps:
+            return np.array(self.torque[:steps])
+        tail = np.repeat(self.torque[-1:], steps - self.n_steps, axis=0)
+        return np.concatenate([self.torque, tail])
 
-        Until the detach actually happens the torque input does not change (the paper's
-        assumption), so a late detach is evaluated on this continuation.  Steps are
-        appended, each with the torque ``torque[-1]``, until the trajectory reaches
-        ``max_window`` seconds after the detach instant; the appended states are
-        integrated with the nonlinear model from ``states[-1]``.  A trajectory already
+    def _replace(self, torque: FloatArray, states: FloatArray, system: Maneuver | None = None
+                 ) -> Plan:
+        names = self.state_names or (tuple(system.state_names) if system is not None else ())
+        inputs = self.input_names or (tuple(system.input_names) if system is not None else ())
+        return Plan(self.dt, states[0], torque, states, self.window_start_index,
+                    self.window_steps, self.label, dict(self.metadata), names, inputs)
+
+    # ------------------------------------------------------------------ derived plans
+    def extended(self, system: Maneuver, max_window: float) -> Plan:
+        """Continue past the transition instant with the last input held.
+
+        Until the transition actually happens the input does not change, so a late
+        transition is evaluated on this continuation.  Steps are appended, each with the
+        input ``torque[-1]``, until the plan reaches ``max_window`` seconds after
+        :attr:`detach_index`; the appended states are integrated with the nonlinear model
+        (:func:`robustjump.core.integrate.simulate`) from ``states[-1]``.  A plan already
         that long is returned unchanged.
 
         Parameters
         ----------
-        robot : ClimbingRobot
-            The model used for the appended states.
+        system : Maneuver
+            The model of the appended states.
         max_window : float
-            Time after the detach instant the trajectory must cover, s (e.g.
-            ``scenario.synthesis.max_window``).
+            Time after the transition instant the plan must cover, s.
         """
-        max_window = float(max_window)
-        if not math.isfinite(max_window) or max_window < 0.0:
-            raise ConfigError(f"max_window must be a finite number >= 0, got {max_window}")
-        if self.n_steps == 0:
-            raise ConfigError("cannot extend a trajectory without torques: no last torque")
+        max_window = checks.non_negative(max_window, "max_window")
         wanted = self.detach_index + int(math.floor(max_window / self.dt + 1e-9))
         extra = wanted - self.n_steps
         if extra <= 0:
             return self
-        tail_u = np.full(extra, self.torque[-1])
-        tail = simulate(robot, self.states[-1], tail_u, self.dt).states
-        return SwingTrajectory(
-            dt=self.dt,
-            start=self.start,
-            torque=np.concatenate([self.torque, tail_u]),
-            states=np.concatenate([self.states, tail[1:]]),
-            detach_index=self.detach_index,
-            label=self.label,
-            metadata=dict(self.metadata),
+        tail_u = np.repeat(self.torque[-1:], extra, axis=0)
+        tail = integrate.simulate(system, self.states[-1], tail_u, self.dt).states
+        return self._replace(
+            np.concatenate([self.torque, tail_u]), np.concatenate([self.states, tail[1:]]),
+            system,
         )
 
-    def resimulated(self, robot: ClimbingRobot) -> SwingTrajectory:
-        """The same start and torques with every state re-integrated by the nonlinear model."""
-        states = simulate(robot, self.start, self.torque, self.dt).states
-        return SwingTrajectory(
-            self.dt,
-            self.start,
-            self.torque,
-            states,
-            self.detach_index,
-            self.label,
-            dict(self.metadata),
-        )
+    def resimulated(self, system: Maneuver) -> Plan:
+        """The same start and inputs with every state re-integrated by the nonlinear model."""
+        states = integrate.simulate(system, self.start, self.torque, self.dt).states
+        return self._replace(np.array(self.torque), states, system)
 
-    def truncated(self, n_steps: int) -> SwingTrajectory:
-        """The first ``n_steps`` steps (``detach_index <= n_steps <= N``)."""
-        if not self.detach_index <= n_steps <= self.n_steps:
+    def truncated(self, n_steps: int) -> Plan:
+        """The first ``n_steps`` steps (``window_end_index <= n_steps <= N``)."""
+        if isinstance(n_steps, bool) or not self.window_end_index <= n_steps <= self.n_steps:
             raise ConfigError(
-                f"n_steps must be in [{self.detach_index}, {self.n_steps}], got {n_steps}"
+                f"n_steps must be in [{self.window_end_index}, {self.n_steps}], got {n_steps}"
             )
-        return SwingTrajectory(
-            self.dt,
-            self.start,
-            self.torque[:n_steps],
-            self.states[: n_steps + 1],
-            self.detach_index,
-            self.label,
-            dict(self.metadata),
-        )
+        return self._replace(self.torque[:n_steps], self.states[: n_steps + 1])
 
-    # ------------------------------------------------------------------ JSON
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_inputs(
+        cls,
+        system: Maneuver,
+        start: ArrayLike,
+        torque: ArrayLike,
+        dt: float,
+        window_start_index: int | None = None,
+        window_steps: int = 0,
+        label: str = "",
+        metadata: dict[str, Any] | None = None,
+    ) -> Plan:
+        """Integrate the nonlinear model under ``torque`` from ``start``.
+
+        Parameters
+        ----------
+        system : Maneuver
+        start : array_like, shape (n,)
+        torque : array_like, shape (N, m) (or (N,) when ``m = 1``)
+        dt : float
+        window_start_index : int, optional
+            Defaults to ``N - window_steps`` (the window ends at the last instant).
+        window_steps : int
+        label : str
+        metadata : dict, optional
+        """
+        u = integrate.inputs_array(system, torque, "torque")
+        sim = integrate.simulate(system, start, u, dt)
+        w = checks.integer(window_steps, "window_steps")
+        w0 = u.shape[0] - w if window_start_index is None else window_start_index
+        return cls(dt, sim.states[0], sim.u, sim.states, w0, w, label, dict(metadata or {}),
+                   tuple(system.state_names), tuple(system.input_names))
+
+    # ------------------------------------------------------------------ dicts
+    def compact_dict(self) -> dict[str, Any]:
+        """The plan without its states: ``dt``, ``start``, ``torque``, the window.
+
+        This is what ``summary.json`` stores per plan; ``torque`` is a flat list when
+        ``m = 1``.  :meth:`from_compact` reads it back.
+        """
+        torque = self.torque[:, 0] if self.input_dim == 1 else self.torque
+        return {
+            "dt": self.dt,
+            "start": [float(v) for v in self.start],
+            "torque": torque.tolist(),
+            "window_start_index": self.window_start_index,
+            "window_steps": self.window_steps,
+        }
+
+    @classmethod
+    def from_compact(
+        cls, system: Maneuver, data: dict[str, Any], label: str = "", where: str = ""
+    ) -> Plan:
+        """A plan from :meth:`compact_dict` (e.g. a ``summary.json`` entry), states integrated.
+
+        Parameters
+        ----------
+        system : Maneuver
+        data : dict
+        label : str
+        where : str
+            How error messages name the entry (default ``plan '<label>'``).
+
+        Raises
+        ------
+        ConfigError
+            If a key is missing or a value is invalid; the message names the entry.
+        """
+        where = where or f"plan {label!r}"
+        if not isinstance(data, dict):
+            raise ConfigError(f"{where} must be a table, got {type(data).__name__}")
+        keys = ("dt", "start", "torque", "window_start_index", "window_steps")
+        missing = [k for k in keys if k not in data]
+        if missing:
+            raise ConfigError(f"{where} lacks {', '.join(missing)}")
+        try:
+            return cls.from_inputs(system, data["start"], data["torque"], data["dt"],
+                                   data["window_start_index"], data["window_steps"], label)
+        except (ConfigError, DimensionError) as err:
+            raise ConfigError(f"{where}: {err}") from err
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (see the module docstring for the layout)."""
         return {
-            "format": _FORMAT,
+            "format": FORMAT,
             "label": self.label,
             "dt": self.dt,
-            "detach_index": self.detach_index,
+            "window_start_index": self.window_start_index,
+            "window_steps": self.window_steps,
+            "state_names": list(self.state_names),
+            "input_names": list(self.input_names),
             "start": self.start.tolist(),
             "torque": self.torque.tolist(),
             "states": self.states.tolist(),
@@ -240,127 +374,154 @@ class SwingTrajectory:
         }
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> SwingTrajectory:
-        """Inverse of :meth:`to_dict`."""
+    def from_dict(cls, data: dict[str, Any]) -> Plan:
+        """Inverse of :meth:`to_dict` (also reads the earlier swing-trajectory layout)."""
         if not isinstance(data, dict):
-            raise ConfigError(f"trajectory must be a JSON object, got {type(data).__name__}")
-        fmt = data.get("format", _FORMAT)
-        if fmt != _FORMAT:
-            raise ConfigError(f"format must be {_FORMAT!r}, got {fmt!r}")
-        missing = [k for k in ("dt", "detach_index", "start", "torque", "states") if k not in data]
+            raise ConfigError(f"plan must be a JSON object, got {type(data).__name__}")
+        fmt = data.get("format", FORMAT)
+        if fmt not in (FORMAT, LEGACY_FORMAT):
+            raise ConfigError(f"format must be {FORMAT!r}, got {fmt!r}")
+        window = ("detach_index",) if fmt == LEGACY_FORMAT else ("window_start_index",)
+        missing = [k for k in ("dt", "start", "torque", "states", *window) if k not in data]
         if missing:
-            raise ConfigError(f"trajectory is missing the key {missing[0]!r}")
-        torque = np.asarray(data["torque"], dtype=float).reshape(-1)
-        states = np.asarray(data["states"], dtype=float).reshape(-1, 2)
+            raise ConfigError(f"plan is missing the key {missing[0]!r}")
+        states = np.asarray(data["states"], dtype=float)
+        start = np.asarray(data["start"], dtype=float)
+        if states.ndim == 1:
+            states = states.reshape(-1, start.size or 1)
+        if fmt == LEGACY_FORMAT:
+            w0, w = data["detach_index"], 0
+        else:
+            w0, w = data["window_start_index"], data.get("window_steps", 0)
         return cls(
             dt=data["dt"],
-            start=data["start"],
-            torque=torque,
+            start=start,
+            torque=np.asarray(data["torque"], dtype=float),
             states=states,
-            detach_index=data["detach_index"],
+            window_start_index=w0,
+            window_steps=w,
             label=data.get("label", ""),
             metadata=dict(data.get("metadata") or {}),
+            state_names=tuple(data.get("state_names") or ()),
+            input_names=tuple(data.get("input_names") or ()),
         )
+
+    # ------------------------------------------------------------------ files
+    def save(self, path: str | Path) -> None:
+        """Write the plan as JSON (``.json``) or CSV (``.csv``), chosen by the suffix."""
+        suffix = Path(path).suffix.lower()
+        if suffix == ".json":
+            self.to_json(path)
+        elif suffix == ".csv":
+            self.to_csv(path)
+        else:
+            raise ConfigError(f"plan file {str(path)!r}: the suffix must be .json or .csv")
+
+    @classmethod
+    def load(cls, path: str | Path) -> Plan:
+        """Read a plan written by :meth:`save` (JSON or CSV, chosen by the suffix)."""
+        suffix = Path(path).suffix.lower()
+        if suffix == ".json":
+            return cls.from_json(path)
+        if suffix == ".csv":
+            return cls.from_csv(path)
+        raise ConfigError(f"plan file {str(path)!r}: the suffix must be .json or .csv")
 
     def to_json(self, path: str | Path) -> None:
         """Write :meth:`to_dict` as indented JSON (floats round-trip exactly)."""
         Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n", "utf-8")
 
     @classmethod
-    def from_json(cls, path: str | Path) -> SwingTrajectory:
+    def from_json(cls, path: str | Path) -> Plan:
         """Read a file written by :meth:`to_json`."""
         path = Path(path)
         try:
             data = json.loads(path.read_text("utf-8"))
         except OSError as err:
-            raise ConfigError(f"cannot read trajectory file {str(path)!r}: {err.strerror}") from err
+            raise ConfigError(f"cannot read plan file {str(path)!r}: {err.strerror}") from err
         except json.JSONDecodeError as err:
-            raise ConfigError(f"trajectory file {str(path)!r} is not valid JSON: {err}") from err
+            raise ConfigError(f"plan file {str(path)!r} is not valid JSON: {err}") from err
         return cls.from_dict(data)
 
-    # ------------------------------------------------------------------ CSV
+    def column_names(self) -> tuple[list[str], list[str]]:
+        """State and input column names of the CSV file."""
+        states = list(self.state_names) or [f"x{i}" for i in range(self.state_dim)]
+        inputs = list(self.input_names) or [f"u{i}" for i in range(self.input_dim)]
+        return states, inputs
+
     def to_csv(self, path: str | Path) -> None:
-        """Write one row per control instant: ``t, theta, thetadot, torque``."""
+        """Write one row per control instant: ``t``, the states, the inputs."""
         label = self.label.replace("\n", " ")
+        names, inputs = self.column_names()
         with Path(path).open("w", newline="", encoding="utf-8") as fh:
             fh.write(
-                f"{_CSV_TAG} dt={self.dt!r}, detach_index={self.detach_index}, label={label}\n"
+                f"{CSV_TAG} dt={self.dt!r}, window_start_index={self.window_start_index}, "
+                f"window_steps={self.window_steps}, label={label}\n"
             )
             w = csv.writer(fh)
-            w.writerow(["t", "theta", "thetadot", "torque"])
+            w.writerow(["t", *names, *inputs])
             for k in range(self.n_steps + 1):
-                tau = repr(float(self.torque[k])) if k < self.n_steps else ""
-                th, om = self.states[k]
-                w.writerow([repr(k * self.dt), repr(float(th)), repr(float(om)), tau])
+                u = ([repr(float(v)) for v in self.torque[k]] if k < self.n_steps
+                     else [""] * self.input_dim)
+                w.writerow([repr(k * self.dt), *(repr(float(v)) for v in self.states[k]), *u])
 
     @classmethod
-    def from_csv(cls, path: str | Path) -> SwingTrajectory:
+    def from_csv(cls, path: str | Path) -> Plan:
         """Read a file written by :meth:`to_csv`.
 
-        Without the leading comment line, ``dt`` is taken from the time column and the
-        detach instant is the last row.
+        The input columns are those left empty in the last row.  Without the leading
+        comment line, ``dt`` is taken from the time column and the window is the last
+        instant.
         """
         path = Path(path)
+        where = repr(str(path))
         try:
             text = path.read_text("utf-8")
         except OSError as err:
-            raise ConfigError(f"cannot read trajectory file {str(path)!r}: {err.strerror}") from err
+            raise ConfigError(f"cannot read plan file {where}: {err.strerror}") from err
         lines = text.splitlines()
         meta: dict[str, str] = {}
-        if lines and lines[0].startswith(_CSV_TAG):
-            for part in lines.pop(0)[len(_CSV_TAG) :].split(",", 2):
-                key, _, val = part.strip().partition("=")
-                meta[key] = val
-        rows = list(csv.reader(lines))
-        if not rows or [c.strip() for c in rows[0]] != ["t", "theta", "thetadot", "torque"]:
-            raise ConfigError(f"{str(path)!r}: expected the header t,theta,thetadot,torque")
-        body = [r for r in rows[1:] if r]
-        if not body:
-            raise ConfigError(f"{str(path)!r}: no data rows")
+        for tag, parts in ((CSV_TAG, 3), (LEGACY_CSV_TAG, 2)):
+            if lines and lines[0].startswith(tag):
+                for part in lines.pop(0)[len(tag):].split(",", parts):
+                    key, _, val = part.strip().partition("=")
+                    meta[key] = val
+                break
+        rows = [r for r in csv.reader(lines) if r]
+        if len(rows) < 3 or [c.strip() for c in rows[0][:1]] != ["t"]:
+            raise ConfigError(
+                f"{where}: expected the header t,<states>,<inputs> and at least two rows"
+            )
+        header = [c.strip() for c in rows[0]]
+        body = rows[1:]
+        m = 0
+        while m < len(header) and body[-1][len(header) - 1 - m].strip() == "":
+            m += 1
+        n = len(header) - 1 - m
+        if m < 1 or n < 1 or any(len(r) != len(header) for r in body):
+            raise ConfigError(
+                f"{where}: expected the header t,<states>,<inputs>, every row as long, and "
+                "the input columns of the last row empty"
+            )
         try:
             t = np.array([float(r[0]) for r in body])
-            states = np.array([[float(r[1]), float(r[2])] for r in body])
-            torque = np.array([float(r[3]) for r in body[:-1]])
-        except (ValueError, IndexError) as err:
-            raise ConfigError(f"{str(path)!r}: malformed row: {err}") from err
+            states = np.array([[float(v) for v in r[1 : 1 + n]] for r in body])
+            torque = np.array([[float(v) for v in r[1 + n :]] for r in body[:-1]])
+        except ValueError as err:
+            raise ConfigError(f"{where}: malformed row: {err}") from err
         try:
             dt = float(meta["dt"]) if "dt" in meta else None
-            di = int(meta["detach_index"]) if "detach_index" in meta else torque.size
+            if "detach_index" in meta:
+                w0, w = int(meta["detach_index"]), 0
+            else:
+                w = int(meta.get("window_steps", 0))
+                w0 = int(meta["window_start_index"]) if "window_start_index" in meta \
+                    else torque.shape[0] - w
         except ValueError as err:
-            raise ConfigError(f"{str(path)!r}: malformed comment line: {err}") from err
+            raise ConfigError(f"{where}: malformed comment line: {err}") from err
         if dt is None:
-            if t.size < 2:
-                raise ConfigError(f"{str(path)!r}: cannot infer dt from a single row")
             dt = float(t[1] - t[0])
         if not np.allclose(t, dt * np.arange(t.size), rtol=0.0, atol=1e-9 * max(1.0, t[-1])):
-            raise ConfigError(f"{str(path)!r}: the t column is not evenly spaced by dt = {dt}")
-        return cls(dt, states[0], torque, states, di, meta.get("label", ""))
-
-    # ------------------------------------------------------------------ construction
-    @classmethod
-    def from_torque(
-        cls,
-        robot: ClimbingRobot,
-        start: ArrayLike,
-        torque: ArrayLike,
-        dt: float,
-        detach_index: int | None = None,
-        label: str = "",
-        metadata: dict[str, Any] | None = None,
-    ) -> SwingTrajectory:
-        """Integrate the nonlinear model under ``torque`` from ``start``.
-
-        ``detach_index`` defaults to the last instant.
-        """
-        sim = simulate(robot, start, torque, dt)
-        u = sim.u[:, 0]
-        n = u.size
-        return cls(
-            dt,
-            sim.states[0],
-            u,
-            sim.states,
-            n if detach_index is None else detach_index,
-            label,
-            dict(metadata or {}),
-        )
+            raise ConfigError(f"{where}: the t column is not evenly spaced by dt = {dt}")
+        return cls(dt, states[0], torque, states, w0, w, meta.get("label", ""),
+                   state_names=tuple(header[1 : 1 + n]), input_names=tuple(header[1 + n :]))

@@ -12,8 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robustjump.core.io import to_jsonable
-from robustjump.core.plan import SwingTrajectory
-from robustjump.errors import DimensionError
+from robustjump.core.plan import Plan
 
 __all__ = ["NonConvexResult"]
 
@@ -99,21 +98,18 @@ class NonConvexResult:
             return math.inf
         return self.time_in_preimage / self.init_time_in_preimage
 
-    def to_trajectory(self, label: str = "non_convex") -> SwingTrajectory:
-        """The window as a :class:`~robustjump.core.plan.SwingTrajectory` (one input).
+    def to_trajectory(self, label: str = "non_convex") -> Plan:
+        """The window as a :class:`~robustjump.core.plan.Plan`.
 
-        It starts at ``x0`` and its detach instant is the middle of the window.
+        It starts at ``x0``; its window is the whole plan, its detach instant the middle.
         """
-        if self.u.shape[1] != 1:
-            raise DimensionError(
-                f"a SwingTrajectory has one input, the window has {self.u.shape[1]}"
-            )
-        return SwingTrajectory(
+        return Plan(
             dt=self.dt,
             start=self.x0,
-            torque=self.u[:, 0],
+            torque=self.u,
             states=self.states,
-            detach_index=self.window_steps // 2,
+            window_start_index=0,
+            window_steps=self.window_steps,
             label=label,
             metadata={"method": "non-convex SCP", "window_steps": self.window_steps},
         )

@@ -1,0 +1,139 @@
+"""Plans of the climbing robot on file, with the scenario they were made for.
+
+Two sources: the ``summary.json`` of ``robustjump reproduce`` (every entry of its
+``trajectories``, states integrated from ``start`` and ``torque``) and the plan files that
+``robustjump plan`` writes (JSON or CSV, :meth:`robustjump.core.plan.Plan.load`).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from robustjump.climbing.robot import ClimbingRobot
+from robustjump.climbing.scenario import Scenario
+from robustjump.core.plan import Plan
+from robustjump.errors import ConfigError
+
+__all__ = ["PlanSet", "load_plans", "load_summary_plans", "load_plan_files"]
+
+
+@dataclass(frozen=True)
+class PlanSet:
+    """Plans read from files and the scenario they were made for.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario stored with the plans (the paper's when none is stored).
+    plans : tuple of Plan
+        Labelled by their ``summary.json`` key or their file's label (else its stem).
+    source : str
+        The file(s) read.
+    """
+
+    scenario: Scenario
+    plans: tuple[Plan, ...]
+    source: str
+
+
+def load_summary_plans(summary_path: str | Path) -> PlanSet:
+    """Read every entry of ``trajectories`` in a reproduce ``summary.json``.
+
+    Parameters
+    ----------
+    summary_path : path
+        The ``summary.json`` file, or the folder that holds it.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, is not JSON, or an entry is malformed.
+    """
+    path = Path(summary_path)
+    if path.is_dir():
+        path = path / "summary.json"
+    try:
+        text = path.read_text("utf-8")
+    except OSError as err:
+        raise ConfigError(
+            f"cannot read plans file {str(path)!r}: {err.strerror}; run `robustjump reproduce` "
+            "first or pass --plans DIR"
+        ) from err
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ConfigError(f"plans file {str(path)!r} is not valid JSON: {err}") from err
+    if not isinstance(data, dict) or not isinstance(data.get("trajectories"), dict):
+        raise ConfigError(f"plans file {str(path)!r} has no 'trajectories' table")
+    if not data["trajectories"]:
+        raise ConfigError(f"plans file {str(path)!r} has an empty 'trajectories' table")
+    scenario = Scenario.from_dict(data["scenario"]) if "scenario" in data else Scenario.paper()
+    robot = ClimbingRobot.from_scenario(scenario)
+    plans = tuple(
+        Plan.from_compact(robot, entry, name, f"trajectories.{name}")
+        for name, entry in data["trajectories"].items()
+    )
+    return PlanSet(scenario=scenario, plans=plans, source=str(path))
+
+
+def load_plan_files(paths: Sequence[str | Path]) -> PlanSet:
+    """Read plan files (JSON or CSV, as ``robustjump plan`` writes them).
+
+    The scenario is the one stored in the first JSON file's ``metadata.scenario``, else the
+    paper's.  A plan without a label takes its file's stem.
+
+    Raises
+    ------
+    ConfigError
+        If a file cannot be read, two plans share a label, or the stored scenarios differ.
+    """
+    if not paths:
+        raise ConfigError("no plan files given")
+    plans: list[Plan] = []
+    scenario: Scenario | None = None
+    for p in paths:
+        plan = Plan.load(p)
+        if not plan.label:
+            plan = Plan(plan.dt, plan.start, plan.torque, plan.states, plan.window_start_index,
+                        plan.window_steps, Path(p).stem, plan.metadata, plan.state_names,
+                        plan.input_names)
+        stored = plan.metadata.get("scenario")
+        if isinstance(stored, dict):
+            here = Scenario.from_dict(stored)
+            if scenario is not None and here != scenario:
+                raise ConfigError(f"{str(p)!r} was made for another scenario than the plans "
+                                  "before it; validate them separately")
+            scenario = here
+        plans.append(plan)
+    labels = [p.label for p in plans]
+    if len(set(labels)) != len(labels):
+        raise ConfigError(f"the plans must have distinct labels, got {labels}")
+    return PlanSet(scenario=scenario if scenario is not None else Scenario.paper(),
+                   plans=tuple(plans), source=", ".join(str(p) for p in paths))
+
+
+def load_plans(source: str | Path | Sequence[str | Path]) -> PlanSet:
+    """Plans from a reproduce folder / ``summary.json``, or from plan files.
+
+    Parameters
+    ----------
+    source : path or sequence of paths
+        A folder (its ``summary.json``), a ``summary.json``, or one or more ``.json`` /
+        ``.csv`` plan files.
+    """
+    paths = [source] if isinstance(source, (str, Path)) else list(source)
+    if len(paths) == 1:
+        one = Path(paths[0])
+        if one.is_dir() or one.name == "summary.json":
+            return load_summary_plans(one)
+        if one.suffix.lower() == ".json":
+            try:
+                data = json.loads(one.read_text("utf-8"))
+            except (OSError, json.JSONDecodeError):
+                data = None  # Plan.load names the problem
+            if isinstance(data, dict) and "trajectories" in data:
+                return load_summary_plans(one)
+    return load_plan_files(paths)
