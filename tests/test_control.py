@@ -52,9 +52,11 @@ def test_gains_converge_to_the_infinite_horizon_lqr_at_an_equilibrium():
 
 
 def _swing_plan(robot, steps=120):
-    """A swing from hanging at rest under a constant torque: a plan with a real trajectory."""
-    return Plan.from_inputs(robot, (-np.pi / 2, 0.0), np.full(steps, 2.0), 0.01, 80, 20,
-                            label="swing")
+    """A swing from hanging at rest under a constant torque: a plan with a real trajectory
+    (its window, steps 80 to 100, cut to the plan's length)."""
+    w0 = min(80, steps)
+    return Plan.from_inputs(robot, (-np.pi / 2, 0.0), np.full(steps, 2.0), 0.01, w0,
+                            min(20, steps - w0), label="swing")
 
 
 def test_tvlqr_reduces_tracking_error_and_respects_torque_bounds():
