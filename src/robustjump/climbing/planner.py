@@ -29,11 +29,12 @@ to ``synthesis.max_window`` (see :meth:`robustjump.core.plan.Plan.extended`).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,19 +42,18 @@ from scipy.optimize import lsq_linear
 
 from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.core import integrate
+from robustjump.climbing.scenario import PlannerParams, Scenario
+from robustjump.core import checks, integrate
 from robustjump.core.plan import Plan
 from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
 
-if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.climbing.robot import ClimbingRobot
-    from robustjump.climbing.scenario import Scenario
 
 __all__ = [
     "ALGORITHMS",
     "PlanResult",
     "SteeringResult",
     "plan_swing",
+    "plan_swing_between",
     "steer_arrival",
     "load_ompl",
 ]
@@ -359,22 +359,6 @@ def _check_target(target: ArrayLike, limit: float) -> FloatArray:
     return x
 
 
-def _progress_hook(progress: bool | Callable[[str], None]) -> tuple[Callable[[str], None], Any]:
-    if callable(progress):
-        return progress, None
-    if not progress:
-        return (lambda _msg: None), None
-    from tqdm import tqdm
-
-    bar = tqdm(total=3, desc="plan", unit="stage", leave=False)
-
-    def hook(msg: str) -> None:
-        bar.set_description(msg)
-        bar.update(1)
-
-    return hook, bar
-
-
 def plan_swing(
     scenario: Scenario,
     *,
@@ -382,9 +366,12 @@ def plan_swing(
     algorithm: str | None = None,
     time_limit: float | None = None,
     target: ArrayLike | None = None,
-    progress: bool | Callable[[str], None] = False,
+    progress: Callable[[str], None] | None = None,
 ) -> PlanResult:
     """Plan a swing from ``scenario.start.state`` to the nominal detach state.
+
+    The scenario's ``[planner]`` section, with the given overrides (validated as that
+    section's fields), drives :func:`plan_swing_between`.
 
     Parameters
     ----------
@@ -398,8 +385,59 @@ def plan_swing(
         Overrides ``planner.time_limit`` (s) for the randomized search.
     target : array_like, shape (2,), optional
         Detach state to reach; defaults to ``nominal_state(scenario)``.
-    progress : bool or callable
-        ``True`` shows a tqdm bar; a callable receives each stage name.
+    progress : callable, optional
+        Receives the name of each stage (``"searching"``, ``"steering"``, ``"verifying"``).
+
+    Returns
+    -------
+    PlanResult
+    """
+    overrides = {
+        key: value
+        for key, value in (("seed", seed), ("algorithm", algorithm), ("time_limit", time_limit))
+        if value is not None
+    }
+    settings = dataclasses.replace(scenario.planner, **overrides) if overrides else (
+        scenario.planner
+    )
+    return plan_swing_between(
+        ClimbingRobot.from_scenario(scenario),
+        scenario.start.state,
+        nominal_state(scenario) if target is None else target,
+        scenario.synthesis.dt,
+        settings,
+        max_window=scenario.synthesis.max_window,
+        progress=progress,
+    )
+
+
+def plan_swing_between(
+    robot: ClimbingRobot,
+    start: ArrayLike,
+    target: ArrayLike,
+    dt: float,
+    settings: PlannerParams,
+    *,
+    max_window: float,
+    progress: Callable[[str], None] | None = None,
+) -> PlanResult:
+    """Plan a swing of ``robot`` from ``start`` to the detach state ``target``.
+
+    Parameters
+    ----------
+    robot : ClimbingRobot
+        The model and its torque limit.
+    start, target : array_like, shape (2,)
+        Start state and detach state to reach, ``(theta, thetadot)``.
+    dt : float
+        Control step, s.
+    settings : PlannerParams
+        The ``[planner]`` section (already validated).
+    max_window : float
+        The returned trajectory is extended past the detach instant with its last torque
+        held until it covers this many seconds (:meth:`Plan.extended`).
+    progress : callable, optional
+        Receives the name of each stage (``"searching"``, ``"steering"``, ``"verifying"``).
 
     Returns
     -------
@@ -413,29 +451,15 @@ def plan_swing(
         closest approach (``closest_state``, ``closest_distance``).
     DependencyError
         If OMPL is missing or broken, or the chosen planner is not in its bindings.
+    ConfigError
+        If the start state lies outside the planner's rate limit.
     """
     t_begin = time.perf_counter()
-    cfg = scenario.planner
-    seed = cfg.seed if seed is None else seed
-    if (
-        isinstance(seed, bool)
-        or not isinstance(seed, (int, np.integer))
-        or not (0 <= seed < 2**32 - 1)
-    ):
-        raise ConfigError(f"seed must be an integer in [0, 2**32 - 2], got {seed!r}")
-    seed = int(seed)
-    algorithm = cfg.algorithm if algorithm is None else algorithm
-    if algorithm not in ALGORITHMS:
-        raise ConfigError(f"algorithm must be one of {list(ALGORITHMS)}, got {algorithm!r}")
-    time_limit = cfg.time_limit if time_limit is None else float(time_limit)
-    if not math.isfinite(time_limit) or time_limit <= 0.0:
-        raise ConfigError(f"time_limit must be a finite number > 0, got {time_limit}")
-    robot = ClimbingRobot.from_scenario(scenario)
-    dt = scenario.synthesis.dt
-    target = _check_target(
-        nominal_state(scenario) if target is None else target, cfg.thetadot_limit
-    )
-    start = np.asarray(scenario.start.state, float)
+    cfg = settings
+    seed, algorithm, time_limit = cfg.seed, cfg.algorithm, cfg.time_limit
+    dt = checks.step_length(dt)
+    target = _check_target(target, cfg.thetadot_limit)
+    start = checks.state(start, 2, "start.state")
     if abs(start[1]) >= cfg.thetadot_limit:
         raise ConfigError(
             f"start.state thetadot {start[1]} lies outside planner.thetadot_limit = "
@@ -448,91 +472,87 @@ def plan_swing(
     om_lim = cfg.thetadot_limit
 
     ob, oc, ou = load_ompl()
-    hook, bar = _progress_hook(progress)
-    try:
-        hook("searching")
-        path_u, path_d, status, exact, t_plan = _search(
-            ob,
-            oc,
-            ou,
-            robot,
-            dt,
-            start,
-            target,
-            seed,
-            algorithm,
-            time_limit,
-            scale,
-            tol_th,
-            (th_lo, th_hi),
-            om_lim,
-            cfg.control_steps,
-            cfg.substeps,
+    hook = progress if progress is not None else (lambda _stage: None)
+    hook("searching")
+    path_u, path_d, status, exact, t_plan = _search(
+        ob,
+        oc,
+        ou,
+        robot,
+        dt,
+        start,
+        target,
+        seed,
+        algorithm,
+        time_limit,
+        scale,
+        tol_th,
+        (th_lo, th_hi),
+        om_lim,
+        cfg.control_steps,
+        cfg.substeps,
+    )
+    torque = np.repeat(path_u, path_d)
+    if torque.size:
+        planned = integrate.simulate(robot, start, torque, dt).states
+    else:
+        planned = start.reshape(1, 2)
+    end = planned[-1]
+    dist = float(math.hypot((end[0] - target[0]) / tol_th, (end[1] - target[1]) / tol_om))
+    if not exact:
+        raise PlanningError(
+            f"{algorithm} did not reach the nominal state ({target[0]:.4g}, "
+            f"{target[1]:.4g}) within {time_limit:g} s (status: {status}); closest "
+            f"approach ({end[0]:.4g}, {end[1]:.4g}), normalised distance {dist:.3g} "
+            f"(1 = the goal tolerance {list(cfg.goal_tolerance)})",
+            closest_state=end.copy(),
+            closest_distance=dist,
         )
-        torque = np.repeat(path_u, path_d)
-        if torque.size:
-            planned = integrate.simulate(robot, start, torque, dt).states
-        else:
-            planned = start.reshape(1, 2)
-        end = planned[-1]
-        dist = float(math.hypot((end[0] - target[0]) / tol_th, (end[1] - target[1]) / tol_om))
-        if not exact:
-            raise PlanningError(
-                f"{algorithm} did not reach the nominal state ({target[0]:.4g}, "
-                f"{target[1]:.4g}) within {time_limit:g} s (status: {status}); closest "
-                f"approach ({end[0]:.4g}, {end[1]:.4g}), normalised distance {dist:.3g} "
-                f"(1 = the goal tolerance {list(cfg.goal_tolerance)})",
-                closest_state=end.copy(),
-                closest_distance=dist,
-            )
-        hook("steering")
-        steer = steer_arrival(
-            robot, start, torque, dt, target, steer_steps=cfg.steer_steps, tol=1e-6
+    hook("steering")
+    steer = steer_arrival(
+        robot, start, torque, dt, target, steer_steps=cfg.steer_steps, tol=1e-6
+    )
+    if not steer.converged:
+        x = steer.states[-1]
+        raise PlanningError(
+            f"steering could not bring the swing from ({end[0]:.4g}, {end[1]:.4g}) onto "
+            f"the nominal state ({target[0]:.4g}, {target[1]:.4g}) within the torque "
+            f"bounds; closest approach ({x[0]:.8g}, {x[1]:.8g}), error {steer.error:.3g}",
+            closest_state=x.copy(),
+            closest_distance=steer.error,
         )
-        if not steer.converged:
-            x = steer.states[-1]
-            raise PlanningError(
-                f"steering could not bring the swing from ({end[0]:.4g}, {end[1]:.4g}) onto "
-                f"the nominal state ({target[0]:.4g}, {target[1]:.4g}) within the torque "
-                f"bounds; closest approach ({x[0]:.8g}, {x[1]:.8g}), error {steer.error:.3g}",
-                closest_state=x.copy(),
-                closest_distance=steer.error,
-            )
-        hook("verifying")
-        n = steer.torque.size
-        metadata = {
-            "generator": "robustjump.climbing.planner.plan_swing",
-            "algorithm": algorithm,
-            "seed": seed,
-            "target": target.tolist(),
-        }
-        traj = Plan(
-            dt, start, steer.torque, steer.states, n, label="arbitrary", metadata=metadata,
-            state_names=robot.state_names, input_names=robot.input_names,
-        ).extended(robot, scenario.synthesis.max_window)
-        arrival = float(np.max(np.abs(traj.detach_state - target)))
-        max_tau = traj.max_abs_torque()
-        verified = arrival <= 1e-6 and max_tau <= robot.torque_limit * (1 + 1e-12)
-        return PlanResult(
-            trajectory=traj,
-            algorithm=algorithm,
-            seed=seed,
-            target=target,
-            planning_time=t_plan,
-            total_time=time.perf_counter() - t_begin,
-            planner_state=end.copy(),
-            planner_goal_distance=dist,
-            steering_iterations=steer.iterations,
-            steered_steps=steer.steps_modified,
-            arrival_error=arrival,
-            arrival_tolerance=1e-6,
-            max_abs_torque=max_tau,
-            torque_limit=float(robot.torque_limit),
-            verified=verified,
-        )
-    finally:
-        if bar is not None:
-            bar.close()
+    hook("verifying")
+    n = steer.torque.size
+    metadata = {
+        "generator": "robustjump.climbing.planner.plan_swing",
+        "algorithm": algorithm,
+        "seed": seed,
+        "target": target.tolist(),
+    }
+    traj = Plan(
+        dt, start, steer.torque, steer.states, n, label="arbitrary", metadata=metadata,
+        state_names=robot.state_names, input_names=robot.input_names,
+    ).extended(robot, max_window)
+    arrival = float(np.max(np.abs(traj.detach_state - target)))
+    max_tau = traj.max_abs_torque()
+    verified = arrival <= 1e-6 and max_tau <= robot.torque_limit * (1 + 1e-12)
+    return PlanResult(
+        trajectory=traj,
+        algorithm=algorithm,
+        seed=seed,
+        target=target,
+        planning_time=t_plan,
+        total_time=time.perf_counter() - t_begin,
+        planner_state=end.copy(),
+        planner_goal_distance=dist,
+        steering_iterations=steer.iterations,
+        steered_steps=steer.steps_modified,
+        arrival_error=arrival,
+        arrival_tolerance=1e-6,
+        max_abs_torque=max_tau,
+        torque_limit=float(robot.torque_limit),
+        verified=verified,
+    )
 
 
 def _search(
