@@ -392,14 +392,13 @@ def plan_swing(
     -------
     PlanResult
     """
-    overrides = {
-        key: value
-        for key, value in (("seed", seed), ("algorithm", algorithm), ("time_limit", time_limit))
-        if value is not None
-    }
-    settings = dataclasses.replace(scenario.planner, **overrides) if overrides else (
-        scenario.planner
-    )
+    settings = scenario.planner
+    if seed is not None:
+        settings = dataclasses.replace(settings, seed=seed)
+    if algorithm is not None:
+        settings = dataclasses.replace(settings, algorithm=algorithm)
+    if time_limit is not None:
+        settings = dataclasses.replace(settings, time_limit=time_limit)
     return plan_swing_between(
         ClimbingRobot.from_scenario(scenario),
         scenario.start.state,
