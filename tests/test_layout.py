@@ -36,8 +36,16 @@ LAYERS = {
 }
 #: Third-party packages the core must not use.
 CORE_FORBIDDEN = {"matplotlib", "tqdm", "ompl", "PIL"}
-#: Packages a function may import on first use (optional, or slow to import).
-LAZY_OK = {"control", "ompl", "numba", "PIL", "matplotlib", "cvxpy"}
+#: Packages a function may import on first use (optional, or slow to import): python-control
+#: and OMPL are optional; numba compiles (or loads from its cache) on first use; highspy's
+#: core class is the one that builds a model without printing a banner.
+LAZY_OK = {"control", "ompl", "numba", "PIL", "matplotlib", "cvxpy", "highspy"}
+#: Package modules a function may import on first use, with the reason.
+LAZY_MODULES = {
+    ("robustjump.climbing.catch", "robustjump.climbing.catch_kernel"): "the numba kernel "
+    "is loaded on the first catch-distance call, and the numpy engine serves when numba "
+    "cannot be imported",
+}
 #: Modules allowed above 600 lines, with the reason.
 LONG_OK = {
     "core/synthesis.py": "Problems 2-5 share one prediction and workspace; split, they would "
@@ -193,6 +201,8 @@ def test_function_level_imports_are_of_optional_packages_or_commands() -> None:
             if top or typing_only:
                 continue
             if mod.split(".")[0] in LAZY_OK:
+                continue
+            if any((module, t) in LAZY_MODULES for t in _targets(mod, _names)):
                 continue
             bad.append(f"{module}: function-level import of {mod}")
     assert not bad, "\n".join(bad)

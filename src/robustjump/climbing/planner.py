@@ -47,7 +47,6 @@ from robustjump.core import checks, integrate
 from robustjump.core.plan import Plan
 from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
 
-
 __all__ = [
     "ALGORITHMS",
     "PlanResult",

@@ -444,19 +444,3 @@ class Scenario(SectionedConfig):
         """The embedded scenario of the paper (``robustjump/data/paper.toml``)."""
         text = resources.files("robustjump").joinpath("data/paper.toml").read_text("utf-8")
         return cls.from_dict(parse_toml(text, "paper.toml"))
-
-    # ------------------------------------------------------------------ conveniences
-    # Kept for the README's API example; the library itself uses
-    # ClimbingRobot.from_scenario and robustjump.climbing.preimage.nominal_state.
-    @property
-    def robot_model(self) -> Any:
-        """The :class:`robustjump.climbing.robot.ClimbingRobot` of this scenario."""
-        from robustjump.climbing.robot import ClimbingRobot
-
-        return ClimbingRobot.from_scenario(self)
-
-    def nominal_state(self) -> Any:
-        """The nominal detach state; see :func:`robustjump.climbing.preimage.nominal_state`."""
-        from robustjump.climbing.preimage import nominal_state
-
-        return nominal_state(self)
