@@ -421,7 +421,7 @@ def run_pipeline(
     steps = _Steps(report)
     robot = ClimbingRobot.from_scenario(scenario)
     dt = scenario.synthesis.dt
-    tau = robot.torque_limit
+    limit = robot.torque_limit
     max_steps = scenario.synthesis.max_steps
     hold = scenario.synthesis.max_window
     checks: dict[str, Any] = {}
@@ -461,7 +461,7 @@ def run_pipeline(
     with steps.step(STEPS[4]):
         d = arb.detach_index
         evaluate("arbitrary", arb.start, arb.torque, d, 0, box=(box[0], box[1]))
-        mr = synthesis.most_robust(dsys, poly, -tau, tau, max_steps)
+        mr = synthesis.most_robust(dsys, poly, -limit, limit, max_steps)
         evaluate("most_robust", mr.x0, mr.u, 0, mr.steps,
                  extra={"reached_max_steps": bool(mr.reached_max_steps),
                         "objective_input_norm": rounded(mr.objective, 10)})
@@ -469,7 +469,7 @@ def run_pipeline(
         entry: RobustEntrySets | None = None
         entry_failure: StepFailure | None = None
         try:
-            entry = planar.robust_entry_sets(dsys, poly, -tau, tau, max_steps)
+            entry = planar.robust_entry_sets(dsys, poly, -limit, limit, max_steps)
         except RobustJumpError as err:
             entry_failure = StepFailure.from_error(STEPS[4], "planar entry sets", err)
             failures.append(entry_failure)
@@ -492,15 +492,15 @@ def run_pipeline(
 
     with steps.step(STEPS[6]):
         n_prec = min(max(1, int(round(MOST_PRECISE_WINDOW / dt))), mr.steps)
-        mp = synthesis.most_precise(dsys, poly, -tau, tau, n_prec, nominal)
+        mp = synthesis.most_precise(dsys, poly, -limit, limit, n_prec, nominal)
         gamma = _gamma(mp)
         evaluate("most_precise", mp.x0, mp.u, 0, mp.steps,
                  extra={"gamma": rounded(gamma, 10), "required_window": n_prec * dt})
 
     with steps.step(STEPS[7]):
         ks = range(1, mr.steps + 1)
-        norms = [synthesis.min_norm_trajectory(dsys, poly, -tau, tau, k).objective for k in ks]
-        gammas = [_gamma(synthesis.most_precise(dsys, poly, -tau, tau, k, nominal)) for k in ks]
+        norms = [synthesis.min_norm_trajectory(dsys, poly, -limit, limit, k).objective for k in ks]
+        gammas = [_gamma(synthesis.most_precise(dsys, poly, -limit, limit, k, nominal)) for k in ks]
         tradeoff = TradeoffStep(
             window=tuple(rounded(k * dt, 10) for k in ks),
             min_input_norm=tuple(rounded(v, 9) for v in norms),

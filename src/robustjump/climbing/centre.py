@@ -231,31 +231,31 @@ def _trace_direction(robot, s, z0, direction, scale, window, step, max_points):
     sth, sw = scale
     pts = [z0]
     z = np.array(z0, float)
-    prev_tau = None
+    prev_tangent = None
     h = step
     for _ in range(max_points):
         fx, fy, jth, jw, jt = end_offset(robot, s, *z)
         J = np.array([[jth[0], jw[0], jt[0]], [jth[1], jw[1], jt[1]]])
-        tau = np.cross(J[0], J[1])
+        tangent = np.cross(J[0], J[1])
         # measure the step in scaled plot coordinates (t does not count)
-        norm = math.hypot(tau[0] / sth, tau[1] / sw)
+        norm = math.hypot(tangent[0] / sth, tangent[1] / sw)
         if norm == 0.0 or not math.isfinite(norm):
             break
-        tau /= norm
-        if prev_tau is None:
-            tau *= direction
-        elif tau @ prev_tau < 0:
-            tau = -tau
+        tangent /= norm
+        if prev_tangent is None:
+            tangent *= direction
+        elif tangent @ prev_tangent < 0:
+            tangent = -tangent
         ok = False
         while h >= step * 1e-4:
-            zp = z + h * tau
+            zp = z + h * tangent
             zc = zp.copy()
             for _ in range(8):
                 fx, fy, jth, jw, jt = end_offset(robot, s, *zc)
                 A = np.array(
-                    [[jth[0], jw[0], jt[0]], [jth[1], jw[1], jt[1]], list(tau)]
+                    [[jth[0], jw[0], jt[0]], [jth[1], jw[1], jt[1]], list(tangent)]
                 )
-                rhs = -np.array([fx, fy, tau @ (zc - zp)])
+                rhs = -np.array([fx, fy, tangent @ (zc - zp)])
                 try:
                     dz = np.linalg.solve(A, rhs)
                 except np.linalg.LinAlgError:
@@ -272,7 +272,7 @@ def _trace_direction(robot, s, z0, direction, scale, window, step, max_points):
         if not ok:
             break
         z = zc
-        prev_tau = tau
+        prev_tangent = tangent
         h = min(step, h * 1.5)
         if z[2] < 0.0:
             break

@@ -36,7 +36,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.core import statespace
+from robustjump.core import checks, statespace
 from robustjump.errors import ConfigError, DimensionError
 
 __all__ = [
@@ -182,10 +182,7 @@ class AffineSystem(_MatrixValue):
         object.__setattr__(self, "B", B)
         object.__setattr__(self, "c", c)
         if self.dt is not None:
-            dt = float(self.dt)
-            if not np.isfinite(dt) or dt <= 0:
-                raise ConfigError(f"dt must be a finite number > 0 or None, got {self.dt!r}")
-            object.__setattr__(self, "dt", dt)
+            object.__setattr__(self, "dt", checks.step_length(self.dt))
 
     @property
     def nx(self) -> int:
@@ -389,9 +386,7 @@ class ContinuousAffineSystem(_MatrixValue):
             ``A_d = e^{A dt}``, ``B_d = int_0^dt e^{A s} ds B``, ``c_d = int_0^dt e^{A s} ds c``,
             all read from one matrix exponential of the augmented matrix.
         """
-        dt_f = float(dt)
-        if not np.isfinite(dt_f) or dt_f <= 0:
-            raise ConfigError(f"dt must be a finite number > 0, got {dt!r}")
+        dt_f = checks.step_length(dt)
         nx, nu = self.nx, self.nu
         M = np.zeros((nx + nu + 1, nx + nu + 1))
         M[:nx, :nx] = self.A
@@ -495,9 +490,7 @@ def linearize(
         if B.shape != (nx, nu):
             raise DimensionError(f"jac must return B of shape ({nx}, {nu}), got {B.shape}")
     else:
-        eps = float(eps)
-        if not np.isfinite(eps) or eps <= 0:
-            raise ConfigError(f"eps must be a finite number > 0, got {eps!r}")
+        eps = checks.positive(eps, "eps")
         A = np.empty((nx, nx))
         B = np.empty((nx, nu))
         for i in range(nx):
