@@ -112,6 +112,30 @@ def step(
     )
     f = system.dynamics
     if not sensitivities:
+        if isinstance(h, float):
+            # the batches' hot loop: the same arithmetic, bit for bit, in preallocated buffers
+            h2, h6 = 0.5 * h, h / 6.0
+            arg = np.empty_like(x)
+            acc = np.empty_like(x)
+            for _ in range(s):
+                k1 = f(x, u)
+                np.multiply(k1, h2, out=arg)
+                arg += x
+                k2 = f(arg, u)
+                np.multiply(k2, h2, out=arg)
+                arg += x
+                k3 = f(arg, u)
+                np.multiply(k3, h, out=arg)
+                arg += x
+                k4 = f(arg, u)
+                np.multiply(k2, 2.0, out=acc)
+                acc += k1
+                np.multiply(k3, 2.0, out=arg)
+                acc += arg
+                acc += k4
+                acc *= h6
+                x += acc
+            return x
         for _ in range(s):
             k1 = f(x, u)
             k2 = f(x + 0.5 * h * k1, u)
