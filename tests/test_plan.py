@@ -58,8 +58,8 @@ def test_validation_names_the_field(traj):
 
 def test_json_round_trip_is_exact(traj, tmp_path):
     path = tmp_path / "t.json"
-    traj.to_json(path)
-    back = Plan.from_json(path)
+    traj.save(path)
+    back = Plan.load(path)
     assert back == traj
     assert back.metadata == {"seed": 7}
     assert back.label == "test, run 1"
@@ -94,9 +94,9 @@ def test_bad_files_raise_config_error(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
     with pytest.raises(ConfigError, match="not valid JSON"):
-        Plan.from_json(bad)
+        Plan.load(bad)
     with pytest.raises(ConfigError, match="cannot read plan file"):
-        Plan.from_json(tmp_path / "missing.json")
+        Plan.load(tmp_path / "missing.json")
     with pytest.raises(ConfigError, match="missing the key 'torque'"):
         Plan.from_dict({"dt": 0.01, "detach_index": 0, "start": [0, 0], "states": []})
     with pytest.raises(ConfigError, match="format must be"):

@@ -202,7 +202,7 @@ def test_plan_command_writes_trajectory_and_figure(tmp_path, capsys):
     assert main(["plan", "--seed", "3", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "RRT (seed 3)" in text and "stays in the goal preimage for" in text
-    traj = Plan.from_json(out / "arbitrary.json")
+    traj = Plan.load(out / "arbitrary.json")
     assert Plan.from_csv(out / "arbitrary.csv") == traj
     assert np.max(np.abs(traj.detach_state - NOMINAL)) <= 1e-6
     stay = traj.metadata["time_in_preimage"]

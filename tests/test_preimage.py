@@ -305,8 +305,8 @@ def test_grid_round_trips(tmp_path):
     np.testing.assert_allclose(
         g.distance[3, 2], catch_distance(PAPER, g.theta0[3], g.thetadot0[2]).distance
     )
-    g.save_npz(tmp_path / "g.npz")
-    h = PreimageGrid.load_npz(tmp_path / "g.npz")
+    g.save(tmp_path / "g.npz")
+    h = PreimageGrid.load(tmp_path / "g.npz")
     for k in ("theta0", "thetadot0", "distance", "catch_time", "inside"):
         np.testing.assert_array_equal(getattr(g, k), getattr(h, k))
     assert h.catch_radius == 0.1
@@ -323,7 +323,7 @@ def test_grid_round_trips(tmp_path):
         PreimageGrid(np.zeros(2), np.zeros(3), np.zeros((3, 2)), np.zeros((2, 3)),
                      np.zeros((2, 3), bool), 0.1)
     with pytest.raises(ConfigError, match="cannot read preimage grid"):
-        PreimageGrid.load_npz(tmp_path / "missing.npz")
+        PreimageGrid.load(tmp_path / "missing.npz")
 
 
 def test_plots_return_what_they_drew():

@@ -266,13 +266,13 @@ def test_report_is_deterministic_and_follows_the_schema():
     plans = [_plan_through(robot, NOMINAL, name="a"), _plan_through(robot, NOMINAL, tau=-1.0,
                                                                    name="b")]
     s = _small_settings()
-    d1 = validate_plans(robot, plans, s).to_dict()
-    d2 = validate_plans(robot, plans, s).to_dict()
+    d1 = validate_plans(robot, plans, s).summary()
+    d2 = validate_plans(robot, plans, s).summary()
     assert json.dumps(d1, sort_keys=True) == json.dumps(d2, sort_keys=True)
-    d3 = validate_plans(robot, plans, _small_settings(seed=4)).to_dict()
+    d3 = validate_plans(robot, plans, _small_settings(seed=4)).summary()
     assert json.dumps(d1, sort_keys=True) != json.dumps(d3, sort_keys=True)
     # a plan's numbers do not depend on which other plans are validated with it
-    d4 = validate_plans(robot, plans[1:], s).to_dict()
+    d4 = validate_plans(robot, plans[1:], s).summary()
     assert d4["plans"]["b"] == d1["plans"]["b"]
 
     for name in ("a", "b"):
@@ -523,7 +523,7 @@ def test_validation_of_a_three_state_two_input_system():
         assert e.ci_low - widen <= expected <= e.ci_high + widen, (J, e.rate)
     assert v.noise_free[0].rate == 1.0 and v.noise_free[1].rate == 1.0
     assert v.rate_estimates[0].rate == pytest.approx(0.05 / 0.1, abs=0.05)  # 5 Hz: +-0.1 s
-    d = rep.to_dict()
+    d = rep.summary()
     assert d["system"]["state_names"] == ["x", "v", "phi"]
     tr = d["plans"]["glide"]["tracking"]
     assert len(tr["closed_loop_rms"]) == 3

@@ -24,6 +24,7 @@ from robustjump.climbing.robot import ClimbingRobot
 from robustjump.core.integrate import simulate
 from robustjump.core.plan import Plan
 from robustjump.core.polytope import Polytope
+from robustjump.core.record import Record
 from robustjump.core.systems import ContinuousAffineSystem
 from robustjump.core.timing import time_in_set
 
@@ -124,7 +125,7 @@ def linear_time_in_set(
 
 # --------------------------------------------------------------------------- results
 @dataclass(frozen=True)
-class PlanMetrics:
+class PlanMetrics(Record):
     """What :func:`evaluate_plan` measured on one plan.
 
     With the plan's :meth:`~robustjump.core.plan.Plan.compact_dict` it makes the plan's
@@ -178,7 +179,7 @@ class PlanMetrics:
 
 
 @dataclass(frozen=True, eq=False)
-class PlanCurves:
+class PlanCurves(Record):
     """The trajectories of one plan that the figures draw.
 
     Attributes
@@ -209,7 +210,7 @@ class PlanCurves:
 
 
 @dataclass(frozen=True, eq=False)
-class EvaluatedPlan:
+class EvaluatedPlan(Record):
     """A :class:`~robustjump.core.plan.Plan` as measured, its :class:`PlanMetrics` and its
     :class:`PlanCurves`."""
 

@@ -37,16 +37,16 @@ from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core import planar, synthesis
 from robustjump.core import subset as subsets
-from robustjump.core.io import write_json
 from robustjump.core.plan import Plan
 from robustjump.core.planar import RobustEntrySets
 from robustjump.core.polytope import Polytope
+from robustjump.core.record import Record
 from robustjump.core.scp import NonConvexResult
 from robustjump.core.subset import ConvexSubsetResult
 from robustjump.core.synthesis import SynthesisResult
 from robustjump.core.systems import AffineSystem, ContinuousAffineSystem
 from robustjump.core.viability import ViabilityResult
-from robustjump.errors import RobustJumpError
+from robustjump.errors import ConfigError, RobustJumpError
 from robustjump.measure import EvaluatedPlan, PlanCurves, PlanMetrics, evaluate_plan, rounded
 from robustjump.views import JumpFrames, SwingView, box_grid, centred_box, jump_frames, swing_view
 
@@ -101,7 +101,7 @@ class PipelineError(RobustJumpError, RuntimeError):
 
 # --------------------------------------------------------------------------- step results
 @dataclass(frozen=True)
-class StepFailure:
+class StepFailure(Record):
     """An optional part of a step that failed; the run went on without it.
 
     Attributes
@@ -142,20 +142,29 @@ class StepFailure:
 
 
 @dataclass(frozen=True, eq=False)
-class PreimageStep:
+class PreimageStep(Record):
     """The goal preimage over the scenario's window (Fig. 3)."""
 
     grid: PreimageGrid
     resolution: int
 
-    def to_dict(self) -> dict[str, Any]:
+    def summary_entry(self) -> dict[str, Any]:
         """The ``preimage`` entry of ``summary.json``."""
         return {"resolution": [self.resolution, self.resolution],
                 "fraction_inside": rounded(float(np.mean(self.grid.inside)), 8)}
 
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: the grid and the resolution."""
+        return {"grid": self.grid.to_dict(), "resolution": self.resolution}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> PreimageStep:
+        """Inverse of :meth:`to_dict`."""
+        return cls(PreimageGrid.from_dict(data["grid"]), int(data["resolution"]))
+
 
 @dataclass(frozen=True, eq=False)
-class ConvexSubsetStep:
+class ConvexSubsetStep(Record):
     """The certified convex subset and the linear models about the nominal state."""
 
     subset: ConvexSubsetResult
@@ -168,6 +177,18 @@ class ConvexSubsetStep:
         return self.subset.polytope
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: the subset and both linear models."""
+        return {"subset": self.subset.to_dict(), "csys": self.csys.to_dict(),
+                "dsys": self.dsys.to_dict()}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ConvexSubsetStep:
+        """Inverse of :meth:`to_dict`."""
+        return cls(ConvexSubsetResult.from_dict(data["subset"]),
+                   ContinuousAffineSystem.from_dict(data["csys"]),
+                   AffineSystem.from_dict(data["dsys"]))
+
+    def summary_entry(self) -> dict[str, Any]:
         """The ``convex_subset`` entry of ``summary.json``."""
         poly = self.subset.polytope
         return {
@@ -179,7 +200,7 @@ class ConvexSubsetStep:
 
 
 @dataclass(frozen=True, eq=False)
-class RobustWindowStep:
+class RobustWindowStep(Record):
     """The most-robust window in the convex subset and its exact planar entry sets.
 
     Attributes
@@ -202,9 +223,17 @@ class RobustWindowStep:
             "entry_failure": None if self.entry_failure is None else self.entry_failure.to_dict(),
         }
 
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> RobustWindowStep:
+        """Inverse of :meth:`to_dict`."""
+        sets, failure = data.get("entry_sets"), data.get("entry_failure")
+        return cls(SynthesisResult.from_dict(data["most_robust"]),
+                   None if sets is None else RobustEntrySets.from_dict(sets),
+                   None if failure is None else StepFailure.from_dict(failure))
+
 
 @dataclass(frozen=True)
-class TradeoffStep:
+class TradeoffStep(Record):
     """Minimum input norm and minimum gamma against the required window (Fig. 9)."""
 
     window: tuple[float, ...]
@@ -224,13 +253,23 @@ class TradeoffStep:
 
 
 @dataclass(frozen=True, eq=False)
-class NonConvexStep:
+class NonConvexStep(Record):
     """The non-convex most-robust window and the grid bound on any window (Fig. 11)."""
 
     result: NonConvexResult
     viability: ViabilityResult
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: the synthesis result and the viability bound."""
+        return {"result": self.result.to_dict(), "viability": self.viability.to_dict()}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> NonConvexStep:
+        """Inverse of :meth:`to_dict`."""
+        return cls(NonConvexResult.from_dict(data["result"]),
+                   ViabilityResult.from_dict(data["viability"]))
+
+    def summary_entry(self) -> dict[str, Any]:
         """The ``non_convex`` entry of ``summary.json``."""
         nc, vb = self.result, self.viability
         return {
@@ -245,7 +284,7 @@ class NonConvexStep:
 
 
 @dataclass(frozen=True, eq=False)
-class FigureViews:
+class FigureViews(Record):
     """What the figures and the animation draw beyond the step results.
 
     Attributes
@@ -268,9 +307,25 @@ class FigureViews:
     non_convex: PreimageGrid | None
     jump: JumpFrames
 
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of the five views."""
+        return {"zoom": self.zoom.to_dict(), "swing": self.swing.to_dict(),
+                "scaled_subset": self.scaled_subset.to_dict(),
+                "non_convex": None if self.non_convex is None else self.non_convex.to_dict(),
+                "jump": self.jump.to_dict()}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> FigureViews:
+        """Inverse of :meth:`to_dict`."""
+        nc = data.get("non_convex")
+        return cls(PreimageGrid.from_dict(data["zoom"]), SwingView.from_dict(data["swing"]),
+                   Polytope.from_dict(data["scaled_subset"]),
+                   None if nc is None else PreimageGrid.from_dict(nc),
+                   JumpFrames.from_dict(data["jump"]))
+
 
 @dataclass(eq=False)
-class PipelineResult:
+class PipelineResult(Record):
     """Everything the pipeline computed, as typed step results.
 
     Attributes
@@ -337,12 +392,12 @@ class PipelineResult:
             "robustjump_version": __version__,
             "scenario": self.scenario.to_dict(),
             "nominal": {"theta0": float(self.nominal[0]), "thetadot0": float(self.nominal[1])},
-            "preimage": self.preimage.to_dict(),
-            "convex_subset": self.subset.to_dict(),
+            "preimage": self.preimage.summary_entry(),
+            "convex_subset": self.subset.summary_entry(),
             "tradeoff": self.tradeoff.to_dict(),
         }
         if self.non_convex is not None:
-            out["non_convex"] = self.non_convex.to_dict()
+            out["non_convex"] = self.non_convex.summary_entry()
         out["trajectories"] = {k: v.summary_entry() for k, v in self.plans.items()}
         out["checks"] = {k: (rounded(v, 12) if isinstance(v, float) else v)
                          for k, v in self.checks.items()}
@@ -353,9 +408,26 @@ class PipelineResult:
         """Same as :meth:`to_dict`."""
         return self.to_dict()
 
-    def save(self, path: str | Path) -> None:
-        """Write :meth:`to_dict` to ``path`` as JSON (``summary.json``)."""
-        write_json(path, self.to_dict())
+    # summary.json: key-sorted strict JSON without a format tag (its layout predates it)
+    RECORD_TAGGED = False
+    RECORD_SORT_KEYS = True
+    RECORD_STRICT_JSON = True
+
+    @classmethod
+    def load(cls, path: str | Path) -> PipelineResult:
+        """Not available: :meth:`save` writes ``summary.json``, a summary of the run.
+
+        The summary holds the figures, not the grids, models and plans the run computed;
+        :func:`run_pipeline` recomputes them (each step result saves and loads on its own).
+
+        Raises
+        ------
+        ConfigError
+            Always; the message names the file.
+        """
+        raise ConfigError(f"summary file {str(path)!r}: a pipeline result is not loaded "
+                          "from its summary; run run_pipeline again")
+
 
 
 # --------------------------------------------------------------------------- running

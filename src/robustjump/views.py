@@ -26,6 +26,7 @@ from robustjump.core import checks
 from robustjump.core.integrate import simulate
 from robustjump.core.plan import Plan
 from robustjump.core.polytope import Polytope
+from robustjump.core.record import Record
 from robustjump.core.subset import ConvexSubsetResult
 from robustjump.core.timing import TimeInSet, time_in_goal
 from robustjump.errors import DimensionError
@@ -109,7 +110,7 @@ def subset_grid(
 
 # --------------------------------------------------------------------------- Figure 4
 @dataclass(frozen=True, eq=False)
-class SwingView:
+class SwingView(Record):
     """A planned swing near its detach state, ready to draw (Figure 4).
 
     Attributes
@@ -151,6 +152,18 @@ class SwingView:
             "inside": None if self.inside is None else self.inside.tolist(),
             "stay": self.stay.to_dict(), "detach": self.detach.tolist(),
         }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SwingView:
+        """Inverse of :meth:`to_dict`."""
+        def arr(key: str) -> FloatArray:
+            return np.asarray(data[key], dtype=float)
+
+        inside = data.get("inside")
+        return cls(PreimageGrid.from_dict(data["grid"]), arr("center"), arr("half_widths"),
+                   arr("swing"), arr("held"), arr("instants"),
+                   None if inside is None else np.asarray(inside, dtype=float),
+                   TimeInSet.from_dict(data["stay"]), arr("detach"))
 
 
 def swing_view(
@@ -212,7 +225,7 @@ def swing_view(
 
 # --------------------------------------------------------------------------- animation
 @dataclass(frozen=True, eq=False)
-class JumpFrames:
+class JumpFrames(Record):
     """Positions of both ends at each frame of the jump animation.
 
     Attributes
@@ -251,6 +264,14 @@ class JumpFrames:
                 "phase": list(self.phase), "peg": self.peg.tolist(),
                 "catch_radius": self.catch_radius, "catch_end": self.catch_end,
                 "caught": self.caught, "frame_dt": self.frame_dt}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> JumpFrames:
+        """Inverse of :meth:`to_dict`."""
+        return cls(np.asarray(data["t"], dtype=float), np.asarray(data["p1"], dtype=float),
+                   np.asarray(data["p2"], dtype=float), tuple(map(str, data["phase"])),
+                   np.asarray(data["peg"], dtype=float), float(data["catch_radius"]),
+                   int(data["catch_end"]), bool(data["caught"]), float(data["frame_dt"]))
 
 
 def jump_frames(

@@ -45,6 +45,7 @@ from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import PlannerParams, Scenario
 from robustjump.core import checks, integrate
 from robustjump.core.plan import Plan
+from robustjump.core.record import Record
 from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
 
 __all__ = [
@@ -132,7 +133,7 @@ class SteeringResult:
 
 
 @dataclass(frozen=True, eq=False)
-class PlanResult:
+class PlanResult(Record):
     """A planned swing and how it was found.
 
     Attributes

@@ -43,6 +43,7 @@ from robustjump.climbing.flight import end_sign
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core.checks import interval
+from robustjump.core.record import Record
 from robustjump.errors import ConfigError, DimensionError, UnreachableError
 
 __all__ = [
@@ -68,7 +69,7 @@ FloatArray = NDArray[np.float64]
 
 # --------------------------------------------------------------------------- grids
 @dataclass(frozen=True, eq=False)
-class PreimageGrid:
+class PreimageGrid(Record):
     """Catch distance on a regular grid of detach states.
 
     Attributes
@@ -116,21 +117,27 @@ class PreimageGrid:
         """Fraction of the grid states inside the preimage."""
         return float(self.inside.mean()) if self.inside.size else 0.0
 
-    def save_npz(self, path: str | Path) -> None:
-        """Write the arrays (and ``catch_radius``) to a compressed ``.npz`` file."""
-        np.savez_compressed(
-            Path(path),
-            theta0=self.theta0,
-            thetadot0=self.thetadot0,
-            distance=self.distance,
-            catch_time=self.catch_time,
-            inside=self.inside,
-            catch_radius=np.float64(self.catch_radius),
-        )
+    RECORD_SUFFIXES = (".npz",)
+
+    def to_npz(self, path: str | Path) -> None:
+        """Write the arrays (and ``catch_radius``) to a compressed ``.npz`` file.
+
+        :meth:`save` with a ``.npz`` path calls this (atomically).
+        """
+        with Path(path).open("wb") as fh:
+            np.savez_compressed(
+                fh,
+                theta0=self.theta0,
+                thetadot0=self.thetadot0,
+                distance=self.distance,
+                catch_time=self.catch_time,
+                inside=self.inside,
+                catch_radius=np.float64(self.catch_radius),
+            )
 
     @classmethod
-    def load_npz(cls, path: str | Path) -> PreimageGrid:
-        """Read a grid written by :meth:`save_npz`."""
+    def from_npz(cls, path: str | Path) -> PreimageGrid:
+        """Read a grid written by :meth:`to_npz` (:meth:`load` of a ``.npz`` path)."""
         try:
             with np.load(Path(path)) as data:
                 return cls(

@@ -72,8 +72,8 @@ def run(args: argparse.Namespace) -> int:
     )
     view = swing_view(robot, traj, stay=stay)
     with staged_output(args.out) as stage:
-        traj.to_json(stage / "arbitrary.json")
-        traj.to_csv(stage / "arbitrary.csv")
+        traj.save(stage / "arbitrary.json")
+        traj.save(stage / "arbitrary.csv")
         fig = new_figure()
         plot_arbitrary(view, ax=fig.subplots())
         fig.tight_layout()

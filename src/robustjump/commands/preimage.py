@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
     curves = centre_curve(robot, win.theta0_range, win.thetadot0_range)
 
     with staged_output(out_dir) as stage:
-        grid.save_npz(stage / "preimage.npz")
+        grid.save(stage / "preimage.npz")
         fig = new_figure((7.5, 5.5), layout="constrained")
         ax = fig.subplots()
         drawn = plot_preimage(grid, ax=ax, nominal=nominal, curves=curves)

@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
               f"convex subset against {lin:.4f} s on the linear model")
     if result.non_convex is not None:
         t_nc = tr["non_convex"].time_in_preimage_nonlinear
-        nc = result.non_convex.to_dict()
+        nc = result.non_convex.summary_entry()
         print(f"  non-convex synthesis: {nc['window_steps']} steps, {t_nc:.4f} s in the goal "
               f"preimage; grid bound {nc['viability_bound_steps']} steps "
               f"(achieved/bound {nc['achieved_over_bound']:.3f})")

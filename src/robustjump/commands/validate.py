@@ -89,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     with tqdm(total=total, desc="validate", unit="point", file=sys.stderr,
               mininterval=0.5) as bar:
         report = validate_plans(robot, plan_set.plans, settings, progress=bar.update)
-    data = report.to_dict()
+    data = report.summary()
     data["robot"] = {f.name: getattr(robot, f.name) for f in dataclasses.fields(robot)
                      if not f.name.startswith("_")}
     with staged_output(out_dir) as stage:
@@ -100,7 +100,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"validated {len(report.plans)} plans, {settings.samples} samples per point, "
           f"seed {settings.seed}, in {elapsed:.1f} s")
     for pv in report.plans:
-        d = pv.to_dict()
+        d = pv.summary_entry()
         below = d["jitter_below_99"]
         below_txt = "never below 99%" if below is None else f"below 99% from J = {below:g} s"
         nj = d["torque_noise"]["jitter"]

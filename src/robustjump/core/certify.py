@@ -43,6 +43,7 @@ from scipy.stats import qmc
 
 from robustjump.core.maneuver import Maneuver
 from robustjump.core.polytope import Polytope
+from robustjump.core.record import Record
 from robustjump.core.solvers import solve_lp
 from robustjump.errors import DimensionError, RegionError
 
@@ -55,7 +56,7 @@ _MAX_VERTEX_FACETS = 40
 
 
 @dataclass(frozen=True)
-class Certificate:
+class Certificate(Record):
     """Outcome of :func:`certify_polytope`.
 
     Attributes

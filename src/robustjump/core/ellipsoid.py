@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
+from robustjump.core.record import Record
 from robustjump.errors import DimensionError, RegionError
 
 __all__ = ["Ellipsoid", "InscribedEllipsoid", "max_volume_inscribed_ellipsoid"]
@@ -38,7 +39,7 @@ FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
-class Ellipsoid:
+class Ellipsoid(Record):
     r"""The ellipsoid :math:`\{C u + d : \|u\|_2 \le 1\}`.
 
     Parameters
@@ -118,7 +119,7 @@ class Ellipsoid:
 
 
 @dataclass(frozen=True)
-class InscribedEllipsoid:
+class InscribedEllipsoid(Record):
     """Result of :func:`max_volume_inscribed_ellipsoid`.
 
     Attributes
@@ -154,6 +155,13 @@ class InscribedEllipsoid:
             "newton_steps": self.newton_steps,
             "status": self.status,
         }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> InscribedEllipsoid:
+        """Inverse of :meth:`to_dict`."""
+        return cls(Ellipsoid.from_dict(data["ellipsoid"]), float(data["log_det"]),
+                   float(data["gap_bound"]), float(data["max_residual"]),
+                   int(data["newton_steps"]), str(data["status"]))
 
 
 def _sym_basis(n: int) -> FloatArray:

@@ -49,23 +49,31 @@ def staged_output(out_dir: str | Path) -> Iterator[Path]:
         shutil.rmtree(stage, ignore_errors=True)
 
 
-def to_jsonable(obj: Any) -> Any:
-    """Convert numpy arrays/scalars, tuples and dataclass-like objects to JSON types."""
+def to_jsonable(obj: Any, strict: bool = True) -> Any:
+    """Convert numpy arrays/scalars, tuples and objects with ``to_dict`` to JSON types.
+
+    Parameters
+    ----------
+    obj : object
+    strict : bool
+        Replace non-finite floats by ``None`` (strict JSON); ``False`` keeps them, for
+        :func:`json.dumps` to write as ``NaN``/``Infinity``.
+    """
     if hasattr(obj, "to_dict") and callable(obj.to_dict):
-        return to_jsonable(obj.to_dict())
+        return to_jsonable(obj.to_dict(), strict)
     if isinstance(obj, dict):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
+        return {str(k): to_jsonable(v, strict) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [to_jsonable(v) for v in obj]
+        return [to_jsonable(v, strict) for v in obj]
     if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
+        return to_jsonable(obj.tolist(), strict)
     if isinstance(obj, np.bool_):
         return bool(obj)
     if isinstance(obj, np.integer):
         return int(obj)
     if isinstance(obj, (np.floating, float)):
         v = float(obj)
-        if v != v or v in (float("inf"), float("-inf")):
+        if strict and (v != v or v in (float("inf"), float("-inf"))):
             return None
         return v
     return obj

@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from robustjump.core.ellipsoid import Ellipsoid, max_volume_inscribed_ellipsoid
 from robustjump.core.polytope import Polytope
+from robustjump.core.record import Record
 from robustjump.errors import DimensionError, RegionError
 
 __all__ = [
@@ -184,7 +185,7 @@ def sample_obstacles(
 
 # =========================================================================== IRIS
 @dataclass(frozen=True)
-class IrisResult:
+class IrisResult(Record):
     """Result of :func:`iris`.
 
     Attributes
@@ -217,6 +218,13 @@ class IrisResult:
             "log_dets": list(self.log_dets),
             "termination": self.termination,
         }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> IrisResult:
+        """Inverse of :meth:`to_dict`."""
+        return cls(Polytope.from_dict(data["polytope"]), Ellipsoid.from_dict(data["ellipsoid"]),
+                   int(data["iterations"]), tuple(float(v) for v in data["log_dets"]),
+                   str(data["termination"]))
 
 
 def separating_hyperplanes(

@@ -32,6 +32,7 @@ import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -39,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.core import checks, integrate
 from robustjump.core.maneuver import Maneuver, input_bounds
 from robustjump.core.plan import Plan
+from robustjump.core.record import Record
 from robustjump.core.stats import SuccessEstimate
 from robustjump.core.tvlqr import TimeVaryingLQR
 from robustjump.errors import DimensionError
@@ -69,7 +71,7 @@ WORKERS = max(1, min(2, os.cpu_count() or 1))
 
 
 @dataclass(frozen=True)
-class NoiseModel:
+class NoiseModel(Record):
     """Noise acting on one Monte-Carlo motion (see the module docstring).
 
     Attributes
@@ -105,6 +107,12 @@ class NoiseModel:
         """JSON-ready dict of the three fields."""
         return {"torque_noise": self.torque_noise, "initial_error": list(self.initial_error),
                 "measurement_noise": list(self.measurement_noise)}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> NoiseModel:
+        """Inverse of :meth:`to_dict`."""
+        return cls(data["torque_noise"], tuple(data["initial_error"]),
+                   tuple(data["measurement_noise"]))
 
 
 def _state_stds(values: tuple[float, ...], n: int, name: str) -> FloatArray:

@@ -14,12 +14,15 @@ The same object travels from the planner through synthesis and validation to the
 
 Files
 -----
-JSON (:meth:`~Plan.to_json`): one object with ``format`` (``"robustjump.plan"``), ``label``,
+:meth:`~Plan.save` and :meth:`~Plan.load` choose the file format by the suffix
+(:mod:`robustjump.core.record`).
+
+JSON (``.json``): one object with ``format`` (``"robustjump.plan"``), ``label``,
 ``dt``, ``window_start_index``, ``window_steps``, ``state_names``, ``input_names``,
 ``start``, ``torque`` (one row of ``m`` numbers per step), ``states`` and free-form
 ``metadata``.
 
-CSV (:meth:`~Plan.to_csv`): a comment line
+CSV (``.csv``, :meth:`~Plan.to_csv`): a comment line
 ``# robustjump plan: dt=..., window_start_index=..., window_steps=..., label=...`` then the
 header ``t``, one column per state, one per input, and one row per control instant; the
 input columns of the last row are empty (no input is applied after the last instant).
@@ -32,7 +35,6 @@ detach_index=..., label=...``): their detach instant becomes a window of 0 steps
 from __future__ import annotations
 
 import csv
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,6 +46,7 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.core import checks, integrate
 from robustjump.core.io import to_jsonable
 from robustjump.core.maneuver import Maneuver
+from robustjump.core.record import Record
 from robustjump.errors import ConfigError, DimensionError
 
 __all__ = ["Plan"]
@@ -65,7 +68,7 @@ def _names(values: Any, name: str, size: int) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True, eq=False)
-class Plan:
+class Plan(Record):
     """A planned motion under a piecewise-constant input, with its transition window.
 
     Parameters
@@ -407,41 +410,9 @@ class Plan:
         )
 
     # ------------------------------------------------------------------ files
-    def save(self, path: str | Path) -> None:
-        """Write the plan as JSON (``.json``) or CSV (``.csv``), chosen by the suffix."""
-        suffix = Path(path).suffix.lower()
-        if suffix == ".json":
-            self.to_json(path)
-        elif suffix == ".csv":
-            self.to_csv(path)
-        else:
-            raise ConfigError(f"plan file {str(path)!r}: the suffix must be .json or .csv")
-
-    @classmethod
-    def load(cls, path: str | Path) -> Plan:
-        """Read a plan written by :meth:`save` (JSON or CSV, chosen by the suffix)."""
-        suffix = Path(path).suffix.lower()
-        if suffix == ".json":
-            return cls.from_json(path)
-        if suffix == ".csv":
-            return cls.from_csv(path)
-        raise ConfigError(f"plan file {str(path)!r}: the suffix must be .json or .csv")
-
-    def to_json(self, path: str | Path) -> None:
-        """Write :meth:`to_dict` as indented JSON (floats round-trip exactly)."""
-        Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n", "utf-8")
-
-    @classmethod
-    def from_json(cls, path: str | Path) -> Plan:
-        """Read a file written by :meth:`to_json`."""
-        path = Path(path)
-        try:
-            data = json.loads(path.read_text("utf-8"))
-        except OSError as err:
-            raise ConfigError(f"cannot read plan file {str(path)!r}: {err.strerror}") from err
-        except json.JSONDecodeError as err:
-            raise ConfigError(f"plan file {str(path)!r} is not valid JSON: {err}") from err
-        return cls.from_dict(data)
+    RECORD_FORMAT = FORMAT
+    RECORD_LEGACY_FORMATS = (LEGACY_FORMAT,)
+    RECORD_SUFFIXES = (".csv",)
 
     def column_names(self) -> tuple[list[str], list[str]]:
         """State and input column names of the CSV file."""

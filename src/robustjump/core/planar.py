@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.core.polytope import Polytope, clip_polygon, convex_hull_2d, hrep_from_hull
+from robustjump.core.record import Record
 from robustjump.core.synthesis import problem, step_count
 from robustjump.errors import ConfigError, DimensionError
 
@@ -41,7 +42,7 @@ FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
-class RobustEntrySets:
+class RobustEntrySets(Record):
     """The sets :math:`K_0, \\dots, K_n` of :func:`robust_entry_sets`.
 
     Attributes

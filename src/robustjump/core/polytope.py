@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core.record import Record
 from robustjump.core.solvers import solve_lp
 from robustjump.errors import DimensionError, RegionError
 
@@ -140,7 +141,7 @@ def _frozen(a: np.ndarray) -> FloatArray:
 
 
 @dataclass(frozen=True, eq=False)
-class Polytope:
+class Polytope(Record):
     r"""The H-polytope :math:`\{x \in \mathbb R^n : F x \le g\}`.
 
     Parameters

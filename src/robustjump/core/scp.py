@@ -56,6 +56,7 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.core import checks, integrate
 from robustjump.core.codegen import ScalarAdvance
 from robustjump.core.maneuver import Maneuver, input_bounds
+from robustjump.core.record import Record
 from robustjump.core.scp_result import NonConvexResult
 from robustjump.core.solvers import new_highs
 from robustjump.core.viability import check_box
@@ -68,7 +69,7 @@ FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
-class ScpSettings:
+class ScpSettings(Record):
     """Settings of :func:`non_convex_most_robust`.
 
     Attributes
@@ -116,6 +117,12 @@ class ScpSettings:
             "tol": self.tol,
             "substeps": self.substeps,
         }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ScpSettings:
+        """Inverse of :meth:`to_dict`."""
+        return cls(**{f: data[f] for f in (
+            "max_iter", "margin", "trust_region", "check_resolution", "tol", "substeps")})
 
 
 # --------------------------------------------------------------------------- the SCP

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -13,6 +11,7 @@ from numpy.typing import NDArray
 
 from robustjump.core.io import to_jsonable
 from robustjump.core.plan import Plan
+from robustjump.core.record import Record
 
 __all__ = ["NonConvexResult"]
 
@@ -20,7 +19,7 @@ FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
-class NonConvexResult:
+class NonConvexResult(Record):
     """The most-robust window found over the curved preimage on the nonlinear model.
 
     Attributes
@@ -165,14 +164,3 @@ class NonConvexResult:
             settings=dict(data.get("settings", {})),
             resolution=float(data.get("resolution", 1e-4)),
         )
-
-    def save(self, path: str | Path) -> Path:
-        """Write :meth:`to_dict` as JSON; returns the path."""
-        p = Path(path)
-        p.write_text(json.dumps(self.to_dict(), indent=1))
-        return p
-
-    @classmethod
-    def load(cls, path: str | Path) -> NonConvexResult:
-        """Read a result written by :meth:`save`."""
-        return cls.from_dict(json.loads(Path(path).read_text()))

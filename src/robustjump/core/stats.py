@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike
 from scipy.stats import binomtest
 
 from robustjump.core import checks
+from robustjump.core.record import Record
 from robustjump.errors import ConfigError
 
 __all__ = ["CI_METHODS", "binomial_ci", "SuccessEstimate", "curve"]
@@ -70,7 +71,7 @@ def _interval(k: int, n: int, level: float, method: str) -> tuple[float, float]:
 
 
 @dataclass(frozen=True)
-class SuccessEstimate:
+class SuccessEstimate(Record):
     """A Monte-Carlo success probability with its confidence interval.
 
     Attributes

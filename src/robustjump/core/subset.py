@@ -41,6 +41,7 @@ from robustjump.core.io import to_jsonable
 from robustjump.core.iris import ObstacleSample, iris, sample_obstacles
 from robustjump.core.maneuver import Maneuver, input_bounds
 from robustjump.core.polytope import Polytope
+from robustjump.core.record import Record
 from robustjump.core.synthesis import SynthesisResult, most_robust
 from robustjump.core.systems import AffineSystem, linearize
 from robustjump.errors import CertificationError, DimensionError, InfeasibleError, RegionError
@@ -97,7 +98,7 @@ class SubsetSettings(Protocol):
 
 
 @dataclass(frozen=True)
-class ConvexSubsetResult:
+class ConvexSubsetResult(Record):
     """A certified convex subset of the goal preimage and how it was chosen.
 
     Attributes

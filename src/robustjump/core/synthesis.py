@@ -51,6 +51,7 @@ import scipy.sparse
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.core.polytope import Polytope
+from robustjump.core.record import Record
 from robustjump.core.solvers import new_highs, solve_lp
 from robustjump.core.systems import AffineSystem, as_affine_system
 from robustjump.errors import (
@@ -93,7 +94,7 @@ def _frozen(a: ArrayLike) -> FloatArray:
 
 
 @dataclass(frozen=True, eq=False)
-class SynthesisResult:
+class SynthesisResult(Record):
     """Answer of one of Problems 2-5.
 
     Attributes

@@ -37,6 +37,7 @@ import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.core import checks, statespace
+from robustjump.core.record import Record
 from robustjump.errors import ConfigError, DimensionError
 
 __all__ = [
@@ -149,7 +150,7 @@ class _MatrixValue:
 
 # --------------------------------------------------------------------------- discrete
 @dataclass(frozen=True, eq=False)
-class AffineSystem(_MatrixValue):
+class AffineSystem(_MatrixValue, Record):
     """Discrete-time affine system :math:`x(t+1) = A x(t) + B u(t) + c`.
 
     Parameters
@@ -333,7 +334,7 @@ class AffineSystem(_MatrixValue):
 
 # --------------------------------------------------------------------------- continuous
 @dataclass(frozen=True, eq=False)
-class ContinuousAffineSystem(_MatrixValue):
+class ContinuousAffineSystem(_MatrixValue, Record):
     r"""Continuous-time affine system :math:`\dot x = A x + B u + c`.
 
     Parameters

@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.core import checks
 from robustjump.core.integrate import inputs_array, interval_solution, simulate
 from robustjump.core.maneuver import Maneuver
+from robustjump.core.record import Record
 from robustjump.errors import ConfigError, DimensionError
 
 __all__ = ["TimeInSet", "Member", "PlanLike", "time_in_set", "in_goal", "time_in_goal"]
@@ -34,7 +35,7 @@ Member = Callable[[FloatArray], ArrayLike]
 
 
 @dataclass(frozen=True)
-class TimeInSet:
+class TimeInSet(Record):
     """The longest contiguous stay in a set around one control instant.
 
     Times are relative to the instant ``index * dt`` (``t_enter <= 0 <= t_exit``).

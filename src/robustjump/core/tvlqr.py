@@ -30,9 +30,7 @@ system's input bounds, where :math:`\hat x_k` is the state it measures at step `
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -42,6 +40,7 @@ from scipy.linalg import expm
 from robustjump.core import checks
 from robustjump.core.integrate import inputs_array, step
 from robustjump.core.maneuver import Maneuver, input_bounds
+from robustjump.core.record import Record
 from robustjump.errors import ConfigError, DimensionError
 
 __all__ = [
@@ -95,7 +94,7 @@ def _jsonable(w: Weight) -> Any:
 
 
 @dataclass(frozen=True)
-class LQRWeights:
+class LQRWeights(Record):
     """LQR weights on the tracking error and on the input correction.
 
     Each weight is a number (that multiple of the identity), a list (the diagonal) or a
@@ -185,7 +184,7 @@ def discretise_step(
 
 
 @dataclass(frozen=True, eq=False)
-class TimeVaryingLQR:
+class TimeVaryingLQR(Record):
     """A time-varying LQR tracking a nominal plan.
 
     Attributes
@@ -292,15 +291,6 @@ class TimeVaryingLQR:
             riccati_residual=float(data["riccati_residual"]),
             min_eigenvalue=float(data["min_eigenvalue"]),
         )
-
-    def save(self, path: str | Path) -> None:
-        """Write :meth:`to_dict` as JSON."""
-        Path(path).write_text(json.dumps(self.to_dict()) + "\n", encoding="utf-8")
-
-    @classmethod
-    def load(cls, path: str | Path) -> TimeVaryingLQR:
-        """Read a file written by :meth:`save`."""
-        return cls.from_dict(json.loads(Path(path).read_text(encoding="utf-8")))
 
 
 def design_tvlqr(

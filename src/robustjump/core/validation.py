@@ -52,6 +52,7 @@ from robustjump.core.montecarlo import (
     transition_states,
 )
 from robustjump.core.plan import Plan
+from robustjump.core.record import Record
 from robustjump.core.stats import CI_METHODS, SuccessEstimate, curve
 from robustjump.core.tvlqr import LQRWeights, design_tvlqr
 from robustjump.errors import ConfigError, DimensionError
@@ -74,7 +75,7 @@ _STATE_VECTORS = ("initial_error", "measurement_noise", "lqr_q", "lqr_qf")
 
 
 @dataclass(frozen=True)
-class ValidationSettings:
+class ValidationSettings(Record):
     """What ``validate`` sweeps: the ``[validate]`` section of a scenario, for any system.
 
     Every field is checked once, here; the messages name it ``validate.<field>``.  The four
@@ -199,6 +200,23 @@ class ValidationSettings:
             "ci_method": self.ci_method,
         }
 
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ValidationSettings:
+        """Inverse of :meth:`to_dict`."""
+        noise, lqr = data["noise"], data["lqr"]
+        return cls(
+            samples=data["samples"], seed=data["seed"], jitter=tuple(data["jitter"]),
+            controller_rates=tuple(data["controller_rates"]),
+            torque_noise=noise["torque_noise"],
+            torque_noise_levels=tuple(data["torque_noise_levels"]),
+            initial_error=tuple(noise["initial_error"]),
+            measurement_noise=tuple(noise["measurement_noise"]),
+            measurement_noise_scales=tuple(data["measurement_noise_scales"]),
+            noise_jitter=data["noise_jitter"], lqr_q=tuple(lqr["q"]), lqr_r=lqr["r"],
+            lqr_qf=tuple(lqr["qf"]), substeps=data["substeps"],
+            confidence=data["confidence"], ci_method=data["ci_method"],
+        )
+
 
 def _length(value: Any) -> int:
     try:
@@ -210,8 +228,8 @@ def _length(value: Any) -> int:
 
 # =========================================================================== results
 @dataclass(frozen=True)
-class PlanValidation:
-    """Every sweep of one plan; ``to_dict`` is the plan's entry in ``validation.json``."""
+class PlanValidation(Record):
+    """Every sweep of one plan; :meth:`summary_entry` is its entry in ``validation.json``."""
 
     plan: Plan
     jitter_limit: float
@@ -240,6 +258,46 @@ class PlanValidation:
         return None
 
     def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of every field (the plan whole, each estimate as its dict)."""
+        def est(values: Sequence[SuccessEstimate]) -> list[dict[str, Any]]:
+            return [e.to_dict() for e in values]
+
+        return {
+            "plan": self.plan.to_dict(), "jitter_limit": self.jitter_limit,
+            "jitter": list(self.jitter), "noise_free": est(self.noise_free),
+            "rates": list(self.rates), "rate_estimates": est(self.rate_estimates),
+            "noisy_open": est(self.noisy_open), "noisy_closed": est(self.noisy_closed),
+            "torque_levels": list(self.torque_levels), "torque_open": est(self.torque_open),
+            "torque_closed": est(self.torque_closed), "noise_jitter": self.noise_jitter,
+            "measurement_scales": list(self.measurement_scales),
+            "measurement_open": self.measurement_open.to_dict(),
+            "measurement_closed": est(self.measurement_closed),
+            "tracking": self.tracking, "controller": self.controller, "samples": self.samples,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> PlanValidation:
+        """Inverse of :meth:`to_dict`."""
+        def est(key: str) -> tuple[SuccessEstimate, ...]:
+            return tuple(SuccessEstimate.from_dict(e) for e in data[key])
+
+        def floats(key: str) -> tuple[float, ...]:
+            return tuple(float(v) for v in data[key])
+
+        return cls(
+            plan=Plan.from_dict(data["plan"]), jitter_limit=float(data["jitter_limit"]),
+            jitter=floats("jitter"), noise_free=est("noise_free"), rates=floats("rates"),
+            rate_estimates=est("rate_estimates"), noisy_open=est("noisy_open"),
+            noisy_closed=est("noisy_closed"), torque_levels=floats("torque_levels"),
+            torque_open=est("torque_open"), torque_closed=est("torque_closed"),
+            noise_jitter=float(data["noise_jitter"]),
+            measurement_scales=floats("measurement_scales"),
+            measurement_open=SuccessEstimate.from_dict(data["measurement_open"]),
+            measurement_closed=est("measurement_closed"), tracking=dict(data["tracking"]),
+            controller=dict(data["controller"]), samples=int(data["samples"]),
+        )
+
+    def summary_entry(self) -> dict[str, Any]:
         """JSON-ready dict (the layout of ``validation.json``'s ``plans`` entries)."""
         p = self.plan
         rates = list(self.rates)
@@ -288,8 +346,8 @@ _MODELS = {
 
 
 @dataclass(frozen=True)
-class ValidationReport:
-    """Validation of every plan; ``to_dict`` is the content of ``validation.json``."""
+class ValidationReport(Record):
+    """Validation of every plan; :meth:`summary` is the content of ``validation.json``."""
 
     settings: ValidationSettings
     plans: tuple[PlanValidation, ...]
@@ -303,14 +361,26 @@ class ValidationReport:
         raise KeyError(label)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: ``settings``, ``system``, ``models`` and ``plans`` by label."""
+        """JSON-ready dict of every field: ``settings``, ``plans`` (a list), ``system``."""
+        return {"settings": self.settings.to_dict(),
+                "plans": [p.to_dict() for p in self.plans], "system": self.system}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ValidationReport:
+        """Inverse of :meth:`to_dict`."""
+        return cls(ValidationSettings.from_dict(data["settings"]),
+                   tuple(PlanValidation.from_dict(p) for p in data["plans"]),
+                   dict(data.get("system", {})))
+
+    def summary(self) -> dict[str, Any]:
+        """``validation.json``: ``settings``, ``system``, ``models`` and ``plans`` by label."""
         s = self.settings
         return {
             "settings": s.to_dict(),
             "system": self.system,
             "models": {**_MODELS,
                        "confidence_interval": f"{s.ci_method}, {100 * s.confidence:g}%"},
-            "plans": {p.plan.label: p.to_dict() for p in self.plans},
+            "plans": {p.plan.label: p.summary_entry() for p in self.plans},
         }
 
 

@@ -51,6 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from robustjump.core import checks, integrate
 from robustjump.core.maneuver import Maneuver, input_bounds
+from robustjump.core.record import Record
 from robustjump.errors import ConfigError, DimensionError
 
 __all__ = [
@@ -157,7 +158,7 @@ def strip_cell_test(second_range: ArrayLike, first_range: ArrayLike | None = Non
 
 # --------------------------------------------------------------------------- result
 @dataclass(frozen=True, eq=False)
-class ViabilityResult:
+class ViabilityResult(Record):
     """The grid upper bound on the longest window.
 
     Attributes

@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from robustjump.core import checks, integrate
 from robustjump.core.maneuver import Maneuver
+from robustjump.core.record import Record
 
 __all__ = ["WindowCheck", "check_window", "dense_states", "stays_in_goal", "time_in_goal"]
 
@@ -34,7 +35,7 @@ FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
-class WindowCheck:
+class WindowCheck(Record):
     """Verification of a window on the nonlinear model.
 
     Attributes
