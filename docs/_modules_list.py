@@ -13,6 +13,7 @@ from __future__ import annotations
 import importlib
 import inspect
 import pkgutil
+import re
 import sys
 from pathlib import Path
 
@@ -48,8 +49,14 @@ def _group(name: str) -> str:
 
 
 def _first_line(obj: object) -> str:
+    """The summary line of ``obj``'s docstring, cross-reference roles made literals.
+
+    The summary is shown on the package page, where a role relative to the defining module
+    (``:func:`name```) would not resolve.
+    """
     doc = inspect.getdoc(obj) or ""
-    return doc.strip().split("\n\n", 1)[0].replace("\n", " ")
+    line = doc.strip().split("\n\n", 1)[0].replace("\n", " ")
+    return re.sub(r":(?!math:)(?:py:)?\w+:`~?([^`<]+?)(?: <[^>]+>)?`", r"``\1``", line)
 
 
 def _title(text: str, char: str = "=") -> str:

@@ -51,6 +51,15 @@ autodoc_typehints = "none"
 autodoc_mock_imports: list[str] = []
 autosummary_generate = False
 
+# Cross-references are checked (nitpicky): a reference to a robustjump name that no longer
+# exists fails the build.  Names outside the project are not linked (no intersphinx: the
+# build runs offline), so they are not checked either.
+nitpicky = True
+nitpick_ignore_regex = [
+    (r"py:.*", r"(numpy|scipy|collections|typing|os|pathlib|matplotlib|PIL|tqdm)(\..*)?"),
+    (r"py:.*", r"(.*\.)?_\w+"),  # private names (type aliases) that annotations mention
+]
+
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
