@@ -45,6 +45,9 @@ autodoc_default_options = {
     "members": True,
     "member-order": "bysource",
     "show-inheritance": True,
+    # members a class inherits from the project's own bases (e.g. Scenario.from_toml from
+    # robustjump.config.SectionedConfig) are shown; those of builtins are not
+    "inherited-members": "object,BaseException,tuple,dict,list,Protocol,Generic",
     "ignore-module-all": True,
 }
 autodoc_typehints = "none"

@@ -51,6 +51,11 @@ def test_python_examples_run(code):
     exec(compile(code, "docs example", "exec"), {})
 
 
+_BUILTIN_CALLS = {"print", "len", "max", "min", "abs", "range", "sqrt", "exp", "log", "cos",
+                  "sin", "cosh", "sinh", "expm", "clip", "d", "f", "m", "p", "q", "c", "u",
+                  "y", "x", "U", "tanh", "c_y", "margin"}
+
+
 def _resolves(dotted):
     parts = dotted.split(".")
     for cut in range(len(parts), 0, -1):
@@ -73,6 +78,48 @@ def test_every_robustjump_name_mentioned_exists():
         for name in re.findall(r"\brobustjump(?:\.[A-Za-z_]\w*)+", text):
             if not _resolves(name):
                 missing.add(f"{_rel(path)}: {name}")
+    assert not missing, sorted(missing)
+
+
+def _public_objects():
+    """{name: [objects]} of every public class and function of the documented modules."""
+    import inspect
+    import pkgutil
+
+    import robustjump
+
+    out = {}
+    modules = [robustjump] + [
+        importlib.import_module(info.name)
+        for info in pkgutil.walk_packages(robustjump.__path__, "robustjump.")
+        if not any(part.startswith("_") for part in info.name.split("."))
+    ]
+    for mod in modules:
+        for name, obj in vars(mod).items():
+            if name.startswith("_") or getattr(obj, "__module__", None) != mod.__name__:
+                continue
+            if inspect.isclass(obj) or callable(obj):
+                out.setdefault(name, []).append(obj)
+                for attr, member in vars(obj).items() if inspect.isclass(obj) else ():
+                    if not attr.startswith("_") and callable(getattr(obj, attr, None)):
+                        out.setdefault(attr, []).append(member)
+    return out
+
+
+def test_every_class_member_and_call_mentioned_exists():
+    """``Class.member`` of a robustjump class, and ``name(`` in code, name real things."""
+    objects = _public_objects()
+    classes = {n: objs for n, objs in objects.items() if n[:1].isupper()}
+    missing = set()
+    for path, text in TEXTS.items():
+        code = " ".join(re.findall(r"`([^`]+)`", text)) + " ".join(_blocks("python", text))
+        for cls, attr in re.findall(r"\b([A-Z]\w*)\.([A-Za-z_]\w*)", code):
+            if cls in classes and not any(hasattr(c, attr) for c in classes[cls]):
+                missing.add(f"{_rel(path)}: {cls}.{attr}")
+        for name in re.findall(r"(?<![.\w])([a-z_]\w*)\(", code):
+            if name in _BUILTIN_CALLS or name in objects:
+                continue
+            missing.add(f"{_rel(path)}: {name}(")
     assert not missing, sorted(missing)
 
 
