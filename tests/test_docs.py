@@ -161,3 +161,39 @@ def test_configuration_tables_list_every_key_with_its_default():
                 assert value == expected, f"{section}.{key}"
             else:
                 assert value == pytest.approx(expected), f"{section}.{key}"
+
+
+def test_every_public_function_class_and_method_has_a_docstring():
+    """The API reference shows only what has a docstring, so everything public has one.
+
+    Properties and the members of a Protocol are exempt: their class docstring documents
+    them (numpydoc ``Attributes``).
+    """
+    import inspect
+    import pkgutil
+    from typing import Protocol
+
+    import robustjump
+
+    undocumented = []
+    for info in pkgutil.walk_packages(robustjump.__path__, "robustjump."):
+        if any(part.startswith("_") for part in info.name.split(".")):
+            continue
+        mod = importlib.import_module(info.name)
+        for name, obj in vars(mod).items():
+            if name.startswith("_") or getattr(obj, "__module__", None) != mod.__name__:
+                continue
+            if not (inspect.isclass(obj) or inspect.isfunction(obj)):
+                continue
+            if not inspect.getdoc(obj):
+                undocumented.append(f"{mod.__name__}.{name}")
+            if not inspect.isclass(obj) or Protocol in obj.__mro__[1:]:
+                continue
+            for attr, member in vars(obj).items():
+                func = member.__func__ if isinstance(member, (classmethod, staticmethod)) \
+                    else member
+                if attr.startswith("_") or not inspect.isfunction(func):
+                    continue
+                if not inspect.getdoc(getattr(obj, attr)):  # an override may inherit it
+                    undocumented.append(f"{mod.__name__}.{name}.{attr}")
+    assert not undocumented, undocumented
