@@ -53,7 +53,7 @@ def test_python_examples_run(code):
 
 _BUILTIN_CALLS = {"print", "len", "max", "min", "abs", "range", "sqrt", "exp", "log", "cos",
                   "sin", "cosh", "sinh", "expm", "clip", "d", "f", "m", "p", "q", "c", "u",
-                  "y", "x", "U", "tanh", "c_y", "margin"}
+                  "y", "x", "U", "tanh", "c_y", "margin", "sat"}
 
 
 def _resolves(dotted):
