@@ -71,10 +71,10 @@ def update_best(best_d, best_t, state, d, t) -> None:
 
 
 def annulus_lower_bound(Qa, Qb, qpp_max, qpp_min, width, h):
-    """Lower bound of ||c - peg| - h| over a cell from Q = |c - peg|^2 at its ends.
+    """Lower bound of ``||c - peg| - h|`` over a cell from ``Q = |c - peg|^2`` at its ends.
 
-    ``qpp_max``/``qpp_min`` bound Q''/2 over the cell; linear interpolation of Q errs by at
-    most (width^2/4) * max|Q''/2|.
+    ``qpp_max``/``qpp_min`` bound ``Q''/2`` over the cell; linear interpolation of ``Q`` errs
+    by at most ``(width^2/4) * max|Q''/2|``.
     """
     wq = 0.25 * width * width
     q_lo = np.minimum(Qa, Qb) - wq * np.maximum(qpp_max, 0.0)

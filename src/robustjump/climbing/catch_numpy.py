@@ -166,6 +166,19 @@ class NumpyEngine:
 
     # -------------------------------------------------------------- a batch of states
     def solve(self, th: FloatArray, w: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Catch distance and time of a batch of detach states.
+
+        Parameters
+        ----------
+        th, w : ndarray, shape (n,)
+            Detach angles (rad) and rates (rad/s).
+
+        Returns
+        -------
+        distance, time : ndarray, shape (n,)
+            Minimum distance between the catching end and peg B over the flight (m), and
+            when it occurs (s).
+        """
         n = th.size
         par = self.state_constants(th, w)
         p32 = par[:6].astype(np.float32)

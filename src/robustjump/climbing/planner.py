@@ -434,7 +434,7 @@ def plan_swing_between(
         The ``[planner]`` section (already validated).
     max_window : float
         The returned trajectory is extended past the detach instant with its last torque
-        held until it covers this many seconds (:meth:`Plan.extended`).
+        held until it covers this many seconds (:meth:`~robustjump.core.plan.Plan.extended`).
     progress : callable, optional
         Receives the name of each stage (``"searching"``, ``"steering"``, ``"verifying"``).
 

@@ -6,8 +6,12 @@ the catch radius :math:`\varepsilon`.  This module samples it on grids, finds th
 state nearest to a given one, checks that a window of detach states reaches peg B at all,
 and resolves the scenario's nominal detach state.  The centre curve (:math:`\varepsilon =
 0`) is in :mod:`robustjump.climbing.centre`.  The names of the catch-distance module
-(:func:`catch_distance`, :func:`catch_margin`, :func:`in_preimage`,
-:func:`flight_end_time`, :class:`CatchDistance`, :func:`available_engines`) are available
+(:func:`~robustjump.climbing.catch.catch_distance`,
+:func:`~robustjump.climbing.catch.catch_margin`,
+:func:`~robustjump.climbing.catch.in_preimage`,
+:func:`~robustjump.climbing.catch.flight_end_time`,
+:class:`~robustjump.climbing.catch.CatchDistance`,
+:func:`~robustjump.climbing.catch.available_engines`) are available
 here too.
 """
 
@@ -197,7 +201,7 @@ def compute_preimage_grid(
     workers : int, optional
         Threads (default: up to 2).
     engine : {"auto", "numba", "numpy"}
-        See :func:`catch_distance`.
+        See :func:`~robustjump.climbing.catch.catch_distance`.
     """
     lo_t, hi_t = interval(theta0_range, "theta0_range")
     lo_w, hi_w = interval(thetadot0_range, "thetadot0_range")
@@ -345,8 +349,9 @@ def check_reachable(
 ) -> CentrePoint | FloatArray:
     """Check that some detach state of the window catches peg B.
 
-    Returns a state of the preimage (a :class:`CentrePoint` when one on the centre curve
-    was found from the grid's local minima, else the best grid state).
+    Returns a state of the preimage (a :class:`~robustjump.climbing.centre.CentrePoint`
+    when one on the centre curve was found from the grid's local minima, else the best grid
+    state).
 
     Raises
     ------

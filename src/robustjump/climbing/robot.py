@@ -180,7 +180,7 @@ class ClimbingRobot:
         t : array_like
             Time since detach, s (broadcast against the detach state).
         end : {1, 2}, optional
-            Which end; defaults to :attr:`catch_end`.
+            Which end; defaults to ``catch_end``.
         """
         s = end_sign(self, end)
         th, om, t = np.broadcast_arrays(

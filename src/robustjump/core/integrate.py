@@ -322,7 +322,7 @@ def ode_rhs(system: Maneuver, u: ArrayLike) -> Callable[[float, FloatArray], Flo
     """Right-hand side ``fun(t, x)`` for scipy's integrators under the held input ``u``.
 
     Uses the system's optional ``dynamics_scalar`` (Python floats: much cheaper per call
-    for a small system) and falls back to :meth:`Maneuver.dynamics`.
+    for a small system) and falls back to :meth:`~robustjump.core.maneuver.Maneuver.dynamics`.
     """
     uu = np.asarray(u, dtype=float).reshape(system.input_dim)
     fs = getattr(system, "dynamics_scalar", None)

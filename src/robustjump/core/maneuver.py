@@ -11,14 +11,14 @@ Conventions
 * The state is a vector :math:`x \in \mathbb R^n`, the input :math:`u \in \mathbb R^m`.
   Every method is vectorised over leading axes: ``x`` has shape ``(..., n)``, ``u`` shape
   ``(..., m)``, and the leading shapes broadcast.
-* Some state coordinates may be angles (period :math:`2\pi`); :attr:`angle_coordinates`
+* Some state coordinates may be angles (period :math:`2\pi`); ``angle_coordinates``
   names them so that sets, windows and figures can wrap them.
 * The goal margin :math:`m(x)` is :math:`\le 0` exactly when a transition at :math:`x`
   succeeds (for the climber: catch distance minus the catch radius, in metres).  The *goal
   preimage* is :math:`\{x : m(x) \le 0\}`.
 * A certified local bound on :math:`m` over axis-aligned boxes lets the core prove that a
-  set lies inside the preimage (:meth:`margin_upper_bound`) or that a cell misses it
-  (:meth:`margin_lower_bound`).
+  set lies inside the preimage (:meth:`Maneuver.margin_upper_bound`) or that a cell misses it
+  (:meth:`Maneuver.margin_lower_bound`).
 """
 
 from __future__ import annotations

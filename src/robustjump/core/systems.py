@@ -312,7 +312,7 @@ class AffineSystem(_MatrixValue, Record):
     def to_statespace(self, affine_input: bool = False) -> Any:
         """This system as a discrete-time python-control ``StateSpace`` (outputs: the state).
 
-        The sample time is :attr:`dt` (``True``, unspecified, when it is ``None``).
+        The sample time is ``dt`` (``True``, unspecified, when it is ``None``).
 
         Parameters
         ----------

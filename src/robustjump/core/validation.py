@@ -169,7 +169,10 @@ class ValidationSettings(Record):
         return LQRWeights(q=self.lqr_q, r=self.lqr_r, qf=self.lqr_qf)
 
     def check_system(self, system: Maneuver) -> None:
-        """Raise :class:`DimensionError` unless the per-state vectors fit ``system``."""
+        """Raise :class:`~robustjump.errors.DimensionError` unless the per-state vectors fit.
+
+        The vectors must have one entry per state coordinate of ``system``.
+        """
         n = system.state_dim
         for key in _STATE_VECTORS:
             if len(getattr(self, key)) != n:

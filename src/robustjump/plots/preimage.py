@@ -43,7 +43,7 @@ def plot_preimage(
     The region ``distance <= catch_radius`` is filled (``contourf`` of the exact distance
     field at the catch radius) and outlined.  Parts of the region thinner than the grid
     spacing (the fast-spinning bands) would come out dotted; the traced epsilon = 0 centre
-    curves (:func:`robustjump.climbing.preimage.centre_curve`), drawn as lines ``curve_width``
+    curves (:func:`robustjump.climbing.centre.centre_curve`), drawn as lines ``curve_width``
     points wide, keep them continuous.
 
     Parameters

@@ -1,7 +1,7 @@
 """Figure 10: Monte-Carlo success rates against detach jitter, open and closed loop.
 
 Every function takes the content of ``validation.json`` (the mapping returned by
-:meth:`robustjump.core.montecarlo.ValidationReport.to_dict`) and an optional ``ax`` (a new figure
+:meth:`robustjump.core.validation.ValidationReport.to_dict`) and an optional ``ax`` (a new figure
 when omitted), and returns a dict of the artists it drew, keyed ``"<plan>/<what>"``.
 """
 
