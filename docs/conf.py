@@ -59,7 +59,12 @@ autosummary_generate = False
 # build runs offline), so they are not checked either.
 nitpicky = True
 nitpick_ignore_regex = [
-    (r"py:.*", r"(numpy|scipy|collections|typing|os|pathlib|matplotlib|PIL|tqdm)(\..*)?"),
+    (
+        r"py:.*",
+        r"(numpy|scipy|matplotlib|PIL|tqdm|control|ompl|numba|highspy|daqp"
+        r"|collections|typing|os|pathlib|json|math|dataclasses|functools|itertools"
+        r"|tomllib|importlib|inspect|io|enum|abc|concurrent|threading)(\..*)?",
+    ),
     (r"py:.*", r"(.*\.)?_\w+"),  # private names (type aliases) that annotations mention
 ]
 

@@ -14,15 +14,15 @@ Files
 JSON
     ``{"format": "robustjump.<kind>", ...to_dict()}``, indented by two spaces, one trailing
     newline.  ``<kind>`` is the class name in snake case (``PlanResult`` ->
-    ``robustjump.plan_result``) unless the class sets :attr:`Record.RECORD_FORMAT`.  Floats
+    ``robustjump.plan_result``) unless the class sets ``RECORD_FORMAT``.  Floats
     are written with :func:`json.dumps`, i.e. by their shortest ``repr``, so they read back
     bit for bit; a non-finite float is written ``NaN``/``Infinity``/``-Infinity``, which
     :func:`json.loads` reads back (strict JSON readers do not).  ``load`` also reads files
     without the tag (written before it existed) and the older tags a class lists in
-    :attr:`Record.RECORD_LEGACY_FORMATS`.
+    ``RECORD_LEGACY_FORMATS``.
 Other suffixes
     A class that stores arrays more compactly lists the suffix in
-    :attr:`Record.RECORD_SUFFIXES` and defines ``to_<ext>(path)`` and classmethod
+    ``RECORD_SUFFIXES`` and defines ``to_<ext>(path)`` and classmethod
     ``from_<ext>(path)`` (``.npz`` for a preimage grid, ``.csv`` for a plan).
 
 Every file is written atomically: the content is produced first (a failing ``to_dict``
