@@ -112,13 +112,17 @@ class PointMassTarget:
     def dynamics_scalar(
         self, x: tuple[float, ...], u: tuple[float, ...]
     ) -> tuple[float, float, float, float]:
-        vx, vy = x[2], x[3]
-        s = math.sqrt(1.0 + vx * vx + vy * vy)
-        if self.inputs == 2:
-            fx, fy = u[0], u[1]
-        else:
-            fx, fy = math.cos(self.direction) * u[0], math.sin(self.direction) * u[0]
-        return (vx, vy, fx - self.drag * s * vx, fy - self.gravity - self.drag * s * vy)
+        # one expression per derivative (the integrators inline it): the operations of
+        # dynamics, in its order
+        return (
+            x[2],
+            x[3],
+            (u[0] if self.inputs == 2 else math.cos(self.direction) * u[0])
+            - self.drag * math.sqrt(1.0 + x[2] * x[2] + x[3] * x[3]) * x[2],
+            (u[1] if self.inputs == 2 else math.sin(self.direction) * u[0])
+            - self.gravity
+            - self.drag * math.sqrt(1.0 + x[2] * x[2] + x[3] * x[3]) * x[3],
+        )
 
     def jacobians(self, x: ArrayLike, u: ArrayLike) -> tuple[FloatArray, FloatArray]:
         x = np.asarray(x, dtype=float)

@@ -11,7 +11,7 @@ from fourstate import NoScalar, PointMassTarget
 from scipy.integrate import solve_ivp
 
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.core import integrate
+from robustjump.core import codegen, integrate
 from robustjump.errors import ConfigError, DimensionError
 
 ROBOT = ClimbingRobot()
@@ -178,6 +178,118 @@ def test_generated_stepper_for_four_states_equals_the_called_one():
             y = tuple(y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
                       for i in range(4))
         assert adv(x, u, 0.02, 3) == y
+
+
+# --------------------------------------------------------------------------- generated batch step
+def rk4_calling_dynamics(system, x, u, dt, substeps):
+    """RK4 calling the vectorised ``dynamics`` per stage (the generic arithmetic)."""
+    x, u = np.asarray(x, float), np.asarray(u, float)
+    lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1])
+    x = np.broadcast_to(x, lead + x.shape[-1:]).copy()
+    f = system.dynamics
+    h = dt / substeps
+    for _ in range(substeps):
+        k1 = f(x, u)
+        k2 = f(x + 0.5 * h * k1, u)
+        k3 = f(x + 0.5 * h * k2, u)
+        k4 = f(x + h * k3, u)
+        x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return x
+
+
+class CountingRobot(ClimbingRobot):
+    """The climber, counting the calls of its vectorised dynamics."""
+
+    calls = [0]
+
+    def dynamics(self, x, u):
+        self.calls[0] += 1
+        return super().dynamics(x, u)
+
+
+class DividingRobot(ClimbingRobot):
+    """The climber whose vectorised dynamics divides by the inertia (dynamics_scalar
+    multiplies by its inverse): the two do different operations."""
+
+    def dynamics(self, x, u):
+        x, u = np.asarray(x, float), np.asarray(u, float)
+        acc = u[..., 0] / self.inertia - self.gravity / self.length * np.cos(x[..., 0])
+        return np.stack(np.broadcast_arrays(x[..., 1], acc), axis=-1)
+
+
+class StatementsPointMass(PointMassTarget):
+    """The point mass with a ``dynamics_scalar`` of several statements."""
+
+    def dynamics_scalar(self, x, u):
+        vx, vy = x[2], x[3]
+        s = math.sqrt(1.0 + vx * vx + vy * vy)
+        return (vx, vy, u[0] - self.drag * s * vx, u[1] - self.gravity - self.drag * s * vy)
+
+
+GENERATED = {
+    "climber": ROBOT,
+    "climber m=0.7 L=1.3 g=9.5": ClimbingRobot(mass=0.7, length=1.3, gravity=9.5),
+    "point mass n=4 m=2": PointMassTarget(drag=0.45, gravity=1.7),
+}
+
+
+@pytest.mark.parametrize("name", list(GENERATED))
+def test_generated_batch_step_is_bit_identical_to_rk4_calling_dynamics(name):
+    system = GENERATED[name]
+    assert integrate.vectorised_stepper(system) is not None
+    assert integrate.vectorised_stepper(system) is integrate.vectorised_stepper(system)
+    rng = np.random.default_rng(9)
+    n, m = system.state_dim, system.input_dim
+    k = 1000
+    cases = [
+        (rng.uniform(-4, 4, (k, n)), rng.uniform(-6, 6, (k, m))),  # the Monte-Carlo batch
+        (rng.uniform(-4, 4, (k, n)), rng.uniform(-6, 6, m)),  # one shared input
+        (rng.uniform(-4, 4, n), rng.uniform(-6, 6, m)),  # one state
+        (rng.uniform(-4, 4, n), rng.uniform(-6, 6, (7, m))),  # one state, many inputs
+        (rng.uniform(-4, 4, (2, 5, n)), rng.uniform(-6, 6, (5, m))),  # broadcast leads
+    ]
+    for x, u in cases:
+        for dt, s in ((0.01, 1), (0.037, 3), (-0.02, 2)):
+            got = integrate.step(system, x, u, dt, s)
+            ref = rk4_calling_dynamics(system, x, u, dt, s)
+            assert got.shape == ref.shape
+            assert np.array_equal(got, ref)
+    # and the batch helpers built on step
+    x, u = cases[0]
+    X = integrate.rollout(system, x[:50], rng.uniform(-3, 3, (50, 12, m)), 0.02, 2)
+    assert np.all(np.isfinite(X)) and X.shape == (50, 13, n)
+
+
+def test_generated_batch_step_calls_no_dynamics():
+    robot = CountingRobot(mass=1.3)
+    x, u = np.zeros((10, 2)), np.ones((10, 1))
+    integrate.step(robot, x, u, 0.01, 2)  # generates and checks the stepper
+    before = CountingRobot.calls[0]
+    out = integrate.step(robot, x, u, 0.01, 2)
+    assert CountingRobot.calls[0] == before
+    assert np.array_equal(out, rk4_calling_dynamics(robot, x, u, 0.01, 2))
+    # per-state step lengths keep calling the system (4 stages x 2 steps)
+    before = CountingRobot.calls[0]
+    integrate.step(robot, x, u, np.full(10, 0.01), 2)
+    assert CountingRobot.calls[0] == before + 8
+
+
+def test_batch_step_falls_back_for_other_forms():
+    rng = np.random.default_rng(10)
+    # several statements; an input index beyond input_dim; no dynamics_scalar at all
+    for system in (StatementsPointMass(), PointMassTarget(inputs=1), NoScalar()):
+        assert codegen.vectorised_rk4_stepper(system) is None
+        assert integrate.vectorised_stepper(system) is None
+        x, u = random_point(system, rng, 20)
+        assert np.array_equal(integrate.step(system, x, u, 0.03, 2),
+                              rk4_calling_dynamics(system, x, u, 0.03, 2))
+    # generated, but dynamics does other operations: the check on probe states refuses it
+    robot = DividingRobot(mass=0.7, length=1.3)
+    assert codegen.vectorised_rk4_stepper(robot) is not None
+    assert integrate.vectorised_stepper(robot) is None
+    x, u = random_point(robot, rng, 20)
+    assert np.array_equal(integrate.step(robot, x, u, 0.03, 2),
+                          rk4_calling_dynamics(robot, x, u, 0.03, 2))
 
 
 # --------------------------------------------------------------------------- reference

@@ -230,10 +230,10 @@ class ClimbingRobot:
             lead = np.broadcast_shapes(lead, u.shape[:-1])
         out = np.empty(lead + (2,))
         out[..., 0] = x[..., 1]
-        # acc = u / I - (g / L) cos(theta), written in place (the hot loop of the batches)
+        # acc = u (1 / I) - (g / L) cos(theta): the operations of dynamics_scalar, in order
         acc = np.cos(x[..., 0])
         acc *= self._g_over_l
-        np.subtract(u[..., 0] / self.inertia, acc, out=out[..., 1])
+        np.subtract(u[..., 0] * self._inv_inertia, acc, out=out[..., 1])
         return out
 
     def dynamics_scalar(

@@ -22,16 +22,25 @@ from __future__ import annotations
 
 import ast
 import inspect
+import math
 import textwrap
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
 
 from robustjump.core.maneuver import Maneuver
 
-__all__ = ["ScalarAdvance", "inlined_rk4_stepper"]
+__all__ = ["ScalarAdvance", "VectorAdvance", "inlined_rk4_stepper", "vectorised_rk4_stepper"]
 
 #: ``advance(x, u, duration, steps) -> x_next`` on tuples of floats.
 ScalarAdvance = Callable[[Sequence[float], Sequence[float], float, int], tuple[float, ...]]
+
+#: ``advance(x, u, h, steps) -> x_next`` on arrays ``(..., n)``, ``(..., m)``; ``h`` one step.
+VectorAdvance = Callable[[NDArray[np.float64], NDArray[np.float64], float, int],
+                         NDArray[np.float64]]
 
 
 class _Inliner(ast.NodeTransformer):
@@ -126,16 +135,20 @@ class _Hoister(ast.NodeTransformer):
         return self.generic_visit(node)
 
 
-def inlined_rk4_stepper(system: Maneuver) -> ScalarAdvance | None:
-    """The RK4 stepper of :func:`robustjump.core.integrate.scalar_stepper`, generated.
+@dataclass
+class _Parsed:
+    """The rewritten return expressions of a ``dynamics_scalar`` and what they read."""
 
-    Returns ``advance(x, u, duration, steps) -> x_next`` with the expressions of the
-    system's ``dynamics_scalar`` written into the four stages, or ``None`` when that method
-    is not one ``return`` of a tuple of ``n`` expressions in ``x[i]``, ``u[j]``, numeric
-    attributes of the system and module functions (then the caller calls it per stage).
-    """
+    func: Any
+    exprs: list[ast.expr]
+    params: dict[str, float]
+
+
+def _parse(system: Maneuver) -> _Parsed | None:
+    """The ``n`` expressions of ``dynamics_scalar`` with ``x[i]``, ``u[j]``, ``self.name``
+    rewritten, or ``None`` when that method has another form."""
     func = getattr(type(system), "dynamics_scalar", None)
-    if not inspect.isfunction(func):
+    if not inspect.isfunction(func) or getattr(system, "dynamics_scalar", None) is None:
         return None
     try:
         tree = ast.parse(textwrap.dedent(inspect.getsource(func)))
@@ -164,8 +177,65 @@ def inlined_rk4_stepper(system: Maneuver) -> ScalarAdvance | None:
     rewritten = [inliner.visit(e) for e in body[0].value.elts]
     if not inliner.ok:
         return None
+    return _Parsed(func, rewritten, inliner.params)
+
+
+def _build(parsed: _Parsed, bound: dict[str, Any], lines: list[str], label: str) -> Any:
+    """Compile ``lines`` (the body of ``advance``) in a closure over ``bound``."""
+    source = f"def make({', '.join(bound)}):\n" + "\n".join("    " + line for line in lines)
+    source += "\n    return advance\n"
+    namespace: dict[str, Any] = {}
+    exec(compile(source, f"<{label}>", "exec"), parsed.func.__globals__, namespace)
+    return namespace["make"](*bound.values())
+
+
+def _stages(
+    n: int, first: list[str], exprs: list[str], update: str, fresh: frozenset[int] = frozenset()
+) -> list[str]:
+    """The lines of one RK4 step (in the stage loop) on the locals ``a0 .. a{n-1}``.
+
+    For the coordinates in ``fresh`` (arrays: derivatives of the shape of the states) the
+    sums are accumulated in place in new arrays: the same operations, fewer allocations.
+    """
+    rng = range(n)
+    lines = [f"        k1_{i} = {first[i]}" for i in rng]
+    for k, (coef, prev) in enumerate((("h2", "k1"), ("h2", "k2"), ("h", "k3")), 2):
+        for i in rng:
+            if i in fresh:  # coef * k + a == a + coef * k, bit for bit
+                lines += [f"        _x{i} = {coef} * {prev}_{i}", f"        _x{i} += a{i}"]
+            else:
+                lines.append(f"        _x{i} = a{i} + {coef} * {prev}_{i}")
+        lines += [f"        k{k}_{i} = {exprs[i]}" for i in rng]
+    combo = "k1_{i} + 2.0 * k2_{i} + 2.0 * k3_{i} + k4_{i}"
+    for i in rng:
+        if i in fresh:  # ((k1 + 2 k2) + 2 k3) + k4, times h6, plus a: in that order
+            lines += [f"        _s = 2.0 * k2_{i}", f"        _s += k1_{i}",
+                      f"        _s += 2.0 * k3_{i}", f"        _s += k4_{i}",
+                      "        _s *= h6", f"        _s += a{i}", f"        a{i} = _s"]
+        else:
+            lines.append("        " + update.format(i=i, s=combo.format(i=i)))
+    return lines
+
+
+def _reads_state(tree: ast.AST) -> bool:
+    return any(isinstance(s, ast.Name) and s.id.startswith("_x") for s in ast.walk(tree))
+
+
+def inlined_rk4_stepper(system: Maneuver) -> ScalarAdvance | None:
+    """The RK4 stepper of :func:`robustjump.core.integrate.scalar_stepper`, generated.
+
+    Returns ``advance(x, u, duration, steps) -> x_next`` with the expressions of the
+    system's ``dynamics_scalar`` written into the four stages, or ``None`` when that method
+    is not one ``return`` of a tuple of ``n`` expressions in ``x[i]``, ``u[j]``, numeric
+    attributes of the system and module functions (then the caller calls it per stage).
+    """
+    parsed = _parse(system)
+    if parsed is None:
+        return None
+    n, m = system.state_dim, system.input_dim
+    rewritten = parsed.exprs
     hoister = _Hoister()
-    binder = _Binder(func.__globals__)
+    binder = _Binder(parsed.func.__globals__)
     trees = [binder.visit(hoister.visit(e)) for e in rewritten]
     exprs = [ast.unparse(e) for e in trees]
     first = [ast.unparse(_Rename().visit(e)) for e in trees]
@@ -179,22 +249,86 @@ def inlined_rk4_stepper(system: Maneuver) -> ScalarAdvance | None:
         "    h2, h6 = 0.5 * h, h / 6.0",
         "    for _ in range(steps):",
     ]
-    for i in rng:
-        lines.append(f"        k1_{i} = {first[i]}")
-    for k, (coef, prev) in enumerate((("h2", "k1"), ("h2", "k2"), ("h", "k3")), 2):
-        for i in rng:
-            lines.append(f"        _x{i} = a{i} + {coef} * {prev}_{i}")
-        for i in rng:
-            lines.append(f"        k{k}_{i} = {exprs[i]}")
-    for i in rng:
-        lines.append(f"        a{i} += h6 * (k1_{i} + 2.0 * k2_{i} + 2.0 * k3_{i} + k4_{i})")
+    lines += _stages(n, first, exprs, "a{i} += h6 * ({s})")
     lines.append(f"    return ({', '.join(f'a{i}' for i in rng)},)")
-    bound = {f"_p_{k}": v for k, v in inliner.params.items()} | binder.bound
-    params = ", ".join(bound)
-    source = f"def make({params}):\n" + "\n".join("    " + line for line in lines)
-    source += "\n    return advance\n"
-    namespace: dict[str, Any] = {}
-    exec(compile(source, f"<rk4 stepper of {type(system).__name__}>", "exec"),
-         func.__globals__, namespace)
-    out: ScalarAdvance = namespace["make"](*bound.values())
+    bound = {f"_p_{k}": v for k, v in parsed.params.items()} | binder.bound
+    out: ScalarAdvance = _build(parsed, bound, lines, f"rk4 stepper of {type(system).__name__}")
+    return out
+
+
+#: ``math`` functions and the numpy ufuncs the vectorised stepper calls instead.
+_NUMPY_OF_MATH = {
+    "cos": np.cos, "sin": np.sin, "tan": np.tan, "acos": np.arccos, "asin": np.arcsin,
+    "atan": np.arctan, "atan2": np.arctan2, "cosh": np.cosh, "sinh": np.sinh,
+    "tanh": np.tanh, "exp": np.exp, "expm1": np.expm1, "log": np.log, "log1p": np.log1p,
+    "sqrt": np.sqrt, "hypot": np.hypot, "fabs": np.fabs, "copysign": np.copysign,
+}
+
+
+class _NumpyBinder(_Binder):
+    """``math.f`` -> the numpy ufunc ``f`` (a local of the stepper); other modules fail."""
+
+    def __init__(self, namespace: dict[str, Any]) -> None:
+        super().__init__(namespace)
+        self.ok = True
+
+    def visit_Attribute(self, node: ast.Attribute) -> ast.AST:
+        if isinstance(node.value, ast.Name) and isinstance(node.ctx, ast.Load):
+            module = self.namespace.get(node.value.id)
+            if inspect.ismodule(module):
+                ufunc = _NUMPY_OF_MATH.get(node.attr) if module is math else None
+                if ufunc is None:
+                    self.ok = False
+                    return node
+                name = f"_g_np_{node.attr}"
+                self.bound[name] = ufunc
+                return ast.copy_location(ast.Name(name, ast.Load()), node)
+        return self.generic_visit(node)
+
+
+def vectorised_rk4_stepper(system: Maneuver) -> VectorAdvance | None:
+    """The batch RK4 map of :func:`robustjump.core.integrate.step`, generated.
+
+    Returns ``advance(x, u, h, steps) -> x_next``: ``steps`` RK4 steps of length ``h`` (a
+    float) from the states ``x`` (shape ``(..., n)``) under the held inputs ``u`` (shape
+    ``(..., m)``, broadcast against ``x``), as a new ``(..., n)`` array.  The expressions
+    of the system's ``dynamics_scalar`` are written into the stages on one contiguous
+    array per coordinate, ``math`` functions replaced by the numpy ufuncs of the same name;
+    arithmetic on inputs and parameters only is done once, before the stage loop.  Returns
+    ``None`` when ``dynamics_scalar`` has another form (as :func:`inlined_rk4_stepper`) or
+    calls a function that has no numpy counterpart here.
+
+    Whether the result is bit-for-bit that of RK4 calling the system's vectorised
+    ``dynamics`` depends on the two methods doing the same operations in the same order;
+    the caller checks it.
+    """
+    parsed = _parse(system)
+    if parsed is None:
+        return None
+    n, m = system.state_dim, system.input_dim
+    hoister = _Hoister()
+    binder = _NumpyBinder(parsed.func.__globals__)
+    trees = [binder.visit(hoister.visit(e)) for e in parsed.exprs]
+    if not binder.ok:
+        return None
+    fresh = frozenset(i for i, e in enumerate(trees) if _reads_state(e))
+    exprs = [ast.unparse(e) for e in trees]
+    first = [ast.unparse(_Rename().visit(e)) for e in trees]
+    rng = range(n)
+    lines = [
+        "def advance(x, u, h, steps):",
+        *(f"    a{i} = x[..., {i}].copy()" for i in rng),  # contiguous coordinates
+        *(f"    _u{j} = u[..., {j}]" for j in range(m)),
+        *(f"    _c{i} = {e}" for i, e in enumerate(hoister.hoisted)),
+        "    h2, h6 = 0.5 * h, h / 6.0",
+        "    for _ in range(steps):",
+        *_stages(n, first, exprs, "a{i} = a{i} + h6 * ({s})", fresh),
+        "    out = _np_empty(x.shape)",
+        *(f"    out[..., {i}] = a{i}" for i in rng),
+        "    return out",
+    ]
+    bound = {f"_p_{k}": v for k, v in parsed.params.items()} | binder.bound
+    bound["_np_empty"] = np.empty
+    label = f"vectorised rk4 stepper of {type(system).__name__}"
+    out: VectorAdvance = _build(parsed, bound, lines, label)
     return out

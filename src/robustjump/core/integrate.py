@@ -20,6 +20,7 @@ time-first: a plan of ``N`` steps has inputs of shape ``(N, m)`` and states of s
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -29,7 +30,12 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import ode, solve_ivp
 
 from robustjump.core import checks
-from robustjump.core.codegen import ScalarAdvance, inlined_rk4_stepper
+from robustjump.core.codegen import (
+    ScalarAdvance,
+    VectorAdvance,
+    inlined_rk4_stepper,
+    vectorised_rk4_stepper,
+)
 from robustjump.core.maneuver import Maneuver
 from robustjump.errors import ConfigError, DimensionError, RobustJumpError
 
@@ -45,6 +51,7 @@ __all__ = [
     "ode_rhs",
     "rollout_scalar",
     "scalar_stepper",
+    "vectorised_stepper",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -61,6 +68,82 @@ def inputs_array(system: Maneuver, u: ArrayLike, name: str = "u") -> FloatArray:
 
 def _substeps(substeps: Any) -> int:
     return checks.integer(substeps, "substeps", minimum=1, maximum=10_000)
+
+
+def _rk4_buffered(
+    f: Callable[[FloatArray, FloatArray], FloatArray], x: FloatArray, u: FloatArray, h: float,
+    steps: int,
+) -> FloatArray:
+    """``steps`` RK4 steps of length ``h`` calling ``f`` per stage, in preallocated buffers."""
+    x = x.copy()
+    h2, h6 = 0.5 * h, h / 6.0
+    arg = np.empty_like(x)
+    acc = np.empty_like(x)
+    for _ in range(steps):
+        k1 = f(x, u)
+        np.multiply(k1, h2, out=arg)
+        arg += x
+        k2 = f(arg, u)
+        np.multiply(k2, h2, out=arg)
+        arg += x
+        k3 = f(arg, u)
+        np.multiply(k3, h, out=arg)
+        arg += x
+        k4 = f(arg, u)
+        np.multiply(k2, 2.0, out=acc)
+        acc += k1
+        np.multiply(k3, 2.0, out=arg)
+        acc += arg
+        acc += k4
+        acc *= h6
+        x += acc
+    return x
+
+
+#: id(system) -> (weak reference or keeper of the system, its checked generated stepper)
+_VECTORISED: dict[int, tuple[Callable[[], Any], VectorAdvance | None]] = {}
+
+
+def _checked_vectorised_stepper(system: Maneuver) -> VectorAdvance | None:
+    generated = vectorised_rk4_stepper(system)
+    if generated is None:
+        return None
+    # the generated arithmetic must be that of the system's own ``dynamics``, bit for bit
+    rng = np.random.default_rng(0)
+    n, m = system.state_dim, system.input_dim
+    x = rng.uniform(-2.0, 2.0, (64, n))
+    u = rng.uniform(-2.0, 2.0, (64, m))
+    try:
+        with np.errstate(all="ignore"):
+            got = generated(x, u, 0.01, 2)
+            ref = _rk4_buffered(system.dynamics, x, u, 0.01, 2)
+            same = got.shape == ref.shape and np.array_equal(got, ref, equal_nan=True)
+    except Exception:  # noqa: BLE001 - any failure of the generated code means: not usable
+        return None
+    return generated if same else None
+
+
+def vectorised_stepper(system: Maneuver) -> VectorAdvance | None:
+    """The generated batch RK4 map of ``system`` (cached per instance), or ``None``.
+
+    :func:`step` with one step length and no sensitivities integrates with it:
+    ``advance(x, u, h, steps) -> x_next`` has the expressions of the system's optional
+    ``dynamics_scalar`` written into the stages on one contiguous array per coordinate
+    (:func:`robustjump.core.codegen.vectorised_rk4_stepper`), and is used only when, on
+    probe states, it gives bit for bit the result of RK4 calling ``system.dynamics``
+    (else ``None``: the generic loop).
+    """
+    key = id(system)
+    hit = _VECTORISED.get(key)
+    if hit is not None and hit[0]() is system:
+        return hit[1]
+    generated = _checked_vectorised_stepper(system)
+    try:
+        keeper: Callable[[], Any] = weakref.ref(system, lambda _: _VECTORISED.pop(key, None))
+    except TypeError:  # no weak references (e.g. slots): the cache keeps the system alive
+        keeper = lambda: system  # noqa: E731
+    _VECTORISED[key] = (keeper, generated)
+    return generated
 
 
 def step(
@@ -103,39 +186,23 @@ def step(
     if u.shape[-1:] != (m,):
         raise DimensionError(f"u must have last dimension {m}, got shape {u.shape}")
     s = _substeps(substeps)
-    lead = np.broadcast_shapes(x.shape[:-1], u.shape[:-1], np.shape(dt))
-    x = np.broadcast_to(x, lead + (n,)).astype(float, copy=True)
-    # u keeps its own leading shape: the system broadcasts it (a held input is often shared)
     dt_arr = np.asarray(dt, dtype=float)
+    lead = x.shape[:-1]
+    if dt_arr.ndim or (u.shape[:-1] != lead and u.ndim > 1):  # (a batch's shapes agree)
+        lead = np.broadcast_shapes(lead, u.shape[:-1], dt_arr.shape)
+        x = np.broadcast_to(x, lead + (n,))
+    # u keeps its own leading shape: the system broadcasts it (a held input is often shared)
     h: float | FloatArray = (  # one step length stays a scalar (cheaper than an array of copies)
         float(dt_arr) / s if dt_arr.ndim == 0 else np.broadcast_to(dt_arr / s, lead)[..., None]
     )
     f = system.dynamics
     if not sensitivities:
-        if isinstance(h, float):
-            # the batches' hot loop: the same arithmetic, bit for bit, in preallocated buffers
-            h2, h6 = 0.5 * h, h / 6.0
-            arg = np.empty_like(x)
-            acc = np.empty_like(x)
-            for _ in range(s):
-                k1 = f(x, u)
-                np.multiply(k1, h2, out=arg)
-                arg += x
-                k2 = f(arg, u)
-                np.multiply(k2, h2, out=arg)
-                arg += x
-                k3 = f(arg, u)
-                np.multiply(k3, h, out=arg)
-                arg += x
-                k4 = f(arg, u)
-                np.multiply(k2, 2.0, out=acc)
-                acc += k1
-                np.multiply(k3, 2.0, out=arg)
-                acc += arg
-                acc += k4
-                acc *= h6
-                x += acc
-            return x
+        if isinstance(h, float):  # the batches' hot loop
+            generated = vectorised_stepper(system)
+            if generated is not None:
+                return generated(x, u, h, s)
+            return _rk4_buffered(f, x, u, h, s)
+        x = x.copy()
         for _ in range(s):
             k1 = f(x, u)
             k2 = f(x + 0.5 * h * k1, u)
@@ -144,6 +211,7 @@ def step(
             x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         return x
     # tangent T = d x / d (x0, u), shape (..., n, n + m), propagated with the stages
+    x = x.copy()
     T = np.zeros(lead + (n, n + m))
     T[..., :, :n] = np.eye(n)
     hh = h if isinstance(h, float) else h[..., None]
