@@ -190,12 +190,14 @@ def _build(parsed: _Parsed, bound: dict[str, Any], lines: list[str], label: str)
 
 
 def _stages(
-    n: int, first: list[str], exprs: list[str], update: str, fresh: frozenset[int] = frozenset()
+    n: int, first: list[str], exprs: list[str], update: str, fresh: frozenset[int] = frozenset(),
+    final: bool = False,
 ) -> list[str]:
     """The lines of one RK4 step (in the stage loop) on the locals ``a0 .. a{n-1}``.
 
     For the coordinates in ``fresh`` (arrays: derivatives of the shape of the states) the
     sums are accumulated in place in new arrays: the same operations, fewer allocations.
+    ``final``: the step's result goes into the columns of the array ``out``.
     """
     rng = range(n)
     lines = [f"        k1_{i} = {first[i]}" for i in rng]
@@ -211,9 +213,13 @@ def _stages(
         if i in fresh:  # ((k1 + 2 k2) + 2 k3) + k4, times h6, plus a: in that order
             lines += [f"        _s = 2.0 * k2_{i}", f"        _s += k1_{i}",
                       f"        _s += 2.0 * k3_{i}", f"        _s += k4_{i}",
-                      "        _s *= h6", f"        _s += a{i}", f"        a{i} = _s"]
+                      "        _s *= h6"]
+            lines += ([f"        _np_add(_s, a{i}, out=out[..., {i}])"] if final
+                      else [f"        _s += a{i}", f"        a{i} = _s"])
         else:
             lines.append("        " + update.format(i=i, s=combo.format(i=i)))
+            if final:
+                lines.append(f"        out[..., {i}] = a{i}")
     return lines
 
 
@@ -317,18 +323,19 @@ def vectorised_rk4_stepper(system: Maneuver) -> VectorAdvance | None:
     rng = range(n)
     lines = [
         "def advance(x, u, h, steps):",
-        *(f"    a{i} = x[..., {i}].copy()" for i in rng),  # contiguous coordinates
+        *(f"    a{i} = x[..., {i}]" for i in rng),  # views, never written
         *(f"    _u{j} = u[..., {j}]" for j in range(m)),
         *(f"    _c{i} = {e}" for i, e in enumerate(hoister.hoisted)),
         "    h2, h6 = 0.5 * h, h / 6.0",
-        "    for _ in range(steps):",
-        *_stages(n, first, exprs, "a{i} = a{i} + h6 * ({s})", fresh),
         "    out = _np_empty(x.shape)",
-        *(f"    out[..., {i}] = a{i}" for i in rng),
+        "    for _ in range(steps - 1):",
+        *_stages(n, first, exprs, "a{i} = a{i} + h6 * ({s})", fresh),
+        "    if True:  # the last step writes the columns of out",
+        *_stages(n, first, exprs, "a{i} = a{i} + h6 * ({s})", fresh, final=True),
         "    return out",
     ]
     bound = {f"_p_{k}": v for k, v in parsed.params.items()} | binder.bound
-    bound["_np_empty"] = np.empty
+    bound["_np_empty"], bound["_np_add"] = np.empty, np.add
     label = f"vectorised rk4 stepper of {type(system).__name__}"
     out: VectorAdvance = _build(parsed, bound, lines, label)
     return out
