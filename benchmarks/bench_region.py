@@ -10,7 +10,7 @@ Prints, measured in this run:
 * the certification of the chosen subset with and without the adaptive target
   (evaluations and time), against a uniform Lipschitz grid at the finest spacing needed.
 
-Usage: ``python benchmarks/bench_region.py [--repeats N] [--figure docs/fig_region.png]``
+Usage: ``python benchmarks/bench_region.py [--repeats N] [--figure docs/figures/convex_subset.png]``
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ bound of its goal margin :math:`m` over axis-aligned boxes
 points (:meth:`~robustjump.core.maneuver.Maneuver.goal_margin`).  A system may offer both
 at once as an optional method ``margin_bounds(centres, half_widths) -> (margin at the
 centres, upper, weights)``; the certifier then uses it (one evaluation instead of two).
-The *catch margin* of the certificate is :math:`-m` (positive inside the preimage), so the
+The margin of the certificate (for the climber, the catch margin in metres) is :math:`-m` (positive inside the preimage), so the
 certificate proves :math:`-m > ` ``min_margin`` on the whole polytope.
 
 Argument
@@ -134,13 +134,13 @@ class Certificate(Record):
             lips = ", ".join(f"{v:.3g}" for v in self.lipschitz)
             cells = " x ".join(f"{v:.2e}" for v in self.finest_spacing)
             return (
-                f"certified: catch margin >= {self.margin_lower_bound:.3e} m everywhere "
-                f"(smallest sampled {self.min_sampled_margin:.3e} m at ({pt}); Lipschitz "
+                f"certified: -goal_margin >= {self.margin_lower_bound:.3e} everywhere "
+                f"(smallest sampled {self.min_sampled_margin:.3e} at ({pt}); Lipschitz "
                 f"{lips} per unit of each coordinate; finest cells {cells}; "
                 f"{self.evaluations} evaluations)"
             )
         return (
-            f"not certified ({self.reason}): margin {self.min_sampled_margin:.3e} m at "
+            f"not certified ({self.reason}): -goal_margin {self.min_sampled_margin:.3e} at "
             f"({pt})"
         )
 
