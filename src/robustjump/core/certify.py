@@ -6,8 +6,9 @@ bound of its goal margin :math:`m` over axis-aligned boxes
 points (:meth:`~robustjump.core.maneuver.Maneuver.goal_margin`).  A system may offer both
 at once as an optional method ``margin_bounds(centres, half_widths) -> (margin at the
 centres, upper, weights)``; the certifier then uses it (one evaluation instead of two).
-The margin of the certificate (for the climber, the catch margin in metres) is :math:`-m` (positive inside the preimage), so the
-certificate proves :math:`-m > ` ``min_margin`` on the whole polytope.
+The margin of the certificate is :math:`-m`, positive inside the preimage (for the climber,
+the catch margin in metres), so the certificate proves :math:`-m >` ``min_margin`` on the
+whole polytope.
 
 Argument
 --------
