@@ -38,8 +38,10 @@ LAYERS = {
 CORE_FORBIDDEN = {"matplotlib", "tqdm", "ompl", "PIL"}
 #: Packages a function may import on first use (optional, or slow to import): python-control
 #: and OMPL are optional; numba compiles (or loads from its cache) on first use; highspy's
-#: core class is the one that builds a model without printing a banner.
+#: core class is the one that builds a model without printing a banner; scipy.stats and
+#: scipy.integrate take most of a second each to import and serve one path each.
 LAZY_OK = {"control", "ompl", "numba", "PIL", "matplotlib", "cvxpy", "highspy"}
+LAZY_SCIPY = {"scipy.stats", "scipy.integrate"}
 #: Package modules a function may import on first use, with the reason.
 LAZY_MODULES = {
     ("robustjump.climbing.catch", "robustjump.climbing.catch_kernel"): "the numba kernel "
@@ -200,7 +202,7 @@ def test_function_level_imports_are_of_optional_packages_or_commands() -> None:
         for mod, _names, top, typing_only in _imports(path):
             if top or typing_only:
                 continue
-            if mod.split(".")[0] in LAZY_OK:
+            if mod.split(".")[0] in LAZY_OK or mod in LAZY_SCIPY:
                 continue
             if any((module, t) in LAZY_MODULES for t in _targets(mod, _names)):
                 continue

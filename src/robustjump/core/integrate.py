@@ -27,7 +27,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import ode, solve_ivp
 
 from robustjump.core import checks
 from robustjump.core.codegen import (
@@ -416,6 +415,9 @@ def interval_solution(
     Returns scipy's ``OdeResult``; ``.sol(s)`` is the continuous solution, ``.y[:, -1]`` the
     state at ``dt``.
     """
+    # scipy.integrate takes most of a second to import: loaded by the reference path only
+    from scipy.integrate import solve_ivp
+
     sol = solve_ivp(ode_rhs(system, u), (0.0, dt), x, method="DOP853", rtol=rtol, atol=atol,
                     dense_output=True)
     if not sol.success:  # pragma: no cover - smooth bounded dynamics
@@ -481,6 +483,8 @@ def simulate(
 
         fun = fun_array
         held = list(uu)
+    from scipy.integrate import ode  # see interval_solution
+
     solver = ode(fun).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=100000)
     for k in range(N):
         solver.set_initial_value(states[k], 0.0).set_f_params(held[k])

@@ -18,7 +18,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.stats import binomtest
 
 from robustjump.core import checks
 from robustjump.core.record import Record
@@ -65,6 +64,9 @@ def binomial_ci(
 @lru_cache(maxsize=4096)
 def _interval(k: int, n: int, level: float, method: str) -> tuple[float, float]:
     tail = 0.5 + 0.5 * level  # as scipy computes the two-sided Wilson quantile
+    # scipy.stats takes most of a second to import: loaded on the first interval
+    from scipy.stats import binomtest
+
     low = binomtest(k, n, alternative="greater").proportion_ci(tail, method).low
     high = binomtest(k, n, alternative="less").proportion_ci(tail, method).high
     return max(0.0, float(low)), min(1.0, float(high))
