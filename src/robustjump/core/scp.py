@@ -31,8 +31,8 @@ larger margin at the offending states and the iteration goes on.  Only verified 
 are accepted.  The length then grows one step at a time (warm start: the last accepted plan
 with one step appended, or prepended by integrating backwards), and stops at the first
 length SCP cannot make feasible.  The final plan is verified once more with an independent
-adaptive integrator (:func:`robustjump.core.windowcheck.time_in_goal`, DOP853); if that
-check were ever to disagree, the previous accepted plan would be returned instead.  The
+adaptive integrator (:func:`robustjump.core.windowcheck.window_time_in_goal`, DOP853);
+if that check were ever to disagree, the previous accepted plan would be returned instead.  The
 result therefore never claims a window the re-simulation does not confirm, and it is never
 shorter than the verified part of the initial plan.
 
@@ -60,7 +60,12 @@ from robustjump.core.record import Record
 from robustjump.core.scp_result import NonConvexResult
 from robustjump.core.solvers import new_highs
 from robustjump.core.viability import check_box
-from robustjump.core.windowcheck import WindowCheck, check_window, stays_in_goal, time_in_goal
+from robustjump.core.windowcheck import (
+    WindowCheck,
+    check_window,
+    stays_in_goal,
+    window_time_in_goal,
+)
 from robustjump.errors import ConfigError, DimensionError, InfeasibleError
 
 __all__ = ["ScpSettings", "NonConvexResult", "non_convex_most_robust"]
@@ -588,7 +593,7 @@ def non_convex_most_robust(
             )
     states = dop853[: n + 1]
     init_t = (
-        time_in_goal(system, x0_init, u_init, dt, max_window, None, resolution)["t_exit"]
+        window_time_in_goal(system, x0_init, u_init, dt, max_window, None, resolution)["t_exit"]
         if init_verified >= 0
         else 0.0
     )

@@ -40,7 +40,7 @@ class NonConvexResult(Record):
     time_in_preimage : float
         Continuous time from ``x_0`` until the nonlinear state (input held at ``u[-1]``
         after the window) leaves the goal preimage, resolved to ``resolution`` (DOP853,
-        :func:`robustjump.core.windowcheck.time_in_goal`), s.
+        :func:`robustjump.core.windowcheck.window_time_in_goal`), s.
     min_margin : float
         Smallest ``-goal_margin`` over the sampled window.
     box : ndarray, shape (2, n)

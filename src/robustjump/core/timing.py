@@ -27,7 +27,15 @@ from robustjump.core.maneuver import Maneuver
 from robustjump.core.record import Record
 from robustjump.errors import ConfigError, DimensionError
 
-__all__ = ["TimeInSet", "Member", "PlanLike", "time_in_set", "in_goal", "time_in_goal"]
+__all__ = [
+    "TimeInSet",
+    "Member",
+    "PlanLike",
+    "time_in_set",
+    "bisect_boundary",
+    "in_goal",
+    "time_in_goal",
+]
 
 FloatArray = NDArray[np.float64]
 #: ``member(x)`` for states ``x`` of shape ``(..., n)`` returns bools of shape ``(...)``.
@@ -109,8 +117,12 @@ def _members(member: Member, x: FloatArray) -> NDArray[np.bool_]:
     return out
 
 
-def _bisect(member: Member, sol: Any, s_in: float, s_out: float, tol: float) -> float:
-    """Boundary between ``s_in`` (inside) and ``s_out`` (outside) of one interval."""
+def bisect_boundary(member: Member, sol: Any, s_in: float, s_out: float, tol: float) -> float:
+    """Boundary between ``s_in`` (inside the set) and ``s_out`` (outside) of one interval.
+
+    ``sol(s)`` is the continuous state at local time ``s``; the bracket is halved until it
+    is at most ``tol`` wide, and its middle returned.
+    """
     while abs(s_out - s_in) > tol:
         mid = 0.5 * (s_in + s_out)
         if _members(member, sol(mid).reshape(1, -1))[0]:
@@ -147,7 +159,7 @@ def _first_exit(
     j = int(np.argmin(inside))  # first outside sample along the scan
     if j == 0:  # the scan starts on the boundary
         return float(s[0])
-    return _bisect(member, sol, float(s[j - 1]), float(s[j]), resolution * 1e-3)
+    return bisect_boundary(member, sol, float(s[j - 1]), float(s[j]), resolution * 1e-3)
 
 
 def time_in_set(

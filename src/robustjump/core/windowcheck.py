@@ -9,8 +9,9 @@ instants.
   (:func:`robustjump.core.integrate.rollout_scalar`) at the control instants and, between
   them, the state every ``resolution`` seconds integrated from the preceding instant
   (:func:`robustjump.core.integrate.advance`); the exact goal margin at every sample.
-* :func:`stays_in_goal`, :func:`time_in_goal` -- the independent check: the continuous
-  stay from ``x_0`` in the preimage (optionally also a box) on the adaptive DOP853 solution
+* :func:`stays_in_goal`, :func:`window_time_in_goal` -- the independent check: the
+  continuous stay from ``x_0`` in the preimage (optionally also a box) on the adaptive
+  DOP853 solution
   (:func:`robustjump.core.integrate.interval_solution`), sampled every ``resolution``
   seconds with every exit refined by bisection.
 """
@@ -28,8 +29,15 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.core import checks, integrate
 from robustjump.core.maneuver import Maneuver
 from robustjump.core.record import Record
+from robustjump.core.timing import bisect_boundary
 
-__all__ = ["WindowCheck", "check_window", "dense_states", "stays_in_goal", "time_in_goal"]
+__all__ = [
+    "WindowCheck",
+    "check_window",
+    "dense_states",
+    "stays_in_goal",
+    "window_time_in_goal",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -209,17 +217,6 @@ def check_window(
 
 
 # --------------------------------------------------------------------------- adaptive check
-def _bisect(member: Any, sol: Any, s_in: float, s_out: float, tol: float) -> float:
-    """Boundary between ``s_in`` (inside) and ``s_out`` (outside) of one interval."""
-    while abs(s_out - s_in) > tol:
-        mid = 0.5 * (s_in + s_out)
-        if member(sol(mid).reshape(1, -1))[0]:
-            s_in = mid
-        else:
-            s_out = mid
-    return 0.5 * (s_in + s_out)
-
-
 def stays_in_goal(
     system: Maneuver,
     x0: ArrayLike,
@@ -303,7 +300,7 @@ def stays_in_goal(
             )
             if not inside.all():
                 j = int(np.argmin(inside))  # first outside sample
-                s = 0.0 if j == 0 else _bisect(
+                s = 0.0 if j == 0 else bisect_boundary(
                     members[i], sol.sol, float(offsets[j - 1]), float(offsets[j]),
                     resolution * 1e-3,
                 )
@@ -333,7 +330,7 @@ def stays_in_goal(
     return stays, np.array(states)
 
 
-def time_in_goal(
+def window_time_in_goal(
     system: Maneuver,
     x0: ArrayLike,
     u: ArrayLike,
