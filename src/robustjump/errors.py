@@ -18,6 +18,7 @@ __all__ = [
     "UnreachableError",
     "CertificationError",
     "PlanningError",
+    "UnreachableStateError",
     "DependencyError",
 ]
 
@@ -97,6 +98,14 @@ class PlanningError(RobustJumpError, RuntimeError):
         super().__init__(message)
         self.closest_state = closest_state
         self.closest_distance = closest_distance
+
+
+class UnreachableStateError(UnreachableError, PlanningError):
+    """A planner's target state is proven unreachable from its start state.
+
+    Both an :class:`UnreachableError` (the message starts ``"unreachable: "`` and gives the
+    proof) and a :class:`PlanningError` (it carries the closest approach found).
+    """
 
 
 class DependencyError(RobustJumpError, ImportError):

@@ -38,15 +38,22 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import lsq_linear
 
 from robustjump.climbing.preimage import nominal_state
+from robustjump.climbing.reach import Reachability, decide_reachability, direct_window
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import PlannerParams, Scenario
+from robustjump.climbing.steering import SteeringResult, steer_arrival
 from robustjump.core import checks, integrate
 from robustjump.core.plan import Plan
 from robustjump.core.record import Record
-from robustjump.errors import ConfigError, DependencyError, DimensionError, PlanningError
+from robustjump.errors import (
+    ConfigError,
+    DependencyError,
+    DimensionError,
+    PlanningError,
+    UnreachableStateError,
+)
 
 __all__ = [
     "ALGORITHMS",
@@ -59,6 +66,8 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+_TWO_PI = 2.0 * math.pi
 
 #: Planner names accepted by ``planner.algorithm``.
 ALGORITHMS: tuple[str, ...] = ("RRT", "KPIECE1", "SST")
@@ -105,34 +114,6 @@ def _make_planner(oc: Any, si: Any, algorithm: str) -> Any:
 
 # --------------------------------------------------------------------------- results
 @dataclass(frozen=True, eq=False)
-class SteeringResult:
-    """Outcome of :func:`steer_arrival`.
-
-    Attributes
-    ----------
-    torque : ndarray, shape (N,)
-        Corrected torques (within the bounds).
-    states : ndarray, shape (N + 1, 2)
-        States under ``torque`` (adaptive integrator).
-    error : float
-        ``max |states[-1] - target|`` over both coordinates.
-    iterations : int
-        Gauss-Newton iterations taken.
-    steps_modified : int
-        Number of trailing torques the final iterations were allowed to change.
-    converged : bool
-        Whether ``error <= tol``.
-    """
-
-    torque: FloatArray
-    states: FloatArray
-    error: float
-    iterations: int
-    steps_modified: int
-    converged: bool
-
-
-@dataclass(frozen=True, eq=False)
 class PlanResult(Record):
     """A planned swing and how it was found.
 
@@ -165,6 +146,15 @@ class PlanResult(Record):
         Largest torque magnitude used, and the bound.
     verified : bool
         ``arrival_error <= arrival_tolerance`` and ``max_abs_torque <= torque_limit``.
+    turns : int
+        The swing ends at ``target[0] + 2 pi turns`` physically; the returned trajectory is
+        shifted by ``-2 pi turns`` so that it detaches at ``target`` itself (its start is
+        the start angle minus ``2 pi turns``).
+    source : {"search", "witness"}
+        Whether the swing comes from OMPL's search or from the reachability witness (used
+        when the search finds no path).
+    reachability : Reachability or None
+        The reachability decision made before the search.
     """
 
     trajectory: Plan
@@ -182,6 +172,9 @@ class PlanResult(Record):
     max_abs_torque: float
     torque_limit: float
     verified: bool
+    turns: int = 0
+    source: str = "search"
+    reachability: Reachability | None = None
 
     def summary(self) -> dict[str, Any]:
         """Everything except the trajectory, JSON-ready."""
@@ -202,11 +195,17 @@ class PlanResult(Record):
             "verified": self.verified,
             "n_steps": self.trajectory.detach_index,
             "swing_duration": self.trajectory.detach_time,
+            "turns": self.turns,
+            "source": self.source,
+            "reachability": (
+                None if self.reachability is None else self.reachability.summary()
+            ),
         }
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict: :meth:`summary` plus the trajectory."""
-        return {**self.summary(), "trajectory": self.trajectory.to_dict()}
+        reach = None if self.reachability is None else self.reachability.to_dict()
+        return {**self.summary(), "reachability": reach, "trajectory": self.trajectory.to_dict()}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> PlanResult:
@@ -227,123 +226,16 @@ class PlanResult(Record):
             max_abs_torque=float(data["max_abs_torque"]),
             torque_limit=float(data["torque_limit"]),
             verified=bool(data["verified"]),
+            turns=int(data.get("turns", 0)),
+            source=str(data.get("source", "search")),
+            reachability=(
+                None if data.get("reachability") is None
+                else Reachability.from_dict(data["reachability"])
+            ),
         )
 
 
 # --------------------------------------------------------------------------- steering
-def _arrival_jacobian(
-    robot: ClimbingRobot, states: FloatArray, torque: FloatArray, dt: float, n_last: int
-) -> FloatArray:
-    """d x_N / d tau_j for the last ``n_last`` steps, shape (2, n_last).
-
-    The per-step derivatives of the RK4 map (8 steps per interval) come from
-    :func:`robustjump.core.integrate.step`, vectorised over the steps.
-    """
-    n = torque.size
-    lo = n - n_last
-    _, A, B = integrate.step(
-        robot, states[lo:n], torque[lo:n, None], dt, substeps=8, sensitivities=True
-    )
-    J = np.empty((2, n_last))
-    M = np.eye(2)
-    for i in range(n_last - 1, -1, -1):
-        J[:, i] = M @ B[i, :, 0]
-        M = M @ A[i]
-    return J
-
-
-def steer_arrival(
-    robot: ClimbingRobot,
-    start: ArrayLike,
-    torque: ArrayLike,
-    dt: float,
-    target: ArrayLike,
-    *,
-    steer_steps: int = 40,
-    tol: float = 1e-6,
-    max_iterations: int = 30,
-    rtol: float = 1e-10,
-    atol: float = 1e-12,
-) -> SteeringResult:
-    """Change the last torques so that the swing ends exactly at ``target``.
-
-    Gauss-Newton shooting on the nonlinear dynamics: each iteration linearises the final
-    state in the last ``m`` torques (variational equations) and solves
-    ``min |J du + r|^2 + mu^2 |du|^2`` subject to the torque bounds (a small damping
-    ``mu`` keeps the change near the least-norm one).  ``m`` starts at ``steer_steps`` and
-    doubles, up to all ``N`` torques, whenever an iteration fails to halve the residual.
-
-    Parameters
-    ----------
-    robot : ClimbingRobot
-        Model; ``robot.torque_limit`` bounds the torques.
-    start : array_like, shape (2,)
-        Initial state.
-    torque : array_like, shape (N,)
-        Initial torques (clipped to the bounds first).
-    dt : float
-        Control step, s.
-    target : array_like, shape (2,)
-        Required final state.
-    steer_steps : int
-        Trailing torques modified at first.
-    tol : float
-        Required ``max |x_N - target|``.
-    max_iterations : int
-        Iteration cap.
-    rtol, atol : float
-        Tolerances of the adaptive integrator that measures the residual.
-    """
-    start = np.asarray(start, float)
-    target = np.asarray(target, float)
-    if target.shape != (2,):
-        raise DimensionError(f"target must have shape (2,), got {target.shape}")
-    lim = float(robot.torque_limit)
-    u = np.clip(np.asarray(torque, float).copy(), -lim, lim)
-    n = u.size
-    if n == 0:
-        raise ConfigError("torque must have at least one step to steer")
-    m = int(min(max(1, steer_steps), n))
-    states = integrate.simulate(robot, start, u, dt, rtol=rtol, atol=atol).states
-    r = states[-1] - target
-    err = float(np.max(np.abs(r)))
-    it = 0
-    target_err = 0.05 * tol
-    while err > target_err and it < max_iterations:
-        it += 1
-        J = _arrival_jacobian(robot, states, u, dt, m)
-        mu = 1e-4 * max(1.0, float(np.linalg.norm(J, 2)))
-        A = np.vstack([J, mu * np.eye(m)])
-        rhs = np.concatenate([-r, np.zeros(m)])
-        lb = -lim - u[n - m :]
-        ub = lim - u[n - m :]
-        sol = lsq_linear(A, rhs, bounds=(lb, ub))
-        du = sol.x
-        # backtracking on the true residual keeps the iteration monotone
-        step = 1.0
-        accepted = False
-        for _ in range(8):
-            trial = u.copy()
-            trial[n - m :] = np.clip(u[n - m :] + step * du, -lim, lim)
-            tstates = integrate.simulate(robot, start, trial, dt, rtol=rtol, atol=atol).states
-            tr = tstates[-1] - target
-            terr = float(np.max(np.abs(tr)))
-            if terr < err:
-                accepted = True
-                break
-            step *= 0.5
-        if accepted:
-            progress = terr / err
-            u, states, r, err = trial, tstates, tr, terr
-        else:
-            progress = 1.0
-        if progress > 0.5 and err > target_err:
-            if m == n and not accepted:
-                break
-            m = min(n, 2 * m)
-    return SteeringResult(u, states, err, it, m, err <= tol)
-
-
 # --------------------------------------------------------------------------- planning
 def _check_target(target: ArrayLike, limit: float) -> FloatArray:
     x = np.asarray(target, float)
@@ -465,31 +357,26 @@ def plan_swing_between(
             f"{cfg.thetadot_limit}"
         )
     tol_th, tol_om = cfg.goal_tolerance
-    scale = tol_th / tol_om  # planner coordinate z = scale * thetadot
-    th_lo = min(start[0], target[0]) - math.pi
-    th_hi = max(start[0], target[0]) + math.pi
-    om_lim = cfg.thetadot_limit
+    tol_text = f"(1 = the goal tolerance {list(cfg.goal_tolerance)})"
 
     ob, oc, ou = load_ompl()
     hook = progress if progress is not None else (lambda _stage: None)
     hook("searching")
+    reach = decide_reachability(robot, start, target, dt, cfg)
+    if reach.status == "unreachable":
+        c = reach.closest_state
+        raise UnreachableStateError(
+            f"unreachable: the detach state ({target[0]:.4g}, {target[1]:.4g}) cannot be "
+            f"reached from ({start[0]:.4g}, {start[1]:.4g}): {reach.reason}; closest approach "
+            f"of the grid search ({c[0]:.4g}, {c[1]:.4g}), normalised distance "
+            f"{reach.closest_distance:.3g} {tol_text}",
+            closest_state=c.copy(),
+            closest_distance=reach.closest_distance,
+        )
+    bounds, goals = _search_space(start, target, reach)
     path_u, path_d, status, exact, t_plan = _search(
-        ob,
-        oc,
-        ou,
-        robot,
-        dt,
-        start,
-        target,
-        seed,
-        algorithm,
-        time_limit,
-        scale,
-        tol_th,
-        (th_lo, th_hi),
-        om_lim,
-        cfg.control_steps,
-        cfg.substeps,
+        ob, oc, ou, robot, dt, start, goals, seed, algorithm, time_limit, tol_th / tol_om,
+        tol_th, bounds, cfg.thetadot_limit, cfg.control_steps, cfg.substeps,
     )
     torque = np.repeat(path_u, path_d)
     if torque.size:
@@ -497,40 +384,57 @@ def plan_swing_between(
     else:
         planned = start.reshape(1, 2)
     end = planned[-1]
-    dist = float(math.hypot((end[0] - target[0]) / tol_th, (end[1] - target[1]) / tol_om))
-    if not exact:
+    k_search = int(round((end[0] - target[0]) / _TWO_PI))
+    dist = float(math.hypot((end[0] - target[0] - _TWO_PI * k_search) / tol_th,
+                            (end[1] - target[1]) / tol_om))
+    too_long = exact and torque.size * dt > cfg.max_duration * (1 + 1e-9)
+    candidates: list[tuple[str, FloatArray, int, FloatArray, float]] = []
+    if exact and not too_long:
+        candidates.append(("search", torque, k_search, end, dist))
+    if reach.reachable and reach.witness_torque.size:
+        candidates.append(("witness", reach.witness_torque, reach.turns, reach.witness_end,
+                           reach.witness_distance))
+    if not candidates:
+        why = (f"its path of {torque.size * dt:.4g} s exceeds planner.max_duration = "
+               f"{cfg.max_duration:g} s" if too_long else f"status: {status}")
         raise PlanningError(
-            f"{algorithm} did not reach the nominal state ({target[0]:.4g}, "
-            f"{target[1]:.4g}) within {time_limit:g} s (status: {status}); closest "
-            f"approach ({end[0]:.4g}, {end[1]:.4g}), normalised distance {dist:.3g} "
-            f"(1 = the goal tolerance {list(cfg.goal_tolerance)})",
+            f"the planner found no path in {t_plan:.3g} s: {algorithm} ({why}) came closest "
+            f"at ({end[0]:.4g}, {end[1]:.4g}) to the detach state ({target[0]:.4g}, "
+            f"{target[1]:.4g}), closest approach at normalised distance {dist:.3g} "
+            f"{tol_text}; reachability {reach.status}: {reach.reason}; try --planner-time, "
+            "planner.algorithm or planner.max_duration",
             closest_state=end.copy(),
             closest_distance=dist,
         )
     hook("steering")
-    steer = steer_arrival(
-        robot, start, torque, dt, target, steer_steps=cfg.steer_steps, tol=1e-6
-    )
-    if not steer.converged:
+    for source, u0, turns, end, dist in candidates:
+        goal = target + np.array([_TWO_PI * turns, 0.0])
+        steer = steer_arrival(robot, start, u0, dt, goal, steer_steps=cfg.steer_steps, tol=1e-6)
+        if steer.converged:
+            break
+    else:
         x = steer.states[-1]
         raise PlanningError(
             f"steering could not bring the swing from ({end[0]:.4g}, {end[1]:.4g}) onto "
-            f"the nominal state ({target[0]:.4g}, {target[1]:.4g}) within the torque "
+            f"the nominal state ({goal[0]:.4g}, {goal[1]:.4g}) within the torque "
             f"bounds; closest approach ({x[0]:.8g}, {x[1]:.8g}), error {steer.error:.3g}",
             closest_state=x.copy(),
             closest_distance=steer.error,
         )
     hook("verifying")
     n = steer.torque.size
+    shift = np.array([_TWO_PI * turns, 0.0])
     metadata = {
         "generator": "robustjump.climbing.planner.plan_swing",
         "algorithm": algorithm,
         "seed": seed,
         "target": target.tolist(),
+        "turns": turns,
+        "source": source,
     }
     traj = Plan(
-        dt, start, steer.torque, steer.states, n, label="arbitrary", metadata=metadata,
-        state_names=robot.state_names, input_names=robot.input_names,
+        dt, start - shift, steer.torque, steer.states - shift, n, label="arbitrary",
+        metadata=metadata, state_names=robot.state_names, input_names=robot.input_names,
     ).extended(robot, max_window)
     arrival = float(np.max(np.abs(traj.detach_state - target)))
     max_tau = traj.max_abs_torque()
@@ -542,7 +446,7 @@ def plan_swing_between(
         target=target,
         planning_time=t_plan,
         total_time=time.perf_counter() - t_begin,
-        planner_state=end.copy(),
+        planner_state=end - shift,
         planner_goal_distance=dist,
         steering_iterations=steer.iterations,
         steered_steps=steer.steps_modified,
@@ -551,7 +455,32 @@ def plan_swing_between(
         max_abs_torque=max_tau,
         torque_limit=float(robot.torque_limit),
         verified=verified,
+        turns=turns,
+        source=source,
+        reachability=reach,
     )
+
+
+def _search_space(
+    start: FloatArray, target: FloatArray, reach: Reachability
+) -> tuple[tuple[float, float], list[FloatArray]]:
+    """Angle bounds of the search and its goal states (2 pi-equivalents of ``target``).
+
+    When the reachability witness reaches the target's own angle, the search keeps to
+    :func:`~robustjump.climbing.reach.direct_window` with that one goal; otherwise the
+    window grows by a turn on each side (and to the witness's turn) and every
+    2 pi-equivalent of the target inside it is a goal.
+    """
+    lo, hi = direct_window(start, target)
+    if reach.reachable and reach.turns == 0:
+        return (lo, hi), [target]
+    shifted = target[0] + _TWO_PI * reach.turns
+    lo = min(lo, shifted - math.pi) - _TWO_PI
+    hi = max(hi, shifted + math.pi) + _TWO_PI
+    j_lo = math.ceil((lo - target[0]) / _TWO_PI)
+    j_hi = math.floor((hi - target[0]) / _TWO_PI)
+    goals = [target + np.array([_TWO_PI * j, 0.0]) for j in range(j_lo, j_hi + 1)]
+    return (lo, hi), goals
 
 
 def _search(
@@ -561,7 +490,7 @@ def _search(
     robot: ClimbingRobot,
     dt: float,
     start: FloatArray,
-    target: FloatArray,
+    goals: list[FloatArray],
     seed: int,
     algorithm: str,
     time_limit: float,
@@ -615,9 +544,19 @@ def _search(
         si.setMinMaxControlDuration(int(control_steps[0]), int(control_steps[1]))
         s0 = space.allocState()
         s0[0], s0[1] = float(start[0]), float(start[1] * scale)
-        sg = space.allocState()
-        sg[0], sg[1] = float(target[0]), float(target[1] * scale)
-        ss.setStartAndGoalStates(s0, sg, threshold)
+        if len(goals) == 1:
+            sg = space.allocState()
+            sg[0], sg[1] = float(goals[0][0]), float(goals[0][1] * scale)
+            ss.setStartAndGoalStates(s0, sg, threshold)
+        else:
+            ss.setStartState(s0)
+            gs = ob.GoalStates(si)
+            for g in goals:
+                sg = space.allocState()
+                sg[0], sg[1] = float(g[0]), float(g[1] * scale)
+                gs.addState(sg)
+            gs.setThreshold(threshold)
+            ss.setGoal(gs)
         ss.setPlanner(_make_planner(oc, si, algorithm))
         ss.setup()
         ptc = ob.plannerOrTerminationCondition(

@@ -241,6 +241,15 @@ class PlannerParams:
         RK4 steps per ``synthesis.dt`` in the planner's propagator.
     steer_steps : int
         Trailing torques the exact-arrival steering changes first (doubled when needed).
+    max_duration : float
+        Swing horizon, s: the longest swing considered.  A detach state that no swing of at
+        most this long can reach is refused as unreachable (:mod:`robustjump.climbing.reach`),
+        and a searched swing longer than this is not used.
+    reach_grid : tuple of int
+        Cells along theta (one turn) and thetadot (the rate bound's range) of the
+        reachability search.
+    reach_hold_steps : int
+        Steps of ``synthesis.dt`` each torque of the reachability search is held.
     """
 
     algorithm: str = "RRT"
@@ -251,6 +260,9 @@ class PlannerParams:
     control_steps: tuple[int, int] = (1, 20)
     substeps: int = 2
     steer_steps: int = 40
+    max_duration: float = 20.0
+    reach_grid: tuple[int, int] = (180, 200)
+    reach_hold_steps: int = 5
 
     def __post_init__(self) -> None:
         put = functools.partial(set_field, self)
@@ -266,6 +278,10 @@ class PlannerParams:
         put("control_steps", (lo, hi))
         put("substeps", checks.integer(self.substeps, "planner.substeps", 1))
         put("steer_steps", checks.integer(self.steer_steps, "planner.steer_steps", 1))
+        put("max_duration", checks.positive(self.max_duration, "planner.max_duration"))
+        put("reach_grid", _integer_pair(self.reach_grid, "planner.reach_grid", 4))
+        put("reach_hold_steps",
+            checks.integer(self.reach_hold_steps, "planner.reach_hold_steps", 1))
 
 #: Seed-ellipsoid axes of the convex-subset candidates (see :class:`RegionParams`).
 REGION_AXES: tuple[str, ...] = ("preimage", "flow-", "flow0", "flow+")
