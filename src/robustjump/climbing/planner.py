@@ -407,12 +407,17 @@ def plan_swing_between(
             closest_distance=dist,
         )
     hook("steering")
-    for source, u0, turns, end, dist in candidates:
-        goal = target + np.array([_TWO_PI * turns, 0.0])
-        steer = steer_arrival(robot, start, u0, dt, goal, steer_steps=cfg.steer_steps, tol=1e-6)
+    steered: list[SteeringResult] = []
+    for candidate in candidates:
+        goal = target + np.array([_TWO_PI * candidate[2], 0.0])
+        steer = steer_arrival(
+            robot, start, candidate[1], dt, goal, steer_steps=cfg.steer_steps, tol=1e-6
+        )
+        steered.append(steer)
         if steer.converged:
             break
-    else:
+    source, _, turns, end, dist = candidates[len(steered) - 1]
+    if not steer.converged:
         x = steer.states[-1]
         raise PlanningError(
             f"steering could not bring the swing from ({end[0]:.4g}, {end[1]:.4g}) onto "

@@ -340,7 +340,7 @@ def _grid_search(
         steps = np.zeros(x.shape[0], int)
         for k in range(1, max_hold + 1):
             live = np.flatnonzero(alive)
-            xk = integrate.step(robot, x[live], u[live], dt, substeps=settings.substeps)
+            xk = integrate.advance(robot, x[live], u[live], dt, substeps=settings.substeps)
             x[live] = xk
             ok = inside(xk) & (t_node[live] + k <= horizon_steps)
             d = np.where(ok, distance(xk), np.inf)

@@ -16,9 +16,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "plan",
         help="plan a swing to the nominal detach state (randomized planner, Fig. 4)",
-        description="Plan a swing from the start state to the nominal detach state with "
-        "OMPL's control planners, steer it onto the nominal state exactly, measure how long "
-        "it stays in the goal preimage and write DIR/arbitrary.json, DIR/arbitrary.csv and "
+        description="Decide whether the nominal detach state can be reached from the start "
+        "state, plan a swing to it with OMPL's control planners (the reachability witness when "
+        "they find none), steer it onto the nominal state exactly, measure how long it stays "
+        "in the goal preimage and write DIR/arbitrary.json, DIR/arbitrary.csv and "
         "DIR/fig4_arbitrary.png.",
     )
     add_config_arg(p)
@@ -30,11 +31,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="OMPL planner (default: planner.algorithm)",
     )
     p.add_argument(
+        "--planner-time",
         "--time-limit",
+        dest="time_limit",
         type=float,
         default=None,
         metavar="S",
-        help="search time limit, s (default: planner.time_limit)",
+        help="wall-time budget of the randomized search, s (default: planner.time_limit)",
     )
     p.add_argument(
         "--out", default="results", metavar="DIR", help="output folder (default: results)"
@@ -52,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     from robustjump.views import swing_view
 
     if args.time_limit is not None:
-        checks.positive(args.time_limit, "--time-limit")
+        checks.positive(args.time_limit, "--planner-time")
     if args.seed is not None:
         checks.integer(args.seed, "--seed", 0)
     scenario = load_scenario(args)
@@ -79,12 +82,17 @@ def run(args: argparse.Namespace) -> int:
         fig.tight_layout()
         fig.savefig(stage / "fig4_arbitrary.png", dpi=150)
     xd = traj.detach_state
+    how = (
+        "the randomized search found no path; this is the reachability witness, steered"
+        if result.source == "witness" else ""
+    )
+    turns = f", after {abs(result.turns)} turn(s) over the top" if result.turns else ""
     print(
         f"Planned the arbitrary swing with {result.algorithm} (seed {result.seed}) in "
-        f"{result.planning_time:.3f} s of search ({result.total_time:.3f} s with steering): "
+        f"{result.planning_time:.3f} s of search ({result.total_time:.3f} s in all): "
         f"{traj.detach_index} steps of {traj.dt:g} s ({traj.detach_time:.2f} s) from "
         f"({traj.start[0]:.4f}, {traj.start[1]:.4f}) to the nominal detach state "
-        f"({xd[0]:.4f}, {xd[1]:.4f}), arrival error {result.arrival_error:.1e} after "
+        f"({xd[0]:.4f}, {xd[1]:.4f}){turns}{f' ({how})' if how else ''}, arrival error {result.arrival_error:.1e} after "
         f"{result.steering_iterations} steering iterations on the last "
         f"{result.steered_steps} torques, |torque| <= {result.max_abs_torque:.3f} of "
         f"{result.torque_limit:g} N m.  It stays in the goal preimage for "
