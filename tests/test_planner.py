@@ -135,6 +135,9 @@ def test_bad_arguments():
         ({"control_steps": [0, 2]}, r"planner.control_steps\[0\]"),
         ({"substeps": 0}, "planner.substeps"),
         ({"steer_steps": 1.5}, "planner.steer_steps"),
+        ({"max_duration": -1.0}, "planner.max_duration"),
+        ({"reach_grid": [180, 1.5]}, "planner.reach_grid"),
+        ({"reach_hold_steps": 1.5}, "planner.reach_hold_steps"),
     ],
 )
 def test_planner_section_is_validated(change, message):
@@ -220,3 +223,34 @@ def test_plan_command_failure_leaves_no_files(tmp_path, capsys):
     assert main(["plan", "--config", str(cfg), "--out", str(out)]) == 2
     assert "closest approach" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_plan_command_planner_time_and_its_alias(tmp_path, capsys):
+    from robustjump.cli import main
+    from robustjump.core.plan import Plan
+
+    cfg = tmp_path / "g35.toml"
+    cfg.write_text("[robot]\ngravity = 3.5\n")
+    for flag in ("--planner-time", "--time-limit"):
+        out = tmp_path / flag.strip("-")
+        assert main(["plan", "--config", str(cfg), flag, "2", "--out", str(out)]) == 0
+        text = capsys.readouterr().out
+        assert "turn(s) over the top" in text
+        traj = Plan.load(out / "arbitrary.json")
+        target = nominal_state(Scenario.from_toml(cfg))
+        assert np.max(np.abs(traj.detach_state - target)) <= 1e-6
+        assert traj.metadata["turns"] != 0
+        assert traj.metadata["plan"]["reachability"]["status"] == "reachable"
+    assert main(["plan", "--planner-time", "0", "--out", str(tmp_path / "x")]) == 2
+    assert "--planner-time must be > 0" in capsys.readouterr().err
+
+
+def test_plan_command_refuses_a_proven_unreachable_state(tmp_path, capsys):
+    from robustjump.cli import main
+
+    cfg = tmp_path / "weak.toml"
+    cfg.write_text("[robot]\ntorque_limit = 0.05\n")
+    assert main(["plan", "--config", str(cfg), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "unreachable: the detach state" in err and "0.05 N m" in err
+    assert not (tmp_path / "out").exists()

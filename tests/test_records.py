@@ -97,6 +97,7 @@ def _instances(run: PipelineResult) -> dict[str, list[Any]]:
         "PlanValidation": list(report.plans),
         "ValidationReport": [report],
         "PlanResult": [run.plan],
+        "Reachability": [run.plan.reachability],
         "PreimageGrid": [run.preimage.grid, views.zoom],
         "Certificate": [run.subset.subset.certificate],
         "Ellipsoid": [iris_res.ellipsoid],

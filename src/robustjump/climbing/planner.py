@@ -1,30 +1,42 @@
 r"""Randomized kinodynamic planner for the swing phase (the paper's "arbitrary" trajectory).
 
 :func:`plan_swing` finds a swing from the scenario's start state to the nominal detach
-state in two stages.
+state in three stages.
 
+0. **Reachability** (:func:`robustjump.climbing.reach.decide_reachability`): a target that
+   an energy bound proves unreachable within ``planner.max_duration`` is refused with
+   :class:`~robustjump.errors.UnreachableStateError` ("unreachable: ..."); otherwise a grid
+   search looks for a witness torque sequence.
 1. **Randomized search** with one of OMPL's control-space planners (RRT, KPIECE1; SST when
    the installed bindings expose it).  The state space is :math:`(\theta, \dot\theta)` with
-   :math:`\theta` real (not wrapped) in
-   :math:`[\min(\theta_s, \theta_n) - \pi, \max(\theta_s, \theta_n) + \pi]`, so a trajectory
-   never jumps by :math:`2\pi` and the detach state is reached with the nominal angle
-   itself, and :math:`|\dot\theta| \le` ``planner.thetadot_limit``.  The control is the
+   :math:`\theta` real (not wrapped), so a trajectory never jumps by :math:`2\pi`, and
+   :math:`|\dot\theta| \le` ``planner.thetadot_limit``.  When the witness reaches the
+   target's own angle, :math:`\theta` keeps to
+   :math:`[\min(\theta_s, \theta_n) - \pi, \max(\theta_s, \theta_n) + \pi]` and the goal is
+   the nominal state; otherwise that window grows by a turn on each side (and to the
+   witness's turn) and the goal is every :math:`2\pi`-equivalent of the nominal state in
+   it, so swings over the top are in the space.  The control is the
    torque in ``[-torque_limit, torque_limit]``, held for whole multiples of ``dt``
    (``planner.control_steps`` gives the fewest and most steps per control); the propagator
-   integrates eq. 8 with ``planner.substeps`` RK4 steps per ``dt``.  The goal is the
-   ellipse with semi-axes ``planner.goal_tolerance`` around the nominal state (the planner
+   integrates eq. 8 with ``planner.substeps`` RK4 steps per ``dt``.  The goal region is the
+   ellipse with semi-axes ``planner.goal_tolerance`` around the goal states (the planner
    works in the coordinates :math:`(\theta, \dot\theta\, r_\theta / r_{\dot\theta})`, where
    that ellipse is a disc).  OMPL's random generator is seeded, so the same seed gives the
-   same trajectory.
-2. **Exact arrival**: a Gauss-Newton shooting step on the nonlinear dynamics changes the
-   last ``planner.steer_steps`` torques (more when needed) so that the state at the end of
-   the swing equals the nominal state; the Jacobian comes from the variational equations,
-   each step is a bound-constrained least-squares problem (torque bounds enforced), and
-   the residual is measured with the adaptive integrator of
-   :func:`robustjump.core.integrate.simulate`.
+   same trajectory.  When the search finds no path (or one longer than
+   ``planner.max_duration``), the witness is used; without one the planner raises
+   :class:`~robustjump.errors.PlanningError` ("the planner found no path in N s: ...").
+2. **Exact arrival**
+   (:func:`~robustjump.climbing.steering.steer_arrival`): a Gauss-Newton shooting step on
+   the nonlinear dynamics changes the last ``planner.steer_steps`` torques (more when
+   needed) so that the state at the end of the swing equals the goal state; the Jacobian
+   comes from the variational equations, each step is a bound-constrained least-squares
+   problem (torque bounds enforced), and the residual is measured with the adaptive
+   integrator of :func:`robustjump.core.integrate.simulate`.
 
-The returned trajectory continues past the detach instant with its last torque held, up
-to ``synthesis.max_window`` (see :meth:`robustjump.core.plan.Plan.extended`).
+A swing that ends at :math:`\theta_n + 2\pi k` is shifted by :math:`-2\pi k` (the same
+motion): it detaches at the nominal state itself and starts :math:`2\pi k` below the start
+angle; ``k`` is :attr:`PlanResult.turns`.  The returned trajectory continues past the
+detach instant with its last torque held, up to ``synthesis.max_window`` (see :meth:`robustjump.core.plan.Plan.extended`).
 """
 
 from __future__ import annotations
@@ -336,10 +348,14 @@ def plan_swing_between(
 
     Raises
     ------
+    UnreachableStateError
+        If the target is proven unreachable (:mod:`robustjump.climbing.reach`); the message
+        starts ``"unreachable: "`` and gives the proof; also a :class:`PlanningError`.
     PlanningError
-        If the search does not reach the goal ellipse within the time limit, or the
-        steering cannot reach the nominal state within the torque bounds; carries the
-        closest approach (``closest_state``, ``closest_distance``).
+        If neither the search (within the time limit) nor the reachability search finds a
+        path ("the planner found no path in N s: ..."), or the steering cannot reach the
+        target within the torque bounds; carries the closest approach (``closest_state``,
+        ``closest_distance``).
     DependencyError
         If OMPL is missing or broken, or the chosen planner is not in its bindings.
     ConfigError

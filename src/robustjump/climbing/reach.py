@@ -24,9 +24,13 @@ A target that violates one of them is unreachable; the reason gives the numbers.
 ``"reachable"``, with a witness.  A deterministic breadth-first search on the cylinder
 :math:`(\theta \bmod 2\pi, \dot\theta)`, cut into ``planner.reach_grid`` cells: from each
 newly reached cell's representative (a state reached exactly from the start) the torques
-:math:`-\tau_{max}, 0, \tau_{max}` are each held for ``planner.reach_hold_steps`` steps of
-``dt`` (RK4, ``planner.substeps`` per step, the rate bound checked at every step); a
-state that enters a cell not reached before becomes that cell's representative.  The first
+:math:`-0.8\,\tau_{max}, 0, 0.8\,\tau_{max}` (the margin leaves the exact-arrival steering
+room in both directions) are each held for at least ``planner.reach_hold_steps`` steps of
+``dt``, then until the state leaves its cell (RK4, ``planner.substeps`` per step, the rate
+bound and the horizon checked at every step); a state that enters a cell not reached
+before becomes that cell's representative.  The search first keeps to the unwrapped
+angles of :func:`direct_window` and the target's own angle (a witness with no turn), then
+searches the whole cylinder.  The first
 state within the goal tolerance of any :math:`2\pi`-equivalent of the target ends the
 search; its torque sequence, re-simulated with the adaptive integrator of
 :func:`robustjump.core.integrate.simulate`, is the witness (it ends within the goal
@@ -265,6 +269,10 @@ class _Search:
 #: has not left its cell.
 _MAX_HOLDS = 8
 
+#: Fraction of the torque limit the search applies, so that the witness leaves the exact-arrival
+#: steering room in both directions.
+_WITNESS_TORQUE = 0.8
+
 
 def _grid_search(
     robot: ClimbingRobot,
@@ -290,7 +298,7 @@ def _grid_search(
     hold = int(settings.reach_hold_steps)
     max_hold = _MAX_HOLDS * hold
     horizon_steps = int(math.floor(settings.max_duration / dt + 1e-9))
-    torques = np.array([-lim, 0.0, lim])
+    torques = np.array([-lim, 0.0, lim]) * _WITNESS_TORQUE
     if window is None:
         lo, n_th = -math.pi, n_turn
     else:
