@@ -138,7 +138,7 @@ def test_sweep_every_case_plans_or_is_refused_with_a_reason():
     assert kinds == ["planned"] * 7 + ["no detach state"] * 2 + ["unreachable"] * 2
     assert any(res.turns != 0 for k, res in outcomes if k == "planned")
     # the unreachable ones really are: the energy bound the proof quotes, re-derived here
-    for case, (kind, err) in zip(SWEEP, outcomes):
+    for case, (kind, err) in zip(SWEEP, outcomes, strict=True):
         if kind != "unreachable":
             continue
         scenario = _scenario(**case)

@@ -36,7 +36,8 @@ state in three stages.
 A swing that ends at :math:`\theta_n + 2\pi k` is shifted by :math:`-2\pi k` (the same
 motion): it detaches at the nominal state itself and starts :math:`2\pi k` below the start
 angle; ``k`` is :attr:`PlanResult.turns`.  The returned trajectory continues past the
-detach instant with its last torque held, up to ``synthesis.max_window`` (see :meth:`robustjump.core.plan.Plan.extended`).
+detach instant with its last torque held, up to ``synthesis.max_window`` (see
+:meth:`robustjump.core.plan.Plan.extended`).
 """
 
 from __future__ import annotations
