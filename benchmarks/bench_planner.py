@@ -63,7 +63,7 @@ def describe(name: str, r: dict[str, np.ndarray]) -> None:
         )
         print(
             f"  total time   median {np.median(r['total']):.3f} s, "
-            f"max {r['total'].max():.3f} s (search + steering + verification)"
+            f"max {r['total'].max():.3f} s (reachability + search + steering + verification)"
         )
         print(
             f"  time in the goal preimage  median {np.median(r['stay']):.4f} s, "
