@@ -31,6 +31,7 @@ __all__ = [
     "PlannerParams",
     "RegionParams",
     "NonConvexParams",
+    "GlobalParams",
     "Scenario",
 ]
 
@@ -407,6 +408,44 @@ class NonConvexParams:
         put("grid_torque_segments",
             checks.integer(self.grid_torque_segments, "nonconvex.grid_torque_segments", 1))
 
+@dataclass(frozen=True)
+class GlobalParams:
+    """The most robust window anywhere in the periodic goal preimage
+    (:mod:`robustjump.climbing.anywhere`).
+
+    The grid covers one period of theta and ``|thetadot| <= planner.thetadot_limit``.
+
+    Attributes
+    ----------
+    resolution : tuple of int
+        Cells of the global viability grid along theta (one period) and thetadot.
+    torque_segments : int
+        Torque sub-ranges that enclose the one-step image of a grid cell.
+    starts : int
+        Deepest kernel cells from which a trajectory is read off the kernel.
+    torque_levels : int
+        Candidate torques (evenly spaced over the limits) of the trajectory read-off.
+    lookahead : int
+        0: each torque of the read-off is chosen by the depth of its landing cell; 1: by
+        the deepest cell reachable one step later.
+    """
+
+    resolution: tuple[int, int] = (2513, 4000)
+    torque_segments: int = 4
+    starts: int = 16
+    torque_levels: int = 11
+    lookahead: int = 0
+
+    def __post_init__(self) -> None:
+        put = functools.partial(set_field, self)
+        put("resolution", _integer_pair(self.resolution, "global_mode.resolution", 2))
+        put("torque_segments",
+            checks.integer(self.torque_segments, "global_mode.torque_segments", 1))
+        put("starts", checks.integer(self.starts, "global_mode.starts", 1))
+        put("torque_levels", checks.integer(self.torque_levels, "global_mode.torque_levels", 2))
+        put("lookahead", checks.integer(self.lookahead, "global_mode.lookahead", 0, 1))
+
+
 _SECTIONS: dict[str, type] = {
     "robot": RobotParams,
     "jump": JumpParams,
@@ -418,6 +457,7 @@ _SECTIONS: dict[str, type] = {
     "planner": PlannerParams,
     "region": RegionParams,
     "nonconvex": NonConvexParams,
+    "global_mode": GlobalParams,
 }
 
 
@@ -451,6 +491,7 @@ class Scenario(SectionedConfig):
     planner: PlannerParams = field(default_factory=PlannerParams)
     region: RegionParams = field(default_factory=RegionParams)
     nonconvex: NonConvexParams = field(default_factory=NonConvexParams)
+    global_mode: GlobalParams = field(default_factory=GlobalParams)
 
     def __post_init__(self) -> None:
         self.check_sections()

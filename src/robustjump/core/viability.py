@@ -59,6 +59,7 @@ __all__ = [
     "CellTest",
     "StepEnclosure",
     "check_box",
+    "check_periods",
     "margin_cell_test",
     "box_cell_test",
     "strip_cell_test",
@@ -108,6 +109,43 @@ def check_box(box: ArrayLike, n: int = 2, name: str = "box") -> FloatArray:
     if not np.all(b[0] < b[1]):
         raise ConfigError(f"{name} must have lower < upper in every coordinate, got {b.tolist()}")
     return b
+
+
+def check_periods(periodic: Any, box: FloatArray) -> tuple[float | None, ...]:
+    """Periods per state coordinate (``None``: not periodic) for a grid on ``box``.
+
+    Along a periodic coordinate the box must be exactly one period wide (relative
+    tolerance ``1e-9``), so that its two faces are the same states.
+
+    Raises
+    ------
+    ConfigError
+        If ``periodic`` does not have one entry per coordinate, a period is not a positive
+        finite number or the box width along a periodic coordinate is not its period.
+    """
+    n = box.shape[1]
+    if periodic is None:
+        return (None,) * n
+    if isinstance(periodic, (str, bytes)) or not hasattr(periodic, "__len__") or (
+        len(periodic) != n
+    ):
+        raise ConfigError(
+            f"periodic must have one entry per state coordinate ({n}), got {periodic!r}"
+        )
+    out: list[float | None] = []
+    for i, p in enumerate(periodic):
+        if p is None:
+            out.append(None)
+            continue
+        period = checks.positive(p, f"periodic[{i}]")
+        width = float(box[1, i] - box[0, i])
+        if abs(width - period) > 1e-9 * period:
+            raise ConfigError(
+                f"the box along periodic coordinate {i} must be one period wide: width "
+                f"{width:.12g}, period {period:.12g}"
+            )
+        out.append(period)
+    return tuple(out)
 
 
 # --------------------------------------------------------------------------- cell tests
@@ -196,6 +234,8 @@ class ViabilityResult(Record):
         Centres of the cells of the last non-empty kernel (where the longest windows start).
     timing : dict
         Seconds spent in each phase (``v0``, ``images``, ``iteration``, ``total``).
+    periodic : tuple of (float or None)
+        Period of each state coordinate on the grid (``None``: not periodic).
     cell_index : ndarray, shape (M, 2), int
         Grid indices of the cells of ``V_0`` (not serialised).
     depth : ndarray, shape (M,), int
@@ -215,6 +255,7 @@ class ViabilityResult(Record):
     kernel_sizes: tuple[int, ...]
     final_cells: FloatArray
     timing: dict[str, float] = field(default_factory=dict)
+    periodic: tuple[float | None, float | None] = (None, None)
     cell_index: NDArray[np.int64] | None = None
     depth: NDArray[np.int64] | None = None
 
@@ -257,6 +298,7 @@ class ViabilityResult(Record):
             "kernel_sizes": list(self.kernel_sizes),
             "final_cells": self.final_cells.tolist(),
             "timing": dict(self.timing),
+            "periodic": list(self.periodic),
         }
 
     @classmethod
@@ -276,7 +318,15 @@ class ViabilityResult(Record):
             kernel_sizes=tuple(int(v) for v in data["kernel_sizes"]),
             final_cells=np.asarray(data["final_cells"], float).reshape(-1, 2),
             timing={str(k): float(v) for k, v in data.get("timing", {}).items()},
+            periodic=_periods_from(data.get("periodic")),
         )
+
+
+def _periods_from(data: Any) -> tuple[float | None, float | None]:
+    if data is None:
+        return (None, None)
+    a, b = (None if v is None else float(v) for v in data)
+    return a, b
 
 
 # --------------------------------------------------------------------------- the iteration
@@ -346,6 +396,27 @@ def _image_boxes(
     return lo.reshape((-1,) + centres.shape), hi.reshape((-1,) + centres.shape)
 
 
+def _wrapped_rows(
+    row_lo: NDArray[np.int64], row_hi: NDArray[np.int64], n_y: int
+) -> list[tuple[NDArray[np.int64], NDArray[np.int64]]]:
+    """Unwrapped row ranges ``[lo, hi]`` as two ranges ``(lo, hi)`` within ``[0, n_y)``.
+
+    A range of ``n_y`` rows or more covers the whole column; otherwise its ends are taken
+    modulo ``n_y`` and a range that wraps splits into ``[lo, n_y - 1]`` and ``[0, hi]``.
+    Empty ranges (``lo > hi``: no image in the column) stay empty.
+    """
+    empty = row_hi < row_lo
+    full = ~empty & (row_hi - row_lo + 1 >= n_y)
+    a = np.mod(np.where(empty, 0, row_lo), n_y)
+    b = np.mod(np.where(empty, 0, row_hi), n_y)
+    split = ~empty & ~full & (a > b)
+    lo1 = np.where(empty, 1, np.where(full, 0, a))
+    hi1 = np.where(empty, 0, np.where(full | split, n_y - 1, b))
+    lo2 = np.where(split, 0, 1)
+    hi2 = np.where(split, b, 0)
+    return [(lo1, hi1), (lo2, hi2)]
+
+
 def viability_kernel(
     system: Maneuver,
     box: ArrayLike,
@@ -359,6 +430,7 @@ def viability_kernel(
     coarse: int = 8,
     substeps: int = 4,
     tol: float = 1e-9,
+    periodic: Any = None,
 ) -> ViabilityResult:
     """Grid viability-kernel iteration in a box (an upper bound; module notes).
 
@@ -387,6 +459,11 @@ def viability_kernel(
         RK4 steps per ``dt`` for the image centres.
     tol : float
         Padding of every image box, covering the RK4 error.
+    periodic : sequence of (float or None), optional
+        Period of each state coordinate, ``None`` where it is not periodic (default: none
+        is).  Along a periodic coordinate the box must be one period wide; an image that
+        leaves it through one face enters through the other (its cell ranges wrap modulo
+        the number of cells).
 
     Returns
     -------
@@ -396,6 +473,8 @@ def viability_kernel(
     ------
     DimensionError
         If the system does not have two states.
+    ConfigError
+        If a periodic coordinate's box width is not its period (:func:`check_periods`).
     """
     t_start = time.perf_counter()
     n = int(system.state_dim)
@@ -404,6 +483,8 @@ def viability_kernel(
             f"the viability grid is two-dimensional: the system must have 2 states, got {n}"
         )
     box = check_box(box)
+    period_x, period_y = check_periods(periodic, box)
+    wrap_x, wrap_y = period_x is not None, period_y is not None
     n_x, n_y = _resolution(resolution)
     segments = checks.integer(input_segments, "input_segments", minimum=1)
     max_steps = checks.integer(max_steps, "max_steps", minimum=1)
@@ -427,6 +508,7 @@ def viability_kernel(
         resolution=(n_x, n_y),
         cell_size=(d_x, d_y),
         input_segments=segments,
+        periodic=(period_x, period_y),
     )
     if m == 0:
         return ViabilityResult(
@@ -480,18 +562,27 @@ def viability_kernel(
             on = (i0[s] <= col) & (col <= i1[s])
             row_lo[:, d] = np.where(on, np.minimum(row_lo[:, d], j0[s]), row_lo[:, d])
             row_hi[:, d] = np.where(on, np.maximum(row_hi[:, d], j1[s]), row_hi[:, d])
+    # per column, one row range per cell, or two where a periodic row range wraps
+    ranges = _wrapped_rows(row_lo, row_hi, n_y) if wrap_y else [(row_lo, row_hi)]
+    n_ranges = len(ranges)
     # clip to the grid and to the column spans of V_0, as flat half-open ranges [f0, f1)
-    f0 = np.zeros((m, n_cols), dtype=np.int64)
-    f1 = np.zeros((m, n_cols), dtype=np.int64)
+    f0 = np.zeros((m, n_ranges * n_cols), dtype=np.int64)
+    f1 = np.zeros((m, n_ranges * n_cols), dtype=np.int64)
     for d in range(n_cols):
         col = base + d
-        inside = (col >= 0) & (col < n_x)
-        colc = np.clip(col, 0, n_x - 1)
-        a = np.maximum(row_lo[:, d], col_lo[colc])
-        b = np.minimum(row_hi[:, d], col_hi[colc])
-        ok = inside & (a <= b) & present[colc]
-        f0[:, d] = np.where(ok, col_start[colc] + a - col_lo[colc], 0)
-        f1[:, d] = np.where(ok, col_start[colc] + b - col_lo[colc] + 1, 0)
+        if wrap_x:
+            colc = np.mod(col, n_x)
+            inside = np.ones(m, dtype=bool)
+        else:
+            inside = (col >= 0) & (col < n_x)
+            colc = np.clip(col, 0, n_x - 1)
+        for r, (r_lo, r_hi) in enumerate(ranges):
+            a = np.maximum(r_lo[:, d], col_lo[colc])
+            b = np.minimum(r_hi[:, d], col_hi[colc])
+            ok = inside & (a <= b) & present[colc]
+            q = n_ranges * d + r
+            f0[:, q] = np.where(ok, col_start[colc] + a - col_lo[colc], 0)
+            f1[:, q] = np.where(ok, col_start[colc] + b - col_lo[colc] + 1, 0)
     t_img = time.perf_counter()
 
     # ---- the iteration V_{k+1} = V_k & Pre(V_k)

@@ -1,0 +1,296 @@
+r"""The most robust window anywhere in the periodic goal preimage of a climbing scenario.
+
+The box-local method (:mod:`robustjump.climbing.nonconvex`) looks for the longest window
+near a hand-given nominal state.  This module searches the whole band instead:
+
+1. :func:`global_bound` -- the grid viability kernel
+   (:func:`robustjump.core.viability.viability_kernel`) of the goal preimage over one period
+   of theta, periodic (``theta`` in ``[c - pi, c + pi)``, images wrap), and
+   ``|thetadot| <= planner.thetadot_limit``: an upper bound on the window of any
+   torque-bounded controller anywhere, and where the longest windows start.
+2. :func:`robustjump.core.kernelpath.kernel_path` -- a trajectory read off that kernel from
+   its deepest cells and verified on the nonlinear model.
+3. :func:`robustjump.core.scp.non_convex_most_robust` -- the SCP started from that
+   trajectory in a box wide enough for a continuous (unwrapped) trajectory (first angle
+   ``+- 2 pi``, ``|thetadot| <= planner.thetadot_limit``); every accepted iterate is verified
+   with the exact catch distance, the final window by an independent adaptive
+   re-simulation.
+
+:func:`global_window` runs the three and returns a :class:`GlobalWindow`, whose window's
+first state has its angle wrapped to ``[-pi, pi)``.  The grid settings are the scenario's
+``[global_mode]`` section (:class:`~robustjump.climbing.scenario.GlobalParams`), the SCP
+settings its ``[nonconvex]`` section.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robustjump.climbing.cells import swing_step_enclosure
+from robustjump.climbing.nonconvex import scp_settings
+from robustjump.climbing.robot import ClimbingRobot
+from robustjump.climbing.scenario import Scenario
+from robustjump.core import checks
+from robustjump.core.kernelpath import KernelPath, kernel_path
+from robustjump.core.maneuver import wrap_angles
+from robustjump.core.record import Record
+from robustjump.core.scp import NonConvexResult, ScpSettings, non_convex_most_robust
+from robustjump.core.viability import ViabilityResult, margin_cell_test, viability_kernel
+from robustjump.errors import InfeasibleError
+
+__all__ = [
+    "GlobalWindow",
+    "global_box",
+    "global_bound",
+    "deepest_state",
+    "global_window",
+]
+
+FloatArray = NDArray[np.float64]
+TWO_PI = 2.0 * math.pi
+
+
+def global_box(scenario: Scenario, centre: float = 0.0) -> FloatArray:
+    """The global grid's box: ``theta`` in ``[centre - pi, centre + pi)``, ``|thetadot| <= L``.
+
+    ``L`` is ``planner.thetadot_limit`` (the swing never exceeds it).
+
+    Returns
+    -------
+    ndarray, shape (2, 2)
+        Rows: lower corner, upper corner.
+    """
+    c = checks.finite(centre, "centre")
+    lim = scenario.planner.thetadot_limit
+    return np.array([[c - math.pi, -lim], [c + math.pi, lim]])
+
+
+def global_bound(
+    scenario: Scenario,
+    *,
+    resolution: tuple[int, int] | None = None,
+    max_steps: int | None = None,
+) -> ViabilityResult:
+    """The grid upper bound on the longest window anywhere in the periodic band.
+
+    :func:`~robustjump.core.viability.viability_kernel` with the climber's certified margin
+    test and step enclosure on :func:`global_box`, periodic in theta.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    resolution : (int, int), optional
+        Cells along theta and thetadot (default ``global_mode.resolution``).
+    max_steps : int, optional
+        Iteration limit (default ``synthesis.max_steps``).
+
+    Returns
+    -------
+    ViabilityResult
+        With ``periodic = (2 pi, None)``; its per-cell ``depth`` feeds
+        :func:`~robustjump.core.kernelpath.kernel_path`.
+    """
+    robot = ClimbingRobot.from_scenario(scenario)
+    gm = scenario.global_mode
+    dt = scenario.synthesis.dt
+    grid = gm.resolution if resolution is None else resolution
+    return viability_kernel(
+        robot,
+        global_box(scenario),
+        dt,
+        margin_cell_test(robot),
+        swing_step_enclosure(robot, dt),
+        resolution=(grid[0], grid[1]),
+        input_segments=gm.torque_segments,
+        max_steps=scenario.synthesis.max_steps if max_steps is None else max_steps,
+        periodic=(TWO_PI, None),
+    )
+
+
+def deepest_state(bound: ViabilityResult) -> tuple[float, float]:
+    """Where the longest windows start: the deepest kernel cell nearest their centre.
+
+    The centre is the circular mean of the deepest cells' angles and the mean of their
+    rates; the cell of ``final_cells`` nearest it (angle distance modulo ``2 pi``) is
+    returned, its angle wrapped to ``[-pi, pi)``.  ``(nan, nan)`` for an empty kernel.
+    """
+    cells = np.asarray(bound.final_cells, dtype=float).reshape(-1, 2)
+    if cells.shape[0] == 0:
+        return (math.nan, math.nan)
+    mean_t = math.atan2(float(np.sin(cells[:, 0]).mean()), float(np.cos(cells[:, 0]).mean()))
+    mean_w = float(cells[:, 1].mean())
+    dth = np.mod(cells[:, 0] - mean_t + math.pi, TWO_PI) - math.pi
+    scale = np.asarray(bound.cell_size, dtype=float)
+    i = int(np.argmin((dth / scale[0]) ** 2 + ((cells[:, 1] - mean_w) / scale[1]) ** 2))
+    theta = float(np.mod(cells[i, 0] + math.pi, TWO_PI) - math.pi)
+    return (theta, float(cells[i, 1]))
+
+
+@dataclass(frozen=True, eq=False)
+class GlobalWindow(Record):
+    """The most robust window anywhere in the periodic preimage, with its bound.
+
+    Attributes
+    ----------
+    bound : ViabilityResult
+        The global grid bound (:func:`global_bound`; per-cell arrays are not serialised).
+    where : tuple of float
+        ``(theta0, thetadot0)`` of the deepest kernel cell (:func:`deepest_state`).
+    path : KernelPath
+        The trajectory read off the kernel, its angle wrapped like the window's.
+    window : NonConvexResult
+        The SCP window started from ``path``; first state's angle in ``[-pi, pi)``.
+    timing : dict
+        Seconds: ``bound``, ``path``, ``scp``, ``total``.
+    """
+
+    bound: ViabilityResult
+    where: tuple[float, float]
+    path: KernelPath
+    window: NonConvexResult
+    timing: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def steps(self) -> int:
+        """Verified window length, steps."""
+        return self.window.window_steps
+
+    @property
+    def ratio_to_bound(self) -> float:
+        """``steps / bound.bound_steps`` (1 when the bound is 0)."""
+        b = self.bound.bound_steps
+        return 1.0 if b <= 0 else self.steps / b
+
+    def bound_summary(self) -> dict[str, Any]:
+        """The bound as ``{"steps", "seconds", "resolution", "where"}`` (JSON-ready)."""
+        return {
+            "steps": self.bound.bound_steps,
+            "seconds": self.bound.bound_s,
+            "resolution": list(self.bound.resolution),
+            "where": list(self.where),
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of every field (and the bound summary)."""
+        return {
+            "bound": self.bound.to_dict(),
+            "global_bound": self.bound_summary(),
+            "where": list(self.where),
+            "path": self.path.to_dict(),
+            "window": self.window.to_dict(),
+            "ratio_to_bound": self.ratio_to_bound,
+            "timing": dict(self.timing),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> GlobalWindow:
+        """Inverse of :meth:`to_dict`."""
+        w = data["where"]
+        return cls(
+            bound=ViabilityResult.from_dict(data["bound"]),
+            where=(float(w[0]), float(w[1])),
+            path=KernelPath.from_dict(data["path"]),
+            window=NonConvexResult.from_dict(data["window"]),
+            timing={str(k): float(v) for k, v in data.get("timing", {}).items()},
+        )
+
+
+def _shift_path(path: KernelPath, shift: FloatArray) -> KernelPath:
+    return dataclasses.replace(
+        path, x0=path.x0 + shift, states=path.states + shift, box=path.box + shift
+    )
+
+
+def _shift_window(res: NonConvexResult, shift: FloatArray) -> NonConvexResult:
+    return dataclasses.replace(
+        res, x0=res.x0 + shift, states=res.states + shift, box=res.box + shift
+    )
+
+
+def global_window(
+    scenario: Scenario,
+    *,
+    bound: ViabilityResult | None = None,
+    settings: ScpSettings | None = None,
+    progress: Callable[..., None] | None = None,
+) -> GlobalWindow:
+    """The most robust window anywhere in the periodic band (module notes).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    bound : ViabilityResult, optional
+        A :func:`global_bound` of the scenario, with its per-cell depth (computed when not
+        given).
+    settings : ScpSettings, optional
+        Default :func:`~robustjump.climbing.nonconvex.scp_settings` of ``[nonconvex]``.
+    progress : callable, optional
+        Passed to :func:`~robustjump.core.scp.non_convex_most_robust` (called after every
+        window length tried).
+
+    Returns
+    -------
+    GlobalWindow
+
+    Raises
+    ------
+    InfeasibleError
+        If the band is empty (no state of the grid may lead to a catch) or no verified
+        window is found.
+    """
+    t0 = time.perf_counter()
+    robot = ClimbingRobot.from_scenario(scenario)
+    syn = scenario.synthesis
+    gm = scenario.global_mode
+    nc = scenario.nonconvex
+    if bound is None:
+        bound = global_bound(scenario)
+        t_bound = time.perf_counter() - t0
+    else:
+        t_bound = float(bound.timing.get("total", 0.0))
+    t1 = time.perf_counter()
+    if bound.kernel_sizes[0] == 0:
+        raise InfeasibleError(
+            "the goal preimage is empty within |thetadot| <= planner.thetadot_limit = "
+            f"{scenario.planner.thetadot_limit:g} rad/s: no detach state reaches peg B",
+            reason="empty_band",
+            longest_feasible=None,
+        )
+    path = kernel_path(
+        robot, bound, starts=gm.starts, levels=gm.torque_levels, lookahead=gm.lookahead,
+        check_resolution=nc.check_resolution,
+    )
+    shift = wrap_angles(robot, path.x0) - path.x0
+    path = _shift_path(path, shift)
+    t2 = time.perf_counter()
+    lim = scenario.planner.thetadot_limit
+    th = float(path.x0[0])
+    box = np.array([[th - 2.0 * math.pi, -lim], [th + 2.0 * math.pi, lim]])
+    window = non_convex_most_robust(
+        robot,
+        (path.x0, path.u),
+        box,
+        syn.dt,
+        scp_settings(nc) if settings is None else settings,
+        max_steps=syn.max_steps,
+        max_window=syn.max_window,
+        progress=progress,
+    )
+    window = _shift_window(window, wrap_angles(robot, window.x0) - window.x0)
+    t3 = time.perf_counter()
+    return GlobalWindow(
+        bound=bound,
+        where=deepest_state(bound),
+        path=path,
+        window=window,
+        timing={"bound": t_bound, "path": t2 - t1, "scp": t3 - t2,
+                "total": t_bound + (t3 - t1)},
+    )

@@ -1,0 +1,352 @@
+r"""A trajectory read off a grid viability kernel, verified on the nonlinear model.
+
+The grid kernel of :mod:`robustjump.core.viability` says, for every cell, how many more
+steps *some* input sequence might keep a state of the cell in the target set (its
+``depth``); it is an upper bound and holds no controller.  :func:`kernel_path` turns it
+into one: from the centre of a deep cell it simulates the true nonlinear state
+(:func:`robustjump.core.integrate.step`, the RK4 step map) under a set of candidate inputs
+spread over the bounds, and keeps the input whose landing state
+
+1. has an exact goal margin ``<= -tol`` (:meth:`~robustjump.core.maneuver.Maneuver.goal_margin`),
+2. lies in the deepest cell (optionally looking ``lookahead`` steps further: the deepest
+   cell reachable after that many more candidate steps, all landing inside),
+3. among equally deep ones, has the largest goal-margin headroom.
+
+It stops when no candidate lands inside the goal preimage.  Several start cells are tried
+at once (the deepest ones first) and each path is checked with
+:func:`robustjump.core.windowcheck.check_window`: the continuous nonlinear state, sampled
+between the control instants too, must stay in the preimage and the box.  The path with
+the longest verified prefix is returned, cut to that prefix; its length is a lower bound on
+the longest window (a real controller achieves it), the kernel's ``bound_steps`` an upper
+bound.
+
+Along a periodic coordinate of the grid the path is continuous (unwrapped): its states may
+leave the grid box through one face, their cells are found modulo the period.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robustjump.core import checks, integrate
+from robustjump.core.io import to_jsonable
+from robustjump.core.maneuver import Maneuver, input_bounds
+from robustjump.core.record import Record
+from robustjump.core.viability import ViabilityResult
+from robustjump.core.windowcheck import check_window
+from robustjump.errors import ConfigError, DimensionError, InfeasibleError
+
+__all__ = ["KernelPath", "candidate_inputs", "kernel_path", "cell_depth", "path_box"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class KernelPath(Record):
+    """A window read off a grid viability kernel and verified on the nonlinear model.
+
+    Attributes
+    ----------
+    x0 : ndarray, shape (n,)
+        First state (the centre of the start cell).
+    u : ndarray, shape (N, m)
+        Inputs, each held for ``dt``; ``N = verified_steps``.
+    states : ndarray, shape (N + 1, n)
+        RK4 states at the control instants (continuous along periodic coordinates).
+    dt : float
+        Control step, s.
+    verified_steps : int
+        Every sampled continuous state of ``[0, N dt]`` is in the goal preimage and the box
+        (:func:`~robustjump.core.windowcheck.check_window`).
+    greedy_steps : int
+        Length of the greedy path before the continuous check cut it.
+    depths : tuple of int
+        Kernel depth of the cell of every state of the window.
+    start_depth : int
+        Depth of the start cell.
+    bound_steps : int
+        The kernel's upper bound.
+    starts_tried : int
+        Start cells simulated.
+    box : ndarray, shape (2, n)
+        The box the continuous check used (along periodic coordinates: the first state
+        +- one period).
+    timing : dict
+        Seconds: ``greedy``, ``check``, ``total``.
+    """
+
+    x0: FloatArray
+    u: FloatArray
+    states: FloatArray
+    dt: float
+    verified_steps: int
+    greedy_steps: int
+    depths: tuple[int, ...]
+    start_depth: int
+    bound_steps: int
+    starts_tried: int
+    box: FloatArray
+    timing: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def ratio_to_bound(self) -> float:
+        """``verified_steps / bound_steps`` (1 when the bound is 0)."""
+        return 1.0 if self.bound_steps <= 0 else self.verified_steps / self.bound_steps
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict of every field."""
+        return to_jsonable({
+            "x0": self.x0,
+            "u": self.u,
+            "states": self.states,
+            "dt": self.dt,
+            "verified_steps": self.verified_steps,
+            "greedy_steps": self.greedy_steps,
+            "depths": list(self.depths),
+            "start_depth": self.start_depth,
+            "bound_steps": self.bound_steps,
+            "starts_tried": self.starts_tried,
+            "box": self.box,
+            "timing": self.timing,
+        })
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> KernelPath:
+        """Inverse of :meth:`to_dict`."""
+        x0 = np.asarray(data["x0"], float)
+        u = np.asarray(data["u"], float)
+        return cls(
+            x0=x0,
+            u=u.reshape(u.shape[0], -1) if u.size else u.reshape(0, 1),
+            states=np.asarray(data["states"], float).reshape(-1, x0.size),
+            dt=float(data["dt"]),
+            verified_steps=int(data["verified_steps"]),
+            greedy_steps=int(data["greedy_steps"]),
+            depths=tuple(int(v) for v in data["depths"]),
+            start_depth=int(data["start_depth"]),
+            bound_steps=int(data["bound_steps"]),
+            starts_tried=int(data["starts_tried"]),
+            box=np.asarray(data["box"], float),
+            timing={str(k): float(v) for k, v in data.get("timing", {}).items()},
+        )
+
+
+def candidate_inputs(system: Maneuver, levels: int) -> FloatArray:
+    """``levels`` evenly spaced values per input over its bounds, every combination.
+
+    Returns
+    -------
+    ndarray, shape (levels ** m, m)
+        The bounds themselves are included.
+    """
+    levels = checks.integer(levels, "levels", minimum=2)
+    lo, hi = input_bounds(system)
+    axes = [np.linspace(lo[i], hi[i], levels) for i in range(lo.size)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, lo.size)
+
+
+def cell_depth(kernel: ViabilityResult, depth_grid: NDArray[np.int64], x: FloatArray
+               ) -> NDArray[np.int64]:
+    """Kernel depth of the cells holding the states ``x`` (shape (..., 2)).
+
+    ``-1`` outside ``V_0`` and outside the box along a non-periodic coordinate; along a
+    periodic one the cell is found modulo the period.
+    """
+    out = np.full(x.shape[:-1], -1, dtype=np.int64)
+    idx = []
+    inside = np.ones(x.shape[:-1], dtype=bool)
+    for a in range(2):
+        lo = kernel.box[0, a]
+        n = kernel.resolution[a]
+        i = np.floor((x[..., a] - lo) / kernel.cell_size[a]).astype(np.int64)
+        if kernel.periodic[a] is not None:
+            i = np.mod(i, n)
+        else:
+            inside &= (i >= 0) & (i < n)
+            i = np.clip(i, 0, n - 1)
+        idx.append(i)
+    out[inside] = depth_grid[idx[0][inside], idx[1][inside]]
+    return out
+
+
+def path_box(kernel: ViabilityResult, x0: ArrayLike) -> FloatArray:
+    """The box of a path from ``x0``: the kernel's box, along periodic coordinates
+    ``x0 +- period`` (room for a continuous path that winds once either way)."""
+    x = np.asarray(x0, dtype=float)
+    box = np.array(kernel.box, dtype=float, copy=True)
+    for a, p in enumerate(kernel.periodic):
+        if p is not None:
+            box[:, a] = [x[a] - p, x[a] + p]
+    return box
+
+
+def _greedy(
+    system: Maneuver, kernel: ViabilityResult, grid: NDArray[np.int64], starts: FloatArray,
+    inputs: FloatArray, lookahead: int, substeps: int, tol: float, max_steps: int,
+) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
+    """Greedy paths from every start at once: inputs (S, N, m), states (S, N+1, n), lengths."""
+    S, n = starts.shape
+    K, m = inputs.shape
+    dt = kernel.dt
+    x = starts.copy()
+    alive = np.ones(S, dtype=bool)
+    lengths = np.zeros(S, dtype=np.int64)
+    U = np.zeros((S, max_steps, m))
+    X = np.zeros((S, max_steps + 1, n))
+    X[:, 0] = x
+    for k in range(max_steps):
+        idx = np.nonzero(alive)[0]
+        if idx.size == 0:
+            break
+        xs = x[idx]
+        nxt = np.asarray(integrate.step(
+            system, np.repeat(xs, K, axis=0), np.tile(inputs, (idx.size, 1)), dt, substeps
+        )).reshape(idx.size, K, n)
+        g = np.asarray(system.goal_margin(nxt), dtype=float)
+        ok = g <= -tol
+        depth = cell_depth(kernel, grid, nxt).astype(float)
+        score = depth
+        if lookahead:
+            # the deepest cell reachable from each candidate by one more candidate step
+            nn = np.asarray(integrate.step(
+                system, np.repeat(nxt.reshape(-1, n), K, axis=0),
+                np.tile(inputs, (idx.size * K, 1)), dt, substeps,
+            )).reshape(idx.size, K, K, n)
+            good = ok[..., None] & (np.asarray(system.goal_margin(nn), dtype=float) <= -tol)
+            d2 = np.where(good, cell_depth(kernel, grid, nn), -1).max(axis=-1).astype(float)
+            score = np.where(d2 >= 0, np.minimum(score, d2 + 1.0), score - 0.5)
+        head = -g
+        key = np.where(ok, score + head / (1.0 + head) * 0.999, -np.inf)
+        best = np.argmax(key, axis=1)
+        has = np.isfinite(key[np.arange(idx.size), best])
+        stop = idx[~has]
+        alive[stop] = False
+        go = idx[has]
+        x[go] = nxt[has, best[has]]
+        U[go, k] = inputs[best[has]]
+        X[go, k + 1] = x[go]
+        lengths[go] += 1
+    return U, X, lengths
+
+
+def kernel_path(
+    system: Maneuver,
+    kernel: ViabilityResult,
+    *,
+    starts: int = 16,
+    levels: int = 11,
+    lookahead: int = 0,
+    substeps: int = 4,
+    check_resolution: float = 1e-4,
+    tol: float = 1e-9,
+    start_states: ArrayLike | None = None,
+) -> KernelPath:
+    """A window of the nonlinear system read off a grid kernel (module notes).
+
+    Parameters
+    ----------
+    system : Maneuver
+        The two-state system of the kernel.
+    kernel : ViabilityResult
+        A grid kernel with its per-cell ``depth`` (as :func:`~robustjump.core.viability.
+        viability_kernel` returns it; not one read back by ``from_dict``).
+    starts : int
+        Start cells tried: the deepest ones (deepest first, then the largest goal-margin
+        headroom at the centre).
+    levels : int
+        Candidate input values per input coordinate (:func:`candidate_inputs`).
+    lookahead : int
+        0: choose each input by the depth of its landing cell; 1: by the deepest cell
+        reachable one candidate step later (ties and the rest as in the module notes).
+    substeps : int
+        RK4 steps per control step.
+    check_resolution : float
+        Sampling step of the continuous check, s.
+    tol : float
+        Required goal margin (``goal_margin <= -tol``) at every checked state.
+    start_states : array_like, shape (k, 2), optional
+        Further start states to try beside the deepest cells.
+
+    Returns
+    -------
+    KernelPath
+        The path with the longest verified prefix (ties: the deeper start).
+
+    Raises
+    ------
+    DimensionError
+        If the system does not have two states.
+    InfeasibleError
+        If the kernel is empty or no start state is verified inside the preimage.
+    """
+    t0 = time.perf_counter()
+    if int(system.state_dim) != 2:
+        raise DimensionError(f"kernel_path needs a system with 2 states, got {system.state_dim}")
+    if kernel.cell_index is None or kernel.depth is None:
+        raise ConfigError("kernel_path needs the kernel's per-cell depth (not kept by from_dict)")
+    starts = checks.integer(starts, "starts", minimum=1)
+    lookahead = checks.integer(lookahead, "lookahead", minimum=0, maximum=1)
+    substeps = checks.integer(substeps, "substeps", minimum=1)
+    check_resolution = checks.positive(check_resolution, "check_resolution")
+    tol = checks.non_negative(tol, "tol")
+    inputs = candidate_inputs(system, levels)
+    if kernel.depth.size == 0:
+        raise InfeasibleError("the viability kernel is empty: no state can be held in the set",
+                              reason="empty_kernel", longest_feasible=None)
+    grid = kernel.depth_grid()
+    centres = np.stack([
+        kernel.box[0, a] + (kernel.cell_index[:, a] + 0.5) * kernel.cell_size[a]
+        for a in range(2)
+    ], axis=1)
+    # deepest cells first; among equally deep, the largest headroom at the centre
+    g0 = np.asarray(system.goal_margin(centres), dtype=float)
+    order = np.lexsort((g0, -kernel.depth))
+    chosen = [i for i in order if g0[i] <= -tol][:starts]
+    pts = centres[chosen]
+    if start_states is not None:
+        extra = np.asarray(start_states, dtype=float).reshape(-1, 2)
+        pts = np.concatenate([pts, extra])
+    if pts.shape[0] == 0:
+        raise InfeasibleError("no kernel cell centre lies in the goal preimage",
+                              reason="init_outside", longest_feasible=None)
+    horizon = max(1, kernel.bound_steps + 2)
+    U, X, lengths = _greedy(system, kernel, grid, pts, inputs, lookahead, substeps, tol,
+                            horizon)
+    t1 = time.perf_counter()
+    best: tuple[int, int, int] | None = None
+    for s in np.argsort(-lengths, kind="stable"):
+        n_s = int(lengths[s])
+        if best is not None and n_s <= best[0]:
+            break  # no longer path can come from a shorter greedy one
+        box = path_box(kernel, pts[s])
+        chk = check_window(system, pts[s], U[s, :n_s], kernel.dt, box,
+                           resolution=check_resolution, tol=tol, substeps=substeps)
+        v = chk.verified_steps
+        if best is None or v > best[0]:
+            best = (v, int(s), n_s)
+    t2 = time.perf_counter()
+    assert best is not None
+    v, s, n_s = best
+    if v < 0:
+        raise InfeasibleError("no start state of the kernel passed the continuous check",
+                              reason="verification", longest_feasible=None)
+    states = X[s, : v + 1].copy()
+    return KernelPath(
+        x0=pts[s].copy(),
+        u=U[s, :v].copy(),
+        states=states,
+        dt=kernel.dt,
+        verified_steps=v,
+        greedy_steps=n_s,
+        depths=tuple(int(d) for d in cell_depth(kernel, grid, states)),
+        start_depth=int(cell_depth(kernel, grid, pts[s][None, :])[0]),
+        bound_steps=kernel.bound_steps,
+        starts_tried=int(pts.shape[0]),
+        box=path_box(kernel, pts[s]),
+        timing={"greedy": t1 - t0, "check": t2 - t1, "total": t2 - t0},
+    )
