@@ -265,7 +265,7 @@ def global_window(
             longest_feasible=None,
         )
     path = kernel_path(
-        robot, bound, starts=gm.starts, levels=gm.torque_levels, lookahead=gm.lookahead,
+        robot, bound, starts=gm.starts, levels=gm.torque_levels, beam=gm.beam_width,
         check_resolution=nc.check_resolution,
     )
     shift = wrap_angles(robot, path.x0) - path.x0

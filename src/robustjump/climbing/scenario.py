@@ -425,16 +425,15 @@ class GlobalParams:
         Deepest kernel cells from which a trajectory is read off the kernel.
     torque_levels : int
         Candidate torques (evenly spaced over the limits) of the trajectory read-off.
-    lookahead : int
-        0: each torque of the read-off is chosen by the depth of its landing cell; 1: by
-        the deepest cell reachable one step later.
+    beam_width : int
+        Landing states the read-off keeps per step (1: one greedy path per start cell).
     """
 
     resolution: tuple[int, int] = (2513, 4000)
     torque_segments: int = 4
     starts: int = 16
     torque_levels: int = 11
-    lookahead: int = 0
+    beam_width: int = 64
 
     def __post_init__(self) -> None:
         put = functools.partial(set_field, self)
@@ -443,7 +442,7 @@ class GlobalParams:
             checks.integer(self.torque_segments, "global_mode.torque_segments", 1))
         put("starts", checks.integer(self.starts, "global_mode.starts", 1))
         put("torque_levels", checks.integer(self.torque_levels, "global_mode.torque_levels", 2))
-        put("lookahead", checks.integer(self.lookahead, "global_mode.lookahead", 0, 1))
+        put("beam_width", checks.integer(self.beam_width, "global_mode.beam_width", 1))
 
 
 _SECTIONS: dict[str, type] = {

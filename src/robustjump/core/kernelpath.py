@@ -63,8 +63,8 @@ class KernelPath(Record):
     verified_steps : int
         Every sampled continuous state of ``[0, N dt]`` is in the goal preimage and the box
         (:func:`~robustjump.core.windowcheck.check_window`).
-    greedy_steps : int
-        Length of the greedy path before the continuous check cut it.
+    search_steps : int
+        Length of the searched path before the continuous check cut it.
     depths : tuple of int
         Kernel depth of the cell of every state of the window.
     start_depth : int
@@ -77,7 +77,7 @@ class KernelPath(Record):
         The box the continuous check used (along periodic coordinates: the first state
         +- one period).
     timing : dict
-        Seconds: ``greedy``, ``check``, ``total``.
+        Seconds: ``search``, ``check``, ``total``.
     """
 
     x0: FloatArray
@@ -85,7 +85,7 @@ class KernelPath(Record):
     states: FloatArray
     dt: float
     verified_steps: int
-    greedy_steps: int
+    search_steps: int
     depths: tuple[int, ...]
     start_depth: int
     bound_steps: int
@@ -106,7 +106,7 @@ class KernelPath(Record):
             "states": self.states,
             "dt": self.dt,
             "verified_steps": self.verified_steps,
-            "greedy_steps": self.greedy_steps,
+            "search_steps": self.search_steps,
             "depths": list(self.depths),
             "start_depth": self.start_depth,
             "bound_steps": self.bound_steps,
@@ -126,7 +126,7 @@ class KernelPath(Record):
             states=np.asarray(data["states"], float).reshape(-1, x0.size),
             dt=float(data["dt"]),
             verified_steps=int(data["verified_steps"]),
-            greedy_steps=int(data["greedy_steps"]),
+            search_steps=int(data["search_steps"]),
             depths=tuple(int(v) for v in data["depths"]),
             start_depth=int(data["start_depth"]),
             bound_steps=int(data["bound_steps"]),
@@ -185,53 +185,71 @@ def path_box(kernel: ViabilityResult, x0: ArrayLike) -> FloatArray:
     return box
 
 
-def _greedy(
+def _beam(
     system: Maneuver, kernel: ViabilityResult, grid: NDArray[np.int64], starts: FloatArray,
-    inputs: FloatArray, lookahead: int, substeps: int, tol: float, max_steps: int,
-) -> tuple[FloatArray, FloatArray, NDArray[np.int64]]:
-    """Greedy paths from every start at once: inputs (S, N, m), states (S, N+1, n), lengths."""
-    S, n = starts.shape
-    K, m = inputs.shape
+    inputs: FloatArray, width: int, substeps: int, tol: float, max_steps: int,
+    between: FloatArray,
+) -> list[tuple[int, FloatArray, FloatArray]]:
+    """Beam search from the starts; the longest paths as (start index, inputs, states).
+
+    Every level expands each kept state by every candidate input, drops the landings outside
+    the goal preimage (exact margin) or outside ``V_0``, keeps the best landing per grid cell
+    (deepest, then the largest headroom) and of those the ``width`` best.  Paths of the last
+    non-empty level are returned, best first.
+    """
+    n = starts.shape[1]
+    K = inputs.shape[0]
     dt = kernel.dt
     x = starts.copy()
-    alive = np.ones(S, dtype=bool)
-    lengths = np.zeros(S, dtype=np.int64)
-    U = np.zeros((S, max_steps, m))
-    X = np.zeros((S, max_steps + 1, n))
-    X[:, 0] = x
-    for k in range(max_steps):
-        idx = np.nonzero(alive)[0]
-        if idx.size == 0:
-            break
-        xs = x[idx]
+    g = np.asarray(system.goal_margin(x), dtype=float)
+    key = cell_depth(kernel, grid, x) + (-g) / (1.0 - g) * 0.999
+    root = np.arange(x.shape[0])
+    parents: list[NDArray[np.int64]] = []
+    chosen: list[NDArray[np.int64]] = []
+    levels: list[FloatArray] = [x]
+    for _ in range(max_steps):
         nxt = np.asarray(integrate.step(
-            system, np.repeat(xs, K, axis=0), np.tile(inputs, (idx.size, 1)), dt, substeps
-        )).reshape(idx.size, K, n)
+            system, np.repeat(x, K, axis=0), np.tile(inputs, (x.shape[0], 1)), dt, substeps
+        ))
         g = np.asarray(system.goal_margin(nxt), dtype=float)
-        ok = g <= -tol
-        depth = cell_depth(kernel, grid, nxt).astype(float)
-        score = depth
-        if lookahead:
-            # the deepest cell reachable from each candidate by one more candidate step
-            nn = np.asarray(integrate.step(
-                system, np.repeat(nxt.reshape(-1, n), K, axis=0),
-                np.tile(inputs, (idx.size * K, 1)), dt, substeps,
-            )).reshape(idx.size, K, K, n)
-            good = ok[..., None] & (np.asarray(system.goal_margin(nn), dtype=float) <= -tol)
-            d2 = np.where(good, cell_depth(kernel, grid, nn), -1).max(axis=-1).astype(float)
-            score = np.where(d2 >= 0, np.minimum(score, d2 + 1.0), score - 0.5)
-        head = -g
-        key = np.where(ok, score + head / (1.0 + head) * 0.999, -np.inf)
-        best = np.argmax(key, axis=1)
-        has = np.isfinite(key[np.arange(idx.size), best])
-        stop = idx[~has]
-        alive[stop] = False
-        go = idx[has]
-        x[go] = nxt[has, best[has]]
-        U[go, k] = inputs[best[has]]
-        X[go, k + 1] = x[go]
-        lengths[go] += 1
-    return U, X, lengths
+        depth = cell_depth(kernel, grid, nxt)
+        ok = (g <= -tol) & (depth >= 0)
+        for frac in between:
+            # the continuous state inside the interval must stay in the preimage too
+            mid = np.asarray(integrate.step(
+                system, np.repeat(x, K, axis=0), np.tile(inputs, (x.shape[0], 1)),
+                frac * dt, substeps,
+            ))
+            ok &= np.asarray(system.goal_margin(mid), dtype=float) <= -tol
+        if not ok.any():
+            break
+        cand = np.nonzero(ok)[0]
+        head = -g[cand]
+        k_c = depth[cand] + head / (1.0 + head) * 0.999
+        # one landing per grid cell (the best), then the best `width` cells
+        cells = np.floor((nxt[cand] - kernel.box[0]) / np.asarray(kernel.cell_size))
+        order = np.argsort(-k_c, kind="stable")
+        _, first = np.unique(cells[order], axis=0, return_index=True)
+        keep = order[np.sort(first)]
+        keep = keep[np.argsort(-k_c[keep], kind="stable")][:width]
+        sel = cand[keep]
+        parents.append(sel // K)
+        chosen.append(sel % K)
+        x = nxt[sel]
+        key = k_c[keep]
+        levels.append(x)
+    out = []
+    for j in np.argsort(-key, kind="stable"):
+        idx = int(j)
+        u_rows: list[int] = []
+        states = [levels[-1][idx]]
+        for lev in range(len(parents) - 1, -1, -1):
+            u_rows.append(int(chosen[lev][idx]))
+            idx = int(parents[lev][idx])
+            states.append(levels[lev][idx])
+        u = inputs[u_rows[::-1]] if u_rows else np.zeros((0, inputs.shape[1]))
+        out.append((int(root[idx]), u, np.array(states[::-1]).reshape(-1, n)))
+    return out
 
 
 def kernel_path(
@@ -240,7 +258,9 @@ def kernel_path(
     *,
     starts: int = 16,
     levels: int = 11,
-    lookahead: int = 0,
+    beam: int = 64,
+    candidates: int = 8,
+    samples: int = 3,
     substeps: int = 4,
     check_resolution: float = 1e-4,
     tol: float = 1e-9,
@@ -260,9 +280,13 @@ def kernel_path(
         headroom at the centre).
     levels : int
         Candidate input values per input coordinate (:func:`candidate_inputs`).
-    lookahead : int
-        0: choose each input by the depth of its landing cell; 1: by the deepest cell
-        reachable one candidate step later (ties and the rest as in the module notes).
+    beam : int
+        Landing states kept per step (1: the greedy path of each start).
+    candidates : int
+        Longest paths checked on the continuous model (the best verified one is kept).
+    samples : int
+        States inside each control interval (evenly spaced) whose exact goal margin the
+        search checks beside the landing state.
     substeps : int
         RK4 steps per control step.
     check_resolution : float
@@ -290,7 +314,9 @@ def kernel_path(
     if kernel.cell_index is None or kernel.depth is None:
         raise ConfigError("kernel_path needs the kernel's per-cell depth (not kept by from_dict)")
     starts = checks.integer(starts, "starts", minimum=1)
-    lookahead = checks.integer(lookahead, "lookahead", minimum=0, maximum=1)
+    beam = checks.integer(beam, "beam", minimum=1)
+    candidates = checks.integer(candidates, "candidates", minimum=1)
+    samples = checks.integer(samples, "samples", minimum=0)
     substeps = checks.integer(substeps, "substeps", minimum=1)
     check_resolution = checks.positive(check_resolution, "check_resolution")
     tol = checks.non_negative(tol, "tol")
@@ -315,38 +341,35 @@ def kernel_path(
         raise InfeasibleError("no kernel cell centre lies in the goal preimage",
                               reason="init_outside", longest_feasible=None)
     horizon = max(1, kernel.bound_steps + 2)
-    U, X, lengths = _greedy(system, kernel, grid, pts, inputs, lookahead, substeps, tol,
-                            horizon)
+    between = np.arange(1, samples + 1) / (samples + 1)
+    paths = _beam(system, kernel, grid, pts, inputs, beam, substeps, tol, horizon, between)
     t1 = time.perf_counter()
-    best: tuple[int, int, int] | None = None
-    for s in np.argsort(-lengths, kind="stable"):
-        n_s = int(lengths[s])
-        if best is not None and n_s <= best[0]:
-            break  # no longer path can come from a shorter greedy one
-        box = path_box(kernel, pts[s])
-        chk = check_window(system, pts[s], U[s, :n_s], kernel.dt, box,
+    best: tuple[int, int, FloatArray, FloatArray] | None = None
+    for root, u, X in paths[:candidates]:
+        chk = check_window(system, pts[root], u, kernel.dt, path_box(kernel, pts[root]),
                            resolution=check_resolution, tol=tol, substeps=substeps)
-        v = chk.verified_steps
-        if best is None or v > best[0]:
-            best = (v, int(s), n_s)
+        if best is None or chk.verified_steps > best[0]:
+            best = (chk.verified_steps, root, u, X)
+        if chk.ok:
+            break
     t2 = time.perf_counter()
     assert best is not None
-    v, s, n_s = best
+    v, s, u, X = best
     if v < 0:
         raise InfeasibleError("no start state of the kernel passed the continuous check",
                               reason="verification", longest_feasible=None)
-    states = X[s, : v + 1].copy()
+    states = X[: v + 1].copy()
     return KernelPath(
         x0=pts[s].copy(),
-        u=U[s, :v].copy(),
+        u=u[:v].copy(),
         states=states,
         dt=kernel.dt,
         verified_steps=v,
-        greedy_steps=n_s,
+        search_steps=int(u.shape[0]),
         depths=tuple(int(d) for d in cell_depth(kernel, grid, states)),
         start_depth=int(cell_depth(kernel, grid, pts[s][None, :])[0]),
         bound_steps=kernel.bound_steps,
         starts_tried=int(pts.shape[0]),
         box=path_box(kernel, pts[s]),
-        timing={"greedy": t1 - t0, "check": t2 - t1, "total": t2 - t0},
+        timing={"search": t1 - t0, "check": t2 - t1, "total": t2 - t0},
     )

@@ -43,7 +43,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -51,7 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from robustjump.core import checks, integrate
 from robustjump.core.maneuver import Maneuver, input_bounds
-from robustjump.core.record import Record
+from robustjump.core.viability_result import ViabilityResult
 from robustjump.errors import ConfigError, DimensionError
 
 __all__ = [
@@ -194,141 +194,6 @@ def strip_cell_test(second_range: ArrayLike, first_range: ArrayLike | None = Non
     return box_cell_test([tlo, wlo], [thi, whi])
 
 
-# --------------------------------------------------------------------------- result
-@dataclass(frozen=True, eq=False)
-class ViabilityResult(Record):
-    """The grid upper bound on the longest window.
-
-    Attributes
-    ----------
-    bound_steps : int
-        Largest ``k`` with a non-empty grid kernel ``V_k``: no input-bounded controller
-        keeps more than ``bound_steps + 1`` consecutive sampled states (``bound_steps``
-        steps) in the set.  0 when ``V_0`` is empty or no cell survives one step (check
-        ``kernel_sizes``).
-    bound_s : float
-        ``bound_steps * dt``, s.
-    dt : float
-        Control step, s.
-    capped : bool
-        The iteration reached ``max_steps`` with a non-empty kernel (then ``bound_steps``
-        is ``max_steps`` and not a bound); ``fixed_point`` says whether the kernel had
-        stopped shrinking.
-    fixed_point : bool
-        ``V_{k+1} = V_k`` was reached: the grid admits arbitrarily long windows
-        (``bound_steps`` is set to ``max_steps``).
-    max_steps : int
-        Iteration limit.
-    box : ndarray, shape (2, 2)
-        The state box (rows lower, upper corner).
-    resolution : tuple of int
-        Cells along the two state coordinates.
-    cell_size : tuple of float
-        Cell widths, in the units of the state coordinates.
-    input_segments : int
-        Sub-ranges of each input per cell image.
-    kernel_sizes : tuple of int
-        Number of cells in ``V_0, V_1, ...`` (``V_{bound_steps + 1}`` is the first empty one,
-        listed unless capped).
-    final_cells : ndarray, shape (n, 2)
-        Centres of the cells of the last non-empty kernel (where the longest windows start).
-    timing : dict
-        Seconds spent in each phase (``v0``, ``images``, ``iteration``, ``total``).
-    periodic : tuple of (float or None)
-        Period of each state coordinate on the grid (``None``: not periodic).
-    cell_index : ndarray, shape (M, 2), int
-        Grid indices of the cells of ``V_0`` (not serialised).
-    depth : ndarray, shape (M,), int
-        For each cell of ``V_0``, the largest ``k`` with the cell in ``V_k`` (not serialised).
-    """
-
-    bound_steps: int
-    bound_s: float
-    dt: float
-    capped: bool
-    fixed_point: bool
-    max_steps: int
-    box: FloatArray
-    resolution: tuple[int, int]
-    cell_size: tuple[float, float]
-    input_segments: int
-    kernel_sizes: tuple[int, ...]
-    final_cells: FloatArray
-    timing: dict[str, float] = field(default_factory=dict)
-    periodic: tuple[float | None, float | None] = (None, None)
-    cell_index: NDArray[np.int64] | None = None
-    depth: NDArray[np.int64] | None = None
-
-    @property
-    def continuous_bound_s(self) -> float:
-        """Strict upper bound on a continuous stay that starts at a control instant, s."""
-        return (self.bound_steps + 1) * self.dt
-
-    def depth_grid(self) -> NDArray[np.int64]:
-        """``depth`` on the full grid, shape ``resolution``; -1 outside ``V_0``."""
-        if self.cell_index is None or self.depth is None:
-            raise ConfigError("depth_grid needs cell_index and depth (not kept by from_dict)")
-        out = np.full(self.resolution, -1, dtype=np.int64)
-        out[self.cell_index[:, 0], self.cell_index[:, 1]] = self.depth
-        return out
-
-    def cell_centres(self) -> tuple[FloatArray, FloatArray]:
-        """Centres of the grid cells along the two state coordinates."""
-        n_th, n_om = self.resolution
-        d_th, d_om = self.cell_size
-        return (
-            self.box[0, 0] + (np.arange(n_th) + 0.5) * d_th,
-            self.box[0, 1] + (np.arange(n_om) + 0.5) * d_om,
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary (without the per-cell arrays ``cell_index`` and ``depth``)."""
-        return {
-            "bound_steps": self.bound_steps,
-            "bound_s": self.bound_s,
-            "continuous_bound_s": self.continuous_bound_s,
-            "dt": self.dt,
-            "capped": self.capped,
-            "fixed_point": self.fixed_point,
-            "max_steps": self.max_steps,
-            "box": self.box.tolist(),
-            "resolution": list(self.resolution),
-            "cell_size": list(self.cell_size),
-            "input_segments": self.input_segments,
-            "kernel_sizes": list(self.kernel_sizes),
-            "final_cells": self.final_cells.tolist(),
-            "timing": dict(self.timing),
-            "periodic": list(self.periodic),
-        }
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> ViabilityResult:
-        """Inverse of :meth:`to_dict` (per-cell arrays are ``None``)."""
-        return cls(
-            bound_steps=int(data["bound_steps"]),
-            bound_s=float(data["bound_s"]),
-            dt=float(data["dt"]),
-            capped=bool(data["capped"]),
-            fixed_point=bool(data["fixed_point"]),
-            max_steps=int(data["max_steps"]),
-            box=np.asarray(data["box"], float),
-            resolution=(int(data["resolution"][0]), int(data["resolution"][1])),
-            cell_size=(float(data["cell_size"][0]), float(data["cell_size"][1])),
-            input_segments=int(data["input_segments"]),
-            kernel_sizes=tuple(int(v) for v in data["kernel_sizes"]),
-            final_cells=np.asarray(data["final_cells"], float).reshape(-1, 2),
-            timing={str(k): float(v) for k, v in data.get("timing", {}).items()},
-            periodic=_periods_from(data.get("periodic")),
-        )
-
-
-def _periods_from(data: Any) -> tuple[float | None, float | None]:
-    if data is None:
-        return (None, None)
-    a, b = (None if v is None else float(v) for v in data)
-    return a, b
-
-
 # --------------------------------------------------------------------------- the iteration
 def _resolution(resolution: Any) -> tuple[int, int]:
     if isinstance(resolution, (str, bytes)) or not hasattr(resolution, "__len__"):
@@ -417,6 +282,37 @@ def _wrapped_rows(
     return [(lo1, hi1), (lo2, hi2)]
 
 
+def _rect_count(
+    sat: NDArray[np.int32], i0: NDArray[np.int64], i1: NDArray[np.int64],
+    j0: NDArray[np.int64], j1: NDArray[np.int64], wrap_x: bool, wrap_y: bool,
+) -> NDArray[np.int64]:
+    """Cells of an occupancy grid in the index boxes ``[i0, i1] x [j0, j1]`` (unwrapped).
+
+    ``sat`` is the summed-area table (shape (n_x + 1, n_y + 1)); along a periodic axis a box
+    is taken modulo the grid (at most two pieces), along another it is clipped.
+    """
+    n_x, n_y = sat.shape[0] - 1, sat.shape[1] - 1
+
+    def pieces(a: NDArray[np.int64], b: NDArray[np.int64], n: int, wrap: bool
+               ) -> list[tuple[NDArray[np.int64], NDArray[np.int64]]]:
+        if not wrap:
+            return [(np.clip(a, 0, n), np.clip(b + 1, 0, n))]
+        full = b - a + 1 >= n
+        am, bm = np.mod(a, n), np.mod(b, n)
+        split = ~full & (am > bm)
+        first = (np.where(full, 0, am), np.where(full | split, n, bm + 1))
+        second = (np.zeros_like(a), np.where(split, bm + 1, 0))
+        return [first, second]
+
+    total = np.zeros(np.broadcast(i0, j0).shape, dtype=np.int64)
+    for xa, xb in pieces(i0, i1, n_x, wrap_x):
+        for ya, yb in pieces(j0, j1, n_y, wrap_y):
+            xb_, yb_ = np.maximum(xb, xa), np.maximum(yb, ya)
+            total += (sat[xb_, yb_].astype(np.int64) - sat[xa, yb_] - sat[xb_, ya]
+                      + sat[xa, ya])
+    return total
+
+
 def viability_kernel(
     system: Maneuver,
     box: ArrayLike,
@@ -431,6 +327,7 @@ def viability_kernel(
     substeps: int = 4,
     tol: float = 1e-9,
     periodic: Any = None,
+    interior: int = 0,
 ) -> ViabilityResult:
     """Grid viability-kernel iteration in a box (an upper bound; module notes).
 
@@ -464,6 +361,10 @@ def viability_kernel(
         is).  Along a periodic coordinate the box must be one period wide; an image that
         leaves it through one face enters through the other (its cell ranges wrap modulo
         the number of cells).
+    interior : int
+        Instants inside each step (evenly spaced) at which the image of a cell under an
+        input sub-box must also meet ``V_0`` (module notes, continuous windows); 0: the
+        end of the step only.
 
     Returns
     -------
@@ -489,6 +390,7 @@ def viability_kernel(
     segments = checks.integer(input_segments, "input_segments", minimum=1)
     max_steps = checks.integer(max_steps, "max_steps", minimum=1)
     coarse = checks.integer(coarse, "coarse", minimum=1)
+    n_interior = checks.integer(interior, "interior", minimum=0)
     dt = checks.step_length(dt)
     growth = enclosure.growth
     if growth.shape != (2, 2):
@@ -547,10 +449,29 @@ def viability_kernel(
     lo, hi = _image_boxes(system, centres, dt, segments, substeps)  # (S, M, 2)
     r_x = (growth[0] * half).sum() + tol
     r_y = (growth[1] * half).sum() + tol
-    i0 = np.floor((lo[..., 0] - r_x - box[0, 0]) / d_x).astype(np.int64)
-    i1 = np.floor((hi[..., 0] + r_x - box[0, 0]) / d_x).astype(np.int64)
-    j0 = np.floor((lo[..., 1] - r_y - box[0, 1]) / d_y).astype(np.int64)
-    j1 = np.floor((hi[..., 1] + r_y - box[0, 1]) / d_y).astype(np.int64)
+
+    def cell_ranges(lo: FloatArray, hi: FloatArray) -> tuple[NDArray[np.int64], ...]:
+        return (
+            np.floor((lo[..., 0] - r_x - box[0, 0]) / d_x).astype(np.int64),
+            np.floor((hi[..., 0] + r_x - box[0, 0]) / d_x).astype(np.int64),
+            np.floor((lo[..., 1] - r_y - box[0, 1]) / d_y).astype(np.int64),
+            np.floor((hi[..., 1] + r_y - box[0, 1]) / d_y).astype(np.int64),
+        )
+
+    i0, i1, j0, j1 = cell_ranges(lo, hi)
+    if n_interior:
+        # an input sub-box whose image at an interior instant misses V_0 cannot hold the
+        # continuous state in the set: drop it (its end range becomes empty)
+        occupied = np.zeros((n_x, n_y), dtype=bool)
+        occupied[cells[:, 0], cells[:, 1]] = True
+        sat = np.zeros((n_x + 1, n_y + 1), dtype=np.int32)
+        sat[1:, 1:] = occupied.cumsum(axis=0, dtype=np.int32).cumsum(axis=1, dtype=np.int32)
+        for q in range(1, n_interior + 1):
+            lo_q, hi_q = _image_boxes(system, centres, q * dt / (n_interior + 1), segments,
+                                      substeps)
+            a0, a1, b0, b1 = cell_ranges(lo_q, hi_q)
+            meets = _rect_count(sat, a0, a1, b0, b1, wrap_x, wrap_y) > 0
+            i1 = np.where(meets, i1, i0 - 1)
     base = i0.min(axis=0)  # (M,)
     n_cols = int((i1.max(axis=0) - base).max()) + 1
     big = np.iinfo(np.int64).max
