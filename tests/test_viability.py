@@ -20,6 +20,7 @@ from robustjump.core.viability import (
     StepEnclosure,
     ViabilityResult,
     box_cell_test,
+    margin_cell_test,
     strip_cell_test,
     viability_kernel,
 )
@@ -315,3 +316,135 @@ def test_margin_lower_bound_is_below_the_margin_on_every_cell_state(paper: Scena
     corners = centres[:, None, :] + half * rng.uniform(-1.0, 1.0, size=(400, 30, 2))
     margin = robot.goal_margin(corners)
     assert np.all(lower[:, None] <= margin + 1e-12)
+
+
+# --------------------------------------------------------------------------- periodic grids
+class _Drift:
+    """``x_a' = 4`` and ``x_b' = 0.5 + u`` with ``|u| <= 0.25`` (``a, b`` the two
+    coordinates, in the order ``order``): ``x_b`` rises at 0.25 to 0.75 per second."""
+
+    state_dim = 2
+    input_dim = 1
+    input_lower = np.array([-0.25])
+    input_upper = np.array([0.25])
+
+    def __init__(self, order=(0, 1)):
+        self.order = order
+
+    def dynamics(self, x, u):
+        x, u = np.asarray(x, float), np.asarray(u, float)
+        four, rise = np.broadcast_arrays(np.full(x.shape[:-1], 4.0), 0.5 + u[..., 0])
+        out = [four, rise] if self.order == (0, 1) else [rise, four]
+        return np.stack(out, axis=-1)
+
+    def goal_margin(self, x):
+        b = np.asarray(x, float)[..., self.order[1]]
+        return np.maximum(-b, b - 0.25)
+
+
+@pytest.mark.parametrize("axis", [0, 1])
+def test_a_periodic_coordinate_lets_the_window_wrap(axis):
+    """The strip 0 <= x_b <= 0.25 is held longest by the slowest rise, 0.25 / 0.25 = 1 s =
+    100 steps; along x_a (speed 4) a non-periodic unit box ends every window after 25 steps,
+    a periodic one (period 1) never does.  Checked along either grid axis (column and row
+    wrapping).  The cells are a little narrower than a tenth (x_a) and a fifth (x_b) of a
+    step, so the grid's drift adds at most a few steps."""
+    order = (0, 1) if axis == 0 else (1, 0)
+    system = _Drift(order)
+    lo, hi = np.zeros(2), np.zeros(2)
+    lo[order[0]], hi[order[0]] = 0.0, 1.0
+    lo[order[1]], hi[order[1]] = -0.1, 0.35
+    lower = np.full(2, -np.inf)
+    upper = np.full(2, np.inf)
+    lower[order[1]], upper[order[1]] = 0.0, 0.25
+    res = [258, 258]
+    res[order[1]] = 953
+    periods = [None, None]
+    periods[order[0]] = 1.0
+    common = dict(resolution=tuple(res), input_segments=2, max_steps=300)
+    plain = viability_kernel(system, np.stack([lo, hi]), DT, box_cell_test(lower, upper),
+                             StepEnclosure(np.eye(2)), **common)
+    wrapped = viability_kernel(system, np.stack([lo, hi]), DT, box_cell_test(lower, upper),
+                               StepEnclosure(np.eye(2)), periodic=periods, **common)
+    assert 25 <= plain.bound_steps <= 27
+    assert 100 <= wrapped.bound_steps <= 107
+    assert not wrapped.capped
+    assert wrapped.periodic == tuple(periods)
+    again = ViabilityResult.from_dict(json.loads(json.dumps(wrapped.to_dict())))
+    assert again.periodic == tuple(periods)
+
+
+def test_the_periodic_band_equals_the_middle_of_three_periods(paper: Scenario):
+    """The periodic kernel on one period of theta equals the non-periodic kernel on three
+    periods, restricted to the middle one (windows travel less than a period, so the outer
+    faces do not limit the middle cells); the cells line up, up to rounding."""
+    robot = ClimbingRobot.from_scenario(paper)
+    enc = swing_step_enclosure(robot, DT)
+    test = margin_cell_test(robot)
+    n_th, n_w = 400, 400
+    one = viability_kernel(robot, [[-math.pi, -10.0], [math.pi, 10.0]], DT, test, enc,
+                           resolution=(n_th, n_w), periodic=(2 * math.pi, None))
+    three = viability_kernel(robot, [[-3 * math.pi, -10.0], [3 * math.pi, 10.0]], DT, test,
+                             enc, resolution=(3 * n_th, n_w))
+    middle = three.depth_grid()[n_th : 2 * n_th]
+    periodic = one.depth_grid()
+    assert abs(one.bound_steps - three.bound_steps) <= 1
+    assert one.bound_steps >= 40
+    agree = np.mean(middle == periodic)
+    assert agree > 0.999, agree
+    # the periodic grid needs a box one period wide
+    with pytest.raises(ConfigError, match="one period wide"):
+        viability_kernel(robot, [[-3.0, -10.0], [3.0, 10.0]], DT, test, enc,
+                         resolution=(10, 10), periodic=(2 * math.pi, None))
+    with pytest.raises(ConfigError, match="one entry per state coordinate"):
+        viability_kernel(robot, [[-math.pi, -10.0], [math.pi, 10.0]], DT, test, enc,
+                         resolution=(10, 10), periodic=(2 * math.pi,))
+    with pytest.raises(ConfigError, match="periodic"):
+        viability_kernel(robot, [[-math.pi, -10.0], [math.pi, 10.0]], DT, test, enc,
+                         resolution=(10, 10), periodic=(-1.0, None))
+
+
+class _Crossing:
+    """``x_1' = 1``, ``x_2' = u`` (``|u| <= 0.1``); the set is the strip ``|x_2| <= 0.05``
+    without the thin cut ``0.5 < x_1 < 0.507``, narrower than one step (0.01)."""
+
+    state_dim = 2
+    input_dim = 1
+    input_lower = np.array([-0.1])
+    input_upper = np.array([0.1])
+
+    def dynamics(self, x, u):
+        x, u = np.asarray(x, float), np.asarray(u, float)
+        one, v = np.broadcast_arrays(np.ones(x.shape[:-1]), u[..., 0])
+        return np.stack([one, v], axis=-1)
+
+    def goal_margin(self, x):
+        x = np.asarray(x, float)
+        strip = np.abs(x[..., 1]) - 0.05
+        cut = np.minimum(x[..., 0] - 0.5, 0.507 - x[..., 0])
+        return np.maximum(strip, cut)
+
+
+def _crossing_test(centres, half):
+    c, h = np.asarray(centres, float), np.asarray(half, float)
+    strip = np.abs(c[:, 1]) - h[1] <= 0.05
+    outside_cut = (c[:, 0] - h[0] <= 0.5) | (c[:, 0] + h[0] >= 0.507)
+    return strip & outside_cut
+
+
+def test_interior_instants_stop_windows_that_hop_over_a_cut():
+    """Sampled states hop over the cut (a sampled window of 100 steps crosses the unit
+    box), a continuous window cannot: it lasts at most 50 steps on either side.  With the
+    image checked at three instants inside each step the grid sees the cut."""
+    system = _Crossing()
+    box = np.array([[0.0, -0.1], [1.0, 0.1]])
+    common = dict(resolution=(1030, 50), input_segments=2, max_steps=300)
+    hop = viability_kernel(system, box, DT, _crossing_test, StepEnclosure(np.eye(2)), **common)
+    seen = viability_kernel(system, box, DT, _crossing_test, StepEnclosure(np.eye(2)),
+                            interior=3, **common)
+    assert 100 <= hop.bound_steps <= 103
+    assert 50 <= seen.bound_steps <= 53
+    # nothing changes without a cut
+    strip = box_cell_test([-np.inf, -0.05], [np.inf, 0.05])
+    assert viability_kernel(system, box, DT, strip, StepEnclosure(np.eye(2)), interior=3,
+                            **common).bound_steps == hop.bound_steps

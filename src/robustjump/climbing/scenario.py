@@ -429,7 +429,7 @@ class GlobalParams:
         Landing states the read-off keeps per step (1: one greedy path per start cell).
     """
 
-    resolution: tuple[int, int] = (2513, 4000)
+    resolution: tuple[int, int] = (5026, 4000)
     torque_segments: int = 4
     starts: int = 16
     torque_levels: int = 11

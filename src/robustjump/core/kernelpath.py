@@ -3,22 +3,25 @@ r"""A trajectory read off a grid viability kernel, verified on the nonlinear mod
 The grid kernel of :mod:`robustjump.core.viability` says, for every cell, how many more
 steps *some* input sequence might keep a state of the cell in the target set (its
 ``depth``); it is an upper bound and holds no controller.  :func:`kernel_path` turns it
-into one: from the centre of a deep cell it simulates the true nonlinear state
-(:func:`robustjump.core.integrate.step`, the RK4 step map) under a set of candidate inputs
-spread over the bounds, and keeps the input whose landing state
+into one by a beam search on the true nonlinear system.  From the centres of the deepest
+cells it simulates the state (:func:`robustjump.core.integrate.step`, the RK4 step map)
+under candidate inputs spread over the bounds (:func:`candidate_inputs`); a landing state
+is kept when
 
-1. has an exact goal margin ``<= -tol`` (:meth:`~robustjump.core.maneuver.Maneuver.goal_margin`),
-2. lies in the deepest cell (optionally looking ``lookahead`` steps further: the deepest
-   cell reachable after that many more candidate steps, all landing inside),
-3. among equally deep ones, has the largest goal-margin headroom.
+1. its exact goal margin is ``<= -tol``
+   (:meth:`~robustjump.core.maneuver.Maneuver.goal_margin`), and so is that of ``samples``
+   states inside the interval (the continuous state may leave the set between two control
+   instants, e.g. across a cut narrower than one step),
+2. its cell belongs to ``V_0``.
 
-It stops when no candidate lands inside the goal preimage.  Several start cells are tried
-at once (the deepest ones first) and each path is checked with
-:func:`robustjump.core.windowcheck.check_window`: the continuous nonlinear state, sampled
-between the control instants too, must stay in the preimage and the box.  The path with
-the longest verified prefix is returned, cut to that prefix; its length is a lower bound on
-the longest window (a real controller achieves it), the kernel's ``bound_steps`` an upper
-bound.
+Of the kept landings, the best per grid cell survives, ranked by the kernel depth
+interpolated between cell centres (:func:`smooth_depth`: deeper, and away from the set's
+edge), and of those the ``beam`` best go on to the next step.  The search ends when no
+landing is kept; each of the longest paths found is checked with
+:func:`robustjump.core.windowcheck.check_window` (the continuous state sampled every
+``check_resolution`` seconds must stay in the set and the box) and the one with the longest
+verified prefix is returned, cut to that prefix.  Its length is a lower bound on the longest
+window (a real input sequence achieves it), the kernel's ``bound_steps`` an upper bound.
 
 Along a periodic coordinate of the grid the path is continuous (unwrapped): its states may
 leave the grid box through one face, their cells are found modulo the period.
@@ -41,7 +44,8 @@ from robustjump.core.viability import ViabilityResult
 from robustjump.core.windowcheck import check_window
 from robustjump.errors import ConfigError, DimensionError, InfeasibleError
 
-__all__ = ["KernelPath", "candidate_inputs", "kernel_path", "cell_depth", "path_box"]
+__all__ = ["KernelPath", "candidate_inputs", "kernel_path", "cell_depth", "smooth_depth",
+           "path_box"]
 
 FloatArray = NDArray[np.float64]
 
@@ -74,8 +78,7 @@ class KernelPath(Record):
     starts_tried : int
         Start cells simulated.
     box : ndarray, shape (2, n)
-        The box the continuous check used (along periodic coordinates: the first state
-        +- one period).
+        The box the continuous check used (:func:`path_box` of the searched path).
     timing : dict
         Seconds: ``search``, ``check``, ``total``.
     """
@@ -174,14 +177,49 @@ def cell_depth(kernel: ViabilityResult, depth_grid: NDArray[np.int64], x: FloatA
     return out
 
 
-def path_box(kernel: ViabilityResult, x0: ArrayLike) -> FloatArray:
-    """The box of a path from ``x0``: the kernel's box, along periodic coordinates
-    ``x0 +- period`` (room for a continuous path that winds once either way)."""
-    x = np.asarray(x0, dtype=float)
+def smooth_depth(kernel: ViabilityResult, depth_grid: NDArray[np.int64], x: FloatArray
+                 ) -> FloatArray:
+    """Kernel depth interpolated bilinearly between cell centres at the states ``x``.
+
+    Cells outside ``V_0`` (and outside a non-periodic box) count as depth ``-1``; along a
+    periodic coordinate the neighbours wrap.  Used to rank states of the same cell depth:
+    nearer deeper cells, farther from the set's edge.
+    """
+    frac = []
+    lo_idx = []
+    for a in range(2):
+        f = (x[..., a] - kernel.box[0, a]) / kernel.cell_size[a] - 0.5
+        i = np.floor(f).astype(np.int64)
+        frac.append(f - i)
+        lo_idx.append(i)
+    out = np.zeros(x.shape[:-1])
+    for da in (0, 1):
+        for db in (0, 1):
+            w = (frac[0] if da else 1.0 - frac[0]) * (frac[1] if db else 1.0 - frac[1])
+            ij = []
+            inside = np.ones(x.shape[:-1], dtype=bool)
+            for a, d in ((0, da), (1, db)):
+                n = kernel.resolution[a]
+                i = lo_idx[a] + d
+                if kernel.periodic[a] is not None:
+                    i = np.mod(i, n)
+                else:
+                    inside &= (i >= 0) & (i < n)
+                    i = np.clip(i, 0, n - 1)
+                ij.append(i)
+            val = np.where(inside, depth_grid[ij[0], ij[1]], -1)
+            out += w * val
+    return out
+
+
+def path_box(kernel: ViabilityResult, states: ArrayLike) -> FloatArray:
+    """The box of a path through ``states`` (shape (k, 2)): the kernel's box, along a
+    periodic coordinate the states' range widened by one period on either side."""
+    x = np.asarray(states, dtype=float).reshape(-1, 2)
     box = np.array(kernel.box, dtype=float, copy=True)
     for a, p in enumerate(kernel.periodic):
         if p is not None:
-            box[:, a] = [x[a] - p, x[a] + p]
+            box[:, a] = [x[:, a].min() - p, x[:, a].max() + p]
     return box
 
 
@@ -194,7 +232,7 @@ def _beam(
 
     Every level expands each kept state by every candidate input, drops the landings outside
     the goal preimage (exact margin) or outside ``V_0``, keeps the best landing per grid cell
-    (deepest, then the largest headroom) and of those the ``width`` best.  Paths of the last
+    (by :func:`smooth_depth`) and of those the ``width`` best.  Paths of the last
     non-empty level are returned, best first.
     """
     n = starts.shape[1]
@@ -202,7 +240,7 @@ def _beam(
     dt = kernel.dt
     x = starts.copy()
     g = np.asarray(system.goal_margin(x), dtype=float)
-    key = cell_depth(kernel, grid, x) + (-g) / (1.0 - g) * 0.999
+    key = smooth_depth(kernel, grid, x)
     root = np.arange(x.shape[0])
     parents: list[NDArray[np.int64]] = []
     chosen: list[NDArray[np.int64]] = []
@@ -224,8 +262,7 @@ def _beam(
         if not ok.any():
             break
         cand = np.nonzero(ok)[0]
-        head = -g[cand]
-        k_c = depth[cand] + head / (1.0 + head) * 0.999
+        k_c = smooth_depth(kernel, grid, nxt[cand])
         # one landing per grid cell (the best), then the best `width` cells
         cells = np.floor((nxt[cand] - kernel.box[0]) / np.asarray(kernel.cell_size))
         order = np.argsort(-k_c, kind="stable")
@@ -346,7 +383,7 @@ def kernel_path(
     t1 = time.perf_counter()
     best: tuple[int, int, FloatArray, FloatArray] | None = None
     for root, u, X in paths[:candidates]:
-        chk = check_window(system, pts[root], u, kernel.dt, path_box(kernel, pts[root]),
+        chk = check_window(system, pts[root], u, kernel.dt, path_box(kernel, X),
                            resolution=check_resolution, tol=tol, substeps=substeps)
         if best is None or chk.verified_steps > best[0]:
             best = (chk.verified_steps, root, u, X)
@@ -370,6 +407,6 @@ def kernel_path(
         start_depth=int(cell_depth(kernel, grid, pts[s][None, :])[0]),
         bound_steps=kernel.bound_steps,
         starts_tried=int(pts.shape[0]),
-        box=path_box(kernel, pts[s]),
+        box=path_box(kernel, X),
         timing={"search": t1 - t0, "check": t2 - t1, "total": t2 - t0},
     )

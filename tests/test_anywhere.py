@@ -1,0 +1,125 @@
+"""The most robust window anywhere in the periodic preimage: against its global bound,
+verified by an independent re-simulation, on several scenarios."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from robustjump.climbing.anywhere import (
+    GlobalWindow,
+    deepest_state,
+    global_bound,
+    global_box,
+    global_window,
+)
+from robustjump.climbing.preimage import catch_distance
+from robustjump.climbing.robot import ClimbingRobot
+from robustjump.climbing.scenario import GlobalParams, Scenario
+from robustjump.errors import ConfigError, InfeasibleError
+
+DT = 0.01
+
+
+def _independent_max_distance(robot, x0, u, dt, step=5e-5):
+    """Largest catch distance over the window, re-simulated with scipy's DOP853."""
+    x = np.asarray(x0, float)
+    worst = -math.inf
+    m = int(round(dt / step))
+    for tau in np.asarray(u, float).reshape(-1):
+        sol = solve_ivp(lambda _t, y, tau=tau: robot.swing_rhs(y, tau), (0.0, dt), x,
+                        method="DOP853", rtol=1e-11, atol=1e-12, dense_output=True)
+        P = sol.sol(np.linspace(0.0, dt, m + 1)).T
+        worst = max(worst, float(catch_distance(robot, P[:, 0], P[:, 1]).distance.max()))
+        x = sol.y[:, -1]
+    return worst
+
+
+@pytest.fixture(scope="module")
+def paper() -> Scenario:
+    return Scenario.paper()
+
+
+@pytest.fixture(scope="module")
+def paper_global(paper: Scenario) -> GlobalWindow:
+    return global_window(paper)
+
+
+def test_paper_global_window_is_long_and_close_to_its_bound(paper, paper_global):
+    g = paper_global
+    assert g.window.time_in_preimage >= 0.6
+    assert g.steps >= 60
+    assert g.ratio_to_bound >= 0.9
+    assert g.steps <= g.bound.bound_steps
+    # the SCP never loses what the kernel trajectory had
+    assert g.steps >= g.path.verified_steps >= 0.85 * g.bound.bound_steps
+    assert g.window.init_verified_steps == g.path.verified_steps
+    # the window's first state is wrapped, the kernel trajectory's too
+    assert -math.pi <= g.window.x0[0] < math.pi
+    assert -math.pi <= g.path.x0[0] < math.pi
+    # far from the nominal state, where the issue's widened box found it
+    assert abs(g.where[0] - 2.7) < 0.2 and abs(g.where[1] + 3.2) < 0.3
+    robot = ClimbingRobot.from_scenario(paper)
+    d = _independent_max_distance(robot, g.window.x0, g.window.u, DT)
+    assert d <= robot.catch_radius
+
+
+def test_global_bound_summary_and_round_trip(paper, paper_global, tmp_path):
+    g = paper_global
+    s = g.bound_summary()
+    assert set(s) == {"steps", "seconds", "resolution", "where"}
+    assert s["steps"] == g.bound.bound_steps and s["resolution"] == list(
+        paper.global_mode.resolution)
+    assert s["seconds"] == pytest.approx(g.bound.bound_steps * DT)
+    assert g.bound.periodic == (2 * math.pi, None)
+    assert np.allclose(g.bound.box, global_box(paper))
+    path = g.save(tmp_path / "global.json")
+    again = GlobalWindow.load(path)
+    assert again.to_dict() == g.to_dict()
+    assert again.steps == g.steps and again.where == g.where
+    assert set(g.timing) == {"bound", "path", "scp", "total"}
+
+
+def test_deepest_state_is_a_deepest_cell(paper_global):
+    b = paper_global.bound
+    th, w = deepest_state(b)
+    d = np.hypot(np.mod(b.final_cells[:, 0] - th + math.pi, 2 * math.pi) - math.pi,
+                 b.final_cells[:, 1] - w)
+    assert d.min() < 1e-9
+
+
+@pytest.mark.parametrize(
+    "gravity,torque,peg,end",
+    [(9.42, 12.6, (1.5, 0.0), 1), (2.58, 13.2, (-2.5, -2.0), 2), (4.0, 4.0, (2.5, -1.0), 1),
+     (6.73, 5.5, (-1.5, -2.0), 1)],
+)
+def test_global_window_on_other_scenarios(paper, gravity, torque, peg, end):
+    sc = paper.replace(robot={"gravity": gravity, "torque_limit": torque},
+                       jump={"peg_offset": list(peg), "catch_end": end})
+    g = global_window(sc, bound=global_bound(sc, resolution=(2513, 4000)))
+    assert g.steps <= g.bound.bound_steps
+    assert g.ratio_to_bound >= 0.9, (g.steps, g.bound.bound_steps)
+    assert g.steps >= g.path.verified_steps
+    robot = ClimbingRobot.from_scenario(sc)
+    assert _independent_max_distance(robot, g.window.x0, g.window.u, DT) <= robot.catch_radius
+    assert np.all(np.abs(g.window.u) <= torque + 1e-12)
+
+
+def test_an_empty_band_is_refused(paper):
+    sc = paper.replace(jump={"peg_offset": [9.0, 9.0]})
+    with pytest.raises(InfeasibleError, match="empty") as err:
+        global_window(sc, bound=global_bound(sc, resolution=(200, 200)))
+    assert err.value.reason == "empty_band"
+
+
+def test_global_section_is_validated(paper):
+    assert paper.global_mode == GlobalParams()
+    for key, bad in [("resolution", [10]), ("resolution", [1, 10]), ("torque_segments", 0),
+                     ("starts", 0), ("torque_levels", 1), ("beam_width", 0)]:
+        with pytest.raises(ConfigError, match=f"global_mode.{key}"):
+            paper.replace(global_mode={key: bad})
+    with pytest.raises(ConfigError, match="unknown key global_mode.nope"):
+        paper.replace(global_mode={"nope": 1})
