@@ -431,3 +431,36 @@ def test_scp_on_the_shared_four_state_test_system():
     assert _inside_on_nonlinear_model(system, res.x0, res.u, dt, box)
     # the growth stopped at the first length SCP could not verify (or at the cap)
     assert res.window_steps == 40 or not res.lengths[-1]["success"]
+
+
+# --------------------------------------------------------------------------- kernel start
+@pytest.mark.parametrize("peg,end,theta0,hint", [((2.0, -2.0), 2, 1.3, -3.2),
+                                                 ((-2.0, -2.0), 2, 1.3, -3.2)])
+def test_the_scp_starts_from_the_box_kernel_when_that_is_longer(peg, end, theta0, hint):
+    """From a one-step plan the SCP has to grow the whole window; given the box's grid
+    kernel it starts from the trajectory read off it instead, which is already verified
+    longer, and never ends shorter than it."""
+    sc = Scenario.paper().replace(jump={"peg_offset": list(peg), "catch_end": end},
+                                  nominal={"theta0": theta0, "thetadot0_hint": hint})
+    robot = ClimbingRobot.from_scenario(sc)
+    box = neighbourhood_box(sc)
+    kernel = grid_bound(sc)
+    short = (nominal_state(sc), np.zeros(1))
+    res = non_convex_window(sc, short, kernel=kernel)
+    assert res.settings["init"] == "kernel"
+    assert res.init_verified_steps >= 0.8 * kernel.bound_steps
+    assert res.window_steps >= res.init_verified_steps
+    assert res.window_steps >= 0.9 * kernel.bound_steps
+    assert res.window_steps <= kernel.bound_steps
+    d, in_box, _ = _independent_check(robot, res.x0, res.u, DT, box)
+    assert d <= robot.catch_radius and in_box
+
+
+def test_a_longer_given_plan_is_kept_over_a_coarse_kernel(paper, box, result):
+    coarse = grid_bound(paper, resolution=(60, 75))
+    res = non_convex_window(paper, (result.x0, result.u), kernel=coarse)
+    assert res.settings["init"] == "given"
+    assert res.init_verified_steps == result.window_steps
+    assert res.window_steps >= result.window_steps
+    plain = non_convex_window(paper, (result.x0, result.u))
+    assert "init" not in plain.settings

@@ -297,7 +297,7 @@ def kernel_path(
     levels: int = 11,
     beam: int = 64,
     candidates: int = 8,
-    samples: int = 3,
+    samples: int = 7,
     substeps: int = 4,
     check_resolution: float = 1e-4,
     tol: float = 1e-9,
