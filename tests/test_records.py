@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import robustjump
+from robustjump.climbing.anywhere import global_bound, global_window
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core.ellipsoid import max_volume_inscribed_ellipsoid
@@ -93,7 +94,10 @@ def _instances(run: PipelineResult) -> dict[str, list[Any]]:
     settings = ValidationSettings(samples=40, seed=2, jitter=(0.0, 0.02), controller_rates=(20.0,),
                                   torque_noise_levels=(0.0, 0.5), measurement_noise_scales=(1.0,))
     report = validate_plans(robot, [plan, run.plans["most_robust"].plan], settings)
+    coarse = global_window(run.scenario, bound=global_bound(run.scenario, resolution=(628, 500)))
     return {
+        "GlobalWindow": [coarse],
+        "KernelPath": [coarse.path],
         "PlanValidation": list(report.plans),
         "ValidationReport": [report],
         "PlanResult": [run.plan],
