@@ -31,7 +31,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robustjump import __version__
-from robustjump.climbing import nonconvex, planner, preimage
+from robustjump.climbing import anywhere, nonconvex, planner, preimage
+from robustjump.climbing.anywhere import GlobalWindow
+from robustjump.climbing.autonominal import resolve_nominal
 from robustjump.climbing.preimage import PreimageGrid
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
@@ -53,6 +55,7 @@ from robustjump.views import JumpFrames, SwingView, box_grid, centred_box, jump_
 __all__ = [
     "ConvexSubsetStep",
     "FigureViews",
+    "GlobalStep",
     "MOST_PRECISE_WINDOW",
     "NonConvexStep",
     "PipelineError",
@@ -78,6 +81,7 @@ STEPS: tuple[str, ...] = (
     "most precise window (Fig. 8)",
     "robustness trade-off (Fig. 9)",
     "non-convex synthesis (Fig. 11)",
+    "most robust jump anywhere (Fig. 12)",
     "figures, animation and report",
 )
 
@@ -88,6 +92,7 @@ MOST_PRECISE_WINDOW = 0.1
 SWING_VIEW_RESOLUTION = 161
 ZOOM_RESOLUTION = 241
 NON_CONVEX_VIEW_RESOLUTION = 301
+GLOBAL_VIEW_RESOLUTION = 241
 
 
 class PipelineError(RobustJumpError, RuntimeError):
@@ -284,6 +289,56 @@ class NonConvexStep(Record):
 
 
 @dataclass(frozen=True, eq=False)
+class GlobalStep(Record):
+    """The most robust jump anywhere in the periodic preimage, and the swing that reaches it.
+
+    Attributes
+    ----------
+    window : GlobalWindow
+        The global grid bound, the kernel's trajectory and the SCP window
+        (:func:`robustjump.climbing.anywhere.global_window`).
+    swing : PlanResult
+        The planned swing from the start state to the window's first state.
+    """
+
+    window: GlobalWindow
+    swing: planner.PlanResult
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: the global window and the swing."""
+        return {"window": self.window.to_dict(), "swing": self.swing.to_dict()}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> GlobalStep:
+        """Inverse of :meth:`to_dict`."""
+        return cls(GlobalWindow.from_dict(data["window"]),
+                   planner.PlanResult.from_dict(data["swing"]))
+
+    def bound_entry(self) -> dict[str, Any]:
+        """The ``global_bound`` entry of ``summary.json``."""
+        vb = self.window.bound
+        where = self.window.where
+        return {
+            "steps": int(vb.bound_steps),
+            "seconds": rounded(vb.bound_s, 10),
+            "resolution": list(vb.resolution),
+            "where": [rounded(float(where[0]), 6), rounded(float(where[1]), 6)],
+        }
+
+    def summary_entry(self) -> dict[str, Any]:
+        """The ``global`` entry of ``summary.json``."""
+        res, vb = self.window.result, self.window.bound
+        return {
+            "window_steps": int(res.window_steps),
+            "window_start": [rounded(float(v), 10) for v in res.x0],
+            "kernel_verified_steps": int(self.window.kernel_verified_steps),
+            "achieved_over_bound": rounded(res.window_steps / vb.bound_steps, 6)
+            if vb.bound_steps > 0 else None,
+            "swing_planner_arrival_error": rounded(float(self.swing.arrival_error), 12),
+        }
+
+
+@dataclass(frozen=True, eq=False)
 class FigureViews(Record):
     """What the figures and the animation draw beyond the step results.
 
@@ -297,6 +352,8 @@ class FigureViews(Record):
         The convex subset scaled by the most-precise gamma about the nominal state (Fig. 8).
     non_convex : PreimageGrid or None
         The preimage over the non-convex synthesis's box (Fig. 11).
+    global_zoom : PreimageGrid or None
+        The preimage over a box around the global window (Fig. 12).
     jump : JumpFrames
         The animation of the full most-robust plan, detached at the middle of its window.
     """
@@ -306,22 +363,26 @@ class FigureViews(Record):
     scaled_subset: Polytope
     non_convex: PreimageGrid | None
     jump: JumpFrames
+    global_zoom: PreimageGrid | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of the five views."""
+        """JSON-ready dict of the six views."""
         return {"zoom": self.zoom.to_dict(), "swing": self.swing.to_dict(),
                 "scaled_subset": self.scaled_subset.to_dict(),
                 "non_convex": None if self.non_convex is None else self.non_convex.to_dict(),
-                "jump": self.jump.to_dict()}
+                "jump": self.jump.to_dict(),
+                "global_zoom": None if self.global_zoom is None
+                else self.global_zoom.to_dict()}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> FigureViews:
         """Inverse of :meth:`to_dict`."""
-        nc = data.get("non_convex")
+        nc, gz = data.get("non_convex"), data.get("global_zoom")
         return cls(PreimageGrid.from_dict(data["zoom"]), SwingView.from_dict(data["swing"]),
                    Polytope.from_dict(data["scaled_subset"]),
                    None if nc is None else PreimageGrid.from_dict(nc),
-                   JumpFrames.from_dict(data["jump"]))
+                   JumpFrames.from_dict(data["jump"]),
+                   None if gz is None else PreimageGrid.from_dict(gz))
 
 
 @dataclass(eq=False)
@@ -343,6 +404,8 @@ class PipelineResult(Record):
     tradeoff : TradeoffStep
     non_convex : NonConvexStep or None
         ``None`` when the run skipped it.
+    global_jump : GlobalStep or None
+        The most robust jump anywhere; ``None`` when the run skipped it.
     plans : dict of str to EvaluatedPlan
         Every plan measured on the linear and nonlinear models, by name.
     checks : dict
@@ -368,6 +431,8 @@ class PipelineResult(Record):
     plans: dict[str, EvaluatedPlan]
     checks: dict[str, Any]
     failures: tuple[StepFailure, ...] = ()
+    global_jump: GlobalStep | None = None
+    nominal_automatic: bool = False
     views: FigureViews | None = None
     timings: dict[str, float] = field(default_factory=dict)
 
@@ -391,13 +456,17 @@ class PipelineResult(Record):
         out: dict[str, Any] = {
             "robustjump_version": __version__,
             "scenario": self.scenario.to_dict(),
-            "nominal": {"theta0": float(self.nominal[0]), "thetadot0": float(self.nominal[1])},
+            "nominal": {"theta0": float(self.nominal[0]), "thetadot0": float(self.nominal[1]),
+                        "auto": bool(self.nominal_automatic)},
             "preimage": self.preimage.summary_entry(),
             "convex_subset": self.subset.summary_entry(),
             "tradeoff": self.tradeoff.to_dict(),
         }
         if self.non_convex is not None:
             out["non_convex"] = self.non_convex.summary_entry()
+        if self.global_jump is not None:
+            out["global_bound"] = self.global_jump.bound_entry()
+            out["global"] = self.global_jump.summary_entry()
         out["trajectories"] = {k: v.summary_entry() for k, v in self.plans.items()}
         out["checks"] = {k: (rounded(v, 12) if isinstance(v, float) else v)
                          for k, v in self.checks.items()}
@@ -466,6 +535,7 @@ def run_pipeline(
     report: Callable[[int, int, str], None] | None = None,
     preimage_resolution: int = 600,
     non_convex: bool = True,
+    global_mode: bool = True,
 ) -> PipelineResult:
     """Run the whole method on ``scenario``.
 
@@ -480,6 +550,9 @@ def run_pipeline(
         Grid points per axis of Figure 3.
     non_convex : bool
         Run the non-convex synthesis and its grid bound (Fig. 11).
+    global_mode : bool
+        Search the whole periodic preimage for the most robust jump anywhere and plan the
+        swing to it (Fig. 12).  Needed when ``nominal.theta0 = "auto"``.
 
     Returns
     -------
@@ -499,8 +572,16 @@ def run_pipeline(
     checks: dict[str, Any] = {}
     failures: list[StepFailure] = []
     plans: dict[str, EvaluatedPlan] = {}
+    automatic = scenario.nominal.automatic
+    if automatic and not global_mode:
+        raise ConfigError('nominal.theta0 = "auto" takes the nominal state from the global '
+                          "window: run with the global mode")
+    window: GlobalWindow | None = None
 
     with steps.step(STEPS[0]):
+        if automatic:
+            window = anywhere.global_window(scenario)
+            scenario = resolve_nominal(scenario, window)
         nominal = np.asarray(preimage.nominal_state(scenario), float)
 
     with steps.step(STEPS[1]):
@@ -590,7 +671,16 @@ def run_pipeline(
     else:
         steps.i += 1
 
-    with steps.step(STEPS[9]):
+    g_step: GlobalStep | None = None
+    if global_mode:
+        with steps.step(STEPS[9]):
+            if window is None:
+                window = anywhere.global_window(scenario)
+            g_step = _global_step(scenario, robot, window, evaluate)
+    else:
+        steps.i += 1
+
+    with steps.step(STEPS[10]):
         full = plans["most_robust_full"]
         views = FigureViews(
             zoom=box_grid(robot, box, ZOOM_RESOLUTION),
@@ -601,11 +691,44 @@ def run_pipeline(
             else box_grid(robot, np.asarray(nc_step.result.box, float),
                           NON_CONVEX_VIEW_RESOLUTION),
             jump=jump_frames(robot, full.curves.nonlinear, dt, full.plan.detach_index),
+            global_zoom=None if g_step is None
+            else box_grid(robot, _around(g_step.window.result.states), GLOBAL_VIEW_RESOLUTION),
         )
 
     return PipelineResult(
         scenario=scenario, robot=robot, nominal=nominal, preimage=pre, plan=plan,
         subset=subset, robust=robust, most_precise=mp, tradeoff=tradeoff, non_convex=nc_step,
         plans=plans, checks=checks, failures=tuple(failures), views=views,
-        timings=steps.timings,
+        timings=steps.timings, global_jump=g_step, nominal_automatic=automatic,
     )
+
+
+def _around(states: Any, pad: float = 0.35) -> FloatArray:
+    """A box around a window's states, padded by a fraction of its size (at least a little)."""
+    s = np.asarray(states, float).reshape(-1, 2)
+    lo, hi = s.min(axis=0), s.max(axis=0)
+    m = np.maximum(pad * (hi - lo), [0.05, 0.2])
+    return np.stack([lo - m, hi + m])
+
+
+def _global_step(
+    scenario: Scenario, robot: ClimbingRobot, window: GlobalWindow,
+    evaluate: Callable[..., None],
+) -> GlobalStep:
+    """Plan the swing to the global window's first state; measure the window and the swing."""
+    res = window.result
+    n = int(res.window_steps)
+    u = np.asarray(res.u, float)[:, 0]
+    swing = planner.plan_swing_between(
+        robot, scenario.start.state, res.x0, scenario.synthesis.dt, scenario.planner,
+        max_window=scenario.synthesis.max_window,
+    )
+    arb = swing.trajectory
+    d = arb.detach_index
+    extra = {"min_margin": rounded(float(res.min_margin), 10),
+             "kernel_verified_steps": int(window.kernel_verified_steps)}
+    evaluate("global", res.x0, u, 0, n, extra=extra)
+    full_u = np.concatenate([np.asarray(arb.torque, float)[:d, 0], u])
+    evaluate("global_full", arb.start, full_u, d, n,
+             extra=dict(extra, planner_arrival_error=rounded(float(swing.arrival_error), 12)))
+    return GlobalStep(window, swing)

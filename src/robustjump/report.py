@@ -14,9 +14,11 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from robustjump.climbing.scenario import Scenario
 from robustjump.core.io import write_json
 from robustjump.core.polytope import Polytope
 from robustjump.pipeline import PipelineResult
+from robustjump.plots import globaljump as pglobal
 from robustjump.plots import nonconvex as pnc
 from robustjump.plots import preimage as ppre
 from robustjump.plots import region as preg
@@ -25,7 +27,7 @@ from robustjump.plots import synthesis as psyn
 from robustjump.plots.animation import write_jump_gif
 from robustjump.plots.base import new_figure
 
-__all__ = ["FIGURES", "render_report", "write_outputs"]
+__all__ = ["FIGURES", "PAPER_SECTIONS", "is_paper_scenario", "render_report", "write_outputs"]
 
 #: The figures :func:`write_outputs` writes, in order.
 FIGURES: tuple[str, ...] = (
@@ -37,6 +39,7 @@ FIGURES: tuple[str, ...] = (
     "fig8_most_precise.png",
     "fig9_tradeoff.png",
     "fig11_non_convex.png",
+    "fig12_global.png",
 )
 
 
@@ -45,12 +48,31 @@ def _fmt(x: float | None, nd: int = 3) -> str:
     return "n/a" if x is None else f"{x:.{nd}f}"
 
 
-def render_report(result: PipelineResult) -> str:
-    """``report.md``: the paper's numbers beside ours, the figures, and why they differ.
+#: The sections that make a scenario the paper's (the rest are numerical settings).
+PAPER_SECTIONS: tuple[str, ...] = ("robot", "jump", "nominal", "start", "synthesis")
 
-    Optional parts of the run that failed are listed under their own heading.
+
+def is_paper_scenario(scenario: Scenario) -> bool:
+    """Whether ``scenario`` is the paper's jump (the embedded scenario's physical sections).
+
+    Only then do the report and the console compare with the paper's numbers and make
+    remarks about its nominal state; the numerical settings (grids, planner, seeds) may
+    differ.
+    """
+    paper = Scenario.paper()
+    return all(getattr(scenario, k) == getattr(paper, k) for k in PAPER_SECTIONS)
+
+
+def render_report(result: PipelineResult) -> str:
+    """``report.md``: the run's numbers (beside the paper's on its scenario) and the figures.
+
+    On the paper's scenario (:func:`is_paper_scenario`) the table has a column with the
+    paper's numbers and a section explains where and why they differ; on any other
+    scenario the text describes that scenario only.  Optional parts of the run that failed
+    are listed under their own heading.
     """
     s = result.to_dict()
+    paper = is_paper_scenario(result.scenario)
     tr = s["trajectories"]
     arb, mr = tr["arbitrary"], tr["most_robust"]
     mrf, mp = tr["most_robust_full"], tr["most_precise"]
@@ -59,49 +81,73 @@ def render_report(result: PipelineResult) -> str:
     ratio = t_mr / t_arb if t_arb > 0 else float("inf")
     sc = s["scenario"]
     nom = s["nominal"]
+    auto = " (automatic: the middle of the global window)" if nom.get("auto") else ""
+
+    def row(quantity: str, theirs: str, ours: str) -> str:
+        return f"| {quantity} | {theirs} | {ours} |" if paper else f"| {quantity} | {ours} |"
+
     lines = [
-        "# robustjump reproduction report",
+        "# robustjump reproduction report" if paper else "# robustjump report",
         "",
-        f"robustjump {s['robustjump_version']}. Scenario: L = {sc['robot']['length']} m, "
+        f"robustjump {s['robustjump_version']}. Scenario"
+        f"{' (the paper' + chr(8217) + 's)' if paper else ''}: L = {sc['robot']['length']} m, "
         f"m = {sc['robot']['mass']} kg, g = {sc['robot']['gravity']} m/s², "
         f"|τ| ≤ {sc['robot']['torque_limit']} N·m, peg B at {sc['jump']['peg_offset']} m, "
         f"ε = {sc['jump']['catch_radius']} m, catching end {sc['jump']['catch_end']}, "
-        f"dt = {sc['synthesis']['dt']} s. Nominal detach state "
-        f"(θ0, θ̇0) = ({nom['theta0']:.4f}, {nom['thetadot0']:.4f}).",
+        f"start state {sc['start']['state']}, dt = {sc['synthesis']['dt']} s. Nominal detach "
+        f"state (θ0, θ̇0) = ({nom['theta0']:.4f}, {nom['thetadot0']:.4f}){auto}.",
         "",
-        "## Paper vs robustjump",
+        "## Paper vs robustjump" if paper else "## Results",
         "",
-        "| quantity | paper | robustjump |",
-        "|---|---|---|",
-        f"| arbitrary (planner) trajectory: time in the goal preimage | 0.1 s | "
-        f"{_fmt(t_arb)} s |",
-        f"| most-robust window in the convex subset (linear synthesis, at the control "
-        f"instants) | 0.26 s | {mr['window_steps'] * mr['dt']:.2f} s ({mr['window_steps']} "
-        "steps) |",
-        f"| most-robust trajectory: time in the convex subset (continuous linear model) | — | "
-        f"{_fmt(mr['time_in_subset_linear'])} s |",
-        f"| most-robust trajectory: time in the convex subset (nonlinear model) | — | "
-        f"{_fmt(mrf['time_in_subset_nonlinear'])} s |",
-        f"| most-robust trajectory: time in the goal preimage (nonlinear model) | — | "
-        f"{_fmt(t_mr)} s |",
-        f"| robustness gain (most robust / arbitrary, goal preimage) | > 2 (0.26 / 0.1) | "
-        f"{_fmt(ratio, 2)} |",
-        f"| most precise, T = {_fmt(mp.get('required_window', 0.1), 2)} s: minimum γ | "
-        f"not given | {_fmt(mp.get('gamma'), 4)} |",
-        f"| largest linear-vs-nonlinear deviation over the most-robust window | "
-        f"\"very close\" | {mr['max_linear_deviation']:.2e} |",
+        "| quantity | paper | robustjump |" if paper else "| quantity | robustjump |",
+        "|---|---|---|" if paper else "|---|---|",
+        row("arbitrary (planner) trajectory: time in the goal preimage", "0.1 s",
+            f"{_fmt(t_arb)} s"),
+        row("most-robust window in the convex subset (linear synthesis, at the control "
+            "instants)", "0.26 s", f"{mr['window_steps'] * mr['dt']:.2f} s "
+            f"({mr['window_steps']} steps)"),
+        row("most-robust trajectory: time in the convex subset (continuous linear model)",
+            "—", f"{_fmt(mr['time_in_subset_linear'])} s"),
+        row("most-robust trajectory: time in the convex subset (nonlinear model)", "—",
+            f"{_fmt(mrf['time_in_subset_nonlinear'])} s"),
+        row("most-robust trajectory: time in the goal preimage (nonlinear model)", "—",
+            f"{_fmt(t_mr)} s"),
+        row("robustness gain (most robust / arbitrary, goal preimage)", "> 2 (0.26 / 0.1)",
+            _fmt(ratio, 2)),
+        row(f"most precise, T = {_fmt(mp.get('required_window', 0.1), 2)} s: minimum γ",
+            "not given", _fmt(mp.get("gamma"), 4)),
+        row("largest linear-vs-nonlinear deviation over the most-robust window",
+            '"very close"', f"{mr['max_linear_deviation']:.2e}"),
     ]
     nc = s.get("non_convex")
     if nc is not None and "non_convex" in tr:
         t_nc = tr["non_convex"]["time_in_preimage_nonlinear"]
         lines += [
-            f"| non-convex synthesis: time in the goal preimage (nonlinear) | future work | "
-            f"{_fmt(t_nc)} s ({_fmt(t_nc / t_mr if t_mr > 0 else None, 2)}× the convex "
-            "most-robust) |",
-            f"| grid upper bound on any torque-bounded controller's window in the box | — | "
-            f"{nc['viability_bound_steps']} steps = {_fmt(nc['viability_bound_s'])} s (grid "
-            f"{nc['viability_resolution']}); non-convex window {nc['window_steps']} steps, "
-            f"achieved / bound = {_fmt(nc['achieved_over_bound'], 3)} |",
+            row("non-convex synthesis in the box: time in the goal preimage (nonlinear)",
+                "future work", f"{_fmt(t_nc)} s ({_fmt(t_nc / t_mr if t_mr > 0 else None, 2)}"
+                "× the convex most-robust)"),
+            row("grid upper bound on any torque-bounded controller's window in the box", "—",
+                f"{nc['viability_bound_steps']} steps = {_fmt(nc['viability_bound_s'])} s "
+                f"(grid {nc['viability_resolution']}); non-convex window "
+                f"{nc['window_steps']} steps, achieved / bound = "
+                f"{_fmt(nc['achieved_over_bound'], 3)}"),
+        ]
+    gb = s.get("global_bound")
+    if gb is not None and "global_full" in tr:
+        g_full = tr["global_full"]
+        t_g = g_full["time_in_preimage_nonlinear"]
+        where = gb["where"]
+        lines += [
+            row("most robust jump anywhere in the preimage (global mode): full swing from the "
+                "start state, time in the goal preimage (nonlinear)", "—",
+                f"{_fmt(t_g)} s ({tr['global']['window_steps']} steps; "
+                f"{_fmt(t_g / t_arb if t_arb > 0 else None, 1)}× the arbitrary plan, "
+                f"{_fmt(t_g / t_mr if t_mr > 0 else None, 2)}× the convex most-robust)"),
+            row("grid upper bound on any torque-bounded controller's window anywhere in the "
+                "band", "—", f"{gb['steps']} steps = {_fmt(gb['seconds'])} s (grid "
+                f"{gb['resolution']}, deepest cells near (θ0, θ̇0) = ({where[0]:.3f}, "
+                f"{where[1]:.3f})); achieved / bound = "
+                f"{_fmt(s['global']['achieved_over_bound'], 3)}"),
         ]
     lines += ["", "## Nonlinear validation", ""]
     lin, non = mrf["time_in_subset_linear"], mrf["time_in_subset_nonlinear"]
@@ -121,32 +167,42 @@ def render_report(result: PipelineResult) -> str:
         lines += ["", "## Parts that failed", ""]
         lines += [f"* **{f.part}** ({f.step}): {f.error}: {f.message}. The run went on "
                   "without it." for f in result.failures]
-    lines += [
-        "",
-        "## Figures",
-        "",
-        "| | |",
-        "|---|---|",
+    figure_rows = [
         "| ![Fig. 3](fig3_preimage.png) | ![Fig. 4](fig4_arbitrary.png) |",
         "| ![Fig. 5](fig5_most_robust.png) | ![Fig. 6](fig6_linear_vs_nonlinear.png) |",
         "| ![Fig. 7](fig7_full_trajectories.png) | ![Fig. 8](fig8_most_precise.png) |",
         "| ![Fig. 9](fig9_tradeoff.png) | ![Fig. 11](fig11_non_convex.png) |",
-        "",
-        "![jump](jump.gif)",
-        "",
-        "## Where and why the numbers differ",
-        "",
-        "* The paper leaves gravity, the torque limit, ε and the time step open; this run uses "
-        "the values above. With L = 1 m and peg B at (2, −2) m the nominal detach state "
-        "(1.3, −3.2) lands the free end on peg B only at a low gravity, hence the lunar default.",
-        "* The paper's eq. 2 has a sign error (the term −θ̇0 t cos θ0 must be +θ̇0 t cos θ0); "
-        "with the corrected flight model (1.3, −3.2) lies just outside the ε = 0.1 m preimage, "
-        f"so the nominal rate is taken on the ε = 0 centre curve: θ̇0 = {nom['thetadot0']:.4f}.",
+    ]
+    if gb is not None:
+        figure_rows.append("| ![Fig. 12](fig12_global.png) | |")
+    lines += ["", "## Figures", "", "| | |", "|---|---|", *figure_rows, "",
+              "![jump](jump.gif)", "",
+              "## Where and why the numbers differ" if paper else "## Notes", ""]
+    if paper:
+        lines += [
+            "* The paper leaves gravity, the torque limit, ε and the time step open; this run "
+            "uses the values above. With L = 1 m and peg B at (2, −2) m the nominal detach "
+            "state (1.3, −3.2) lands the free end on peg B only at a low gravity, hence the "
+            "lunar default.",
+            "* The paper's eq. 2 has a sign error (the term −θ̇0 t cos θ0 must be "
+            "+θ̇0 t cos θ0); with the corrected flight model (1.3, −3.2) lies just outside the "
+            "ε = 0.1 m preimage, so the nominal rate is taken on the ε = 0 centre curve: "
+            f"θ̇0 = {nom['thetadot0']:.4f}.",
+            "* The paper does not say how its convex subset was built; the window it allows "
+            "depends on its shape. robustjump builds it with IRIS, certifies it against the "
+            "exact catch distance and picks the candidate with the longest most-robust "
+            "window.",
+        ]
+    else:
+        lines += [
+            "* The convex subset is built with IRIS about the nominal state, certified against "
+            "the exact catch distance, and chosen for the longest most-robust window.",
+        ]
+    lines += [
+        "* The flight model is derived from the rigid bar's ballistic motion and checked "
+        "against a direct integration of two point masses on a rigid massless link.",
         "* The arbitrary trajectory comes from a randomized planner: its time in the preimage "
         "depends on the seed and on where the planner happens to cross the thin band.",
-        "* The paper does not say how its convex subset was built; the window it allows depends "
-        "on its shape. robustjump builds it with IRIS, certifies it against the exact catch "
-        "distance and picks the candidate with the longest most-robust window.",
         "* Times in the preimage are measured on the continuous nonlinear trajectory (resolved "
         "to 1e-4 s), the linear times on the continuous linear model; the window of the "
         "synthesis itself is a whole number of steps of dt and constrains the states at the "
@@ -154,6 +210,9 @@ def render_report(result: PipelineResult) -> str:
         "between two instants: that is why the continuous times in the subset are shorter than "
         "the synthesised window. The time in the true preimage is longer, because the subset "
         "is only part of the preimage.",
+        "* The box-local method (convex subset, Problems 2–5, non-convex synthesis in the box) "
+        "works near the nominal state; the global mode searches the whole periodic band and "
+        "may find a longer window elsewhere.",
         "",
     ]
     return "\n".join(lines)
@@ -287,6 +346,24 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
             polytope=poly, viability=result.non_convex.viability, axes=axes,
         )
         save(fig, "fig11_non_convex.png")
+
+    # Fig. 12
+    g = result.global_jump
+    if g is not None:
+        fig = new_figure((12, 5))
+        axes = fig.subplots(1, 2)
+        gres = g.window.result
+        local = result.plans.get("non_convex", result.plans["most_robust"])
+        pglobal.plot_global(
+            result.preimage.grid, gres.states,
+            time_in_preimage=metrics["global"].time_in_preimage_nonlinear, dt=dt,
+            zoom=views.global_zoom, bound=g.window.bound,
+            local_states=local.curves.nonlinear[: local.plan.window_steps + 1],
+            local_box=None if result.non_convex is None else result.non_convex.result.box,
+            nominal=nominal, axes=axes,
+        )
+        fig.suptitle("Fig. 12: the most robust jump anywhere in the periodic preimage")
+        save(fig, "fig12_global.png")
 
     # animation: the full most-robust plan, detach at the middle of its window
     gif = out / "jump.gif"

@@ -422,6 +422,13 @@ def _nominal_cached(
 def nominal_state(scenario: Scenario) -> FloatArray:
     """The nominal detach state of a :class:`~robustjump.climbing.scenario.Scenario` (see there)."""
     nom, win = scenario.nominal, scenario.preimage
+    if nom.automatic:
+        raise ConfigError(
+            'nominal.theta0 = "auto" is the middle of the global window, which this function '
+            "does not compute: resolve it first with "
+            "robustjump.climbing.autonominal.resolve_nominal(scenario) (the pipeline and the "
+            "command line do)"
+        )
     th, rate = _nominal_cached(
         ClimbingRobot.from_scenario(scenario), float(nom.theta0), nom.thetadot0,
         float(nom.thetadot0_hint), tuple(win.theta0_range), tuple(win.thetadot0_range),

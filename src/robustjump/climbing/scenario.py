@@ -124,8 +124,10 @@ class NominalParams:
 
     Attributes
     ----------
-    theta0 : float
-        Detach angle, rad.
+    theta0 : float or "auto"
+        Detach angle, rad; ``"auto"`` puts the detach command in the middle of the global
+        window, the most robust jump anywhere in the preimage (then ``thetadot0`` must be
+        ``"auto"`` too; see :func:`robustjump.climbing.autonominal.resolve_nominal`).
     thetadot0 : float or "auto"
         Detach rate, rad/s; ``"auto"`` takes the rate on the epsilon = 0 centre curve
         nearest ``thetadot0_hint`` (see :func:`robustjump.climbing.preimage.nominal_state`).
@@ -133,12 +135,23 @@ class NominalParams:
         Starting guess for ``"auto"``, rad/s.
     """
 
-    theta0: float = 1.3
+    theta0: float | str = 1.3
     thetadot0: float | str = "auto"
     thetadot0_hint: float = -3.2
 
     def __post_init__(self) -> None:
-        set_field(self, "theta0", checks.finite(self.theta0, "nominal.theta0"))
+        if isinstance(self.theta0, str):
+            if self.theta0 != "auto":
+                raise ConfigError(
+                    f'nominal.theta0 must be a number or "auto", got {self.theta0!r}'
+                )
+            if self.thetadot0 != "auto":
+                raise ConfigError(
+                    'nominal.theta0 = "auto" takes both coordinates from the global window: '
+                    f'nominal.thetadot0 must be "auto" too, got {self.thetadot0!r}'
+                )
+        else:
+            set_field(self, "theta0", checks.finite(self.theta0, "nominal.theta0"))
         if isinstance(self.thetadot0, str):
             if self.thetadot0 != "auto":
                 raise ConfigError(
@@ -149,6 +162,11 @@ class NominalParams:
         set_field(
             self, "thetadot0_hint", checks.finite(self.thetadot0_hint, "nominal.thetadot0_hint")
         )
+
+    @property
+    def automatic(self) -> bool:
+        """Whether the nominal state is the middle of the global window (``theta0 = "auto"``)."""
+        return self.theta0 == "auto"
 
 
 @dataclass(frozen=True)

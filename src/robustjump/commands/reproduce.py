@@ -15,10 +15,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``reproduce`` sub-command."""
     p = sub.add_parser(
         "reproduce",
-        help="run the whole method and write Figs. 3-9, 11, summary.json and report.md",
+        help="run the whole method and write Figs. 3-9, 11, 12, summary.json and report.md",
         description="Run the whole method on the scenario (the embedded paper scenario by "
         "default): goal preimage, swing planner, convex subset, most-robust, most-precise and "
-        "non-convex synthesis, each checked on the nonlinear model. Files are written to a "
+        "non-convex synthesis, and the most robust jump anywhere in the preimage (global "
+        "mode), each checked on the nonlinear model. Files are written to a "
         "temporary folder and moved into DIR only when every step succeeded.",
     )
     add_config_arg(p)
@@ -29,6 +30,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="grid points per axis of Figure 3 (600)")
     p.add_argument("--no-non-convex", action="store_true",
                    help="skip the non-convex synthesis and Fig. 11")
+    p.add_argument("--no-global", action="store_true",
+                   help="skip the most robust jump anywhere (global mode) and Fig. 12")
+    p.add_argument("--planner-time", type=float, default=None, metavar="S",
+                   help="time budget of each randomized swing search, s "
+                        "(default: planner.time_limit)")
     p.add_argument("--quiet", action="store_true", help="no progress display")
     p.set_defaults(func=run)
 
@@ -37,10 +43,13 @@ def run(args: argparse.Namespace) -> int:
     """Run the pipeline and write its files."""
     # the pipeline loads the solvers and numba: imported when the command runs, not for --help
     from robustjump.pipeline import STEPS, PipelineError, run_pipeline
-    from robustjump.report import write_outputs
+    from robustjump.report import is_paper_scenario, write_outputs
 
     checks.integer(args.resolution, "--resolution", 10)
     scenario = load_scenario(args)
+    if args.planner_time is not None:
+        checks.positive(args.planner_time, "--planner-time")
+        scenario = scenario.replace(planner={"time_limit": float(args.planner_time)})
     t0 = time.perf_counter()
 
     def report(i: int, n: int, name: str) -> None:
@@ -50,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
 
     result = run_pipeline(scenario, seed=args.seed, report=report,
                           preimage_resolution=args.resolution,
-                          non_convex=not args.no_non_convex)
+                          non_convex=not args.no_non_convex,
+                          global_mode=not args.no_global)
     with staged_output(args.out) as stage:
         try:
             write_outputs(result, stage)
@@ -61,8 +71,9 @@ def run(args: argparse.Namespace) -> int:
     full = tr["most_robust_full"]
     t_mr = full.time_in_preimage_nonlinear
     print(f"wrote {args.out}/ in {time.perf_counter() - t0:.1f} s")
+    paper = "; paper: 0.1 s vs 0.26 s" if is_paper_scenario(scenario) else ""
     print(f"  time in the goal preimage: arbitrary {t_arb:.4f} s, most robust {t_mr:.4f} s "
-          f"(x{t_mr / t_arb if t_arb > 0 else float('inf'):.2f}; paper: 0.1 s vs 0.26 s)")
+          f"(x{t_mr / t_arb if t_arb > 0 else float('inf'):.2f}{paper})")
     lin, non = full.time_in_subset_linear, full.time_in_subset_nonlinear
     if non + 1e-9 < lin:
         print(f"  NOTE: the nonlinear window falls short of the linear one: {non:.4f} s in the "
@@ -73,6 +84,15 @@ def run(args: argparse.Namespace) -> int:
         print(f"  non-convex synthesis: {nc['window_steps']} steps, {t_nc:.4f} s in the goal "
               f"preimage; grid bound {nc['viability_bound_steps']} steps "
               f"(achieved/bound {nc['achieved_over_bound']:.3f})")
+    if result.global_jump is not None:
+        t_g = tr["global_full"].time_in_preimage_nonlinear
+        g = result.global_jump.summary_entry()
+        b = result.global_jump.bound_entry()
+        ratio = g["achieved_over_bound"]
+        print(f"  global mode: {g['window_steps']} steps, {t_g:.4f} s in the goal preimage "
+              f"with the full swing from the start state; grid bound {b['steps']} steps "
+              f"anywhere in the band (achieved/bound "
+              f"{'n/a' if ratio is None else format(ratio, '.3f')})")
     for failure in result.failures:
         print(f"  NOTE: {failure}; the run went on without it")
     return 0
