@@ -725,7 +725,10 @@ def _global_step(
     )
     arb = swing.trajectory
     d = arb.detach_index
-    extra = {"min_margin": rounded(float(res.min_margin), 10),
+    # the fields of the most-robust entry, and what the global window adds
+    extra = {"reached_max_steps": bool(n >= scenario.synthesis.max_steps),
+             "objective_input_norm": rounded(float(np.linalg.norm(u)), 10),
+             "min_margin": rounded(float(res.min_margin), 10),
              "kernel_verified_steps": int(window.kernel_verified_steps)}
     evaluate("global", res.x0, u, 0, n, extra=extra)
     full_u = np.concatenate([np.asarray(arb.torque, float)[:d, 0], u])
