@@ -327,11 +327,11 @@ class GlobalStep(Record):
 
     def summary_entry(self) -> dict[str, Any]:
         """The ``global`` entry of ``summary.json``."""
-        res, vb = self.window.result, self.window.bound
+        res, vb = self.window.window, self.window.bound
         return {
             "window_steps": int(res.window_steps),
             "window_start": [rounded(float(v), 10) for v in res.x0],
-            "kernel_verified_steps": int(self.window.kernel_verified_steps),
+            "kernel_verified_steps": int(self.window.path.verified_steps),
             "achieved_over_bound": rounded(res.window_steps / vb.bound_steps, 6)
             if vb.bound_steps > 0 else None,
             "swing_planner_arrival_error": rounded(float(self.swing.arrival_error), 12),
@@ -663,8 +663,10 @@ def run_pipeline(
     nc_step: NonConvexStep | None = None
     if non_convex:
         with steps.step(STEPS[8]):
-            nc = nonconvex.non_convex_window(scenario, mr)
+            # the grid bound first: the SCP starts from its kernel's trajectory when that
+            # verifies longer in the box than the convex plan
             vb = nonconvex.grid_bound(scenario)
+            nc = nonconvex.non_convex_window(scenario, mr, kernel=vb)
             nc_step = NonConvexStep(nc, vb)
             evaluate("non_convex", nc.x0, nc.u[:, 0], 0, nc.window_steps,
                      extra={"min_margin": rounded(nc.min_margin, 10)})
@@ -692,7 +694,7 @@ def run_pipeline(
                           NON_CONVEX_VIEW_RESOLUTION),
             jump=jump_frames(robot, full.curves.nonlinear, dt, full.plan.detach_index),
             global_zoom=None if g_step is None
-            else box_grid(robot, _around(g_step.window.result.states), GLOBAL_VIEW_RESOLUTION),
+            else box_grid(robot, _around(g_step.window.window.states), GLOBAL_VIEW_RESOLUTION),
         )
 
     return PipelineResult(
@@ -716,7 +718,7 @@ def _global_step(
     evaluate: Callable[..., None],
 ) -> GlobalStep:
     """Plan the swing to the global window's first state; measure the window and the swing."""
-    res = window.result
+    res = window.window
     n = int(res.window_steps)
     u = np.asarray(res.u, float)[:, 0]
     swing = planner.plan_swing_between(
@@ -729,7 +731,7 @@ def _global_step(
     extra = {"reached_max_steps": bool(n >= scenario.synthesis.max_steps),
              "objective_input_norm": rounded(float(np.linalg.norm(u)), 10),
              "min_margin": rounded(float(res.min_margin), 10),
-             "kernel_verified_steps": int(window.kernel_verified_steps)}
+             "kernel_verified_steps": int(window.path.verified_steps)}
     evaluate("global", res.x0, u, 0, n, extra=extra)
     full_u = np.concatenate([np.asarray(arb.torque, float)[:d, 0], u])
     evaluate("global_full", arb.start, full_u, d, n,

@@ -352,7 +352,7 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     if g is not None:
         fig = new_figure((12, 5))
         axes = fig.subplots(1, 2)
-        gres = g.window.result
+        gres = g.window.window
         local = result.plans.get("non_convex", result.plans["most_robust"])
         pglobal.plot_global(
             result.preimage.grid, gres.states,

@@ -27,7 +27,7 @@ def window_middle(window: GlobalWindow) -> NDArray[np.float64]:
     For a window of ``N`` steps that is the state after ``N // 2`` steps (the middle itself
     when ``N`` is even, half a step early otherwise), from the window's verified states.
     """
-    res = window.result
+    res = window.window
     x = np.array(np.asarray(res.states, float)[int(res.window_steps) // 2], float)
     x[0] = (x[0] + math.pi) % (2.0 * math.pi) - math.pi
     return x
