@@ -22,3 +22,18 @@ def load_scenario(args: argparse.Namespace) -> Scenario:
     if getattr(args, "config", None):
         return Scenario.from_toml(args.config)
     return Scenario.paper()
+
+
+def load_resolved_scenario(args: argparse.Namespace) -> Scenario:
+    """:func:`load_scenario` with ``nominal.theta0 = "auto"`` resolved (the global window).
+
+    Resolving runs the global mode (a few seconds); a scenario with a numeric nominal
+    state is returned as it is.
+    """
+    scenario = load_scenario(args)
+    if not scenario.nominal.automatic:
+        return scenario
+    # the global mode loads the solvers and numba: imported only when it is needed
+    from robustjump.climbing.autonominal import resolve_nominal
+
+    return resolve_nominal(scenario)

@@ -6,7 +6,7 @@ import argparse
 import dataclasses
 
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.commands.common import add_config_arg, load_scenario
+from robustjump.commands.common import add_config_arg, load_resolved_scenario
 from robustjump.core import checks
 from robustjump.core.io import staged_output
 
@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         checks.positive(args.time_limit, "--planner-time")
     if args.seed is not None:
         checks.integer(args.seed, "--seed", 0)
-    scenario = load_scenario(args)
+    scenario = load_resolved_scenario(args)
     robot = ClimbingRobot.from_scenario(scenario)
     result = plan_swing(
         scenario, seed=args.seed, algorithm=args.algorithm, time_limit=args.time_limit

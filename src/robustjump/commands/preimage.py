@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.commands.common import add_config_arg, load_scenario
+from robustjump.commands.common import add_config_arg, load_resolved_scenario
 from robustjump.core import checks
 from robustjump.core.io import staged_output
 from robustjump.errors import ConfigError
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     from robustjump.plots.base import new_figure
     from robustjump.plots.preimage import plot_preimage
 
-    scenario = load_scenario(args)
+    scenario = load_resolved_scenario(args)
     robot = ClimbingRobot.from_scenario(scenario)
     win = scenario.preimage
     out_dir = Path(args.out)
