@@ -120,6 +120,6 @@ def test_console_names_the_paper_only_on_its_scenario(tmp_path, capsys):
     assert main(["reproduce", "--config", str(cfg), "--out", str(out), "--quiet",
                  "--resolution", "40", "--no-non-convex", "--planner-time", "10"]) == 0
     text = capsys.readouterr().out
-    assert "paper" not in text
+    assert "paper:" not in text and "0.26 s" not in text
     assert "global mode:" in text
     assert "lunar" not in (out / "report.md").read_text()

@@ -156,7 +156,7 @@ def plot_global(
     left_ax.set_ylim(band.thetadot0[0], band.thetadot0[-1])
     left_ax.set_xlabel(r"$\theta_0$ [rad]")
     left_ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
-    left["legend"] = left_ax.legend(loc="lower right", fontsize=7)
+    left["legend"] = left_ax.legend(loc="best", fontsize=7)
     left_ax.set_title("most robust jump anywhere: the whole band", fontsize=10)
 
     right: dict[str, Any] = {}
