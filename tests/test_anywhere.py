@@ -19,7 +19,7 @@ from robustjump.climbing.anywhere import (
 from robustjump.climbing.preimage import catch_distance
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import GlobalParams, Scenario
-from robustjump.errors import ConfigError, InfeasibleError
+from robustjump.errors import ConfigError, EmptyBandError, InfeasibleError, UnreachableError
 
 DT = 0.01
 
@@ -110,9 +110,10 @@ def test_global_window_on_other_scenarios(paper, gravity, torque, peg, end):
 
 def test_an_empty_band_is_refused(paper):
     sc = paper.replace(jump={"peg_offset": [9.0, 9.0]})
-    with pytest.raises(InfeasibleError, match="empty") as err:
+    with pytest.raises(EmptyBandError, match="^unreachable: .*empty") as err:
         global_window(sc, bound=global_bound(sc, resolution=(200, 200)))
     assert err.value.reason == "empty_band"
+    assert isinstance(err.value, UnreachableError) and isinstance(err.value, InfeasibleError)
 
 
 def test_global_section_is_validated(paper):

@@ -16,6 +16,7 @@ __all__ = [
     "InfeasibleError",
     "EmptyRegionError",
     "UnreachableError",
+    "EmptyBandError",
     "CertificationError",
     "PlanningError",
     "UnreachableStateError",
@@ -73,6 +74,17 @@ class EmptyRegionError(RegionError, InfeasibleError):
 
 class UnreachableError(RobustJumpError, ValueError):
     """A target (peg, nominal state) cannot be reached; the message says what is closest."""
+
+
+class EmptyBandError(UnreachableError, InfeasibleError):
+    """No detach state within the rate limit leads to a catch: the peg is out of reach.
+
+    Both an :class:`UnreachableError` (the message starts ``"unreachable: "``) and an
+    :class:`InfeasibleError` with ``reason = "empty_band"``.
+    """
+
+    def __init__(self, message: str):
+        InfeasibleError.__init__(self, message, reason="empty_band", longest_feasible=None)
 
 
 class CertificationError(RobustJumpError, ValueError):

@@ -44,7 +44,7 @@ from robustjump.core.maneuver import wrap_angles
 from robustjump.core.record import Record
 from robustjump.core.scp import NonConvexResult, ScpSettings, non_convex_most_robust
 from robustjump.core.viability import ViabilityResult, margin_cell_test, viability_kernel
-from robustjump.errors import InfeasibleError
+from robustjump.errors import EmptyBandError, InfeasibleError
 
 __all__ = [
     "GlobalWindow",
@@ -242,9 +242,11 @@ def global_window(
 
     Raises
     ------
+    EmptyBandError
+        If the band is empty (no state of the grid may lead to a catch): the peg is out of
+        reach (an :class:`~robustjump.errors.UnreachableError`).
     InfeasibleError
-        If the band is empty (no state of the grid may lead to a catch) or no verified
-        window is found.
+        If no verified window is found.
     """
     t0 = time.perf_counter()
     robot = ClimbingRobot.from_scenario(scenario)
@@ -258,11 +260,11 @@ def global_window(
         t_bound = float(bound.timing.get("total", 0.0))
     t1 = time.perf_counter()
     if bound.kernel_sizes[0] == 0:
-        raise InfeasibleError(
-            "the goal preimage is empty within |thetadot| <= planner.thetadot_limit = "
-            f"{scenario.planner.thetadot_limit:g} rad/s: no detach state reaches peg B",
-            reason="empty_band",
-            longest_feasible=None,
+        raise EmptyBandError(
+            "unreachable: no detach state with |thetadot| <= planner.thetadot_limit = "
+            f"{scenario.planner.thetadot_limit:g} rad/s brings end {robot.catch_end} within "
+            f"catch_radius = {robot.catch_radius:g} m of peg B at "
+            f"{list(scenario.jump.peg_offset)} m (the goal preimage is empty)"
         )
     path = kernel_path(
         robot, bound, starts=gm.starts, levels=gm.torque_levels, beam=gm.beam_width,
