@@ -41,7 +41,8 @@ def _stay(robot: ClimbingRobot, start, torque, dt, i0, resolution=1e-3) -> float
 def test_summary_has_the_global_entries(paper_run):
     s = paper_run.to_dict()
     gb = s["global_bound"]
-    assert set(gb) == {"steps", "seconds", "resolution", "where"}
+    assert set(gb) == {"steps", "seconds", "resolution", "where", "capped"}
+    assert gb["capped"] is False
     assert gb["steps"] > 0 and gb["seconds"] == pytest.approx(gb["steps"] * 0.01)
     assert len(gb["resolution"]) == 2 and len(gb["where"]) == 2
     assert -math.pi <= gb["where"][0] < math.pi
@@ -102,10 +103,18 @@ def test_automatic_nominal_state_is_the_middle_of_the_global_window():
                                   nominal={"theta0": "auto", "thetadot0": "auto"})
     run = run_pipeline(sc, preimage_resolution=40, non_convex=False)
     assert run.nominal_automatic and run.to_dict()["nominal"]["auto"] is True
-    middle = window_middle(run.global_jump.window)
-    assert np.allclose(run.nominal, middle, atol=1e-12)
     robot = run.robot
-    assert catch_distance(robot, *run.nominal).distance <= robot.catch_radius
+    margin = 2 * sc.region.obstacle_margin
+    middle = window_middle(run.global_jump.window, robot, margin)
+    assert np.allclose(run.nominal, middle, atol=1e-12)
+    # well inside the preimage, at a control instant of the window near its middle
+    assert catch_distance(robot, *run.nominal).distance < robot.catch_radius - margin
+    states = run.global_jump.window.window.states
+    n = run.global_jump.window.window.window_steps
+    d = np.abs(np.mod(states[: n + 1, 0] - run.nominal[0] + np.pi, 2 * np.pi) - np.pi) + \
+        np.abs(states[: n + 1, 1] - run.nominal[1])
+    k = int(np.argmin(d))
+    assert d[k] < 1e-9 and abs(k - n / 2) <= n / 4
     text = render_report(run)
     assert "0.26 s" not in text and "lunar" not in text and "(1.3, −3.2)" not in text
     assert "automatic" in text

@@ -323,6 +323,9 @@ class GlobalStep(Record):
             "seconds": rounded(vb.bound_s, 10),
             "resolution": list(vb.resolution),
             "where": [rounded(float(where[0]), 6), rounded(float(where[1]), 6)],
+            # the iteration stopped at synthesis.max_steps: a lower bound on the grid's
+            # answer, not an upper bound on the window
+            "capped": bool(vb.capped),
         }
 
     def summary_entry(self) -> dict[str, Any]:

@@ -276,9 +276,11 @@ def global_window(
     lim = scenario.planner.thetadot_limit
     th = float(path.x0[0])
     box = np.array([[th - 2.0 * math.pi, -lim], [th + 2.0 * math.pi, lim]])
+    # the SCP looks for windows of at most max_steps: a longer read-off (a kernel that is
+    # invariant, the bound capped) starts it at that length
     window = non_convex_most_robust(
         robot,
-        (path.x0, path.u),
+        (path.x0, path.u[: syn.max_steps]),
         box,
         syn.dt,
         scp_settings(nc) if settings is None else settings,

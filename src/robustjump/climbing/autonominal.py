@@ -16,19 +16,47 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robustjump.climbing.anywhere import GlobalWindow, global_window
+from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
+from robustjump.core.maneuver import Maneuver
 
 __all__ = ["window_middle", "resolve_nominal"]
 
 
-def window_middle(window: GlobalWindow) -> NDArray[np.float64]:
-    """The state at the middle control instant of a global window, angle in [-pi, pi).
+def window_middle(
+    window: GlobalWindow, system: Maneuver | None = None, margin: float = 0.0
+) -> NDArray[np.float64]:
+    """The state at the middle of a global window, angle in [-pi, pi).
 
     For a window of ``N`` steps that is the state after ``N // 2`` steps (the middle itself
     when ``N`` is even, half a step early otherwise), from the window's verified states.
+    The synthesis holds its states just inside the preimage; with a ``system`` and a
+    ``margin``, when the middle state's goal margin is not below ``-margin`` (not well
+    inside), the control instant nearest the middle whose state is well inside is taken
+    instead (the deepest state of the window when none is).
+
+    Parameters
+    ----------
+    window : GlobalWindow
+    system : Maneuver, optional
+        The system whose :meth:`~robustjump.core.maneuver.Maneuver.goal_margin` decides
+        what is well inside.
+    margin : float
+        How far inside the preimage the state must lie, in units of the goal margin (for
+        the climber, metres of catch distance below the catch radius).
     """
     res = window.window
-    x = np.array(np.asarray(res.states, float)[int(res.window_steps) // 2], float)
+    n = int(res.window_steps)
+    states = np.asarray(res.states, float)[: n + 1]
+    k = n // 2
+    if system is not None:
+        g = np.asarray(system.goal_margin(states), float).reshape(-1)
+        inside = np.nonzero(g < -margin)[0]
+        if inside.size == 0:
+            k = int(np.argmin(g))
+        elif not g[k] < -margin:
+            k = int(inside[np.argmin(np.abs(inside - n / 2.0))])
+    x = np.array(states[k], float)
     x[0] = (x[0] + math.pi) % (2.0 * math.pi) - math.pi
     return x
 
@@ -36,7 +64,9 @@ def window_middle(window: GlobalWindow) -> NDArray[np.float64]:
 def resolve_nominal(scenario: Scenario, window: GlobalWindow | None = None) -> Scenario:
     """The scenario with an automatic nominal state replaced by the global window's middle.
 
-    A scenario whose ``nominal.theta0`` is a number is returned unchanged.
+    A scenario whose ``nominal.theta0`` is a number is returned unchanged.  The nominal
+    state seeds the convex subset, so it must lie well inside the preimage: it is the
+    :func:`window_middle` with twice ``region.obstacle_margin`` of catch margin.
 
     Parameters
     ----------
@@ -47,10 +77,12 @@ def resolve_nominal(scenario: Scenario, window: GlobalWindow | None = None) -> S
     Returns
     -------
     Scenario
-        ``nominal.theta0`` and ``nominal.thetadot0`` set to :func:`window_middle`.
+        ``nominal.theta0`` and ``nominal.thetadot0`` set to that state.
     """
     if not scenario.nominal.automatic:
         return scenario
     w = global_window(scenario) if window is None else window
-    th, rate = (float(v) for v in window_middle(w))
+    robot = ClimbingRobot.from_scenario(scenario)
+    x = window_middle(w, robot, 2.0 * scenario.region.obstacle_margin)
+    th, rate = (float(v) for v in x)
     return scenario.replace(nominal={"theta0": th, "thetadot0": rate})

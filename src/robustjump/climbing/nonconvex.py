@@ -105,7 +105,7 @@ def non_convex_window(
         mine = check_window(robot, path.x0, path.u, syn.dt, b, resolution=s.check_resolution,
                             tol=s.tol, substeps=s.substeps).verified_steps
         if mine > given:
-            start, used = (path.x0, path.u[:mine]), "kernel"
+            start, used = (path.x0, path.u[: min(mine, syn.max_steps)]), "kernel"
     res = non_convex_most_robust(
         robot,
         start,
