@@ -90,6 +90,7 @@ def run_one(changes: dict[str, Any]) -> dict[str, Any]:
             box_local_time_in_preimage=s["trajectories"]["most_robust_full"][
                 "time_in_preimage_nonlinear"],
             global_step_s=result.timings.get("most robust jump anywhere (Fig. 12)"),
+            timings={k: round(v, 2) for k, v in result.timings.items()},
         )
     row["total_s"] = time.perf_counter() - t0
     return row

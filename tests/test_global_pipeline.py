@@ -132,3 +132,41 @@ def test_console_names_the_paper_only_on_its_scenario(tmp_path, capsys):
     assert "paper:" not in text and "0.26 s" not in text
     assert "global mode:" in text
     assert "lunar" not in (out / "report.md").read_text()
+
+
+def test_tradeoff_windows_sample_long_windows_evenly():
+    from robustjump.pipeline import tradeoff_windows
+
+    assert tradeoff_windows(21) == list(range(1, 22))
+    ks = tradeoff_windows(200, 40)
+    assert ks[0] == 1 and ks[-1] == 200 and len(ks) == 40
+    assert ks == sorted(set(ks))
+    assert max(np.diff(ks)) <= 6
+
+
+def test_full_most_robust_swing_is_replanned_when_steering_cannot_bend_the_swing(
+        monkeypatch):
+    """When the planned swing cannot be steered onto the window's first state, a swing is
+    planned to that state instead, and the full plan is still verified."""
+    import robustjump.climbing.planner as planner_mod
+    from robustjump.climbing.steering import SteeringResult
+
+    import inspect
+
+    real = planner_mod.steer_arrival
+
+    def failing_in_the_pipeline(robot, start, torque, dt, target, **kw):
+        res = real(robot, start, torque, dt, target, **kw)
+        if inspect.stack()[1].function == "run_pipeline":  # bending the swing onto x0
+            return SteeringResult(res.torque, res.states, 0.5, res.iterations,
+                                  res.steps_modified, False)
+        return res
+
+    monkeypatch.setattr(planner_mod, "steer_arrival", failing_in_the_pipeline)
+    run = run_pipeline(Scenario.paper(), preimage_resolution=30, non_convex=False,
+                       global_mode=False)
+    assert run.checks.get("most_robust_full_replanned") is True
+    full = run.plans["most_robust_full"]
+    x0 = run.robust.most_robust.x0
+    assert np.allclose(full.plan.states[full.plan.window_start_index], x0, atol=1e-6)
+    assert full.metrics.time_in_preimage_nonlinear > 0.15

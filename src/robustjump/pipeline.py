@@ -66,6 +66,7 @@ __all__ = [
     "StepFailure",
     "TradeoffStep",
     "run_pipeline",
+    "tradeoff_windows",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -93,6 +94,8 @@ SWING_VIEW_RESOLUTION = 161
 ZOOM_RESOLUTION = 241
 NON_CONVEX_VIEW_RESOLUTION = 301
 GLOBAL_VIEW_RESOLUTION = 241
+#: Most window lengths of the trade-off curves (Fig. 9); longer windows are sampled.
+TRADEOFF_POINTS = 40
 
 
 class PipelineError(RobustJumpError, RuntimeError):
@@ -524,6 +527,14 @@ class _Steps:
         self.timings[name] = time.perf_counter() - t0
 
 
+def tradeoff_windows(steps: int, points: int = TRADEOFF_POINTS) -> list[int]:
+    """Window lengths of Fig. 9: every one up to ``steps`` when they are few, else ``points``
+    lengths spread evenly from 1 to ``steps`` (both included)."""
+    if steps <= points:
+        return list(range(1, steps + 1))
+    return sorted({int(round(v)) for v in np.linspace(1, steps, points)})
+
+
 def _gamma(result: SynthesisResult) -> float:
     """The gamma of a most-precise solution."""
     if result.gamma is None:  # pragma: no cover - most_precise always sets it
@@ -636,15 +647,23 @@ def run_pipeline(
 
     with steps.step(STEPS[5]):
         steer = planner.steer_arrival(robot, arb.start, arb.torque[:d, 0], dt, mr.x0)
-        if not steer.converged:
-            raise RobustJumpError(
-                f"could not steer the planned swing to the window start x0 = {mr.x0.tolist()} "
-                f"(closest {steer.error:.2e})"
-            )
-        full_u = np.concatenate([steer.torque, np.asarray(mr.u, float).reshape(-1)])
-        evaluate("most_robust_full", arb.start, full_u, d, mr.steps,
-                 extra={"steer_error": rounded(steer.error, 12),
-                        "steered_steps": steer.steps_modified})
+        if steer.converged:
+            full_start, lead_u, d_full = arb.start, steer.torque, d
+            extra = {"steer_error": rounded(steer.error, 12),
+                     "steered_steps": steer.steps_modified}
+        else:
+            # the window starts too far from the nominal state for the planned swing to be
+            # bent onto it: plan a swing to the window's first state instead
+            to_x0 = planner.plan_swing_between(robot, scenario.start.state, mr.x0, dt,
+                                               scenario.planner, max_window=hold)
+            t = to_x0.trajectory
+            full_start, d_full = t.start, t.detach_index
+            lead_u = np.asarray(t.torque, float)[:d_full, 0]
+            extra = {"steer_error": rounded(float(to_x0.arrival_error), 12),
+                     "steered_steps": int(to_x0.steered_steps), "replanned": True}
+            checks["most_robust_full_replanned"] = True
+        full_u = np.concatenate([lead_u, np.asarray(mr.u, float).reshape(-1)])
+        evaluate("most_robust_full", full_start, full_u, d_full, mr.steps, extra=extra)
 
     with steps.step(STEPS[6]):
         n_prec = min(max(1, int(round(MOST_PRECISE_WINDOW / dt))), mr.steps)
@@ -654,7 +673,7 @@ def run_pipeline(
                  extra={"gamma": rounded(gamma, 10), "required_window": n_prec * dt})
 
     with steps.step(STEPS[7]):
-        ks = range(1, mr.steps + 1)
+        ks = tradeoff_windows(mr.steps)
         norms = [synthesis.min_norm_trajectory(dsys, poly, -limit, limit, k).objective for k in ks]
         gammas = [_gamma(synthesis.most_precise(dsys, poly, -limit, limit, k, nominal)) for k in ks]
         tradeoff = TradeoffStep(
