@@ -112,6 +112,7 @@ def global_bound(
         input_segments=gm.torque_segments,
         max_steps=scenario.synthesis.max_steps if max_steps is None else max_steps,
         periodic=(TWO_PI, None),
+        interior=gm.interior,
     )
 
 

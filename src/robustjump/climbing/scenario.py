@@ -445,6 +445,11 @@ class GlobalParams:
         Candidate torques (evenly spaced over the limits) of the trajectory read-off.
     beam_width : int
         Landing states the read-off keeps per step (1: one greedy path per start cell).
+    interior : int
+        Instants inside each step at which the grid also requires the image to meet the
+        band (0: the control instants only).  The windows are continuous stays, so the
+        bound that counts them is the one with interior instants; it is tighter where the
+        sampled states could hop over a gap of the band.
     """
 
     resolution: tuple[int, int] = (5026, 4000)
@@ -452,6 +457,7 @@ class GlobalParams:
     starts: int = 16
     torque_levels: int = 11
     beam_width: int = 64
+    interior: int = 1
 
     def __post_init__(self) -> None:
         put = functools.partial(set_field, self)
@@ -461,6 +467,7 @@ class GlobalParams:
         put("starts", checks.integer(self.starts, "global_mode.starts", 1))
         put("torque_levels", checks.integer(self.torque_levels, "global_mode.torque_levels", 2))
         put("beam_width", checks.integer(self.beam_width, "global_mode.beam_width", 1))
+        put("interior", checks.integer(self.interior, "global_mode.interior", 0))
 
 
 _SECTIONS: dict[str, type] = {
