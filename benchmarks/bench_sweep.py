@@ -10,10 +10,13 @@ scenario it prints and records:
 * the outcome: ``ok``, ``refused`` (a typed refusal such as an unreachable peg or detach
   state, with its reason) or ``failed`` (any other error: a defect);
 * the global grid bound and the global window, both counted in steps, and their ratio;
-* the time of the global step and of the whole run.
+* the time of the global mode (the global window, and the swing planned to it) and of the
+  whole run.
 
 It ends with the share of completed runs among those not refused, and the median and the
-worst ratio of the global window to the global bound (target: 100 % and >= 0.9).
+worst ratio of the global window to the global bound (target: 100 % and >= 0.9).  A bound
+capped at ``synthesis.max_steps`` (marked ``*``: an invariant set, e.g. hanging still above
+a peg straight below) bounds nothing and is left out of the ratios.
 
 Usage::
 
@@ -85,11 +88,16 @@ def run_one(changes: dict[str, Any]) -> dict[str, Any]:
             bound_steps=gb["steps"],
             window_steps=gl["window_steps"],
             ratio=gl["achieved_over_bound"],
+            capped=gb["capped"],
             where=gb["where"],
             global_full_time_in_preimage=full["time_in_preimage_nonlinear"],
             box_local_time_in_preimage=s["trajectories"]["most_robust_full"][
                 "time_in_preimage_nonlinear"],
-            global_step_s=result.timings.get("most robust jump anywhere (Fig. 12)"),
+            # the global window (grid bound, read-off, SCP; computed in the nominal-state
+            # step when the nominal state is automatic) and the swing planned to it
+            global_window_s=result.global_jump.window.timing["total"],
+            global_step_s=result.timings["most robust jump anywhere (Fig. 12)"]
+            + (result.global_jump.window.timing["total"] if result.nominal_automatic else 0.0),
             timings={k: round(v, 2) for k, v in result.timings.items()},
         )
     row["total_s"] = time.perf_counter() - t0
@@ -116,7 +124,8 @@ def main() -> int:
             rows.append(row)
             head = describe(row["changes"])
             if row["status"] == "ok":
-                print(f"{head}  ok       bound {row['bound_steps']:3d}  window "
+                cap = "*" if row.get("capped") else " "
+                print(f"{head}  ok       bound {row['bound_steps']:3d}{cap} window "
                       f"{row['window_steps']:3d}  ratio {row['ratio']:.3f}  global step "
                       f"{row['global_step_s']:5.1f} s  run {row['total_s']:5.1f} s", flush=True)
             else:
@@ -125,13 +134,19 @@ def main() -> int:
     ok = [r for r in rows if r["status"] == "ok"]
     refused = [r for r in rows if r["status"] == "refused"]
     failed = [r for r in rows if r["status"] == "failed"]
-    ratios = [r["ratio"] for r in ok if r["ratio"] is not None]
+    # a capped bound (an invariant set: the window can last forever) is no bound to compare
+    capped = [r for r in ok if r.get("capped")]
+    ratios = [r["ratio"] for r in ok if r["ratio"] is not None and not r.get("capped")]
     print(f"\n{len(rows)} scenarios: {len(ok)} completed, {len(refused)} refused with a "
           f"reason, {len(failed)} failed")
     if rows and len(rows) > len(refused):
         print(f"completed / not refused: {100.0 * len(ok) / (len(rows) - len(refused)):.1f} %")
+    if capped:
+        print(f"{len(capped)} bounds capped at synthesis.max_steps (an invariant set); their "
+              f"windows: {sorted(r['window_steps'] for r in capped)} steps")
     if ratios:
-        print(f"global window / global bound (steps): median {statistics.median(ratios):.3f}, "
+        print(f"global window / global bound (steps), over {len(ratios)} uncapped bounds: "
+              f"median {statistics.median(ratios):.3f}, "
               f"worst {min(ratios):.3f}, below 0.9: {sum(r < 0.9 for r in ratios)}")
         times = [r["global_step_s"] for r in ok]
         print(f"global step: median {statistics.median(times):.1f} s, max {max(times):.1f} s")

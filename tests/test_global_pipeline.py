@@ -148,10 +148,10 @@ def test_full_most_robust_swing_is_replanned_when_steering_cannot_bend_the_swing
         monkeypatch):
     """When the planned swing cannot be steered onto the window's first state, a swing is
     planned to that state instead, and the full plan is still verified."""
+    import inspect
+
     import robustjump.climbing.planner as planner_mod
     from robustjump.climbing.steering import SteeringResult
-
-    import inspect
 
     real = planner_mod.steer_arrival
 
@@ -170,3 +170,13 @@ def test_full_most_robust_swing_is_replanned_when_steering_cannot_bend_the_swing
     x0 = run.robust.most_robust.x0
     assert np.allclose(full.plan.states[full.plan.window_start_index], x0, atol=1e-6)
     assert full.metrics.time_in_preimage_nonlinear > 0.15
+
+
+@pytest.mark.parametrize("turns", [-2, 1, 3])
+def test_nominal_angle_is_wrapped_into_one_period(turns):
+    from robustjump.climbing.preimage import nominal_state
+
+    base = nominal_state(Scenario.paper())
+    shifted = nominal_state(Scenario.paper().replace(nominal={"theta0": 1.3 + turns * 2 * math.pi}))
+    assert -math.pi <= shifted[0] < math.pi
+    assert shifted == pytest.approx(base, abs=1e-12)

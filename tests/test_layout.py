@@ -27,6 +27,7 @@ LAYERS = {
     "measure": 3,
     "views": 3,
     "pipeline": 3,
+    "stepresults": 3,
     "report": 4,
     "plots": 4,
     "cli": 5,

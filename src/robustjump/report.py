@@ -2,7 +2,7 @@
 
 Everything here draws or formats a :class:`robustjump.pipeline.PipelineResult`; nothing is
 computed (the figures' backgrounds, the continuous swing of Fig. 4 and the animation's
-frames are the result's :class:`~robustjump.pipeline.FigureViews`).  The figures are made
+frames are the result's :class:`~robustjump.stepresults.FigureViews`).  The figures are made
 with matplotlib's object-oriented API, so no backend is selected here.
 """
 

@@ -44,7 +44,7 @@ from robustjump.core.maneuver import wrap_angles
 from robustjump.core.record import Record
 from robustjump.core.scp import NonConvexResult, ScpSettings, non_convex_most_robust
 from robustjump.core.viability import ViabilityResult, margin_cell_test, viability_kernel
-from robustjump.errors import EmptyBandError, InfeasibleError
+from robustjump.errors import EmptyBandError
 
 __all__ = [
     "GlobalWindow",

@@ -18,6 +18,7 @@ here too.
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -429,8 +430,12 @@ def nominal_state(scenario: Scenario) -> FloatArray:
             "robustjump.climbing.autonominal.resolve_nominal(scenario) (the pipeline and the "
             "command line do)"
         )
+    # theta is an angle: the nominal state is given in [-pi, pi), like the preimage's period
+    theta0 = float(nom.theta0)
+    if not -math.pi <= theta0 < math.pi:
+        theta0 = (theta0 + math.pi) % (2.0 * math.pi) - math.pi
     th, rate = _nominal_cached(
-        ClimbingRobot.from_scenario(scenario), float(nom.theta0), nom.thetadot0,
+        ClimbingRobot.from_scenario(scenario), theta0, nom.thetadot0,
         float(nom.thetadot0_hint), tuple(win.theta0_range), tuple(win.thetadot0_range),
     )
     return np.array([th, rate])
