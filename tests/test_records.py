@@ -133,6 +133,7 @@ def _instances(run: PipelineResult) -> dict[str, list[Any]]:
         "RobustWindowStep": [run.robust],
         "TradeoffStep": [run.tradeoff],
         "NonConvexStep": [nc],
+        "GlobalStep": [run.global_jump],
         "FigureViews": [views],
         "SwingView": [views.swing],
         "JumpFrames": [views.jump],

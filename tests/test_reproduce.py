@@ -51,13 +51,15 @@ def test_every_file_is_written(written):
 def test_summary_schema(written):
     s = json.loads((written / "summary.json").read_text())
     assert Scenario.from_dict(s["scenario"]) == Scenario.paper()
-    assert set(s["nominal"]) == {"theta0", "thetadot0"}
+    assert set(s["nominal"]) == {"theta0", "thetadot0", "auto"}
+    assert s["nominal"]["auto"] is False
     assert s["nominal"]["thetadot0"] == pytest.approx(-3.056, abs=2e-3)
     F, g = np.array(s["convex_subset"]["F"]), np.array(s["convex_subset"]["g"])
     x = np.array([s["nominal"]["theta0"], s["nominal"]["thetadot0"]])
     assert np.all(F @ x <= g)
     tr = s["trajectories"]
-    assert {"arbitrary", "most_robust", "most_robust_full", "most_precise", "non_convex"} <= set(tr)
+    assert {"arbitrary", "most_robust", "most_robust_full", "most_precise", "non_convex",
+            "global", "global_full"} <= set(tr)
     for name, entry in tr.items():
         assert TRAJ_KEYS <= set(entry), name
     assert tr["arbitrary"]["window_steps"] == 0
@@ -148,7 +150,8 @@ def test_bad_config_is_one_line(tmp_path, capsys):
 
 
 def test_steps_are_named():
-    assert len(STEPS) == 10 and STEPS[1].startswith("goal preimage")
+    assert len(STEPS) == 11 and STEPS[1].startswith("goal preimage")
+    assert STEPS[9].startswith("most robust jump anywhere")
 
 
 def test_outputs_are_drawn_without_computing(pipeline, tmp_path, monkeypatch):
