@@ -46,7 +46,7 @@ class StepFailure(Record):
     Attributes
     ----------
     step : str
-        The step (one of :data:`STEPS`).
+        The step (one of :data:`~robustjump.pipeline.STEPS`).
     part : str
         What failed within it.
     error : str

@@ -35,7 +35,7 @@ state in three stages.
 
 A swing that ends at :math:`\theta_n + 2\pi k` is shifted by :math:`-2\pi k` (the same
 motion): it detaches at the nominal state itself and starts :math:`2\pi k` below the start
-angle; ``k`` is :attr:`PlanResult.turns`.  The returned trajectory continues past the
+angle; ``k`` is ``PlanResult.turns``.  The returned trajectory continues past the
 detach instant with its last torque held, up to ``synthesis.max_window`` (see
 :meth:`robustjump.core.plan.Plan.extended`).
 """
@@ -150,7 +150,7 @@ class PlanResult(Record):
     planner_goal_distance : float
         Normalised ellipse distance of ``planner_state`` (<= 1).
     steering_iterations, steered_steps : int
-        See :class:`SteeringResult`.
+        See :class:`~robustjump.climbing.steering.SteeringResult`.
     arrival_error : float
         ``max |trajectory.detach_state - target|``, re-measured on the returned states.
     arrival_tolerance : float
@@ -351,7 +351,7 @@ def plan_swing_between(
     ------
     UnreachableStateError
         If the target is proven unreachable (:mod:`robustjump.climbing.reach`); the message
-        starts ``"unreachable: "`` and gives the proof; also a :class:`PlanningError`.
+        starts ``"unreachable: "`` and gives the proof; also a :class:`~robustjump.errors.PlanningError`.
     PlanningError
         If neither the search (within the time limit) nor the reachability search finds a
         path ("the planner found no path in N s: ..."), or the steering cannot reach the

@@ -34,7 +34,7 @@ searches the whole cylinder.  The first
 state within the goal tolerance of any :math:`2\pi`-equivalent of the target ends the
 search; its torque sequence, re-simulated with the adaptive integrator of
 :func:`robustjump.core.integrate.simulate`, is the witness (it ends within the goal
-tolerance of the target plus :math:`2\pi k`, ``k`` = :attr:`Reachability.turns`).
+tolerance of the target plus :math:`2\pi k`, ``k`` = ``Reachability.turns``).
 
 ``"undecided"`` otherwise: the search covered the cells it could reach within the horizon
 without coming within the tolerance, which proves nothing (the grid keeps one state per

@@ -310,8 +310,8 @@ def kernel_path(
     system : Maneuver
         The two-state system of the kernel.
     kernel : ViabilityResult
-        A grid kernel with its per-cell ``depth`` (as :func:`~robustjump.core.viability.
-        viability_kernel` returns it; not one read back by ``from_dict``).
+        A grid kernel with its per-cell ``depth`` (as
+        :func:`~robustjump.core.viability.viability_kernel` returns it; not one read back by ``from_dict``).
     starts : int
         Start cells tried: the deepest ones (deepest first, then the largest goal-margin
         headroom at the centre).
