@@ -139,3 +139,33 @@ def test_read_off_refuses_what_it_cannot_use():
 
     with pytest.raises(DimensionError, match="2 states"):
         kernel_path(Four(), kernel)
+
+
+def test_shooting_read_off_finds_a_window_the_centre_read_off_misses():
+    """On a thin part of the band (gravity 1, peg straight above, end 1) the read-off from
+    cell centres verifies about half the bound; shooting held torques from many states of
+    the deep cells finds a window within one step of it, and an independent dense
+    re-simulation confirms every step of it."""
+    from robustjump.climbing.anywhere import global_bound
+    from robustjump.climbing.robot import ClimbingRobot
+    from robustjump.climbing.scenario import Scenario
+    from robustjump.core import integrate as integ
+    from robustjump.core.kernelpath import kernel_path, shooting_path
+
+    sc = Scenario.paper().replace(robot={"gravity": 1.0, "torque_limit": 2.0},
+                                  jump={"peg_offset": [0.0, 2.0], "catch_end": 1})
+    robot = ClimbingRobot.from_scenario(sc)
+    bound = global_bound(sc)
+    centre = kernel_path(robot, bound)
+    shot = shooting_path(robot, bound)
+    again = shooting_path(robot, bound)
+    assert np.array_equal(shot.x0, again.x0) and shot.verified_steps == again.verified_steps
+    assert shot.verified_steps > centre.verified_steps
+    assert shot.verified_steps >= bound.bound_steps - 1
+    assert shot.verified_steps <= bound.bound_steps
+    sim = integ.simulate(robot, shot.x0, shot.u, shot.dt, dense=True)
+    t = np.linspace(0.0, shot.verified_steps * shot.dt, 4001)
+    x = np.asarray(sim.dense(t), float)
+    x = x if x.shape[-1] == 2 else x.T
+    assert np.all(robot.goal_margin(x) < 0.0)
+    assert np.all(np.abs(shot.u) <= robot.torque_limit + 1e-12)

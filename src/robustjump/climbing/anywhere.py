@@ -39,7 +39,7 @@ from robustjump.climbing.nonconvex import scp_settings
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core import checks
-from robustjump.core.kernelpath import KernelPath, kernel_path
+from robustjump.core.kernelpath import KernelPath, kernel_path, shooting_path
 from robustjump.core.maneuver import wrap_angles
 from robustjump.core.record import Record
 from robustjump.core.scp import NonConvexResult, ScpSettings, non_convex_most_robust
@@ -56,6 +56,9 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 TWO_PI = 2.0 * math.pi
+#: The shooting read-off runs when the kernel read-off verifies fewer than this share of the
+#: bound's steps.
+SHOOT_BELOW = 0.9
 
 
 def global_box(scenario: Scenario, centre: float = 0.0) -> FloatArray:
@@ -271,6 +274,13 @@ def global_window(
         robot, bound, starts=gm.starts, levels=gm.torque_levels, beam=gm.beam_width,
         check_resolution=nc.check_resolution,
     )
+    if gm.shots and path.verified_steps < SHOOT_BELOW * bound.bound_steps:
+        # the read-off fell short of the bound: shoot held torques from many states of the
+        # deep cells too, and start from whichever verifies longer
+        shot = shooting_path(robot, bound, count=gm.shots, levels=gm.torque_levels,
+                             check_resolution=nc.check_resolution)
+        if shot.verified_steps > path.verified_steps:
+            path = shot
     shift = wrap_angles(robot, path.x0) - path.x0
     path = _shift_path(path, shift)
     t2 = time.perf_counter()

@@ -351,7 +351,8 @@ def plan_swing_between(
     ------
     UnreachableStateError
         If the target is proven unreachable (:mod:`robustjump.climbing.reach`); the message
-        starts ``"unreachable: "`` and gives the proof; also a :class:`~robustjump.errors.PlanningError`.
+        starts ``"unreachable: "`` and gives the proof; also a
+        :class:`~robustjump.errors.PlanningError`.
     PlanningError
         If neither the search (within the time limit) nor the reachability search finds a
         path ("the planner found no path in N s: ..."), or the steering cannot reach the

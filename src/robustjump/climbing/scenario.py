@@ -450,6 +450,9 @@ class GlobalParams:
         band (0: the control instants only).  The windows are continuous stays, so the
         bound that counts them is the one with interior instants; it is tighter where the
         sampled states could hop over a gap of the band.
+    shots : int
+        Start states of the shooting read-off (held torques from many states of the deep
+        cells), run when the kernel read-off verifies less than 90 % of the bound (0: never).
     """
 
     resolution: tuple[int, int] = (5026, 4000)
@@ -458,6 +461,7 @@ class GlobalParams:
     torque_levels: int = 11
     beam_width: int = 64
     interior: int = 1
+    shots: int = 2000
 
     def __post_init__(self) -> None:
         put = functools.partial(set_field, self)
@@ -468,6 +472,7 @@ class GlobalParams:
         put("torque_levels", checks.integer(self.torque_levels, "global_mode.torque_levels", 2))
         put("beam_width", checks.integer(self.beam_width, "global_mode.beam_width", 1))
         put("interior", checks.integer(self.interior, "global_mode.interior", 0))
+        put("shots", checks.integer(self.shots, "global_mode.shots", 0))
 
 
 _SECTIONS: dict[str, type] = {

@@ -44,8 +44,8 @@ from robustjump.core.viability import ViabilityResult
 from robustjump.core.windowcheck import check_window
 from robustjump.errors import ConfigError, DimensionError, InfeasibleError
 
-__all__ = ["KernelPath", "candidate_inputs", "kernel_path", "cell_depth", "smooth_depth",
-           "path_box"]
+__all__ = ["KernelPath", "candidate_inputs", "kernel_path", "shooting_path", "cell_depth",
+           "smooth_depth", "path_box"]
 
 FloatArray = NDArray[np.float64]
 
@@ -311,7 +311,8 @@ def kernel_path(
         The two-state system of the kernel.
     kernel : ViabilityResult
         A grid kernel with its per-cell ``depth`` (as
-        :func:`~robustjump.core.viability.viability_kernel` returns it; not one read back by ``from_dict``).
+        :func:`~robustjump.core.viability.viability_kernel` returns it; not one read back
+        by ``from_dict``).
     starts : int
         Start cells tried: the deepest ones (deepest first, then the largest goal-margin
         headroom at the centre).
@@ -410,3 +411,120 @@ def kernel_path(
         box=path_box(kernel, X),
         timing={"search": t1 - t0, "check": t2 - t1, "total": t2 - t0},
     )
+
+
+def shooting_path(
+    system: Maneuver,
+    kernel: ViabilityResult,
+    *,
+    count: int = 2000,
+    levels: int = 9,
+    shallower: int = 3,
+    samples: int = 4,
+    substeps: int = 4,
+    check_resolution: float = 1e-4,
+    tol: float = 1e-9,
+    seed: int = 0,
+) -> KernelPath:
+    """A window found by shooting held inputs from many states of the deep kernel cells.
+
+    A second read-off beside :func:`kernel_path`, which follows the kernel's depth from
+    cell centres: the grid over-approximates, so the best start is not always at the
+    centre of a deepest cell.  Here ``count`` start states are drawn (seeded, uniformly
+    within their cells) from the cells of depth at least ``bound_steps - shallower``, every
+    one is simulated under each of ``levels`` constant inputs across the bounds (the
+    vertices of the input box and points between), and its continuous stay in the goal
+    preimage is counted in whole steps (exact goal margin at ``samples`` instants inside
+    every step).  The longest is checked with
+    :func:`~robustjump.core.windowcheck.check_window` and cut to its verified prefix.
+
+    Parameters
+    ----------
+    system : Maneuver
+        The two-state system of the kernel.
+    kernel : ViabilityResult
+        A grid kernel with its per-cell ``depth``.
+    count : int
+        Start states drawn.
+    levels : int
+        Constant inputs tried per start (:func:`candidate_inputs`).
+    shallower : int
+        Cells down to this many steps below the deepest supply start states.
+    samples : int
+        Instants inside each step at which the goal margin is checked.
+    substeps : int
+        RK4 steps per control step (and per sample).
+    check_resolution, tol : float
+        Settings of the final continuous check.
+    seed : int
+        Seed of the start states.
+
+    Returns
+    -------
+    KernelPath
+        ``starts_tried`` is ``count``; ``search_steps`` the longest stay the shooting
+        counted.
+    """
+    t0 = time.perf_counter()
+    count = checks.integer(count, "count", minimum=1)
+    shallower = checks.integer(shallower, "shallower", minimum=0)
+    samples = checks.integer(samples, "samples", minimum=0)
+    depth = np.asarray(kernel.depth)
+    if kernel.bound_steps < 1 or depth.size == 0:
+        raise InfeasibleError("the kernel holds no window to shoot for", reason="empty_kernel",
+                              longest_feasible=None)
+    cells = np.asarray(kernel.cell_index)
+    pick = np.nonzero(depth >= max(1, kernel.bound_steps - shallower))[0]
+    rng = np.random.default_rng(seed)
+    chosen = rng.choice(pick, size=count, replace=pick.size < count)
+    lo = np.asarray(kernel.box, dtype=float)[0]
+    size = np.asarray(kernel.cell_size, dtype=float)
+    starts = lo + (cells[chosen] + rng.random((count, 2))) * size
+    inputs = candidate_inputs(system, levels)
+    horizon = kernel.bound_steps + 2
+    h = kernel.dt / (samples + 1)
+    best = (-1, 0, inputs[0])
+    for u in inputs:
+        x = starts.copy()
+        alive = np.asarray(system.goal_margin(x), dtype=float) < -tol
+        steps = np.zeros(count, dtype=np.int64)
+        held = np.broadcast_to(u, (count, u.size))
+        for _ in range(horizon):
+            for _ in range(samples + 1):
+                x = np.asarray(integrate.step(system, x, held, h, substeps))
+                alive &= np.asarray(system.goal_margin(x), dtype=float) < -tol
+            if not alive.any():
+                break
+            steps += alive
+        i = int(np.argmax(steps))
+        if steps[i] > best[0]:
+            best = (int(steps[i]), i, u)
+    n, i, u = best
+    x0 = starts[i].copy()
+    uu = np.repeat(u[None, :], max(n, 1), axis=0)
+    X = np.asarray(integrate.rollout(system, x0, uu, kernel.dt, substeps))
+    t1 = time.perf_counter()
+    chk = check_window(system, x0, uu, kernel.dt, path_box(kernel, X),
+                       resolution=check_resolution, tol=tol, substeps=substeps)
+    v = chk.verified_steps
+    if v < 0:
+        raise InfeasibleError("no shot start state passed the continuous check",
+                              reason="verification", longest_feasible=None)
+    grid = kernel.depth_grid()
+    states = X[: v + 1].copy()
+    return KernelPath(
+        x0=x0,
+        u=uu[:v].copy(),
+        states=states,
+        dt=kernel.dt,
+        verified_steps=v,
+        search_steps=n,
+        depths=tuple(int(d) for d in cell_depth(kernel, grid, states)),
+        start_depth=int(cell_depth(kernel, grid, x0[None, :])[0]),
+        bound_steps=kernel.bound_steps,
+        starts_tried=count,
+        box=path_box(kernel, X),
+        timing={"search": t1 - t0, "check": time.perf_counter() - t1,
+                "total": time.perf_counter() - t0},
+    )
+
