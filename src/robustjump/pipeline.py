@@ -12,7 +12,8 @@ two runs give identical summaries.
 
 An optional part that fails (the exact planar entry sets of Fig. 5) does not stop the run:
 it is recorded as a :class:`~robustjump.stepresults.StepFailure` in the result, in
-``summary.json`` under ``checks`` and in the report.  Any other failure raises :class:`PipelineError` naming its step.
+``summary.json`` under ``checks`` and in the report.  Any other failure raises
+:class:`PipelineError` naming its step.
 
 :func:`robustjump.report.write_outputs` writes the figures, ``summary.json``,
 ``timings.json``, ``report.md`` and ``jump.gif`` of a result into a folder.
