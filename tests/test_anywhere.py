@@ -70,7 +70,8 @@ def test_paper_global_window_is_long_and_close_to_its_bound(paper, paper_global)
 def test_global_bound_summary_and_round_trip(paper, paper_global, tmp_path):
     g = paper_global
     s = g.bound_summary()
-    assert set(s) == {"steps", "seconds", "resolution", "where"}
+    assert set(s) == {"steps", "seconds", "resolution", "where", "capped"}
+    assert s["capped"] is False
     assert s["steps"] == g.bound.bound_steps and s["resolution"] == list(
         paper.global_mode.resolution)
     assert s["seconds"] == pytest.approx(g.bound.bound_steps * DT)

@@ -250,17 +250,9 @@ class GlobalStep(Record):
 
     def bound_entry(self) -> dict[str, Any]:
         """The ``global_bound`` entry of ``summary.json``."""
-        vb = self.window.bound
-        where = self.window.where
-        return {
-            "steps": int(vb.bound_steps),
-            "seconds": rounded(vb.bound_s, 10),
-            "resolution": list(vb.resolution),
-            "where": [rounded(float(where[0]), 6), rounded(float(where[1]), 6)],
-            # the iteration stopped at synthesis.max_steps: a lower bound on the grid's
-            # answer, not an upper bound on the window
-            "capped": bool(vb.capped),
-        }
+        b = self.window.bound_summary()
+        return dict(b, steps=int(b["steps"]), seconds=rounded(b["seconds"], 10),
+                    where=[rounded(float(v), 6) for v in b["where"]])
 
     def summary_entry(self) -> dict[str, Any]:
         """The ``global`` entry of ``summary.json``."""

@@ -174,12 +174,17 @@ class GlobalWindow(Record):
         return 1.0 if b <= 0 else self.steps / b
 
     def bound_summary(self) -> dict[str, Any]:
-        """The bound as ``{"steps", "seconds", "resolution", "where"}`` (JSON-ready)."""
+        """The bound as ``{"steps", "seconds", "resolution", "where", "capped"}`` (JSON-ready).
+
+        ``capped``: the iteration stopped at its step limit with cells left (then ``steps``
+        is that limit, not an upper bound on the window).
+        """
         return {
             "steps": self.bound.bound_steps,
             "seconds": self.bound.bound_s,
             "resolution": list(self.bound.resolution),
             "where": list(self.where),
+            "capped": bool(self.bound.capped),
         }
 
     def to_dict(self) -> dict[str, Any]:

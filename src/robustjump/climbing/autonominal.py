@@ -10,35 +10,33 @@ as long as possible.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import NDArray
 
 from robustjump.climbing.anywhere import GlobalWindow, global_window
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
-from robustjump.core.maneuver import Maneuver
+from robustjump.core.maneuver import Maneuver, wrap_angles
 
 __all__ = ["window_middle", "resolve_nominal"]
 
 
 def window_middle(
-    window: GlobalWindow, system: Maneuver | None = None, margin: float = 0.0
+    window: GlobalWindow, system: Maneuver, margin: float = 0.0
 ) -> NDArray[np.float64]:
     """The state at the middle of a global window, angle in [-pi, pi).
 
     For a window of ``N`` steps that is the state after ``N // 2`` steps (the middle itself
     when ``N`` is even, half a step early otherwise), from the window's verified states.
-    The synthesis holds its states just inside the preimage; with a ``system`` and a
-    ``margin``, when the middle state's goal margin is not below ``-margin`` (not well
-    inside), the control instant nearest the middle whose state is well inside is taken
-    instead (the deepest state of the window when none is).
+    The synthesis holds its states just inside the preimage; when the middle state's goal
+    margin is not below ``-margin`` (not well inside), the control instant nearest the
+    middle whose state is well inside is taken instead (the deepest state of the window
+    when none is).
 
     Parameters
     ----------
     window : GlobalWindow
-    system : Maneuver, optional
+    system : Maneuver
         The system whose :meth:`~robustjump.core.maneuver.Maneuver.goal_margin` decides
         what is well inside.
     margin : float
@@ -49,16 +47,13 @@ def window_middle(
     n = int(res.window_steps)
     states = np.asarray(res.states, float)[: n + 1]
     k = n // 2
-    if system is not None:
-        g = np.asarray(system.goal_margin(states), float).reshape(-1)
-        inside = np.nonzero(g < -margin)[0]
-        if inside.size == 0:
-            k = int(np.argmin(g))
-        elif not g[k] < -margin:
-            k = int(inside[np.argmin(np.abs(inside - n / 2.0))])
-    x = np.array(states[k], float)
-    x[0] = (x[0] + math.pi) % (2.0 * math.pi) - math.pi
-    return x
+    g = np.asarray(system.goal_margin(states), float).reshape(-1)
+    inside = np.nonzero(g < -margin)[0]
+    if inside.size == 0:
+        k = int(np.argmin(g))
+    elif not g[k] < -margin:
+        k = int(inside[np.argmin(np.abs(inside - n / 2.0))])
+    return wrap_angles(system, states[k])
 
 
 def resolve_nominal(scenario: Scenario, window: GlobalWindow | None = None) -> Scenario:

@@ -396,20 +396,30 @@ def kernel_path(
     if v < 0:
         raise InfeasibleError("no start state of the kernel passed the continuous check",
                               reason="verification", longest_feasible=None)
-    states = X[: v + 1].copy()
+    return _verified_path(kernel, grid, pts[s], u, X, v, int(u.shape[0]), int(pts.shape[0]),
+                          {"search": t1 - t0, "check": t2 - t1, "total": t2 - t0})
+
+
+def _verified_path(
+    kernel: ViabilityResult, grid: NDArray[np.int64], x0: FloatArray, u: FloatArray,
+    X: FloatArray, verified: int, search_steps: int, starts_tried: int,
+    timing: dict[str, float],
+) -> KernelPath:
+    """The :class:`KernelPath` of a searched path ``(x0, u, X)`` cut to its verified prefix."""
+    states = X[: verified + 1].copy()
     return KernelPath(
-        x0=pts[s].copy(),
-        u=u[:v].copy(),
+        x0=np.array(x0, dtype=float),
+        u=u[:verified].copy(),
         states=states,
         dt=kernel.dt,
-        verified_steps=v,
-        search_steps=int(u.shape[0]),
+        verified_steps=verified,
+        search_steps=search_steps,
         depths=tuple(int(d) for d in cell_depth(kernel, grid, states)),
-        start_depth=int(cell_depth(kernel, grid, pts[s][None, :])[0]),
+        start_depth=int(cell_depth(kernel, grid, np.asarray(x0, dtype=float)[None, :])[0]),
         bound_steps=kernel.bound_steps,
-        starts_tried=int(pts.shape[0]),
+        starts_tried=starts_tried,
         box=path_box(kernel, X),
-        timing={"search": t1 - t0, "check": t2 - t1, "total": t2 - t0},
+        timing=timing,
     )
 
 
@@ -510,21 +520,7 @@ def shooting_path(
     if v < 0:
         raise InfeasibleError("no shot start state passed the continuous check",
                               reason="verification", longest_feasible=None)
-    grid = kernel.depth_grid()
-    states = X[: v + 1].copy()
-    return KernelPath(
-        x0=x0,
-        u=uu[:v].copy(),
-        states=states,
-        dt=kernel.dt,
-        verified_steps=v,
-        search_steps=n,
-        depths=tuple(int(d) for d in cell_depth(kernel, grid, states)),
-        start_depth=int(cell_depth(kernel, grid, x0[None, :])[0]),
-        bound_steps=kernel.bound_steps,
-        starts_tried=count,
-        box=path_box(kernel, X),
-        timing={"search": t1 - t0, "check": time.perf_counter() - t1,
-                "total": time.perf_counter() - t0},
-    )
+    t2 = time.perf_counter()
+    return _verified_path(kernel, kernel.depth_grid(), x0, uu, X, v, n, count,
+                          {"search": t1 - t0, "check": t2 - t1, "total": t2 - t0})
 

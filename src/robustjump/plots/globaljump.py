@@ -16,11 +16,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure, SubFigure
 from matplotlib.patches import Rectangle
 
 from robustjump.climbing.preimage import PreimageGrid
-from robustjump.plots.base import new_figure
+from robustjump.plots.base import axes_pair
 from robustjump.plots.region import draw_preimage
 
 if TYPE_CHECKING:  # pragma: no cover - types only
@@ -112,16 +111,7 @@ def plot_global(
     dict
         ``"figure"``, ``"left"`` and ``"right"`` (dicts of the artists of each panel).
     """
-    fig: Figure | SubFigure
-    if axes is None:
-        fig = new_figure((12.0, 4.8))
-        left_ax, right_ax = fig.subplots(1, 2)
-    else:
-        pair = list(axes)
-        if len(pair) != 2:
-            raise ValueError(f"axes must hold 2 Axes, got {len(pair)}")
-        left_ax, right_ax = pair
-        fig = left_ax.figure
+    fig, left_ax, right_ax = axes_pair(axes, (12.0, 4.8))
     states = np.asarray(window_states, float).reshape(-1, 2)
     n = states.shape[0] - 1
     lower = float(band.theta0[0])

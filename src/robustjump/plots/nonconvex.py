@@ -12,12 +12,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.figure import Figure, SubFigure
 from matplotlib.patches import Polygon as MplPolygon
 from matplotlib.patches import Rectangle
 
 from robustjump.climbing.preimage import PreimageGrid
-from robustjump.plots.base import axes_or_new, new_figure
+from robustjump.plots.base import axes_or_new, axes_pair
 from robustjump.plots.region import draw_preimage
 
 if TYPE_CHECKING:  # pragma: no cover - types only; drawing needs no solver
@@ -155,16 +154,7 @@ def plot_non_convex(
     dict
         ``"figure"``, ``"left"`` and ``"right"`` (the dicts of the two panels).
     """
-    fig: Figure | SubFigure
-    if axes is None:
-        fig = new_figure((12.0, 4.8))
-        left_ax, right_ax = fig.subplots(1, 2, sharex=True, sharey=True)
-    else:
-        pair = list(axes)
-        if len(pair) != 2:
-            raise ValueError(f"axes must hold 2 Axes, got {len(pair)}")
-        left_ax, right_ax = pair
-        fig = left_ax.figure
+    fig, left_ax, right_ax = axes_pair(axes, (12.0, 4.8), sharex=True, sharey=True)
     box = np.asarray(result.box, float)
     left = box_background(grid, box, left_ax)
     if polytope is not None:
