@@ -90,6 +90,8 @@ MOST_PRECISE_WINDOW = 0.1
 #: Grid points per axis of the preimage behind Figs. 4, 5 and 8, and behind Fig. 11.
 SWING_VIEW_RESOLUTION = 161
 ZOOM_RESOLUTION = 241
+#: Time between two frames of the animation, s.
+ANIMATION_FRAME_DT = 0.05
 NON_CONVEX_VIEW_RESOLUTION = 301
 GLOBAL_VIEW_RESOLUTION = 241
 #: Most window lengths of the trade-off curves (Fig. 9); longer windows are sampled.
@@ -428,9 +430,11 @@ def run_pipeline(
             non_convex=None if nc_step is None
             else box_grid(robot, np.asarray(nc_step.result.box, float),
                           NON_CONVEX_VIEW_RESOLUTION),
-            jump=jump_frames(robot, full.curves.nonlinear, dt, full.plan.detach_index),
+            jump=jump_frames(robot, full.curves.nonlinear, dt, full.plan.detach_index,
+                             frame_dt=ANIMATION_FRAME_DT),
             global_zoom=None if g_step is None
             else box_grid(robot, _around(g_step.window.window.states), GLOBAL_VIEW_RESOLUTION),
+            centre_curve=tuple(preimage.centre_curve(robot, p.theta0_range, p.thetadot0_range)),
         )
 
     return PipelineResult(

@@ -8,26 +8,27 @@ with matplotlib's object-oriented API, so no backend is selected here.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import numpy as np
-from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from robustjump.climbing.scenario import Scenario
 from robustjump.core.io import write_json
-from robustjump.core.polytope import Polytope
+from robustjump.core.plan import Plan
 from robustjump.pipeline import PipelineResult
 from robustjump.plots import globaljump as pglobal
 from robustjump.plots import nonconvex as pnc
 from robustjump.plots import preimage as ppre
-from robustjump.plots import region as preg
 from robustjump.plots import swing as pswing
 from robustjump.plots import synthesis as psyn
-from robustjump.plots.animation import write_jump_gif
-from robustjump.plots.base import new_figure
+from robustjump.plots import torque as ptorque
+from robustjump.plots.animation import write_jump_animation
+from robustjump.plots.style import check_formats, save_figure
 
-__all__ = ["FIGURES", "PAPER_SECTIONS", "is_paper_scenario", "render_report", "write_outputs"]
+__all__ = ["FIGURES", "PAPER_SECTIONS", "TORQUE_PLANS", "is_paper_scenario", "render_report",
+           "torque_plans", "write_outputs"]
 
 #: The figures :func:`write_outputs` writes, in order.
 FIGURES: tuple[str, ...] = (
@@ -40,6 +41,7 @@ FIGURES: tuple[str, ...] = (
     "fig9_tradeoff.png",
     "fig11_non_convex.png",
     "fig12_global.png",
+    "fig13_torque.png",
 )
 
 
@@ -173,8 +175,8 @@ def render_report(result: PipelineResult) -> str:
         "| ![Fig. 7](fig7_full_trajectories.png) | ![Fig. 8](fig8_most_precise.png) |",
         "| ![Fig. 9](fig9_tradeoff.png) | ![Fig. 11](fig11_non_convex.png) |",
     ]
-    if gb is not None:
-        figure_rows.append("| ![Fig. 12](fig12_global.png) | |")
+    figure_rows.append("| ![Fig. 12](fig12_global.png) | ![Fig. 13](fig13_torque.png) |"
+                       if gb is not None else "| ![Fig. 13](fig13_torque.png) | |")
     lines += ["", "## Figures", "", "| | |", "|---|---|", *figure_rows, "",
               "![jump](jump.gif)", "",
               "## Where and why the numbers differ" if paper else "## Notes", ""]
@@ -219,16 +221,13 @@ def render_report(result: PipelineResult) -> str:
 
 
 # --------------------------------------------------------------------------- figures
-def _zoom(ax: Axes, poly: Polytope, pad: float = 0.25) -> None:
-    """Limit ``ax`` to the bounding box of a 2-D polytope, padded by a fraction of its size."""
-    V = np.asarray(poly.vertices())
-    lo, hi = V.min(axis=0), V.max(axis=0)
-    m = pad * (hi - lo)
-    ax.set_xlim(lo[0] - m[0], hi[0] + m[0])
-    ax.set_ylim(lo[1] - 2 * m[1], hi[1] + m[1])
-
-
-def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
+def write_outputs(
+    result: PipelineResult,
+    out_dir: str | Path,
+    *,
+    formats: Iterable[str] = ("png",),
+    dpi: float = 150.0,
+) -> list[Path]:
     """Write every figure, ``summary.json``, ``timings.json``, ``report.md`` and ``jump.gif``.
 
     ``out_dir`` must exist (use :func:`robustjump.core.io.staged_output` around this call so a
@@ -240,6 +239,10 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
         A run with its figure views (``result.views``).
     out_dir : str or Path
         The folder to write into.
+    formats : iterable of {"png", "pdf", "svg"}
+        The formats of each figure (:func:`robustjump.plots.style.save_figure`).
+    dpi : float
+        Resolution of PNG figures.
 
     Returns
     -------
@@ -250,7 +253,9 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     if views is None:
         raise ValueError("the result has no figure views; run the pipeline's last step")
     out = Path(out_dir)
+    fmts = check_formats(formats)
     scenario = result.scenario
+    robot = result.robot
     nominal = result.nominal
     poly = result.subset.polytope
     metrics, plans, curves = result.metrics, result.plan_objects, result.curves
@@ -258,120 +263,87 @@ def write_outputs(result: PipelineResult, out_dir: str | Path) -> list[Path]:
     written: list[Path] = []
 
     def save(fig: Figure, name: str) -> None:
-        fig.tight_layout()
-        path = out / name
-        fig.savefig(path, dpi=110, metadata={"Software": None})
-        written.append(path)
+        written.extend(save_figure(fig, out / name, fmts, dpi))
 
-    # Fig. 3
-    fig = new_figure((7, 5))
-    ax = fig.subplots()
-    ppre.plot_preimage(result.preimage.grid, ax=ax, nominal=nominal)
-    ax.set_title("Fig. 3: goal preimage")
-    save(fig, "fig3_preimage.png")
+    save(ppre.figure_preimage(result.preimage.grid, nominal=nominal,
+                              curves=list(views.centre_curve), peg=robot.peg_offset,
+                              catch_end=robot.catch_end), "fig3_preimage.png")
+    save(pswing.figure_arbitrary(views.swing,
+                                 duration=metrics["arbitrary"].time_in_preimage_nonlinear),
+         "fig4_arbitrary.png")
 
-    # Fig. 4
-    fig = new_figure((7, 5))
-    ax = fig.subplots()
-    pswing.plot_arbitrary(views.swing, ax=ax,
-                          duration=metrics["arbitrary"].time_in_preimage_nonlinear)
-    ax.set_title("Fig. 4: arbitrary trajectory through the nominal detach state")
-    save(fig, "fig4_arbitrary.png")
-
-    # Fig. 5
     mr = result.robust.most_robust
-    fig = new_figure((7, 5))
-    ax = fig.subplots()
-    preg.draw_preimage(views.zoom, ax=ax)
     entry = result.robust.entry_sets
     pairs = []
     if entry is not None:
         ks = sorted({max(1, mr.steps * q // 4) for q in (1, 2, 3)} | {mr.steps})
         pairs = [(k, entry.sets[k]) for k in ks if k < len(entry.sets)]
-    psyn.plot_most_robust(poly, mr.states, entry_sets=pairs, nominal=nominal, dt=dt, ax=ax)
-    _zoom(ax, poly)
-    ax.set_title(f"Fig. 5: most-robust window, {mr.steps * dt:.2f} s in the convex subset")
-    save(fig, "fig5_most_robust.png")
+    save(psyn.figure_most_robust(views.zoom, poly, mr.states, entry_sets=pairs,
+                                 nominal=nominal, dt=dt), "fig5_most_robust.png")
 
-    # Fig. 6
-    fig = new_figure((11, 4.5))
-    axes = fig.subplots(1, 2)
     t_ctrl = np.arange(mr.steps + 1) * dt
     non = curves["most_robust"].nonlinear[: mr.steps + 1]
-    psyn.plot_linear_vs_nonlinear(t_ctrl, mr.states, t_ctrl, non, subset=poly, axes=axes)
-    axes[0].set_title("Fig. 6: most-robust window, linear vs nonlinear model")
-    save(fig, "fig6_linear_vs_nonlinear.png")
+    save(psyn.figure_linear_vs_nonlinear(t_ctrl, mr.states, t_ctrl, non, subset=poly),
+         "fig6_linear_vs_nonlinear.png")
 
-    # Fig. 7
-    fig = new_figure((7, 5))
-    ax = fig.subplots()
     arb_states = curves["arbitrary"].nonlinear[: plans["arbitrary"].window_start_index + 1]
     full = curves["most_robust_full"].nonlinear
     rf = plans["most_robust_full"]
     ws, we = rf.window_start_index, rf.window_end_index
-    psyn.plot_full_trajectories(
-        arb_states, full[: we + 1], nominal=nominal, x0=mr.x0, window=full[ws : we + 1], ax=ax
-    )
-    ax.set_title("Fig. 7: full arbitrary and most-robust swings")
-    save(fig, "fig7_full_trajectories.png")
+    save(psyn.figure_full_trajectories(arb_states, full[: we + 1], nominal=nominal, x0=mr.x0,
+                                       window=full[ws : we + 1]),
+         "fig7_full_trajectories.png")
 
-    # Fig. 8
     mp = result.most_precise
     if mp.gamma is None:
         raise ValueError("the most-precise result has no gamma")
-    fig = new_figure((7, 5))
-    ax = fig.subplots()
-    preg.draw_preimage(views.zoom, ax=ax)
-    psyn.plot_most_precise(poly, views.scaled_subset, mp.states, nominal=nominal,
-                           gamma=mp.gamma, dt=dt, ax=ax)
-    _zoom(ax, poly)
-    ax.set_title(f"Fig. 8: most-precise window, T = {mp.steps * dt:.2f} s")
-    save(fig, "fig8_most_precise.png")
+    save(psyn.figure_most_precise(views.zoom, poly, views.scaled_subset, mp.states,
+                                  nominal=nominal, gamma=mp.gamma, dt=dt),
+         "fig8_most_precise.png")
 
-    # Fig. 9
     t = result.tradeoff
-    fig = new_figure((11, 4.2))
-    axes = fig.subplots(1, 2)
-    psyn.plot_tradeoff(t.window, t.min_input_norm, t.min_gamma, axes=axes)
-    fig.suptitle("Fig. 9: trade-off between required robustness and the achievable objectives")
-    save(fig, "fig9_tradeoff.png")
+    save(psyn.figure_tradeoff(t.window, t.min_input_norm, t.min_gamma), "fig9_tradeoff.png")
 
-    # Fig. 11
     if result.non_convex is not None and views.non_convex is not None:
-        fig = new_figure((12, 5))
-        axes = fig.subplots(1, 2)
-        pnc.plot_non_convex(
+        save(pnc.figure_non_convex(
             views.non_convex, result.non_convex.result,
             convex_states=curves["most_robust"].nonlinear[: mr.steps + 1],
-            polytope=poly, viability=result.non_convex.viability, axes=axes,
-        )
-        save(fig, "fig11_non_convex.png")
+            polytope=poly, viability=result.non_convex.viability,
+        ), "fig11_non_convex.png")
 
-    # Fig. 12
     g = result.global_jump
     if g is not None:
-        fig = new_figure((12, 5))
-        axes = fig.subplots(1, 2)
-        gres = g.window.window
         local = result.plans.get("non_convex", result.plans["most_robust"])
-        pglobal.plot_global(
-            result.preimage.grid, gres.states,
+        save(pglobal.figure_global(
+            result.preimage.grid, g.window.window.states,
             time_in_preimage=metrics["global"].time_in_preimage_nonlinear, dt=dt,
             zoom=views.global_zoom, bound=g.window.bound,
             local_states=local.curves.nonlinear[: local.plan.window_steps + 1],
             local_box=None if result.non_convex is None else result.non_convex.result.box,
-            nominal=nominal, axes=axes,
-        )
-        fig.suptitle("Fig. 12: the most robust jump anywhere in the periodic preimage")
-        save(fig, "fig12_global.png")
+            nominal=nominal,
+        ), "fig12_global.png")
+
+    save(ptorque.figure_torques(torque_plans(plans), lower=-robot.torque_limit,
+                                upper=robot.torque_limit), "fig13_torque.png")
 
     # animation: the full most-robust plan, detach at the middle of its window
-    gif = out / "jump.gif"
-    write_jump_gif(gif, views.jump, title="most-robust plan")
-    written.append(gif)
+    written += write_jump_animation(out / "jump.gif", views.jump, result.preimage.grid,
+                                    curves=list(views.centre_curve), title="most-robust plan")
 
     result.save(out / "summary.json")
     write_json(out / "timings.json", result.timings)
     (out / "report.md").write_text(render_report(result), "utf-8")
     written += [out / "summary.json", out / "timings.json", out / "report.md"]
     return written
+
+
+#: The plans of the torque figure, in order.
+TORQUE_PLANS: tuple[str, ...] = ("arbitrary", "most_robust", "most_robust_full",
+                                 "most_precise", "non_convex", "global", "global_full")
+
+
+def torque_plans(plans: Mapping[str, Plan]) -> dict[str, Plan]:
+    """The plans of Fig. 13, in the order of :data:`TORQUE_PLANS` (then any others)."""
+    names = [n for n in TORQUE_PLANS if n in plans] + [n for n in plans
+                                                       if n not in TORQUE_PLANS]
+    return {n: plans[n] for n in names}

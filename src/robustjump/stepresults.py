@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from robustjump.climbing import planner
 from robustjump.climbing.anywhere import GlobalWindow
@@ -285,6 +286,11 @@ class FigureViews(Record):
         The preimage over a box around the global window (Fig. 12).
     jump : JumpFrames
         The animation of the full most-robust plan, detached at the middle of its window.
+    global_zoom : PreimageGrid or None
+        The preimage over a box around the global window (Fig. 12).
+    centre_curve : tuple of ndarray
+        The epsilon = 0 centre curve over the ``[preimage]`` window, polylines of shape
+        (k, 2) (Fig. 3 and the animation).
     """
 
     zoom: PreimageGrid
@@ -293,15 +299,17 @@ class FigureViews(Record):
     non_convex: PreimageGrid | None
     jump: JumpFrames
     global_zoom: PreimageGrid | None = None
+    centre_curve: tuple[NDArray[np.float64], ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of the six views."""
+        """JSON-ready dict of the seven views."""
         return {"zoom": self.zoom.to_dict(), "swing": self.swing.to_dict(),
                 "scaled_subset": self.scaled_subset.to_dict(),
                 "non_convex": None if self.non_convex is None else self.non_convex.to_dict(),
                 "jump": self.jump.to_dict(),
                 "global_zoom": None if self.global_zoom is None
-                else self.global_zoom.to_dict()}
+                else self.global_zoom.to_dict(),
+                "centre_curve": [c.tolist() for c in self.centre_curve]}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> FigureViews:
@@ -311,6 +319,8 @@ class FigureViews(Record):
                    Polytope.from_dict(data["scaled_subset"]),
                    None if nc is None else PreimageGrid.from_dict(nc),
                    JumpFrames.from_dict(data["jump"]),
-                   None if gz is None else PreimageGrid.from_dict(gz))
+                   None if gz is None else PreimageGrid.from_dict(gz),
+                   tuple(np.asarray(c, dtype=float).reshape(-1, 2)
+                         for c in data.get("centre_curve", ())))
 
 

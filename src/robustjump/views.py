@@ -246,6 +246,9 @@ class JumpFrames(Record):
         Whether the catching end comes within the catch radius.
     frame_dt : float
         Time between frames, s.
+    states : ndarray, shape (k, 2) or None
+        The state ``(theta, thetadot)`` at each frame: on the swing until the detach, the
+        detach state during the flight (the state on the preimage the animation shows).
     """
 
     t: FloatArray
@@ -257,13 +260,15 @@ class JumpFrames(Record):
     catch_end: int
     caught: bool
     frame_dt: float
+    states: FloatArray | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict of every field."""
         return {"t": self.t.tolist(), "p1": self.p1.tolist(), "p2": self.p2.tolist(),
                 "phase": list(self.phase), "peg": self.peg.tolist(),
                 "catch_radius": self.catch_radius, "catch_end": self.catch_end,
-                "caught": self.caught, "frame_dt": self.frame_dt}
+                "caught": self.caught, "frame_dt": self.frame_dt,
+                "states": None if self.states is None else self.states.tolist()}
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> JumpFrames:
@@ -271,7 +276,9 @@ class JumpFrames(Record):
         return cls(np.asarray(data["t"], dtype=float), np.asarray(data["p1"], dtype=float),
                    np.asarray(data["p2"], dtype=float), tuple(map(str, data["phase"])),
                    np.asarray(data["peg"], dtype=float), float(data["catch_radius"]),
-                   int(data["catch_end"]), bool(data["caught"]), float(data["frame_dt"]))
+                   int(data["catch_end"]), bool(data["caught"]), float(data["frame_dt"]),
+                   None if data.get("states") is None
+                   else np.asarray(data["states"], dtype=float).reshape(-1, 2))
 
 
 def jump_frames(
@@ -313,6 +320,7 @@ def jump_frames(
     t_swing = np.arange(0.0, t_detach, frame_dt)
     grid = np.arange(x.shape[0]) * dt
     theta = np.interp(t_swing, grid, np.unwrap(x[:, 0]))
+    rate = np.interp(t_swing, grid, x[:, 1])
     p1s, p2s = robot.end_positions_attached(theta)
     tf = np.append(np.arange(0.0, t_flight, frame_dt), t_flight)
     p1f = robot.flight_end(th0, om0, tf, end=1)
@@ -321,7 +329,9 @@ def jump_frames(
     p1 = np.concatenate([p1s, p1f, np.repeat(p1f[-1:], hold, axis=0)])
     p2 = np.concatenate([p2s, p2f, np.repeat(p2f[-1:], hold, axis=0)])
     phase = ("swing",) * len(t_swing) + ("flight",) * len(tf) + ("caught",) * hold
+    detached = np.repeat([[th0, om0]], len(tf) + hold, axis=0)
+    states = np.concatenate([np.column_stack([theta, rate]), detached])
     return JumpFrames(t=t, p1=p1, p2=p2, phase=phase,
                       peg=np.asarray(robot.peg_offset, float),
                       catch_radius=float(robot.catch_radius), catch_end=int(robot.catch_end),
-                      caught=caught, frame_dt=float(frame_dt))
+                      caught=caught, frame_dt=float(frame_dt), states=states)

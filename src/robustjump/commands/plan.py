@@ -7,6 +7,7 @@ import dataclasses
 
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.commands.common import add_config_arg, load_resolved_scenario
+from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
 from robustjump.core.io import staged_output
 
@@ -20,7 +21,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "state, plan a swing to it with OMPL's control planners (the reachability witness when "
         "they find none), steer it onto the nominal state exactly, measure how long it stays "
         "in the goal preimage and write DIR/arbitrary.json, DIR/arbitrary.csv and "
-        "DIR/fig4_arbitrary.png.",
+        "DIR/fig4_arbitrary.png (and DIR/fig13_torque.png, its torque against time).",
     )
     add_config_arg(p)
     p.add_argument("--seed", type=int, default=None, help="planner seed (default: planner.seed)")
@@ -42,6 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--out", default="results", metavar="DIR", help="output folder (default: results)"
     )
+    add_figure_args(p)
     p.set_defaults(func=run)
 
 
@@ -50,14 +52,16 @@ def run(args: argparse.Namespace) -> int:
     # the planner loads ompl and the integrators: imported when the command runs
     from robustjump.climbing.planner import plan_swing
     from robustjump.core.timing import time_in_goal
-    from robustjump.plots.base import new_figure
-    from robustjump.plots.swing import plot_arbitrary
+    from robustjump.plots.style import save_figure
+    from robustjump.plots.swing import figure_arbitrary
+    from robustjump.plots.torque import figure_torques
     from robustjump.views import swing_view
 
     if args.time_limit is not None:
         checks.positive(args.time_limit, "--planner-time")
     if args.seed is not None:
         checks.integer(args.seed, "--seed", 0)
+    formats, dpi = figure_options(args)
     scenario = load_resolved_scenario(args)
     robot = ClimbingRobot.from_scenario(scenario)
     result = plan_swing(
@@ -77,10 +81,10 @@ def run(args: argparse.Namespace) -> int:
     with staged_output(args.out) as stage:
         traj.save(stage / "arbitrary.json")
         traj.save(stage / "arbitrary.csv")
-        fig = new_figure()
-        plot_arbitrary(view, ax=fig.subplots())
-        fig.tight_layout()
-        fig.savefig(stage / "fig4_arbitrary.png", dpi=150)
+        save_figure(figure_arbitrary(view), stage / "fig4_arbitrary.png", formats, dpi)
+        save_figure(figure_torques({"arbitrary": traj}, lower=-robot.torque_limit,
+                                   upper=robot.torque_limit), stage / "fig13_torque.png",
+                    formats, dpi)
     xd = traj.detach_state
     how = (
         "the randomized search found no path; this is the reachability witness, steered"
@@ -99,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
         f"{result.torque_limit:g} N m.  It stays in the goal preimage for "
         f"{stay.duration:.4f} s ({stay.t_enter:+.4f} s to {stay.t_exit:+.4f} s about the "
         f"detach instant{', cut short by the trajectory end' if stay.truncated else ''}).  "
-        f"Wrote arbitrary.json, arbitrary.csv and fig4_arbitrary.png to {args.out}."
+        f"Wrote arbitrary.json, arbitrary.csv, fig4_arbitrary and fig13_torque "
+        f"({', '.join(formats)}) to {args.out}."
     )
     return 0

@@ -11,6 +11,7 @@ from typing import Any
 
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.commands.common import add_config_arg, load_resolved_scenario
+from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
 from robustjump.core.io import staged_output
 from robustjump.errors import ConfigError
@@ -52,6 +53,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="grid points per axis (default: 1000)")
     p.add_argument("--no-nominal", action="store_true",
                    help="do not resolve, check or mark the nominal detach state")
+    add_figure_args(p)
     p.set_defaults(func=run)
 
 
@@ -66,9 +68,10 @@ def run(args: argparse.Namespace) -> int:
         compute_preimage_grid,
         nominal_state,
     )
-    from robustjump.plots.base import new_figure
-    from robustjump.plots.preimage import plot_preimage
+    from robustjump.plots.preimage import figure_preimage
+    from robustjump.plots.style import save_figure
 
+    formats, dpi = figure_options(args)
     scenario = load_resolved_scenario(args)
     robot = ClimbingRobot.from_scenario(scenario)
     win = scenario.preimage
@@ -98,19 +101,13 @@ def run(args: argparse.Namespace) -> int:
 
     with staged_output(out_dir) as stage:
         grid.save(stage / "preimage.npz")
-        fig = new_figure((7.5, 5.5), layout="constrained")
-        ax = fig.subplots()
-        drawn = plot_preimage(grid, ax=ax, nominal=nominal, curves=curves)
-        ax.set_title(
-            rf"Goal preimage: peg B at {tuple(robot.peg_offset)} m, "
-            rf"$\varepsilon$ = {robot.catch_radius} m, end {robot.catch_end} catches"
-        )
-        ax.legend(handles=drawn["legend_handles"], loc="upper right", fontsize=8,
-                  framealpha=0.9)
-        fig.savefig(stage / "fig3_preimage.png", dpi=150)
+        fig = figure_preimage(grid, nominal=nominal, curves=curves, peg=robot.peg_offset,
+                              catch_end=robot.catch_end)
+        save_figure(fig, stage / "fig3_preimage.png", formats, dpi)
     total = time.perf_counter() - t0
     print(f"wrote {out_dir / 'preimage.npz'} ({n} x {n} states) and "
-          f"{out_dir / 'fig3_preimage.png'}")
+          f"{out_dir / 'fig3_preimage.png'}"
+          + (f" ({', '.join(formats)})" if formats != ("png",) else ""))
     print(f"inside the preimage: {100.0 * grid.fraction_inside:.3f} % of the window; "
           f"centre curve: {len(curves)} polylines")
     if nominal is not None:

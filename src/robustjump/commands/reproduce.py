@@ -7,6 +7,7 @@ import sys
 import time
 
 from robustjump.commands.common import add_config_arg, load_scenario
+from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
 from robustjump.core.io import staged_output
 
@@ -36,6 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="time budget of each randomized swing search, s "
                         "(default: planner.time_limit)")
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    add_figure_args(p)
     p.set_defaults(func=run)
 
 
@@ -46,6 +48,7 @@ def run(args: argparse.Namespace) -> int:
     from robustjump.report import is_paper_scenario, write_outputs
 
     checks.integer(args.resolution, "--resolution", 10)
+    formats, dpi = figure_options(args)
     scenario = load_scenario(args)
     if args.planner_time is not None:
         checks.positive(args.planner_time, "--planner-time")
@@ -63,7 +66,7 @@ def run(args: argparse.Namespace) -> int:
                           global_mode=not args.no_global)
     with staged_output(args.out) as stage:
         try:
-            write_outputs(result, stage)
+            write_outputs(result, stage, formats=formats, dpi=dpi)
         except Exception as err:  # noqa: BLE001 - every failure names its step
             raise PipelineError(STEPS[-1], err) from err
     tr = result.metrics

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from robustjump.commands.common import add_config_arg, load_scenario
+from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
 from robustjump.core.io import staged_output, write_json
 from robustjump.errors import ConfigError
@@ -19,8 +20,9 @@ For every plan of a reproduce run (DIR/summary.json), or of plan files written b
 catching end comes within epsilon of peg B when the detach instant jitters (uniform in +-J
 about the middle of the plan's window), when a digital controller at f Hz commands the
 detach (+-1/(2f)), and under torque noise, an initial-state error and measurement noise,
-open loop and with a time-varying LQR along the plan.  Writes validation.json and
-fig10_success_vs_jitter.png.  Settings: the [validate] section of the scenario (--config,
+open loop and with a time-varying LQR along the plan.  Writes validation.json and one
+figure per question: fig10_success_vs_jitter, fig10b_controller_rate, fig10c_torque_noise
+and fig10d_measurement_noise.  Settings: the [validate] section of the scenario (--config,
 else the scenario stored with the plans)."""
 
 
@@ -42,23 +44,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="Monte-Carlo samples per point (default: validate.samples)")
     p.add_argument("--seed", type=int, default=None,
                    help="root random seed (default: validate.seed)")
+    add_figure_args(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the validation; returns the exit status."""
-    # the figure is drawn with pyplot: a file, whatever backend the environment names
-    import matplotlib
-
-    matplotlib.use("Agg")
     # tqdm, the Monte-Carlo engine and matplotlib load when the command runs, not for --help
     from tqdm import tqdm
 
     from robustjump.climbing.plans import load_plans
     from robustjump.climbing.robot import ClimbingRobot
     from robustjump.core.validation import count_points, validate_plans
-    from robustjump.plots.validation import save_validation_figure
+    from robustjump.plots.validation import save_validation_figures
 
+    formats, dpi = figure_options(args)
     if args.samples is not None:
         checks.integer(args.samples, "--samples", 1)
     if args.seed is not None:
@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
                      if not f.name.startswith("_")}
     with staged_output(out_dir) as stage:
         write_json(stage / "validation.json", data)
-        save_validation_figure(data, stage / "fig10_success_vs_jitter.png")
+        figures = save_validation_figures(data, stage, formats, dpi)
     elapsed = time.perf_counter() - t0
 
     print(f"validated {len(report.plans)} plans, {settings.samples} samples per point, "
@@ -114,5 +114,6 @@ def run(args: argparse.Namespace) -> int:
         upto = f"J evaluated up to {max(d['jitter']):g} s" if d["jitter"] else "no J evaluable"
         print(f"  {pv.plan.label:18s} half window {d['half_window']:.3f} s, "
               f"{upto}: {below_txt}{noisy}")
-    print(f"wrote {out_dir / 'validation.json'} and {out_dir / 'fig10_success_vs_jitter.png'}")
+    print(f"wrote {out_dir / 'validation.json'} and {', '.join(f.name for f in figures)} to "
+          f"{out_dir}")
     return 0

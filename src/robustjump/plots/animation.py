@@ -1,91 +1,307 @@
-"""Animated GIF of a jump: swing, detach, free flight and catch, drawn with Pillow.
+"""The jump animated: swing, detach, free flight and catch, beside the state on the preimage.
 
-Pillow draws each frame directly (no matplotlib), so a few hundred frames take well under a
-second and the bytes are deterministic for the same input.  The positions come from
-:func:`robustjump.views.jump_frames`; nothing here computes the motion.
+Drawn with :mod:`matplotlib.animation`: a :class:`~matplotlib.animation.FuncAnimation` moves
+the bar, its ends, the clock and the state on the goal preimage; the GIF is written by a
+Pillow writer, and an MP4 by ffmpeg when it is installed.  The writers draw the still parts
+once and each frame only the moving ones (blitting), so a few hundred frames take a second
+or two.  The positions and states come from :func:`robustjump.views.jump_frames`; nothing
+here computes the motion.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
-from PIL import Image, ImageDraw
+from matplotlib import animation
+from matplotlib.artist import Artist
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+from PIL import Image
 
+from robustjump.climbing.preimage import PreimageGrid
+from robustjump.plots.base import new_figure
+from robustjump.plots.preimage import plot_preimage
+from robustjump.plots.style import (
+    HANDLERS,
+    THETA,
+    THETADOT,
+    axis_label,
+    labelled_artists,
+    style_context,
+)
 from robustjump.views import JumpFrames
 
-__all__ = ["write_jump_gif"]
+__all__ = ["animate_jump", "write_jump_animation", "write_jump_gif"]
+
+_PHASES = {"swing": "swing on peg A", "flight": "free flight"}
 
 
-def write_jump_gif(
+class _FrameCanvas(FigureCanvasAgg):
+    """An Agg canvas that renders only when a writer grabs a frame (no window to refresh)."""
+
+    def draw_idle(self, *args: Any, **kwargs: Any) -> None:
+        """Nothing: the writers render each frame themselves."""
+
+
+class _Blitter:
+    """Renders the still artists of a figure once, then only the animated ones per frame."""
+
+    def __init__(self, fig: Figure) -> None:
+        self.fig = fig
+        self.moving: list[Artist] = [a for a in fig.findobj() if a.get_animated()]
+        self.background: Any = None
+
+    def render(self) -> memoryview:
+        canvas = self.fig.canvas
+        assert isinstance(canvas, FigureCanvasAgg)
+        if self.background is None:
+            shown = [a.get_visible() for a in self.moving]
+            for a in self.moving:
+                a.set_visible(False)
+            canvas.draw()
+            self.background = canvas.copy_from_bbox(self.fig.bbox)
+            for a, v in zip(self.moving, shown, strict=True):
+                a.set_visible(v)
+        else:
+            canvas.restore_region(self.background)
+        for a in self.moving:
+            self.fig.draw_artist(a)
+        return canvas.buffer_rgba()
+
+
+class BlitPillowWriter(animation.PillowWriter):
+    """:class:`~matplotlib.animation.PillowWriter` that blits, on one fixed palette.
+
+    The palette is taken from the first frame, so every frame maps to the same colours
+    (deterministic bytes, no flicker) and the GIF is written without re-quantising.
+    """
+
+    def setup(self, fig: Figure, outfile: Any, dpi: float | None = None) -> None:
+        """Prepare the writer (see :meth:`matplotlib.animation.AbstractMovieWriter.setup`)."""
+        super().setup(fig, outfile, dpi)
+        self._blit = _Blitter(fig)
+        self._palette: Image.Image | None = None
+        self._images: list[Image.Image] = []
+
+    def grab_frame(self, **savefig_kwargs: Any) -> None:
+        """Render the moving artists over the still background and keep the frame."""
+        w, h = self.fig.canvas.get_width_height()
+        rgb = Image.frombuffer("RGBA", (w, h), bytes(self._blit.render()), "raw", "RGBA", 0,
+                               1).convert("RGB")
+        if self._palette is None:
+            self._palette = rgb.quantize(255, method=Image.Quantize.MEDIANCUT,
+                                         dither=Image.Dither.NONE)
+        self._images.append(rgb.quantize(palette=self._palette, dither=Image.Dither.NONE))
+
+    def finish(self) -> None:
+        """Write the GIF."""
+        self._images[0].save(self.outfile, save_all=True, append_images=self._images[1:],
+                             duration=int(round(1000.0 / self.fps)), loop=0, optimize=False)
+
+
+class BlitFFMpegWriter(animation.FFMpegWriter):
+    """:class:`~matplotlib.animation.FFMpegWriter` that blits (ffmpeg must be installed)."""
+
+    def setup(self, fig: Figure, outfile: Any, dpi: float | None = None) -> None:
+        """Prepare the writer and start ffmpeg."""
+        super().setup(fig, outfile, dpi)
+        self._blit = _Blitter(fig)
+
+    def grab_frame(self, **savefig_kwargs: Any) -> None:
+        """Render the moving artists over the still background and pipe the frame."""
+        proc: Any = getattr(self, "_proc")  # noqa: B009 - the ffmpeg process of the base class
+        proc.stdin.write(bytes(self._blit.render()))
+
+
+def _scene_limits(frames: JumpFrames, pad: float = 0.35) -> tuple[np.ndarray, np.ndarray]:
+    pts = np.concatenate([frames.p1, frames.p2, [[0.0, 0.0]], [frames.peg]])
+    lo, hi = pts.min(axis=0) - pad, pts.max(axis=0) + pad
+    centre, half = 0.5 * (lo + hi), 0.5 * float(max(hi - lo))
+    return centre - half, centre + half
+
+
+def animate_jump(
+    frames: JumpFrames,
+    background: PreimageGrid | None = None,
+    *,
+    curves: Sequence[np.ndarray] | None = None,
+    title: str = "",
+    size: tuple[float, float] = (10.0, 7.2),
+    dpi: float = 100.0,
+) -> tuple[Figure, animation.FuncAnimation]:
+    """The figure and the animation of a jump (:func:`write_jump_animation` saves it).
+
+    Parameters
+    ----------
+    frames : JumpFrames
+        Positions of both ends, and the state, at each frame.
+    background : PreimageGrid, optional
+        The goal preimage behind the state panel (no state panel when ``None`` or when
+        ``frames`` holds no states).
+    curves : list of (k, 2) arrays, optional
+        The centre curve of the preimage (keeps thin bands visible).
+    title : str
+        Names the plan in the title.
+    size : (float, float)
+        Figure size, inches (``size * dpi`` pixels).
+    dpi : float
+
+    Returns
+    -------
+    (Figure, FuncAnimation)
+    """
+    with style_context():
+        return _animate(frames, background, curves, title, size, dpi)
+
+
+def _animate(frames: JumpFrames, background: PreimageGrid | None,
+             curves: Sequence[np.ndarray] | None, title: str, size: tuple[float, float],
+             dpi: float) -> tuple[Figure, animation.FuncAnimation]:
+    fig = new_figure(size, dpi=dpi, layout="constrained")
+    _FrameCanvas(fig)
+    panel = background is not None and frames.states is not None
+    if panel:
+        scene, state_ax = fig.subplots(1, 2, width_ratios=[1.25, 1.0])
+    else:
+        scene, state_ax = fig.subplots(), None
+    lo, hi = _scene_limits(frames)
+    scene.set_aspect("equal")
+    scene.set_xlim(lo[0], hi[0])
+    scene.set_ylim(lo[1], hi[1])
+    scene.set_xlabel(axis_label("x", "m"))
+    scene.set_ylabel(axis_label("y", "m"))
+    peg = np.asarray(frames.peg, float)
+    scene.plot([0.0], [0.0], "ks", ms=7, label="peg A (the pivot)")
+    scene.plot([peg[0]], [peg[1]], "k^", ms=8, label="peg B (to catch)")
+    scene.add_patch(Circle((float(peg[0]), float(peg[1])), frames.catch_radius, fill=False,
+                           ec="tab:blue", lw=1.0, ls="--",
+                           label=f"catch radius ε = {frames.catch_radius:g} m"))
+    scene.annotate("peg A", (0.0, 0.0), xytext=(8, 6), textcoords="offset points")
+    scene.annotate("peg B", (float(peg[0]), float(peg[1])), xytext=(8, 6),
+                   textcoords="offset points")
+    catching = frames.p2 if frames.catch_end == 2 else frames.p1
+    other = frames.p1 if frames.catch_end == 2 else frames.p2
+    (bar,) = scene.plot([], [], "-", color="0.25", lw=4, solid_capstyle="round",
+                        animated=True, label="bar")
+    (trace,) = scene.plot([], [], "-", color="tab:red", lw=1.0, alpha=0.6, animated=True,
+                          label="path of the catching end (last 0.5 s)")
+    (end_c,) = scene.plot([], [], "o", color="tab:red", ms=8, animated=True,
+                          label=f"catching end (end {frames.catch_end})")
+    (end_o,) = scene.plot([], [], "o", color="tab:blue", ms=7, animated=True,
+                          label="other end")
+    clock = scene.text(0.02, 0.98, "", transform=scene.transAxes, va="top", ha="left",
+                       family="DejaVu Sans Mono", fontsize=11, animated=True,
+                       bbox={"boxstyle": "round", "fc": "white", "alpha": 0.85})
+    scene.set_title("the robot in the plane of the pegs")
+    moving: list[Artist] = [bar, trace, end_c, end_o, clock]
+    k_detach = next((k for k, ph in enumerate(frames.phase) if ph != "swing"),
+                    len(frames.t) - 1)
+    t_detach = float(frames.t[k_detach])
+    state_pt = state_trace = None
+    wrap_lo = 0.0
+    if panel and state_ax is not None and background is not None and frames.states is not None:
+        plot_preimage(background, ax=state_ax, curves=curves)
+        wrap_lo = float(background.theta0[0])
+        (state_trace,) = state_ax.plot([], [], "-", color="tab:red", lw=1.0, animated=True,
+                                       label="state along the swing")
+        (state_pt,) = state_ax.plot([], [], "o", color="tab:red", mec="k", ms=8,
+                                    animated=True, label="state now (detach state in flight)")
+        xd = frames.states[k_detach]
+        state_ax.plot([wrap_lo + (xd[0] - wrap_lo) % (2 * math.pi)], [xd[1]], "k*", ms=11,
+                      label="detach state")
+        state_ax.set_xlabel(THETA)
+        state_ax.set_ylabel(THETADOT)
+        state_ax.set_title("the state on the goal preimage")
+        moving += [state_trace, state_pt]
+    handles = [h for a in fig.get_axes() for h in labelled_artists(a)]
+    fig.legend(handles, [h.get_label() for h in handles], loc="outside lower center",
+               ncols=4, handler_map=HANDLERS)
+    fig.suptitle(f"{title + ': ' if title else ''}swing, detach at t = {t_detach:.2f} s, "
+                 "free flight and catch")
+    trail = max(1, int(round(0.5 / frames.frame_dt)))
+    states = None if frames.states is None else np.asarray(frames.states, float).copy()
+    if states is not None:
+        states[:, 0] = wrap_lo + np.mod(states[:, 0] - wrap_lo, 2 * math.pi)
+
+    def update(k: int) -> list[Artist]:
+        bar.set_data([frames.p1[k, 0], frames.p2[k, 0]], [frames.p1[k, 1], frames.p2[k, 1]])
+        j = max(0, k - trail)
+        trace.set_data(catching[j : k + 1, 0], catching[j : k + 1, 1])
+        end_c.set_data([catching[k, 0]], [catching[k, 1]])
+        end_o.set_data([other[k, 0]], [other[k, 1]])
+        ph = frames.phase[k]
+        what = _PHASES.get(ph, "caught" if frames.caught else "missed")
+        clock.set_text(f"t = {frames.t[k]:5.2f} s\n{what}")
+        if states is not None and state_pt is not None and state_trace is not None:
+            upto = min(k, k_detach)
+            s = states[max(0, upto - trail) : upto + 1].copy()
+            jumps = np.nonzero(np.abs(np.diff(s[:, 0])) > math.pi)[0]
+            s = np.insert(s, jumps + 1, np.nan, axis=0)
+            state_trace.set_data(s[:, 0], s[:, 1])
+            state_pt.set_data([states[k, 0]], [states[k, 1]])
+        return moving
+
+    anim = animation.FuncAnimation(fig, update, frames=len(frames.t), blit=False,
+                                   interval=1000.0 * frames.frame_dt, repeat=False)
+    return fig, anim
+
+
+def write_jump_animation(
     path: str | Path,
     frames: JumpFrames,
+    background: PreimageGrid | None = None,
     *,
-    size: int = 360,
+    curves: Sequence[np.ndarray] | None = None,
     title: str = "",
-) -> int:
-    """Write the animation of ``frames`` to ``path`` and return the number of frames.
-
-    The pegs are drawn as circles (peg B with the catch radius), the bar as a line between
-    its two end masses; the end that must catch peg B is drawn in red.
+    mp4: bool = True,
+    dpi: float = 100.0,
+) -> list[Path]:
+    """Write the animation of a jump as ``path`` (GIF) and, with ffmpeg, beside it as MP4.
 
     Parameters
     ----------
     path : str or Path
-        The GIF to write.
-    frames : JumpFrames
-        Positions of both ends at each frame.
-    size : int
-        Width of the image, pixels.
-    title : str
-        Shown in the caption.
+        The GIF to write; the MP4 gets the same name with the suffix ``.mp4``.
+    frames, background, curves, title
+        See :func:`animate_jump`.
+    mp4 : bool
+        Also write the MP4 when ffmpeg is installed.
+    dpi : float
+        Pixels per inch (the figure is 11.2 x 7.2 inches: 1120 x 720 pixels at 100).
+
+    Returns
+    -------
+    list of Path
+        The files written.
     """
-    t, p1, p2, phase = frames.t, frames.p1, frames.p2, frames.phase
-    caught = frames.caught
-    peg = np.asarray(frames.peg)
-    pts = np.concatenate([p1, p2, [[0.0, 0.0]], [peg]])
-    lo = pts.min(axis=0) - 0.3
-    hi = pts.max(axis=0) + 0.3
-    span = float(max(hi - lo))
-    scale = (size - 20) / span
+    gif = Path(path)
+    fps = max(1, int(round(1.0 / frames.frame_dt)))
+    written = []
+    with style_context():
+        fig, anim = _animate(frames, background, curves, title, (10.0, 7.2), dpi)
+        anim.save(gif, writer=BlitPillowWriter(fps=fps), dpi=dpi)
+        written.append(gif)
+        if mp4 and animation.writers.is_available("ffmpeg"):
+            fig, anim = _animate(frames, background, curves, title, (10.0, 7.2), dpi)
+            mp4_path = gif.with_suffix(".mp4")
+            anim.save(mp4_path, writer=BlitFFMpegWriter(fps=fps, codec="h264"), dpi=dpi)
+            written.append(mp4_path)
+    return written
 
-    def px(p: ArrayLike) -> tuple[float, float]:
-        p = np.asarray(p, float)
-        return (10 + (p[0] - lo[0]) * scale, size - 10 - (p[1] - lo[1]) * scale)
 
-    images = []
-    r_peg = max(3.0, 0.04 * scale)
-    r_catch = frames.catch_radius * scale
-    r_mass = max(3.0, 0.05 * scale)
-    catching = p2 if frames.catch_end == 2 else p1
-    other = p1 if frames.catch_end == 2 else p2
-    for k in range(len(t)):
-        img = Image.new("P", (size, size + 22), 0)
-        img.putpalette(
-            [255, 255, 255, 30, 30, 30, 200, 40, 40, 40, 90, 200, 150, 150, 150] + [0] * 741
-        )
-        d = ImageDraw.Draw(img)
-        for c, r, col in ((np.zeros(2), r_peg, 1), (peg, r_peg, 1)):
-            x, y = px(c)
-            d.ellipse([x - r, y - r, x + r, y + r], fill=col)
-        x, y = px(peg)
-        d.ellipse([x - r_catch, y - r_catch, x + r_catch, y + r_catch], outline=4)
-        # trace of the catching end
-        for j in range(max(0, k - 25), k):
-            a, b = px(catching[j]), px(catching[j + 1])
-            d.line([a, b], fill=4, width=1)
-        d.line([px(p1[k]), px(p2[k])], fill=1, width=3)
-        for p, col in ((other[k], 3), (catching[k], 2)):
-            x, y = px(p)
-            d.ellipse([x - r_mass, y - r_mass, x + r_mass, y + r_mass], fill=col)
-        label = {"swing": "swing", "flight": "free flight", "caught": "caught" if caught else
-                 "missed"}[phase[k]]
-        d.text((8, size + 4), f"t = {t[k]:5.2f} s   {label}   {title}", fill=1)
-        images.append(img)
-    path = Path(path)
-    images[0].save(
-        path, save_all=True, append_images=images[1:], duration=int(frames.frame_dt * 1000),
-        loop=0, optimize=False,
-    )
-    return len(images)
+def write_jump_gif(path: str | Path, frames: JumpFrames, *, title: str = "",
+                   background: PreimageGrid | None = None) -> int:
+    """Write the GIF of ``frames`` (:func:`write_jump_animation` without MP4).
+
+    Returns
+    -------
+    int
+        The number of frames.
+    """
+    write_jump_animation(path, frames, background, title=title, mp4=False)
+    return len(frames.t)

@@ -5,7 +5,8 @@ into the band's period, the line broken where it crosses the seam), the grid bou
 deepest cells and, for comparison, the box-local most-robust window with its neighbourhood
 box.  Right, a close view of the global window on the true preimage.  The function takes
 ``axes=None`` (a new figure is made when omitted) and returns a dict of the artists it drew.
-The preimage grids are computed beforehand (:func:`robustjump.views.box_grid`).
+The preimage grids are computed beforehand (:func:`robustjump.views.box_grid`);
+:func:`figure_global` is Figure 12 as every command writes it.
 """
 
 from __future__ import annotations
@@ -16,19 +17,21 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from robustjump.climbing.preimage import PreimageGrid
-from robustjump.plots.base import axes_pair
+from robustjump.plots.base import axes_pair, new_figure
 from robustjump.plots.region import draw_preimage
+from robustjump.plots.style import PLAN_COLOURS, THETA0, THETADOT0, add_legend, styled
 
 if TYPE_CHECKING:  # pragma: no cover - types only
     from robustjump.core.viability import ViabilityResult
 
-__all__ = ["wrapped_path", "plot_global"]
+__all__ = ["figure_global", "wrapped_path", "plot_global"]
 
-_GLOBAL = "tab:red"
-_LOCAL = "tab:blue"
+_GLOBAL = PLAN_COLOURS["global"]
+_LOCAL = PLAN_COLOURS["non_convex"]
 
 
 def wrapped_path(states: Any, lower: float, period: float = 2.0 * math.pi) -> np.ndarray:
@@ -64,7 +67,7 @@ def _draw(ax: Axes, states: Any, lower: float, color: str, label: str, **kw: Any
     style: dict[str, Any] = {"lw": 1.6, "marker": ".", "ms": 4}
     style.update(kw)
     (line,) = ax.plot(path[:, 0], path[:, 1], color=color, label=label, **style)
-    ax.plot(path[0, 0], path[0, 1], "o", mfc="none", mec=color, ms=8)
+    ax.plot(path[0, 0], path[0, 1], "o", mfc="none", mec=color, ms=8, label="_start")
     return line
 
 
@@ -111,7 +114,9 @@ def plot_global(
     dict
         ``"figure"``, ``"left"`` and ``"right"`` (dicts of the artists of each panel).
     """
-    fig, left_ax, right_ax = axes_pair(axes, (12.0, 4.8))
+    if axes is None:
+        axes = new_figure((12.0, 6.2), layout="constrained").subplots(1, 2)
+    fig, left_ax, right_ax = axes_pair(axes)
     states = np.asarray(window_states, float).reshape(-1, 2)
     n = states.shape[0] - 1
     lower = float(band.theta0[0])
@@ -144,9 +149,9 @@ def plot_global(
         )[0]
     left_ax.set_xlim(band.theta0[0], band.theta0[-1])
     left_ax.set_ylim(band.thetadot0[0], band.thetadot0[-1])
-    left_ax.set_xlabel(r"$\theta_0$ [rad]")
-    left_ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
-    left["legend"] = left_ax.legend(loc="best", fontsize=7)
+    left_ax.set_xlabel(THETA0)
+    left_ax.set_ylabel(THETADOT0)
+    left["legend"] = add_legend(left_ax, where="below", ncols=2)
     left_ax.set_title("most robust jump anywhere: the whole band", fontsize=10)
 
     right: dict[str, Any] = {}
@@ -156,14 +161,34 @@ def plot_global(
         right = dict(draw_preimage(zoom, ax=right_ax))
         right["global"] = right_ax.plot(states[:, 0], states[:, 1], color=_GLOBAL, lw=1.6,
                                         marker=".", ms=4, label=label)[0]
-        right_ax.plot(states[0, 0], states[0, 1], "o", mfc="none", mec=_GLOBAL, ms=8)
+        right_ax.plot(states[0, 0], states[0, 1], "o", mfc="none", mec=_GLOBAL, ms=8,
+                      label="_start")
         right_ax.set_xlim(zoom.theta0[0], zoom.theta0[-1])
         right_ax.set_ylim(zoom.thetadot0[0], zoom.thetadot0[-1])
-        right_ax.set_xlabel(r"$\theta_0$ [rad]")
-        right_ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
+        right_ax.set_xlabel(THETA0)
+        right_ax.set_ylabel(THETADOT0)
         parts = [f"{n} steps ({n * dt:.2f} s) at the control instants"]
         if bound is not None and bound.bound_steps > 0:
             parts.append(f"{100.0 * n / bound.bound_steps:.0f}% of the grid bound")
         right_ax.set_title(", ".join(parts), fontsize=10)
-        right["legend"] = right_ax.legend(loc="lower right", fontsize=7)
+        right["legend"] = add_legend(right_ax, where="below", ncols=1)
     return {"figure": fig, "left": left, "right": right}
+
+
+@styled
+def figure_global(band: PreimageGrid, window_states: Any, **kwargs: Any) -> Figure:
+    """Figure 12: :func:`plot_global` on a figure of its own, with its title.
+
+    Parameters
+    ----------
+    band, window_states, **kwargs
+        See :func:`plot_global` (every argument but ``axes``).
+
+    Returns
+    -------
+    Figure
+    """
+    fig = new_figure((12.0, 6.2), layout="constrained")
+    plot_global(band, window_states, axes=fig.subplots(1, 2), **kwargs)
+    fig.suptitle("The most robust jump anywhere in the periodic goal preimage")
+    return fig

@@ -2,7 +2,8 @@
 
 Every function takes ``ax=None`` / ``axes=None`` (a new figure is made when omitted) and
 returns a dict of the artists it drew.  The preimage shaded behind the windows is a grid
-over the result's box computed beforehand (:func:`robustjump.views.box_grid`).
+over the result's box computed beforehand (:func:`robustjump.views.box_grid`);
+:func:`figure_non_convex` is Figure 11 as every command writes it.
 """
 
 from __future__ import annotations
@@ -12,21 +13,24 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 from matplotlib.patches import Polygon as MplPolygon
 from matplotlib.patches import Rectangle
 
 from robustjump.climbing.preimage import PreimageGrid
-from robustjump.plots.base import axes_or_new, axes_pair
+from robustjump.plots.base import axes_or_new, axes_pair, new_figure
 from robustjump.plots.region import draw_preimage
+from robustjump.plots.style import PLAN_COLOURS, THETA0, THETADOT0, add_legend, styled
 
 if TYPE_CHECKING:  # pragma: no cover - types only; drawing needs no solver
     from robustjump.core.scp import NonConvexResult
     from robustjump.core.viability import ViabilityResult
 
-__all__ = ["box_background", "draw_window", "draw_non_convex", "plot_non_convex"]
+__all__ = ["box_background", "draw_window", "draw_non_convex", "figure_non_convex",
+           "plot_non_convex"]
 
-_NONCONVEX = "tab:red"
-_CONVEX = "tab:blue"
+_NONCONVEX = PLAN_COLOURS["non_convex"]
+_CONVEX = PLAN_COLOURS["most_robust"]
 
 
 def box_background(grid: PreimageGrid, box: np.ndarray, ax: Axes) -> dict[str, Any]:
@@ -54,7 +58,8 @@ def draw_window(
     style: dict[str, Any] = {"lw": 1.6, "marker": ".", "ms": 4}
     style.update(kw)
     (line,) = ax.plot(s[:, 0], s[:, 1], color=color, label=label, **style)
-    start = ax.plot(s[0, 0], s[0, 1], "o", mfc="none", mec=color, ms=8)[0]
+    start = ax.plot(s[0, 0], s[0, 1], "o", mfc="none", mec=color, ms=8,
+                    label="_window start")[0]
     return {"line": line, "start": start}
 
 
@@ -119,10 +124,10 @@ def draw_non_convex(
         label=f"non-convex SCP ({result.window_steps} steps, "
         f"{result.time_in_preimage:.3f} s in preimage)",
     )
-    ax.set_xlabel(r"$\theta_0$ [rad]")
-    ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
+    ax.set_xlabel(THETA0)
+    ax.set_ylabel(THETADOT0)
     if legend:
-        out["legend"] = ax.legend(loc="lower right", fontsize=7)
+        out["legend"] = add_legend(ax, where="below", ncols=2)
     return out
 
 
@@ -154,7 +159,10 @@ def plot_non_convex(
     dict
         ``"figure"``, ``"left"`` and ``"right"`` (the dicts of the two panels).
     """
-    fig, left_ax, right_ax = axes_pair(axes, (12.0, 4.8), sharex=True, sharey=True)
+    if axes is None:
+        axes = new_figure((12.0, 6.0), layout="constrained").subplots(1, 2, sharex=True,
+                                                                       sharey=True)
+    fig, left_ax, right_ax = axes_pair(axes)
     box = np.asarray(result.box, float)
     left = box_background(grid, box, left_ax)
     if polytope is not None:
@@ -171,9 +179,9 @@ def plot_non_convex(
             convex_states, left_ax, color=_CONVEX, label=f"convex most robust ({n} steps)"
         )
         title_left = f"convex subset: {n} steps ({n * result.dt:.2f} s)"
-    left_ax.set_xlabel(r"$\theta_0$ [rad]")
-    left_ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
-    left["legend"] = left_ax.legend(loc="lower right", fontsize=7)
+    left_ax.set_xlabel(THETA0)
+    left_ax.set_ylabel(THETADOT0)
+    left["legend"] = add_legend(left_ax, where="below", ncols=2)
     left_ax.set_title(title_left, fontsize=10)
 
     right = draw_non_convex(
@@ -189,3 +197,32 @@ def plot_non_convex(
         parts.append(f"{100.0 * result.window_steps / viability.bound_steps:.0f}% of bound")
     right_ax.set_title(", ".join(parts), fontsize=10)
     return {"figure": fig, "left": left, "right": right}
+
+
+@styled
+def figure_non_convex(
+    grid: PreimageGrid,
+    result: NonConvexResult,
+    *,
+    convex_states: Any = None,
+    polytope: Any = None,
+    viability: ViabilityResult | None = None,
+) -> Figure:
+    """Figure 11: :func:`plot_non_convex` on a figure of its own, with its title.
+
+    Parameters
+    ----------
+    grid, result, convex_states, polytope, viability
+        See :func:`draw_non_convex`.
+
+    Returns
+    -------
+    Figure
+    """
+    fig = new_figure((12.0, 6.0), layout="constrained")
+    axes = fig.subplots(1, 2, sharex=True, sharey=True)
+    plot_non_convex(grid, result, convex_states=convex_states, polytope=polytope,
+                    viability=viability, axes=axes)
+    fig.suptitle("Non-convex most-robust window on the true goal preimage, beside the convex "
+                 "one")
+    return fig

@@ -19,6 +19,7 @@ from robustjump.core.polytope import Polytope
 from robustjump.core.subset import ConvexSubsetResult
 from robustjump.plots.base import axes_or_new, point
 from robustjump.plots.preimage import plot_preimage
+from robustjump.plots.style import THETA0, THETADOT0, add_legend
 
 __all__ = ["draw_preimage", "plot_subset"]
 
@@ -33,8 +34,6 @@ def draw_preimage(grid: PreimageGrid, ax: Axes | None = None) -> dict[str, Any]:
     """
     ax = axes_or_new(ax)
     drawn = plot_preimage(grid, ax=ax)
-    ax.set_xlabel(r"$\theta_0$ [rad]")
-    ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
     return {"preimage": drawn}
 
 
@@ -129,8 +128,8 @@ def plot_subset(
         out["nominal"] = ax.plot(*point(nominal), "k*", ms=10, label="nominal detach state")[0]
     ax.set_xlim(grid.theta0[0], grid.theta0[-1])
     ax.set_ylim(grid.thetadot0[0], grid.thetadot0[-1])
-    ax.set_xlabel(r"$\theta_0$ [rad]")
-    ax.set_ylabel(r"$\dot\theta_0$ [rad/s]")
+    ax.set_xlabel(THETA0)
+    ax.set_ylabel(THETADOT0)
     if legend:
-        out["legend"] = ax.legend(loc="upper left", fontsize=8)
+        out["legend"] = add_legend(ax, where="right")
     return out

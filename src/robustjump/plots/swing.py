@@ -2,7 +2,8 @@
 
 The function draws a :class:`robustjump.views.SwingView` (computed by
 :func:`robustjump.views.swing_view`); it takes ``ax=None`` (a new figure is made when
-omitted) and returns a dict of the artists it drew.
+omitted) and returns a dict of the artists it drew; :func:`figure_arbitrary` is Figure 4 as
+every command writes it.
 """
 
 from __future__ import annotations
@@ -10,12 +11,14 @@ from __future__ import annotations
 from typing import Any
 
 from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
-from robustjump.plots.base import axes_or_new
+from robustjump.plots.base import axes_or_new, new_figure
 from robustjump.plots.region import draw_preimage
+from robustjump.plots.style import THETA0, THETADOT0, add_legend, styled
 from robustjump.views import SwingView
 
-__all__ = ["plot_arbitrary"]
+__all__ = ["figure_arbitrary", "plot_arbitrary"]
 
 
 def plot_arbitrary(
@@ -41,8 +44,8 @@ def plot_arbitrary(
     -------
     dict
         ``"preimage"``, ``"swing"``, ``"held"``, ``"instants"``, ``"inside"`` (when the
-        stay is not empty), ``"annotation"``, ``"detach"``, ``"legend"``, ``"ax"`` and
-        ``"time_in_preimage"`` (the stay).
+        stay is not empty), ``"annotation"`` (the legend's title), ``"detach"``,
+        ``"legend"``, ``"ax"`` and ``"time_in_preimage"`` (the stay).
     """
     ax = axes_or_new(ax)
     out: dict[str, Any] = draw_preimage(view.grid, ax=ax)
@@ -54,7 +57,8 @@ def plot_arbitrary(
         view.held[:, 0], view.held[:, 1], "C0--", lw=1.0,
         label="after the detach instant (torque held)",
     )
-    (out["instants"],) = ax.plot(view.instants[:, 0], view.instants[:, 1], "C0.", ms=3)
+    (out["instants"],) = ax.plot(view.instants[:, 0], view.instants[:, 1], "C0.", ms=3,
+                                 label="states at the control instants")
     if view.inside is not None:
         (out["inside"],) = ax.plot(
             view.inside[:, 0], view.inside[:, 1], "C3-", lw=3.0, alpha=0.8,
@@ -65,13 +69,6 @@ def plot_arbitrary(
         note += f"\n({stay.t_enter:+.3f} s to {stay.t_exit:+.3f} s about the detach)"
     if stay.truncated:
         note += "\n(cut short by the end of the trajectory)"
-    out["annotation"] = ax.annotate(
-        note,
-        xy=(0.03, 0.04),
-        xycoords="axes fraction",
-        fontsize=9,
-        bbox={"boxstyle": "round", "fc": "white", "alpha": 0.85},
-    )
     xd = view.detach
     (out["detach"],) = ax.plot(
         [xd[0]], [xd[1]], "k*", ms=11, label=f"detach state ({xd[0]:.3f}, {xd[1]:.3f})"
@@ -79,10 +76,33 @@ def plot_arbitrary(
     c, h = view.center, view.half_widths
     ax.set_xlim(c[0] - h[0], c[0] + h[0])
     ax.set_ylim(c[1] - h[1], c[1] + h[1])
-    ax.set_xlabel(r"$\theta_0$ (rad)")
-    ax.set_ylabel(r"$\dot\theta_0$ (rad/s)")
-    ax.set_title(title or "Arbitrary trajectory through the goal preimage (Fig. 4)")
-    out["legend"] = ax.legend(loc="upper right", fontsize=8)
+    ax.set_xlabel(THETA0)
+    ax.set_ylabel(THETADOT0)
+    ax.set_title(title or "Arbitrary (planner) swing through the goal preimage near its "
+                 "detach state")
+    legend = add_legend(ax, where="right", title=note)
+    assert legend is not None  # the swing is always drawn
+    out["legend"] = legend
+    out["annotation"] = legend.get_title()
     out["ax"] = ax
     out["time_in_preimage"] = stay
     return out
+
+
+@styled
+def figure_arbitrary(view: SwingView, *, duration: float | None = None) -> Figure:
+    """Figure 4: :func:`plot_arbitrary` on a figure of its own, the legend beside it.
+
+    Parameters
+    ----------
+    view : SwingView
+    duration : float, optional
+        Time in the goal preimage to annotate, s (default ``view.stay.duration``).
+
+    Returns
+    -------
+    Figure
+    """
+    fig = new_figure((9.0, 5.0), layout="constrained")
+    plot_arbitrary(view, duration=duration, ax=fig.subplots())
+    return fig

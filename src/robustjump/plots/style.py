@@ -1,0 +1,302 @@
+"""The one style of every figure: rcParams, axis labels, plan colours, legends and saving.
+
+Every figure function of :mod:`robustjump.plots` draws inside :func:`style_context` (the
+decorator :func:`styled`), so a figure looks the same whatever style the caller has set,
+and is saved by :func:`save_figure` in the formats asked for.  Axis labels are written
+"symbol [unit]" (:func:`axis_label`, e.g. ``θ₀ [rad]``); every artist that carries meaning
+has a label, and :func:`add_legend` puts all of them (the goal-preimage band included) in a
+legend outside the axes.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, TypeVar
+
+import matplotlib
+import matplotlib.style
+from matplotlib.axes import Axes
+from matplotlib.contour import ContourSet
+from matplotlib.figure import Figure, SubFigure
+from matplotlib.legend import Legend
+from matplotlib.patches import Rectangle
+
+from robustjump.core import checks
+from robustjump.errors import ConfigError
+
+__all__ = [
+    "FORMATS",
+    "PLAN_COLOURS",
+    "PLAN_NAMES",
+    "RC",
+    "THETA",
+    "THETA0",
+    "THETADOT",
+    "THETADOT0",
+    "TIME",
+    "TORQUE",
+    "add_legend",
+    "axis_label",
+    "check_formats",
+    "labelled_artists",
+    "legend_texts",
+    "plan_colour",
+    "plan_name",
+    "save_figure",
+    "style_context",
+    "styled",
+]
+
+#: The rcParams of every figure, on top of matplotlib's defaults (fonts ship with
+#: matplotlib, so the figures are the same on every machine).
+RC: dict[str, Any] = {
+    "font.family": "DejaVu Sans",
+    "font.size": 9.0,
+    "axes.titlesize": 10.0,
+    "axes.labelsize": 9.0,
+    "figure.titlesize": 11.0,
+    "legend.fontsize": 7.5,
+    "legend.framealpha": 0.9,
+    "xtick.labelsize": 8.0,
+    "ytick.labelsize": 8.0,
+    "axes.grid": True,
+    "grid.alpha": 0.25,
+    "grid.linewidth": 0.6,
+    "lines.linewidth": 1.4,
+    "image.interpolation": "nearest",
+    "figure.dpi": 100.0,
+    "savefig.facecolor": "white",
+    "svg.hashsalt": "robustjump",
+    "svg.fonttype": "path",
+    "pdf.fonttype": 42,
+}
+
+#: The formats :func:`save_figure` writes.
+FORMATS: tuple[str, ...] = ("png", "pdf", "svg")
+
+#: Metadata that would make two runs' files differ (dates, versions), cleared.
+_METADATA: dict[str, dict[str, Any]] = {
+    "png": {"Software": None},
+    "pdf": {"Creator": None, "Producer": None, "CreationDate": None},
+    "svg": {"Creator": None, "Date": None},
+}
+
+#: The colour of each plan, the same in every figure.
+PLAN_COLOURS: dict[str, str] = {
+    "arbitrary": "tab:gray",
+    "most_robust": "tab:blue",
+    "most_robust_full": "tab:cyan",
+    "most_precise": "tab:purple",
+    "non_convex": "tab:red",
+    "global": "tab:green",
+    "global_full": "tab:olive",
+}
+
+#: How the figures name each plan.
+PLAN_NAMES: dict[str, str] = {
+    "arbitrary": "arbitrary (planner)",
+    "most_robust": "most robust (convex)",
+    "most_robust_full": "most robust, full swing",
+    "most_precise": "most precise",
+    "non_convex": "non-convex",
+    "global": "global",
+    "global_full": "global, full swing",
+}
+
+_EXTRA = ("tab:brown", "tab:pink", "tab:orange", "k")
+
+
+def plan_colour(name: str, others: Sequence[str] = ()) -> str:
+    """The colour of plan ``name``; a plan not in :data:`PLAN_COLOURS` gets a spare one.
+
+    ``others`` are the unknown plans of the same figure, in order (so that each gets its
+    own spare colour).
+    """
+    if name in PLAN_COLOURS:
+        return PLAN_COLOURS[name]
+    unknown = [n for n in others if n not in PLAN_COLOURS]
+    i = unknown.index(name) if name in unknown else 0
+    return _EXTRA[i % len(_EXTRA)]
+
+
+def plan_name(name: str) -> str:
+    """How the figures name plan ``name`` (its label when it is not a known plan)."""
+    return PLAN_NAMES.get(name, name.replace("_", " "))
+
+
+def axis_label(symbol: str, unit: str | None = None) -> str:
+    """An axis label in the one notation of the figures: ``"symbol [unit]"``."""
+    return symbol if not unit else f"{symbol} [{unit}]"
+
+
+THETA0 = axis_label(r"detach angle $\theta_0$", "rad")
+THETADOT0 = axis_label(r"detach rate $\dot\theta_0$", "rad/s")
+THETA = axis_label(r"$\theta$", "rad")
+THETADOT = axis_label(r"$\dot\theta$", "rad/s")
+TIME = axis_label("time $t$", "s")
+TORQUE = axis_label(r"torque $\tau$", "N m")
+
+
+@contextmanager
+def style_context() -> Iterator[None]:
+    """matplotlib's defaults with :data:`RC` on top, for the duration of the block."""
+    with matplotlib.style.context(["default", RC]):
+        yield
+
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def styled(func: F) -> F:
+    """Run ``func`` inside :func:`style_context` (the decorator of every figure function)."""
+
+    @functools.wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        with style_context():
+            return func(*args, **kwargs)
+
+    return wrapper  # type: ignore[return-value]
+
+
+# --------------------------------------------------------------------------- legends
+class _BandHandler:
+    """Legend key of a filled contour set (the goal-preimage band): a filled rectangle."""
+
+    def legend_artist(self, legend: Legend, orig_handle: Any, fontsize: float,
+                      handlebox: Any) -> Rectangle:
+        fc = orig_handle.get_facecolor()
+        face = fc[0] if len(fc) else "0.7"
+        edge = getattr(orig_handle, "legend_edgecolor", "0.35")
+        patch = Rectangle((handlebox.xdescent, handlebox.ydescent), handlebox.width,
+                          handlebox.height, facecolor=face, edgecolor=edge, lw=0.8,
+                          transform=handlebox.get_transform())
+        handlebox.add_artist(patch)
+        return patch
+
+
+#: Handlers beyond matplotlib's: filled contour sets are legend entries.
+HANDLERS: dict[type, Any] = {ContourSet: _BandHandler()}
+
+
+def labelled_artists(ax: Axes) -> list[Any]:
+    """The artists of ``ax`` with a label meant for a legend (not starting with ``_``)."""
+    handles, _ = ax.get_legend_handles_labels(legend_handler_map=HANDLERS)
+    return list(handles)
+
+
+def add_legend(
+    ax: Axes,
+    *,
+    where: str = "right",
+    ncols: int = 1,
+    title: str | None = None,
+    handles: Iterable[Any] | None = None,
+) -> Legend | None:
+    """A legend of every labelled artist of ``ax``, placed clear of the data.
+
+    Parameters
+    ----------
+    ax : Axes
+    where : {"right", "below", "inside"}
+        Outside the axes to the right, outside below them, or inside (``loc="best"``,
+        for plots whose data leave a corner free).
+    ncols : int
+        Columns of the legend.
+    title : str, optional
+    handles : iterable of artists, optional
+        The entries (default: every labelled artist of ``ax``, in drawing order).
+
+    Returns
+    -------
+    Legend or None
+        ``None`` when there is nothing to show.
+    """
+    items = labelled_artists(ax) if handles is None else list(handles)
+    if not items:
+        return None
+    labels = [h.get_label() for h in items]
+    kw: dict[str, Any] = {"handler_map": HANDLERS, "ncols": ncols, "title": title}
+    if where == "right":
+        kw.update(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    elif where == "below":
+        kw.update(loc="upper center", bbox_to_anchor=(0.5, -0.13), borderaxespad=0.0)
+    elif where == "inside":
+        kw.update(loc="best")
+    else:
+        raise ConfigError(f"where must be 'right', 'below' or 'inside', got {where!r}")
+    legend: Legend = ax.legend(items, labels, **kw)
+    return legend
+
+
+def legend_texts(fig: Figure | SubFigure) -> set[str]:
+    """The texts of every legend of ``fig`` (axes legends and figure legends)."""
+    out: set[str] = set()
+    legends = list(fig.legends)
+    for ax in fig.get_axes():
+        leg = ax.get_legend()
+        if leg is not None:
+            legends.append(leg)
+    for leg in legends:
+        out.update(t.get_text() for t in leg.get_texts())
+    return out
+
+
+# --------------------------------------------------------------------------- saving
+def check_formats(formats: Iterable[str]) -> tuple[str, ...]:
+    """The formats, each one of :data:`FORMATS`, without repeats, in the order given.
+
+    Raises
+    ------
+    ConfigError
+        If one is not a known format, or none is given.
+    """
+    out: list[str] = []
+    for f in formats:
+        name = str(f).lower().lstrip(".")
+        if name not in FORMATS:
+            raise ConfigError(f"figure format must be one of {', '.join(FORMATS)}, got {f!r}")
+        if name not in out:
+            out.append(name)
+    if not out:
+        raise ConfigError("at least one figure format is needed")
+    return tuple(out)
+
+
+def save_figure(
+    fig: Figure,
+    path: str | Path,
+    formats: Iterable[str] = ("png",),
+    dpi: float = 150.0,
+) -> list[Path]:
+    """Save ``fig`` as ``path`` with each suffix of ``formats``; returns the paths written.
+
+    The suffix of ``path`` is replaced (``fig3_preimage.png`` with ``("png", "pdf")`` writes
+    ``fig3_preimage.png`` and ``fig3_preimage.pdf``).  The files hold no date or version,
+    so the same figure gives the same bytes.
+
+    Parameters
+    ----------
+    fig : Figure
+    path : str or Path
+    formats : iterable of {"png", "pdf", "svg"}
+    dpi : float
+        Resolution of raster output (PNG), dots per inch.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown format or a resolution that is not positive.
+    """
+    res = checks.positive(dpi, "dpi")
+    base = Path(path)
+    written: list[Path] = []
+    with style_context():
+        for fmt in check_formats(formats):
+            out = base.with_suffix(f".{fmt}")
+            fig.savefig(out, format=fmt, dpi=res, metadata=_METADATA[fmt])
+            written.append(out)
+    return written
+
