@@ -36,7 +36,8 @@ from robustjump.plots.style import (
 )
 from robustjump.views import JumpFrames
 
-__all__ = ["animate_jump", "write_jump_animation", "write_jump_gif"]
+__all__ = ["BlitFFMpegWriter", "BlitPillowWriter", "animate_jump", "write_jump_animation",
+           "write_jump_gif"]
 
 _PHASES = {"swing": "swing on peg A", "flight": "free flight"}
 

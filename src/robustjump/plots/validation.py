@@ -235,7 +235,7 @@ def _noise_text(data: Mapping[str, Any]) -> str:
     noise = data["settings"]["noise"]
     ie, mn = noise["initial_error"], noise["measurement_noise"]
     return (f"σ_τ = {noise['torque_noise']:g} N m per step, initial error std "
-            f"({ie[0]:g} rad, {ie[1]:g} rad/s), measurement std ({mn[0]:g} rad, "
+            f"({ie[0]:g} rad, {ie[1]:g} rad/s),\nmeasurement std ({mn[0]:g} rad, "
             f"{mn[1]:g} rad/s)")
 
 
@@ -252,7 +252,7 @@ def figure_jitter(data: Mapping[str, Any]) -> Figure:
     add_legend(left, where="below", ncols=3, handles=_jitter_panel(left, data))
     handles, _ = _noisy_panel(right, data, "noisy_jitter", "jitter")
     right.set_xlabel(axis_label("detach jitter J", "s"))
-    right.set_title("under the noise model: " + _noise_text(data), fontsize=8)
+    right.set_title("under the noise model:\n" + _noise_text(data), fontsize=8)
     add_legend(right, where="below", ncols=3, handles=handles)
     fig.suptitle(f"Probability of missing peg B against the detach jitter "
                  f"(Monte Carlo, {_samples(data)} samples per point)")

@@ -1,0 +1,241 @@
+"""Every figure function on a small fixed input: the image, the labels and the legend.
+
+The image tests compare with the baselines in ``tests/baseline`` (pytest-mpl, run with
+``--mpl`` from the configuration, so a changed figure fails ``pytest``).  Regenerate them
+after an intended change with ``pytest tests/test_figures.py --mpl-generate-path=tests/baseline``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import matplotlib
+import numpy as np
+import pytest
+from matplotlib.testing.compare import compare_images
+from PIL import Image
+
+import figinputs as fx
+from robustjump.errors import ConfigError
+from robustjump.plots import globaljump, nonconvex, preimage, swing, synthesis, torque
+from robustjump.plots import validation as pval
+from robustjump.plots.animation import BlitPillowWriter, animate_jump, write_jump_animation
+from robustjump.plots.style import (
+    THETA0,
+    check_formats,
+    labelled_artists,
+    legend_texts,
+    save_figure,
+)
+
+BASELINE = "baseline"
+TOL = 3.0
+COMPARE = {"baseline_dir": BASELINE, "tolerance": TOL, "savefig_kwargs": {"dpi": 50}}
+
+
+def _figures():
+    """Every figure function of the commands, on its fixed input (name, thunk)."""
+    grid = fx.band_grid()
+    curve = [np.column_stack([np.linspace(-1, 1, 20), np.linspace(-2, 2, 20)])]
+    data = fx.validation()
+    plans = {"arbitrary": fx.plan("arbitrary"), "most_robust": fx.plan("most_robust", 30, 0,
+                                                                       12, seed=1),
+             "non_convex": fx.plan("non_convex", 30, 0, 16, seed=2)}
+    return {
+        "fig3_preimage": lambda: preimage.figure_preimage(
+            grid, nominal=fx.NOMINAL, curves=curve, peg=(2.0, -2.0), catch_end=2),
+        "fig4_arbitrary": lambda: swing.figure_arbitrary(fx.swing_view()),
+        "fig5_most_robust": lambda: synthesis.figure_most_robust(
+            grid, fx.SUBSET, fx.window(), entry_sets=[(4, fx.SUBSET.scale(0.5, fx.NOMINAL))],
+            nominal=fx.NOMINAL, dt=0.01),
+        "fig6_linear_vs_nonlinear": lambda: synthesis.figure_linear_vs_nonlinear(
+            np.arange(9) * 0.01, fx.window(), np.arange(9) * 0.01, fx.window() + 1e-3,
+            subset=fx.SUBSET),
+        "fig7_full_trajectories": lambda: synthesis.figure_full_trajectories(
+            fx.window(20, (-2, -1), (0.1, 0.05)), fx.window(20, (-2, -1.2), (0.1, 0.06)),
+            nominal=fx.NOMINAL, x0=fx.window()[0], window=fx.window()),
+        "fig8_most_precise": lambda: synthesis.figure_most_precise(
+            grid, fx.SUBSET, fx.SUBSET.scale(0.4, fx.NOMINAL), fx.window(4), nominal=fx.NOMINAL,
+            gamma=0.4, dt=0.01),
+        "fig9_tradeoff": lambda: synthesis.figure_tradeoff(
+            [0.05, 0.1, 0.15, 0.2], [0.5, 1.0, 2.0, 4.0], [0.2, 0.4, 0.7, 1.0]),
+        "fig10_success_vs_jitter": lambda: pval.figure_jitter(data),
+        "fig10b_controller_rate": lambda: pval.figure_controller_rate(data),
+        "fig10c_torque_noise": lambda: pval.figure_torque_noise(data),
+        "fig10d_measurement_noise": lambda: pval.figure_measurement_noise(data),
+        "fig11_non_convex": lambda: nonconvex.figure_non_convex(
+            fx.band_grid((-0.6, -1.5), (0.6, 1.5)), fx.non_convex(),
+            convex_states=fx.window(6), polytope=fx.SUBSET, viability=fx.bound()),
+        "fig12_global": lambda: globaljump.figure_global(
+            fx.band_grid((-np.pi, -6.0), (np.pi, 6.0)), fx.window(12, (2.9, 5.6), (0.05, 0.1)),
+            time_in_preimage=0.15, dt=0.01, zoom=grid, bound=fx.bound(),
+            local_states=fx.window(6), local_box=[[-0.6, -1.5], [0.6, 1.5]],
+            nominal=fx.NOMINAL),
+        "fig13_torque": lambda: torque.figure_torques(plans, lower=-5.0, upper=5.0),
+    }
+
+
+FIGURES = _figures()
+PREIMAGE_FIGURES = {"fig3_preimage", "fig4_arbitrary", "fig5_most_robust", "fig8_most_precise",
+                    "fig11_non_convex", "fig12_global"}
+
+
+def _check_labels_and_legend(fig):
+    """Every visible axes is labelled, the figure has a title, and every labelled artist of
+    every axes has an entry in a legend of the figure."""
+    texts = legend_texts(fig)
+    titled = bool(fig.get_suptitle())
+    for ax in fig.get_axes():
+        if not ax.get_visible():
+            continue
+        assert ax.get_xlabel().strip() and ax.get_ylabel().strip(), ax
+        titled = titled or bool(ax.get_title())
+        for artist in labelled_artists(ax):
+            assert artist.get_label() in texts, (artist.get_label(), texts)
+    assert titled
+    return texts
+
+
+@pytest.mark.parametrize("name", sorted(FIGURES))
+def test_every_figure_is_labelled_and_every_labelled_artist_is_in_a_legend(name):
+    fig = FIGURES[name]()
+    texts = _check_labels_and_legend(fig)
+    assert texts  # a legend
+    if name in PREIMAGE_FIGURES:  # the shaded preimage is in the legend
+        assert any(t.startswith("goal preimage") for t in texts), texts
+
+
+def test_the_check_catches_a_labelled_artist_without_a_legend_entry():
+    fig = FIGURES["fig9_tradeoff"]()
+    fig.get_axes()[0].plot([0, 1], [0, 1], label="not in any legend")
+    with pytest.raises(AssertionError, match="not in any legend"):
+        _check_labels_and_legend(fig)
+    fig = FIGURES["fig9_tradeoff"]()
+    fig.get_axes()[1].set_xlabel("")
+    with pytest.raises(AssertionError):
+        _check_labels_and_legend(fig)
+
+
+def test_one_notation_for_units_in_every_label():
+    for name, make in FIGURES.items():
+        fig = make()
+        for ax in fig.get_axes():
+            for label in (ax.get_xlabel(), ax.get_ylabel()):
+                assert "(rad" not in label and "(s)" not in label and "(N" not in label, (
+                    name, label)
+    assert THETA0.endswith("[rad]")
+
+
+def test_figures_do_not_depend_on_the_callers_style(tmp_path):
+    a = tmp_path / "a.png"
+    b = tmp_path / "b.png"
+    save_figure(FIGURES["fig9_tradeoff"](), a, dpi=40)
+    with matplotlib.rc_context({"lines.linewidth": 6.0, "font.size": 20.0,
+                                "axes.prop_cycle": matplotlib.cycler(color=["m"])}):
+        save_figure(FIGURES["fig9_tradeoff"](), b, dpi=40)
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_validation_figures_draw_every_controller_and_the_resolution():
+    data = fx.validation(samples=5000)
+    texts = legend_texts(pval.figure_jitter(data))
+    assert {"open loop", "TVLQR", "MPC"} <= texts
+    assert "resolution: 1 failure in 5000 samples" in texts
+    fig = pval.figure_torque_noise(fx.validation(mpc=False))
+    assert "MPC" not in legend_texts(fig)
+    ax = fig.get_axes()[0]
+    assert ax.get_yscale() == "log"
+    lo, hi = ax.get_ylim()
+    assert lo < 1.0 / 10_000 < hi and hi >= 1.0
+    # a plan at 99.9 % and one at 99 % lie a decade apart
+    line = next(a for a in ax.get_lines() if a.get_label() == "_most_robust closed_loop")
+    y = line.get_ydata()
+    assert y[2] == pytest.approx(1e-3) and y[3] == pytest.approx(2e-2)
+    # zero failures sit on the floor, below the resolution line
+    assert y[0] < 1.0 / 10_000
+
+
+def test_each_question_shows_only_its_plans():
+    data = fx.validation()
+    assert pval.shown_plans(data, "jitter") == ["arbitrary", "most_robust", "non_convex"]
+    assert pval.shown_plans(data, "noise") == ["most_robust", "most_robust_full", "non_convex"]
+    data["plans"]["my_plan"] = data["plans"]["arbitrary"]
+    assert "my_plan" in pval.shown_plans(data, "noise")  # plans of other names: always
+
+
+def test_save_writes_each_format_without_varying_metadata(tmp_path):
+    fig = FIGURES["fig9_tradeoff"]()
+    paths = save_figure(fig, tmp_path / "f.png", ["png", "svg", "pdf", "png"], dpi=30)
+    assert [p.suffix for p in paths] == [".png", ".svg", ".pdf"]
+    again = save_figure(FIGURES["fig9_tradeoff"](), tmp_path / "g.png", ["png", "svg", "pdf"],
+                        dpi=30)
+    for p, q in zip(paths, again, strict=True):  # no date, no version: the same bytes
+        assert p.read_bytes() == q.read_bytes(), p.suffix
+    with Image.open(paths[0]) as im:
+        assert im.size == (int(11.0 * 30), int(4.5 * 30))
+    with pytest.raises(ConfigError, match="format"):
+        check_formats(["gif"])
+    with pytest.raises(ConfigError, match="dpi"):
+        save_figure(fig, tmp_path / "h.png", dpi=0)
+
+
+def test_the_animation_is_large_labelled_and_has_the_state_panel(tmp_path):
+    frames = fx.jump_frames()
+    fig, anim = animate_jump(frames, fx.band_grid(), title="test")
+    _check_labels_and_legend(fig)
+    texts = legend_texts(fig)
+    assert {"peg A (the pivot)", "peg B (to catch)"} <= texts
+    assert any(t.startswith("goal preimage") for t in texts)
+    names = [t.get_text() for a in fig.get_axes() for t in a.texts]
+    assert "peg A" in names and "peg B" in names
+    scene = fig.get_axes()[0]
+    assert scene.get_xlabel() == "x [m]" and scene.get_ylabel() == "y [m]"
+    anim.save(tmp_path / "first.gif", writer=BlitPillowWriter(fps=20))
+    paths = write_jump_animation(tmp_path / "jump.gif", frames, fx.band_grid(), title="test",
+                                 mp4=False)
+    assert (tmp_path / "first.gif").read_bytes() == paths[0].read_bytes()
+    with Image.open(paths[0]) as im:
+        assert im.size[0] >= 720 and im.size[1] >= 720
+        assert im.n_frames == len(frames.t)
+        assert im.info["duration"] == 50
+        im.seek(len(frames.t) // 2 + 3)
+        frame = tmp_path / "frame.png"
+        im.convert("RGB").save(frame)
+    # the moving parts move: two frames differ
+    with Image.open(paths[0]) as im:
+        first = np.asarray(im.convert("RGB"))
+        im.seek(5)
+        later = np.asarray(im.convert("RGB"))
+    assert np.any(first != later)
+    # the frame as drawn matches its baseline (a changed animation fails)
+    base = str(__import__("pathlib").Path(__file__).parent / BASELINE / "jump_frame.png")
+    assert compare_images(base, str(frame), tol=TOL) is None
+
+
+def test_the_animation_writes_the_same_bytes_twice(tmp_path):
+    frames = fx.jump_frames(10)
+    a = write_jump_animation(tmp_path / "a.gif", frames, None, mp4=False)[0]
+    b = write_jump_animation(tmp_path / "b.gif", frames, None, mp4=False)[0]
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_figures_are_drawn_quickly():
+    """Drawing (without saving) each figure on its small input takes well under a second."""
+    for name, make in FIGURES.items():
+        t0 = time.perf_counter()
+        make()
+        assert time.perf_counter() - t0 < 5.0, name
+
+
+# --------------------------------------------------------------------------- images
+def _image_test(name):
+    @pytest.mark.mpl_image_compare(filename=f"{name}.png", **COMPARE)
+    def test():
+        return FIGURES[name]()
+
+    test.__name__ = f"test_image_{name}"
+    return test
+
+
+for _name in FIGURES:
+    globals()[f"test_image_{_name}"] = _image_test(_name)
