@@ -19,8 +19,8 @@ def band_grid(lo=(-1.0, -3.0), hi=(1.0, 3.0), n=(60, 50), radius=0.1) -> Preimag
     """A preimage band around the line thetadot0 = 2 theta0 (distance in m, made up)."""
     th = np.linspace(lo[0], hi[0], n[0])
     om = np.linspace(lo[1], hi[1], n[1])
-    T, O = np.meshgrid(th, om, indexing="ij")
-    d = 0.2 * np.abs(O - 2.0 * T)
+    th_grid, om_grid = np.meshgrid(th, om, indexing="ij")
+    d = 0.2 * np.abs(om_grid - 2.0 * th_grid)
     return PreimageGrid(th, om, d, np.ones_like(d), d <= radius, radius)
 
 
@@ -69,8 +69,9 @@ def plan(label: str, n=60, start=40, steps=0, dt=0.01, seed=0) -> Plan:
 def _curve(fail: list[float], n: int) -> dict[str, list[Any]]:
     rate = [1.0 - f for f in fail]
     half = [min(0.5, 2.0 / n + 1.96 * np.sqrt(f * (1 - f) / n)) for f in fail]
-    return {"success_rate": rate, "ci_low": [max(0.0, r - h) for r, h in zip(rate, half)],
-            "ci_high": [min(1.0, r + h if f > 0 else 1.0) for r, h, f in zip(rate, half, fail)],
+    low = [max(0.0, r - h) for r, h in zip(rate, half, strict=True)]
+    high = [min(1.0, r + h) if f > 0 else 1.0 for r, h, f in zip(rate, half, fail, strict=True)]
+    return {"success_rate": rate, "ci_low": low, "ci_high": high,
             "successes": [round(r * n) for r in rate]}
 
 

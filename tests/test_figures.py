@@ -7,15 +7,16 @@ after an intended change with ``pytest tests/test_figures.py --mpl-generate-path
 
 from __future__ import annotations
 
+import pathlib
 import time
 
+import figinputs as fx
 import matplotlib
 import numpy as np
 import pytest
 from matplotlib.testing.compare import compare_images
 from PIL import Image
 
-import figinputs as fx
 from robustjump.errors import ConfigError
 from robustjump.plots import globaljump, nonconvex, preimage, swing, synthesis, torque
 from robustjump.plots import validation as pval
@@ -208,7 +209,7 @@ def test_the_animation_is_large_labelled_and_has_the_state_panel(tmp_path):
         later = np.asarray(im.convert("RGB"))
     assert np.any(first != later)
     # the frame as drawn matches its baseline (a changed animation fails)
-    base = str(__import__("pathlib").Path(__file__).parent / BASELINE / "jump_frame.png")
+    base = str(pathlib.Path(__file__).parent / BASELINE / "jump_frame.png")
     assert compare_images(base, str(frame), tol=TOL) is None
 
 
