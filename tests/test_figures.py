@@ -240,3 +240,46 @@ def _image_test(name):
 
 for _name in FIGURES:
     globals()[f"test_image_{_name}"] = _image_test(_name)
+
+
+def test_no_figure_module_imports_anything_that_simulates_or_solves():
+    """The plots import results (data classes) and checks, never an integrator or solver."""
+    import ast
+
+    allowed = {"PreimageGrid", "JumpFrames", "SwingView", "Plan", "Polytope",
+               "ConvexSubsetResult", "NonConvexResult", "ViabilityResult", "checks",
+               "ConfigError", "DimensionError"}
+    plots = pathlib.Path(__file__).resolve().parents[1] / "src" / "robustjump" / "plots"
+    for path in sorted(plots.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text("utf-8"))):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(
+                    "robustjump.") and not node.module.startswith("robustjump.plots"):
+                names = {a.name for a in node.names}
+                assert names <= allowed, (path.name, node.module, names - allowed)
+            if isinstance(node, ast.Import):
+                assert not any(a.name.startswith("robustjump.") and
+                               not a.name.startswith("robustjump.plots") for a in node.names)
+
+
+def test_every_drawing_command_takes_format_and_dpi(tmp_path, capsys):
+    from robustjump.cli import build_parser, main
+    from robustjump.commands.figopts import DEFAULT_DPI
+    from robustjump.plots.style import DPI
+
+    assert DEFAULT_DPI == DPI
+    parser = build_parser()
+    for command in ("preimage", "plan", "reproduce", "validate"):
+        args = parser.parse_args([command, "--format", "png", "svg,pdf", "--dpi", "90"])
+        assert args.formats == ["png", "svg,pdf"] and args.dpi == 90.0
+    out = tmp_path / "o"
+    assert main(["preimage", "--out", str(out), "--resolution", "12", "--format", "svg",
+                 "pdf", "--dpi", "40"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["fig3_preimage.pdf", "fig3_preimage.svg",
+                                                     "preimage.npz"]
+    capsys.readouterr()
+    for bad, match in ((["--format", "gif"], "format"), (["--dpi", "0"], "--dpi"),
+                       (["--dpi", "1e9"], "--dpi")):
+        assert main(["preimage", "--out", str(tmp_path / "x"), "--resolution", "12",
+                     *bad]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and match in err[0], err

@@ -91,7 +91,7 @@ MOST_PRECISE_WINDOW = 0.1
 SWING_VIEW_RESOLUTION = 161
 ZOOM_RESOLUTION = 241
 #: Time between two frames of the animation, s.
-ANIMATION_FRAME_DT = 0.05
+ANIMATION_FRAME_DT = 0.08
 NON_CONVEX_VIEW_RESOLUTION = 301
 GLOBAL_VIEW_RESOLUTION = 241
 #: Most window lengths of the trade-off curves (Fig. 9); longer windows are sampled.

@@ -25,7 +25,7 @@ from robustjump.plots import swing as pswing
 from robustjump.plots import synthesis as psyn
 from robustjump.plots import torque as ptorque
 from robustjump.plots.animation import write_jump_animation
-from robustjump.plots.style import check_formats, save_figure
+from robustjump.plots.style import DPI, check_formats, save_figure
 
 __all__ = ["FIGURES", "PAPER_SECTIONS", "TORQUE_PLANS", "is_paper_scenario", "render_report",
            "torque_plans", "write_outputs"]
@@ -226,7 +226,7 @@ def write_outputs(
     out_dir: str | Path,
     *,
     formats: Iterable[str] = ("png",),
-    dpi: float = 150.0,
+    dpi: float = DPI,
 ) -> list[Path]:
     """Write every figure, ``summary.json``, ``timings.json``, ``report.md`` and ``jump.gif``.
 

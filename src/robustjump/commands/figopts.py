@@ -9,8 +9,8 @@ from robustjump.errors import ConfigError
 
 #: The figure formats the commands write (those of :func:`robustjump.plots.style.save_figure`).
 FORMATS: tuple[str, ...] = ("png", "pdf", "svg")
-#: Default resolution of raster figures, dots per inch.
-DEFAULT_DPI = 150.0
+#: Default resolution of PNG figures, dots per inch (:data:`robustjump.plots.style.DPI`).
+DEFAULT_DPI = 120.0
 #: Largest resolution accepted (a figure is then about 16 000 pixels wide).
 MAX_DPI = 1200.0
 

@@ -92,8 +92,8 @@ class BlitPillowWriter(animation.PillowWriter):
     def grab_frame(self, **savefig_kwargs: Any) -> None:
         """Render the moving artists over the still background and keep the frame."""
         w, h = self.fig.canvas.get_width_height()
-        rgb = Image.frombuffer("RGBA", (w, h), bytes(self._blit.render()), "raw", "RGBA", 0,
-                               1).convert("RGB")
+        rgb = Image.frombuffer("RGBA", (w, h), np.asarray(self._blit.render()), "raw", "RGBA",
+                               0, 1).convert("RGB")
         if self._palette is None:
             self._palette = rgb.quantize(255, method=Image.Quantize.MEDIANCUT,
                                          dither=Image.Dither.NONE)

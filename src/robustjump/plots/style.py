@@ -28,6 +28,7 @@ from robustjump.core import checks
 from robustjump.errors import ConfigError
 
 __all__ = [
+    "DPI",
     "FORMATS",
     "PLAN_COLOURS",
     "PLAN_NAMES",
@@ -76,6 +77,8 @@ RC: dict[str, Any] = {
 
 #: The formats :func:`save_figure` writes.
 FORMATS: tuple[str, ...] = ("png", "pdf", "svg")
+#: Default resolution of PNG figures, dots per inch.
+DPI = 120.0
 
 #: Metadata that would make two runs' files differ (dates, versions), cleared.
 _METADATA: dict[str, dict[str, Any]] = {
@@ -269,7 +272,7 @@ def save_figure(
     fig: Figure,
     path: str | Path,
     formats: Iterable[str] = ("png",),
-    dpi: float = 150.0,
+    dpi: float = DPI,
 ) -> list[Path]:
     """Save ``fig`` as ``path`` with each suffix of ``formats``; returns the paths written.
 

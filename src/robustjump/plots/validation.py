@@ -32,6 +32,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from robustjump.plots.base import axes_or_new, new_figure
 from robustjump.plots.style import (
+    DPI,
     PLAN_NAMES,
     add_legend,
     axis_label,
@@ -332,7 +333,7 @@ def save_validation_figures(
     data: Mapping[str, Any],
     out_dir: str | Path,
     formats: Iterable[str] = ("png",),
-    dpi: float = 150.0,
+    dpi: float = DPI,
 ) -> list[Path]:
     """Draw the four figures of :data:`VALIDATION_FIGURES` and save them into ``out_dir``.
 
