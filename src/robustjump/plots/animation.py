@@ -3,8 +3,8 @@
 Drawn with :mod:`matplotlib.animation`: a :class:`~matplotlib.animation.FuncAnimation` moves
 the bar, its ends, the clock and the state on the goal preimage; the GIF is written by a
 Pillow writer, and an MP4 by ffmpeg when it is installed.  The writers draw the still parts
-once and each frame only the moving ones (blitting), so a few hundred frames take a second
-or two.  The positions and states come from :func:`robustjump.views.jump_frames`; nothing
+once and each frame only the moving ones (blitting), so a frame costs a small part of a
+full drawing.  The positions and states come from :func:`robustjump.views.jump_frames`; nothing
 here computes the motion.
 """
 
