@@ -19,7 +19,15 @@ from robustjump.climbing.anywhere import (
 from robustjump.climbing.preimage import catch_distance
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import GlobalParams, Scenario
-from robustjump.errors import ConfigError, EmptyBandError, InfeasibleError, UnreachableError
+from robustjump.core.directwindow import direct_window, sampled_states
+from robustjump.core.windowcheck import window_time_in_goal
+from robustjump.errors import (
+    ConfigError,
+    DimensionError,
+    EmptyBandError,
+    InfeasibleError,
+    UnreachableError,
+)
 
 DT = 0.01
 
@@ -81,7 +89,8 @@ def test_global_bound_summary_and_round_trip(paper, paper_global, tmp_path):
     again = GlobalWindow.load(path)
     assert again.to_dict() == g.to_dict()
     assert again.steps == g.steps and again.where == g.where
-    assert set(g.timing) == {"bound", "path", "scp", "total"}
+    assert set(g.timing) == {"bound", "path", "scp", "closing", "total"}
+    assert g.closing == {}  # the embedded window is within 90 % of its bound at once
 
 
 def test_deepest_state_is_a_deepest_cell(paper_global):
@@ -109,6 +118,68 @@ def test_global_window_on_other_scenarios(paper, gravity, torque, peg, end):
     assert np.all(np.abs(g.window.u) <= torque + 1e-12)
 
 
+def _thin(paper, gravity, torque, peg, end, **gm):
+    return paper.replace(robot={"gravity": gravity, "torque_limit": torque},
+                         jump={"peg_offset": list(peg), "catch_end": end}, global_mode=gm)
+
+
+@pytest.mark.parametrize(
+    "gravity,torque,peg,end,stage",
+    [(1.0, 5.0, (0.0, 2.0), 2, "direct"), (3.5, 15.0, (0.0, 2.0), 1, "thin_margin")],
+)
+def test_short_windows_on_thin_bands_reach_the_bound(paper, gravity, torque, peg, end, stage):
+    # pegs straight above: the band is thin, the windows a few steps; the read-off and the
+    # SCP stop one step short of the bound, the closing stages find the last step
+    sc = _thin(paper, gravity, torque, peg, end)
+    g = global_window(sc)
+    assert g.closing["from_steps"] < 0.9 * g.bound.bound_steps
+    assert g.steps == g.bound.bound_steps, g.closing
+    if stage == "direct":
+        assert g.closing["direct"]["steps"] == g.steps
+        assert g.closing["thin_margin"] < g.steps
+    else:
+        assert g.closing["thin_margin"] == g.steps and "direct" not in g.closing
+    assert "refined_bound" not in g.closing
+    robot = ClimbingRobot.from_scenario(sc)
+    assert _independent_max_distance(robot, g.window.x0, g.window.u, DT) <= robot.catch_radius
+    assert np.all(np.abs(g.window.u) <= torque + 1e-12)
+    again = GlobalWindow.from_dict(g.to_dict())
+    assert again.closing == g.closing
+
+
+def test_a_loose_bound_is_refined(paper):
+    # no window of the coarse bound's length exists here: halving the cells tightens it
+    sc = _thin(paper, 3.5, 5.0, (2.0, 1.5), 2, direct_starts=0, resolution=[629, 500])
+    coarse = global_bound(sc)
+    g = global_window(sc, bound=coarse)
+    ref = g.closing["refined_bound"]
+    assert ref[0]["resolution"] == [1258, 1000]
+    assert ref[0]["steps"] == g.bound.bound_steps < coarse.bound_steps
+    assert g.bound.resolution == (1258, 1000)
+    assert g.steps <= g.bound.bound_steps
+    # refine = 0 keeps the coarse bound
+    g0 = global_window(sc.replace(global_mode={"refine": 0}), bound=coarse)
+    assert g0.bound.bound_steps == coarse.bound_steps and "refined_bound" not in g0.closing
+
+
+def test_direct_window_finds_a_verified_window(paper):
+    sc = _thin(paper, 1.0, 5.0, (0.0, 2.0), 2)
+    robot = ClimbingRobot.from_scenario(sc)
+    guess = np.full((9, 1), -5.0)
+    x0 = np.array([3.136, -3.782])
+    start = -float(robot.goal_margin(sampled_states(robot, x0[None], guess[None], DT)[0]).max())
+    res = direct_window(robot, x0, guess, DT)
+    assert start < 0 < res.headroom
+    assert res.u.shape == (9, 1) and np.all(np.abs(res.u) <= 5.0)
+    stay = window_time_in_goal(robot, res.x0, res.u, DT, 1.0)["t_exit"]
+    assert stay >= 9 * DT - 1e-9
+    assert _independent_max_distance(robot, res.x0, res.u, DT) <= robot.catch_radius
+    with pytest.raises(DimensionError):
+        direct_window(robot, x0, np.zeros((9, 2)), DT)
+    with pytest.raises(DimensionError):
+        direct_window(robot, x0, np.zeros((0, 1)), DT)
+
+
 def test_an_empty_band_is_refused(paper):
     sc = paper.replace(jump={"peg_offset": [9.0, 9.0]})
     with pytest.raises(EmptyBandError, match="^unreachable: .*empty") as err:
@@ -120,7 +191,8 @@ def test_an_empty_band_is_refused(paper):
 def test_global_section_is_validated(paper):
     assert paper.global_mode == GlobalParams()
     for key, bad in [("resolution", [10]), ("resolution", [1, 10]), ("torque_segments", 0),
-                     ("starts", 0), ("torque_levels", 1), ("beam_width", 0)]:
+                     ("starts", 0), ("torque_levels", 1), ("beam_width", 0),
+                     ("direct_starts", -1), ("refine", 4), ("refine", 1.0)]:
         with pytest.raises(ConfigError, match=f"global_mode.{key}"):
             paper.replace(global_mode={key: bad})
     with pytest.raises(ConfigError, match="unknown key global_mode.nope"):

@@ -16,7 +16,18 @@ near a hand-given nominal state.  This module searches the whole band instead:
    with the exact catch distance, the final window by an independent adaptive
    re-simulation.
 
-:func:`global_window` runs the three and returns a :class:`GlobalWindow`, whose window's
+4. When the window still falls short of 90 % of the bound (:data:`SHOOT_BELOW`), where
+   the band is thin and the windows short, three further stages run in turn until it does
+   not: the SCP again from its window with a quarter of its goal-constraint tightening
+   (``nonconvex.margin``); :func:`robustjump.core.directwindow.direct_window` (the deepest
+   stay of the bound's length, and of one step less, sought directly over the first state
+   and the torques) from ``global_mode.direct_starts`` deepest cells, each candidate handed
+   to the SCP, which verifies it; and ``global_mode.refine`` halvings of the grid cells,
+   which tighten the bound where it was loose (the finer bound replaces the coarser one
+   only when it is smaller: both are upper bounds).  ``GlobalWindow.closing`` records what
+   each stage gave.
+
+:func:`global_window` runs these and returns a :class:`GlobalWindow`, whose window's
 first state has its angle wrapped to ``[-pi, pi)``.  The grid settings are the scenario's
 ``[global_mode]`` section (:class:`~robustjump.climbing.scenario.GlobalParams`), the SCP
 settings its ``[nonconvex]`` section.
@@ -39,12 +50,14 @@ from robustjump.climbing.nonconvex import scp_settings
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core import checks
+from robustjump.core.directwindow import direct_window
+from robustjump.core.io import to_jsonable
 from robustjump.core.kernelpath import KernelPath, kernel_path, shooting_path
-from robustjump.core.maneuver import wrap_angles
+from robustjump.core.maneuver import input_bounds, wrap_angles
 from robustjump.core.record import Record
 from robustjump.core.scp import NonConvexResult, ScpSettings, non_convex_most_robust
 from robustjump.core.viability import ViabilityResult, margin_cell_test, viability_kernel
-from robustjump.errors import EmptyBandError
+from robustjump.errors import EmptyBandError, InfeasibleError
 
 __all__ = [
     "GlobalWindow",
@@ -153,7 +166,11 @@ class GlobalWindow(Record):
     window : NonConvexResult
         The SCP window started from ``path``; first state's angle in ``[-pi, pi)``.
     timing : dict
-        Seconds: ``bound``, ``path``, ``scp``, ``total``.
+        Seconds: ``bound``, ``path``, ``scp``, ``closing``, ``total``.
+    closing : dict
+        What the stages that close a gap to the bound gave (module notes, step 4): the
+        window's steps before them (``from_steps``), and per stage run its result
+        (``thin_margin``, ``direct``, ``refined_bound``); empty when none ran.
     """
 
     bound: ViabilityResult
@@ -161,6 +178,7 @@ class GlobalWindow(Record):
     path: KernelPath
     window: NonConvexResult
     timing: dict[str, float] = field(default_factory=dict)
+    closing: dict[str, Any] = field(default_factory=dict)
 
     @property
     def steps(self) -> int:
@@ -197,6 +215,7 @@ class GlobalWindow(Record):
             "window": self.window.to_dict(),
             "ratio_to_bound": self.ratio_to_bound,
             "timing": dict(self.timing),
+            "closing": to_jsonable(self.closing),
         }
 
     @classmethod
@@ -209,6 +228,7 @@ class GlobalWindow(Record):
             path=KernelPath.from_dict(data["path"]),
             window=NonConvexResult.from_dict(data["window"]),
             timing={str(k): float(v) for k, v in data.get("timing", {}).items()},
+            closing=dict(data.get("closing", {})),
         )
 
 
@@ -304,13 +324,100 @@ def global_window(
         max_window=syn.max_window,
         progress=progress,
     )
-    window = _shift_window(window, wrap_angles(robot, window.x0) - window.x0)
     t3 = time.perf_counter()
+    settings = scp_settings(nc) if settings is None else settings
+    closing: dict[str, Any] = {}
+    if window.window_steps < SHOOT_BELOW * bound.bound_steps:
+        window, bound, closing = _close_gap(scenario, robot, bound, window, settings)
+    window = _shift_window(window, wrap_angles(robot, window.x0) - window.x0)
+    t4 = time.perf_counter()
     return GlobalWindow(
         bound=bound,
         where=deepest_state(bound),
         path=path,
         window=window,
-        timing={"bound": t_bound, "path": t2 - t1, "scp": t3 - t2,
-                "total": t_bound + (t3 - t1)},
+        timing={"bound": t_bound, "path": t2 - t1, "scp": t3 - t2, "closing": t4 - t3,
+                "total": t_bound + (t4 - t1)},
+        closing=closing,
     )
+
+
+def _scp_box(scenario: Scenario, theta: float) -> FloatArray:
+    lim = scenario.planner.thetadot_limit
+    return np.array([[theta - TWO_PI, -lim], [theta + TWO_PI, lim]])
+
+
+def _spread(cells: FloatArray, count: int) -> FloatArray:
+    """``count`` rows of ``cells`` evenly spaced in lexicographic order (deterministic)."""
+    order = np.lexsort((cells[:, 1], cells[:, 0]))
+    pick = np.unique(np.linspace(0, cells.shape[0] - 1, num=min(count, cells.shape[0]))
+                     .round().astype(int))
+    return cells[order[pick]]
+
+
+def _close_gap(
+    scenario: Scenario, robot: ClimbingRobot, bound: ViabilityResult,
+    window: NonConvexResult, settings: ScpSettings,
+) -> tuple[NonConvexResult, ViabilityResult, dict[str, Any]]:
+    """Step 4 of the module notes: the stages run while the window is short of the bound."""
+    syn = scenario.synthesis
+    gm = scenario.global_mode
+    dt = syn.dt
+    closing: dict[str, Any] = {"from_steps": window.window_steps}
+    thin = dataclasses.replace(settings, margin=settings.margin / 4.0)
+
+    def short() -> bool:
+        return window.window_steps < SHOOT_BELOW * bound.bound_steps
+
+    def scp(x0: FloatArray, u: FloatArray) -> NonConvexResult | None:
+        try:
+            return non_convex_most_robust(
+                robot, (x0, u[: syn.max_steps]), _scp_box(scenario, float(x0[0])), dt, thin,
+                max_steps=syn.max_steps, max_window=syn.max_window,
+            )
+        except InfeasibleError:
+            return None
+
+    # (a) the SCP again, with a quarter of the tightening
+    res = scp(window.x0, window.u)
+    closing["thin_margin"] = None if res is None else res.window_steps
+    if res is not None and res.window_steps > window.window_steps:
+        window = res
+    # (b) the deepest stay of the bound's length (and one step less), sought directly
+    if short() and gm.direct_starts:
+        lo, hi = input_bounds(robot)
+        cells = np.asarray(bound.final_cells, dtype=float).reshape(-1, 2)
+        tried = 0
+        found = None
+        for steps in range(bound.bound_steps, max(window.window_steps, bound.bound_steps - 2),
+                           -1):
+            for x0 in _spread(cells, gm.direct_starts):
+                for level in (lo, 0.5 * (lo + hi), hi):
+                    tried += 1
+                    cand = direct_window(robot, x0, np.tile(level, (steps, 1)), dt,
+                                         substeps=settings.substeps)
+                    if cand.headroom <= 0:
+                        continue
+                    res = scp(cand.x0, cand.u)
+                    if res is not None and res.window_steps > window.window_steps:
+                        window = res
+                        found = steps
+                        break
+                if found:
+                    break
+            if found:
+                break
+        closing["direct"] = {"tried": tried, "steps": window.window_steps if found else None}
+    # (c) the bound on a grid with cells halved
+    for _ in range(gm.refine if short() else 0):
+        finer = global_bound(scenario, resolution=(2 * bound.resolution[0],
+                                                   2 * bound.resolution[1]))
+        closing.setdefault("refined_bound", []).append(
+            {"resolution": list(finer.resolution), "steps": finer.bound_steps}
+        )
+        if finer.bound_steps > bound.bound_steps:
+            break
+        bound = finer
+        if not short():
+            break
+    return window, bound, closing

@@ -453,6 +453,12 @@ class GlobalParams:
     shots : int
         Start states of the shooting read-off (held torques from many states of the deep
         cells), run when the kernel read-off verifies less than 90 % of the bound (0: never).
+    direct_starts : int
+        Deepest cells from which the window of the bound's length is sought directly when
+        the window falls short of 90 % of the bound (0: never).
+    refine : int
+        Times the grid cells are halved to tighten the bound when the window still falls
+        short of 90 % of it (0: never).
     """
 
     resolution: tuple[int, int] = (5026, 4000)
@@ -462,6 +468,8 @@ class GlobalParams:
     beam_width: int = 64
     interior: int = 1
     shots: int = 2000
+    direct_starts: int = 8
+    refine: int = 1
 
     def __post_init__(self) -> None:
         put = functools.partial(set_field, self)
@@ -473,6 +481,8 @@ class GlobalParams:
         put("beam_width", checks.integer(self.beam_width, "global_mode.beam_width", 1))
         put("interior", checks.integer(self.interior, "global_mode.interior", 0))
         put("shots", checks.integer(self.shots, "global_mode.shots", 0))
+        put("direct_starts", checks.integer(self.direct_starts, "global_mode.direct_starts", 0))
+        put("refine", checks.integer(self.refine, "global_mode.refine", 0, 3))
 
 
 _SECTIONS: dict[str, type] = {
