@@ -19,7 +19,8 @@ near a hand-given nominal state.  This module searches the whole band instead:
 4. When the window still falls short of 90 % of the bound (:data:`SHOOT_BELOW`), where
    the band is thin and the windows short, three further stages run in turn until it does
    not: the SCP again from its window with a quarter of its goal-constraint tightening
-   (``nonconvex.margin``); :func:`robustjump.core.directwindow.direct_window` (the deepest
+   (``nonconvex.margin``); and, on bounds of at most :data:`CLOSE_MAX_STEPS` steps,
+   :func:`robustjump.core.directwindow.direct_window` (the deepest
    stay of the bound's length, and of one step less, sought directly over the first state
    and the torques) from ``global_mode.direct_starts`` deepest cells, each candidate handed
    to the SCP, which verifies it; and ``global_mode.refine`` halvings of the grid cells,
@@ -72,6 +73,9 @@ TWO_PI = 2.0 * math.pi
 #: The shooting read-off runs when the kernel read-off verifies fewer than this share of the
 #: bound's steps.
 SHOOT_BELOW = 0.9
+#: The direct search and the finer bound of the closing stages run only on bounds of at
+#: most this many steps (thin bands: short windows, where one step is 5 % or more).
+CLOSE_MAX_STEPS = 20
 
 
 def global_box(scenario: Scenario, centre: float = 0.0) -> FloatArray:
@@ -384,7 +388,7 @@ def _close_gap(
     if res is not None and res.window_steps > window.window_steps:
         window = res
     # (b) the deepest stay of the bound's length (and one step less), sought directly
-    if short() and gm.direct_starts:
+    if short() and gm.direct_starts and bound.bound_steps <= CLOSE_MAX_STEPS:
         lo, hi = input_bounds(robot)
         cells = np.asarray(bound.final_cells, dtype=float).reshape(-1, 2)
         tried = 0
@@ -409,7 +413,7 @@ def _close_gap(
                 break
         closing["direct"] = {"tried": tried, "steps": window.window_steps if found else None}
     # (c) the bound on a grid with cells halved
-    for _ in range(gm.refine if short() else 0):
+    for _ in range(gm.refine if short() and bound.bound_steps <= CLOSE_MAX_STEPS else 0):
         finer = global_bound(scenario, resolution=(2 * bound.resolution[0],
                                                    2 * bound.resolution[1]))
         closing.setdefault("refined_bound", []).append(

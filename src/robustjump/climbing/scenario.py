@@ -455,10 +455,10 @@ class GlobalParams:
         cells), run when the kernel read-off verifies less than 90 % of the bound (0: never).
     direct_starts : int
         Deepest cells from which the window of the bound's length is sought directly when
-        the window falls short of 90 % of the bound (0: never).
+        the window falls short of 90 % of a bound of at most 20 steps (0: never).
     refine : int
-        Times the grid cells are halved to tighten the bound when the window still falls
-        short of 90 % of it (0: never).
+        Times the grid cells are halved to tighten a bound of at most 20 steps when the
+        window still falls short of 90 % of it (0: never).
     """
 
     resolution: tuple[int, int] = (5026, 4000)
