@@ -28,6 +28,7 @@ LAYERS = {
     "views": 3,
     "pipeline": 3,
     "stepresults": 3,
+    "routes": 3,
     "report": 4,
     "plots": 4,
     "cli": 5,

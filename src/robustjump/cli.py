@@ -21,7 +21,7 @@ from robustjump.errors import RobustJumpError
 __all__ = ["main", "build_parser"]
 
 #: Sub-command modules, in the order ``--help`` lists them.
-COMMANDS: tuple[str, ...] = ("preimage", "plan", "reproduce", "validate")
+COMMANDS: tuple[str, ...] = ("preimage", "plan", "reproduce", "validate", "route")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -1,0 +1,94 @@
+"""``robustjump route``: the most robust route across a field of pegs, jumps evaluated on Dask."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from robustjump.core import checks
+from robustjump.core.io import staged_output, write_json
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``route`` sub-command."""
+    p = subparsers.add_parser(
+        "route",
+        help="most robust route across a field of pegs (jumps evaluated on Dask)",
+        description="Evaluate every candidate jump of a field of pegs in parallel on Dask "
+        "(cached on disk), find the route that maximises the product of the catch "
+        "probabilities, compare it with the fewest-jumps route and the arbitrary-plan route, "
+        "and write DIR/route.json, DIR/fig_route.png, DIR/route.gif, DIR/report.md and "
+        "DIR/run.json.",
+    )
+    p.add_argument("--config", metavar="FILE", default=None,
+                   help="route TOML file: scenario sections, [field], [route] "
+                   "(default: the embedded field)")
+    p.add_argument("--out", default="results-route", metavar="DIR",
+                   help="output folder (default: results-route)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="address of a running Dask scheduler (default: a local cluster)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the local cluster (default: one per core)")
+    p.add_argument("--cache", metavar="DIR", default=None,
+                   help="folder of the jump cache (default: DIR/cache)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Evaluate, search, write the files and print a summary."""
+    from tqdm import tqdm
+
+    from robustjump.routes.config import RouteConfig
+    from robustjump.routes.distributed import evaluate_field, local_client
+    from robustjump.routes.output import route_document, route_report, three_routes
+
+    if args.workers is not None:
+        checks.integer(args.workers, "--workers", 1)
+    cfg = RouteConfig.from_toml(args.config) if args.config else RouteConfig.embedded()
+    field = cfg.build_field()
+    cache = Path(args.cache) if args.cache else Path(args.out) / "cache"
+    bar = tqdm(total=0, unit="jump", desc="jumps", leave=False)
+
+    def progress(done: int, total: int) -> None:
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    try:
+        with local_client(args.workers, args.scheduler) as client:
+            ev = evaluate_field(field, cfg.scenario, cfg.route, client=client, cache=cache,
+                                progress=progress)
+    finally:
+        bar.close()
+    routes = three_routes(field, ev, cfg)
+    doc = route_document(cfg, field, ev, routes)
+    from robustjump.plots.base import new_figure
+    from robustjump.plots.route import plot_route_field, write_traverse_gif
+    from robustjump.routes.frames import traverse_frames
+
+    by_key = {r.key: r for r in ev.results}
+    best = routes[0]
+    with staged_output(args.out) as stage:
+        (stage / "route.json").write_text(json.dumps(doc, indent=2, sort_keys=True) + "\n",
+                                          "utf-8")
+        fig = new_figure(figsize=(10.0, 5.5))
+        plot_route_field(field, ev.results, routes, ax=fig.subplots())
+        fig.tight_layout()
+        fig.savefig(stage / "fig_route.png", dpi=130)
+        frames = traverse_frames(field, best, by_key, cfg.scenario, frame_dt=0.2)
+        write_traverse_gif(stage / "route.gif", field, frames, best)
+        (stage / "report.md").write_text(route_report(cfg, field, ev, routes), "utf-8")
+        write_json(stage / "run.json", {"cache_hits": ev.cache_hits, "computed": ev.computed,
+                                        "jumps": len(ev.results), "seconds": ev.seconds,
+                                        "cache": str(cache)})
+    print(
+        f"Evaluated {len(ev.results)} jumps ({ev.computed} computed, cache hits: "
+        f"{ev.cache_hits}) of {ev.pairs} peg pairs ({ev.screened} proven out of reach) in "
+        f"{ev.seconds:.1f} s.  Most robust route: {best.jumps} jumps, P = "
+        f"{best.probability:.4f} [{best.ci_low:.4f}, {best.ci_high:.4f}]; fewest jumps: "
+        f"{routes[1].jumps} jumps, P = {routes[1].probability:.4f}; arbitrary plans: "
+        f"{routes[2].jumps} jumps, P = {routes[2].probability:.4f}.  Wrote route.json, "
+        f"fig_route.png, route.gif, report.md and run.json to {args.out}."
+    )
+    return 0
