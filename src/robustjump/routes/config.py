@@ -167,7 +167,7 @@ class RouteParams:
     resolution: tuple[int, int] = (400, 320)
     starts: int = 4
     beam_width: int = 8
-    shots: int = 200
+    shots: int = 0
     scp_max_iter: int = 6
     check_resolution: float = 1e-3
     pump_torque: float = 0.8
@@ -213,14 +213,14 @@ def generate_pegs(g: GenerateParams) -> FloatArray:
     Raises
     ------
     ConfigError
-        If that many pegs do not fit (after ``1000 n`` rejected draws).
+        If that many pegs do not fit (after ``300 n`` draws).
     """
     rng = np.random.default_rng(g.seed)
     pts: list[FloatArray] = []
     tries = 0
     while len(pts) < g.n:
         tries += 1
-        if tries > 1000 * g.n:
+        if tries > 300 * g.n:
             raise ConfigError(
                 f"cannot place {g.n} pegs {g.min_spacing:g} m apart in a {g.width:g} x "
                 f"{g.height:g} m field (placed {len(pts)}); enlarge the field or lower n"

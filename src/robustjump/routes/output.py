@@ -80,8 +80,8 @@ def route_report(cfg: RouteConfig, field: Field, ev: FieldEvaluation,
     conf = cfg.scenario.validate.confidence
     lines = [
         "# Route across a field of pegs", "",
-        f"{field.size} pegs, start peg {field.start} at {list(field.pegs[field.start])}, goal "
-        f"peg {field.goal} at {list(field.pegs[field.goal])}.  Jitter model: detach uniform "
+        f"{field.size} pegs, start peg {field.start} at {field.pegs[field.start].tolist()}, goal "
+        f"peg {field.goal} at {field.pegs[field.goal].tolist()}.  Jitter model: detach uniform "
         f"in +-{j:g} s about the commanded instant; {cfg.route.samples} Monte-Carlo samples "
         f"per plan, seed {cfg.route.seed}.", "",
         f"Of {ev.pairs} ordered peg pairs, {ev.screened} are proven out of reach (flight "

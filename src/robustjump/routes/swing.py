@@ -24,6 +24,7 @@ evaluation of a route cost about a second.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -50,9 +51,12 @@ def swing_energy(robot: ClimbingRobot, x: ArrayLike) -> FloatArray:
 
 
 def _step(robot: ClimbingRobot, x: FloatArray, tau: float, dt: float) -> FloatArray:
-    out = integrate.step(robot, x, np.array([tau]), dt, SUBSTEPS)
-    assert isinstance(out, np.ndarray)
-    return out
+    return np.asarray(_stepper(robot)(tuple(x.tolist()), (tau,), dt, SUBSTEPS))
+
+
+@functools.lru_cache(maxsize=8)
+def _stepper(robot: ClimbingRobot) -> integrate.ScalarAdvance:
+    return integrate.scalar_stepper(robot)
 
 
 def _pump(robot: ClimbingRobot, start: FloatArray, e_target: float, dt: float, a: float,
