@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import time
 from pathlib import Path
 
 from robustjump.core import checks
@@ -40,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from robustjump.routes.config import RouteConfig
-    from robustjump.routes.distributed import evaluate_field, local_client
+    from robustjump.routes.distributed import evaluate_field
     from robustjump.routes.output import route_document, route_report, three_routes
 
     if args.workers is not None:
@@ -56,11 +57,11 @@ def run(args: argparse.Namespace) -> int:
         bar.refresh()
 
     try:
-        with local_client(args.workers, args.scheduler) as client:
-            ev = evaluate_field(field, cfg.scenario, cfg.route, client=client, cache=cache,
-                                progress=progress)
+        ev = evaluate_field(field, cfg.scenario, cfg.route, workers=args.workers,
+                            scheduler=args.scheduler, cache=cache, progress=progress)
     finally:
         bar.close()
+    t_eval = time.perf_counter()
     routes = three_routes(field, ev, cfg)
     doc = route_document(cfg, field, ev, routes)
     from robustjump.plots.base import new_figure
@@ -79,9 +80,10 @@ def run(args: argparse.Namespace) -> int:
         frames = traverse_frames(field, best, by_key, cfg.scenario, frame_dt=0.2)
         write_traverse_gif(stage / "route.gif", field, frames, best)
         (stage / "report.md").write_text(route_report(cfg, field, ev, routes), "utf-8")
-        write_json(stage / "run.json", {"cache_hits": ev.cache_hits, "computed": ev.computed,
-                                        "jumps": len(ev.results), "seconds": ev.seconds,
-                                        "cache": str(cache)})
+        write_json(stage / "run.json", {
+            "cache_hits": ev.cache_hits, "computed": ev.computed, "jumps": len(ev.results),
+            "evaluation_seconds": ev.seconds, "output_seconds": time.perf_counter() - t_eval,
+            "cache": str(cache)})
     print(
         f"Evaluated {len(ev.results)} jumps ({ev.computed} computed, cache hits: "
         f"{ev.cache_hits}) of {ev.pairs} peg pairs ({ev.screened} proven out of reach) in "

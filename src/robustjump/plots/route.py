@@ -71,7 +71,7 @@ def plot_route_field(field: Field, results: Sequence[JumpResult], routes: Sequen
 
 
 def write_traverse_gif(path: str | Path, field: Field, frames: TraverseFrames, route: Route,
-                       *, fps: int = 10, dpi: int = 80) -> int:
+                       *, fps: int = 8, dpi: int = 60, max_frames: int = 150) -> int:
     """Animate the traverse (matplotlib.animation with the Pillow writer); returns the frames.
 
     Parameters
@@ -81,10 +81,12 @@ def write_traverse_gif(path: str | Path, field: Field, frames: TraverseFrames, r
     frames : TraverseFrames
     route : Route
     fps, dpi : int
+    max_frames : int
+        At most this many frames, evenly spaced over ``frames``.
     """
     from matplotlib.animation import FuncAnimation, PillowWriter
 
-    fig = new_figure(figsize=(8.0, 4.0))
+    fig = new_figure(figsize=(7.0, 3.5))
     ax = fig.subplots()
     ax.plot(field.pegs[:, 0], field.pegs[:, 1], "o", color="0.5", ms=3)
     xy = field.pegs[list(route.pegs)]
@@ -106,7 +108,8 @@ def write_traverse_gif(path: str | Path, field: Field, frames: TraverseFrames, r
                        f"{frames.phase[i]}, t = {frames.t[i]:.1f} s")
         return bar, ends, title
 
-    n = int(frames.t.size)
-    anim = FuncAnimation(fig, draw, frames=n, blit=False)
+    size = int(frames.t.size)
+    picks = np.unique(np.linspace(0, size - 1, min(size, max_frames)).round().astype(int))
+    anim = FuncAnimation(fig, draw, frames=[int(i) for i in picks], blit=False)
     anim.save(str(path), writer=PillowWriter(fps=fps), dpi=dpi)
-    return n
+    return int(picks.size)

@@ -188,6 +188,7 @@ def evaluate_field(
     *,
     client: Any = None,
     workers: int | None = None,
+    scheduler: str | None = None,
     cache: str | Path | None = None,
     progress: Callable[[int, int], None] | None = None,
     retries: int = RETRIES,
@@ -201,9 +202,12 @@ def evaluate_field(
     scenario : Scenario
     route : RouteParams, optional
     client : dask.distributed.Client, optional
-        Any client; default: a local cluster of ``workers`` processes, closed afterwards.
+        Any client; default: a client of ``scheduler``, or of a local cluster of ``workers``
+        processes, made only when a jump is not cached and closed afterwards.
     workers : int, optional
         Worker processes of the default local cluster (default: one per core).
+    scheduler : str, optional
+        Address of a running scheduler to connect to instead of a local cluster.
     cache : str or Path, optional
         Folder of the on-disk cache (created); without it nothing is cached.
     progress : callable, optional
@@ -252,7 +256,7 @@ def evaluate_field(
                 tick(done, total)
 
         if client is None:
-            with local_client(workers) as c:
+            with local_client(workers, scheduler) as c:
                 run(c)
         else:
             run(client)
