@@ -6,6 +6,7 @@ link or image points at an existing file, and the tables of the configuration re
 list exactly the keys of each scenario section with their embedded defaults.
 """
 
+import dataclasses
 import importlib
 import re
 import tomllib
@@ -14,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from robustjump import Scenario
+from robustjump.routes.config import FieldParams, GenerateParams, RouteParams
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -140,7 +142,7 @@ def test_every_relative_link_and_image_exists():
 def _section_tables(text):
     """{section: {key: default cell}} from the ``## `[section]` `` tables."""
     out = {}
-    for section, body in re.findall(r"(?m)^## `\[(\w+)\]`\n(.*?)(?=^## |\Z)", text, re.S):
+    for section, body in re.findall(r"(?m)^## `\[([\w.]+)\]`\n(.*?)(?=^## |\Z)", text, re.S):
         rows = re.findall(r"(?m)^\| `(\w+)` \| `?(.*?)`? \| .* \|$", body)
         out[section] = dict(rows)
     return out
@@ -149,7 +151,7 @@ def _section_tables(text):
 def test_configuration_tables_list_every_key_with_its_default():
     tables = _section_tables(TEXTS[DOCS / "configuration.md"])
     paper = Scenario.paper().to_dict()
-    assert set(tables) == set(paper)
+    assert set(tables) - set(ROUTE_TABLES) == set(paper)
     for section, values in paper.items():
         assert set(tables[section]) == set(values), section
         for key, cell in tables[section].items():
@@ -159,6 +161,25 @@ def test_configuration_tables_list_every_key_with_its_default():
             expected = values[key]
             if isinstance(expected, str) or isinstance(value, str):
                 assert value == expected, f"{section}.{key}"
+            else:
+                assert value == pytest.approx(expected), f"{section}.{key}"
+
+
+#: The tables of a route file, and their sections.
+ROUTE_TABLES = {"field": FieldParams, "field.generate": GenerateParams, "route": RouteParams}
+
+
+def test_route_tables_list_every_key_with_its_default():
+    tables = _section_tables(TEXTS[DOCS / "configuration.md"])
+    assert set(ROUTE_TABLES) <= set(tables)
+    for section, cls in ROUTE_TABLES.items():
+        defaults = {f.name: f.default for f in dataclasses.fields(cls) if f.name != "generate"}
+        assert set(tables[section]) == set(defaults), section
+        for key, cell in tables[section].items():
+            value = tomllib.loads(f"v = {cell}")["v"]
+            expected = defaults[key]
+            if isinstance(expected, tuple):
+                assert list(value) == list(expected), f"{section}.{key}"
             else:
                 assert value == pytest.approx(expected), f"{section}.{key}"
 

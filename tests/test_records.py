@@ -28,9 +28,16 @@ from robustjump.core.validation import ValidationSettings, validate_plans
 from robustjump.core.windowcheck import WindowCheck
 from robustjump.errors import ConfigError
 from robustjump.pipeline import PipelineResult, StepFailure, run_pipeline
+from robustjump.routes.config import Field, RouteParams
+from robustjump.routes.distributed import FieldEvaluation
+from robustjump.routes.jump import evaluate_jump
+from robustjump.routes.screen import reach_bound
+from robustjump.routes.search import plan_route
 
 #: Classes with ``to_dict`` that are not records, and why.
-NOT_RECORDS = {"SectionedConfig": "configuration, read and written as TOML"}
+NOT_RECORDS = {"SectionedConfig": "configuration, read and written as TOML",
+               "FieldParams": "a table of a route file, read as TOML",
+               "RouteConfig": "a route file, read as TOML"}
 
 
 #: Records whose JSON is a lossy summary, and so have no load.
@@ -95,7 +102,19 @@ def _instances(run: PipelineResult) -> dict[str, list[Any]]:
                                   torque_noise_levels=(0.0, 0.5), measurement_noise_scales=(1.0,))
     report = validate_plans(robot, [plan, run.plans["most_robust"].plan], settings)
     coarse = global_window(run.scenario, bound=global_bound(run.scenario, resolution=(628, 500)))
+    field = Field(np.array([[0.0, 0.0], [2.0, -1.0]]), 0, 1)
+    tiny = RouteParams(samples=50, resolution=(120, 96), starts=2, beam_width=2, scp_max_iter=3)
+    jump = evaluate_jump(run.scenario, (2.0, -1.0), 2, tiny)
+    empty = evaluate_jump(run.scenario, (0.0, 9.0), 1, tiny)
+    ev = FieldEvaluation((jump, empty), 2, 1, reach_bound(run.scenario), 0, 2, 1.5)
+    route = plan_route(field, [jump])
     return {
+        "Field": [field],
+        "ReachBound": [ev.bound],
+        "JumpResult": [jump, empty],
+        "PlanOutcome": [p for p in (jump.robust, jump.arbitrary) if p is not None],
+        "FieldEvaluation": [ev],
+        "Route": [route],
         "GlobalWindow": [coarse],
         "KernelPath": [coarse.path],
         "PlanValidation": list(report.plans),

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from robustjump.climbing.scenario import Scenario
 from robustjump.config import parse_toml, read_toml, section_from_dict, section_to_dict, set_field
 from robustjump.core import checks
+from robustjump.core.record import Record
 from robustjump.errors import ConfigError
 
 __all__ = ["GenerateParams", "FieldParams", "RouteParams", "Field", "RouteConfig",
@@ -59,6 +60,9 @@ class GenerateParams:
     lattice : float
         Pitch of a square lattice the pegs are snapped to, m (0: anywhere).  On a lattice
         many pairs of pegs share an offset, and a jump is evaluated once per offset.
+    shear : float
+        After snapping, each peg is raised by ``shear * x`` (the lattice's rows slant), so
+        that few pairs of pegs are level.
     """
 
     n: int = 60
@@ -67,6 +71,7 @@ class GenerateParams:
     min_spacing: float = 1.0
     seed: int = 0
     lattice: float = 0.0
+    shear: float = 0.0
 
     def __post_init__(self) -> None:
         put = functools.partial(set_field, self)
@@ -76,6 +81,7 @@ class GenerateParams:
         put("min_spacing", checks.positive(self.min_spacing, "field.generate.min_spacing"))
         put("seed", checks.integer(self.seed, "field.generate.seed", 0))
         put("lattice", checks.non_negative(self.lattice, "field.generate.lattice"))
+        put("shear", checks.finite(self.shear, "field.generate.shear"))
 
 
 @dataclass(frozen=True)
@@ -208,7 +214,10 @@ class RouteParams:
 
 
 def generate_pegs(g: GenerateParams) -> FloatArray:
-    """Draw ``g.n`` pegs at least ``g.min_spacing`` apart (module notes), sorted by x then y.
+    """Draw ``g.n`` pegs at least ``g.min_spacing`` apart, sorted by x then y.
+
+    Each draw is uniform in the field, snapped to the lattice and sheared
+    (:class:`GenerateParams`), and kept when it is far enough from those already kept.
 
     Raises
     ------
@@ -228,6 +237,7 @@ def generate_pegs(g: GenerateParams) -> FloatArray:
         p = rng.uniform((0.0, 0.0), (g.width, g.height))
         if g.lattice > 0:
             p = np.round(p / g.lattice) * g.lattice
+        p = p + np.array([0.0, g.shear * p[0]])
         if pts and float(np.min(np.hypot(*(np.asarray(pts) - p).T))) < g.min_spacing - 1e-12:
             continue
         pts.append(p)
@@ -237,7 +247,7 @@ def generate_pegs(g: GenerateParams) -> FloatArray:
 
 
 @dataclass(frozen=True, eq=False)
-class Field:
+class Field(Record):
     """A field of pegs with a start and a goal peg.
 
     Attributes

@@ -1,0 +1,86 @@
+"""Route jump evaluations: per jump on one core, jumps/s on Dask with 1 and 2 workers, quality.
+
+Three measurements on the candidate jumps of the embedded field (robustjump/data/field.toml),
+in the same run:
+
+* one jump evaluation on one core (global window on the route's grid, two swings from rest,
+  Monte-Carlo with ``route.samples`` = 2000 per plan): wall time per jump, in this process,
+  after one warm-up jump;
+* jumps per second on a LocalCluster of 1 worker and of 2 workers (one thread each), the
+  same jumps, no cache, measured from the first submission to the last result (the
+  clusters are started, and their workers warmed up on one jump, beforehand); the speed-up;
+* window quality: the route's coarse grid against a finer one (``--fine`` cells, 16 starts,
+  beam 64, 2000 shots, 30 SCP iterations): window steps, grid bound and catch probability
+  on the same jumps.
+
+Run:  python benchmarks/bench_route.py [--jumps N] [--fine NX NY] [--quality M]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+
+from robustjump.config import section_to_dict
+from robustjump.routes.config import RouteConfig
+from robustjump.routes.distributed import candidates, evaluate_task, local_client
+from robustjump.routes.jump import evaluate_jump
+
+
+def _pick(jobs: list, n: int) -> list:
+    step = max(1, len(jobs) // n)
+    return jobs[::step][:n]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--jumps", type=int, default=16, help="jumps per measurement")
+    ap.add_argument("--quality", type=int, default=6, help="jumps of the quality comparison")
+    ap.add_argument("--fine", type=int, nargs=2, default=(1200, 960), metavar=("NX", "NY"))
+    args = ap.parse_args()
+    cfg = RouteConfig.embedded()
+    sc, rp = cfg.scenario, cfg.route
+    jobs = _pick(list(candidates(cfg.build_field(), sc).jumps), args.jumps)
+
+    evaluate_jump(sc, jobs[0][0], jobs[0][1], rp)  # warm-up: imports and compiled kernels
+    t0 = time.perf_counter()
+    results = [evaluate_jump(sc, off, end, rp) for off, end in jobs]
+    per = (time.perf_counter() - t0) / len(jobs)
+    ok = [r for r in results if r.status == "ok"]
+    print(f"one core: {per:.3f} s per jump over {len(jobs)} jumps ({len(ok)} with a window; "
+          f"{rp.samples} Monte-Carlo samples per plan)")
+
+    rates = {}
+    scd, rpd = sc.to_dict(), section_to_dict(rp)
+    for workers in (1, 2):
+        with local_client(workers) as client:
+            warm = [client.submit(evaluate_task, scd, list(jobs[0][0]), jobs[0][1], rpd, None,
+                                  pure=False) for _ in range(workers)]
+            client.gather(warm)
+            t0 = time.perf_counter()
+            futs = [client.submit(evaluate_task, scd, list(off), end, rpd, None, pure=False)
+                    for off, end in jobs]
+            client.gather(futs)
+            rates[workers] = len(jobs) / (time.perf_counter() - t0)
+        print(f"{workers} worker(s): {rates[workers]:.2f} jumps/s")
+    print(f"speed-up with 2 workers: {rates[2] / rates[1]:.2f}")
+
+    fine = dataclasses.replace(rp, resolution=tuple(args.fine), starts=16, beam_width=64,
+                               shots=2000, scp_max_iter=30)
+    print(f"window quality, route grid {list(rp.resolution)} vs {list(args.fine)}:")
+    for r in [r for r in ok][: args.quality]:
+        t0 = time.perf_counter()
+        f = evaluate_jump(sc, r.offset, r.end, fine)
+        tf = time.perf_counter() - t0
+        if f.status != "ok" or f.robust is None or r.robust is None:
+            print(f"  {r.offset} end {r.end}: fine {f.status}")
+            continue
+        print(f"  {r.offset} end {r.end}: steps {r.window['steps']} (bound "
+              f"{r.window['bound_steps']}) vs {f.window['steps']} (bound "
+              f"{f.window['bound_steps']}); P {r.robust.probability:.3f} vs "
+              f"{f.robust.probability:.3f}; {r.seconds:.2f} s vs {tf:.2f} s")
+
+
+if __name__ == "__main__":
+    main()
