@@ -22,6 +22,7 @@ SKIP = ("robustjump.cli", "robustjump.commands", "robustjump.__main__")
 GROUPS = (
     ("robustjump.core", "Core (robot-agnostic)"),
     ("robustjump.climbing", "The climbing robot"),
+    ("robustjump.routes", "Routes across a field of pegs"),
     ("robustjump.plots", "Figures"),
     ("", "Pipeline, report, configuration and errors"),
 )
