@@ -41,8 +41,9 @@ CORE_FORBIDDEN = {"matplotlib", "tqdm", "ompl", "PIL"}
 #: Packages a function may import on first use (optional, or slow to import): python-control
 #: and OMPL are optional; numba compiles (or loads from its cache) on first use; highspy's
 #: core class is the one that builds a model without printing a banner; scipy.stats and
-#: scipy.integrate take most of a second each to import and serve one path each.
-LAZY_OK = {"control", "ompl", "numba", "PIL", "matplotlib", "cvxpy", "highspy"}
+#: scipy.integrate take most of a second each to import and serve one path each; dask
+#: (distributed) takes a second and serves only a route with jumps left to evaluate.
+LAZY_OK = {"control", "ompl", "numba", "PIL", "matplotlib", "cvxpy", "highspy", "dask"}
 LAZY_SCIPY = {"scipy.stats", "scipy.integrate"}
 #: Package modules a function may import on first use, with the reason.
 LAZY_MODULES = {
