@@ -299,3 +299,13 @@ def test_the_candidates_are_distinct_offsets_of_reachable_pairs():
     assert c.pairs == 12 and c.screened >= 1
     assert len(c.jumps) == 2 * len(offs)
     assert len(offs) + c.screened <= c.pairs
+
+
+def test_the_readme_route_example_runs():
+    import re
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text("utf-8")
+    (code,) = [b for b in re.findall(r"```python\n(.*?)```", readme, flags=re.S)
+               if "plan_route" in b]
+    exec(compile(code, "README.md", "exec"), {})
