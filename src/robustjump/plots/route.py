@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.collections import LineCollection
 
@@ -48,7 +49,8 @@ def plot_route_field(field: Field, results: Sequence[JumpResult], routes: Sequen
                 probs.append(p)
     if segs:
         order = np.argsort(probs)
-        lc = LineCollection(np.asarray(segs)[order], cmap="viridis", linewidths=0.4, alpha=0.35)
+        lc = LineCollection([np.asarray(segs[k]) for k in order], cmap="viridis",
+                            linewidths=0.4, alpha=0.35)
         lc.set_array(np.asarray(probs)[order])
         lc.set_clim(0.0, 1.0)
         ax.add_collection(lc)
@@ -100,7 +102,7 @@ def write_traverse_gif(path: str | Path, field: Field, frames: TraverseFrames, r
     (ends,) = ax.plot([], [], "o", color="tab:red", ms=5)
     title = ax.set_title("")
 
-    def draw(i: int) -> tuple[object, ...]:
+    def draw(i: int) -> tuple[Artist, ...]:
         a, b = frames.p1[i], frames.p2[i]
         bar.set_data([a[0], b[0]], [a[1], b[1]])
         ends.set_data([a[0], b[0]], [a[1], b[1]])

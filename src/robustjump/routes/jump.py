@@ -335,11 +335,12 @@ def evaluate_jump(scenario: Scenario, offset: tuple[float, float], end: int,
               "bound_steps": int(gw.bound.bound_steps), "bound_capped": bool(gw.bound.capped)}
     start = np.asarray(s.start.state, float)
     mid = window_middle(gw, robot)
-    kw = {"pump": rp.pump_torque, "max_duration": s.planner.max_duration,
-          "steer_steps": s.planner.steer_steps}
+    pump, horizon, steer = rp.pump_torque, s.planner.max_duration, s.planner.steer_steps
     try:
-        lead = pump_swing(robot, start, res.x0, dt, **kw)
-        lead_arb = pump_swing(robot, start, mid, dt, **kw)
+        lead = pump_swing(robot, start, res.x0, dt, pump=pump, max_duration=horizon,
+                          steer_steps=steer)
+        lead_arb = pump_swing(robot, start, mid, dt, pump=pump, max_duration=horizon,
+                              steer_steps=steer)
     except RobustJumpError as err:
         return JumpResult(off, end, "no_swing", str(err), key, window,
                           seconds=time.perf_counter() - t0)

@@ -193,7 +193,9 @@ def plan_route(
         pegs.append(k)
         ends.append(end)
         jumps.append(r)
-    pegs.reverse(), ends.reverse(), jumps.reverse()
+    pegs.reverse()
+    ends.reverse()
+    jumps.reverse()
     probs = tuple(r.probability(kind) for r in jumps)
     level = 1.0 - (1.0 - confidence) / len(jumps)
     lo = hi = 1.0
