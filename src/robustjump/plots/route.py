@@ -14,7 +14,7 @@ from robustjump.plots.base import axes_or_new, new_figure
 from robustjump.routes.config import Field
 from robustjump.routes.frames import TraverseFrames
 from robustjump.routes.jump import JumpResult
-from robustjump.routes.search import Route, index_results
+from robustjump.routes.search import Route
 
 __all__ = ["plot_route_field", "write_traverse_gif"]
 
@@ -35,7 +35,7 @@ def plot_route_field(field: Field, results: Sequence[JumpResult], routes: Sequen
     ax : Axes, optional
     """
     ax = axes_or_new(ax, figsize=(10.0, 5.0))
-    table = index_results(results)
+    table = {(r.offset[0], r.offset[1], r.end): r for r in results}
     segs, probs = [], []
     for i in range(field.size):
         for j in range(field.size):
