@@ -53,6 +53,12 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.core.polytope import Polytope
 from robustjump.core.record import Record
 from robustjump.core.solvers import new_highs, solve_lp
+from robustjump.core.sparse import (
+    elastic_stages,
+    min_norm_stages,
+    precise_stages,
+    solve_stages,
+)
 from robustjump.core.systems import AffineSystem, as_affine_system
 from robustjump.errors import (
     ConfigError,
@@ -468,6 +474,61 @@ def _qp_highs(
     return "failed", None
 
 
+# Largest number of decision variables (nx + N nu) solved by the condensed dense
+# formulation; longer horizons go to the banded interior-point method (measured crossover,
+# benchmarks/bench_horizon.py).
+DENSE_MAX_VARIABLES = 120
+_EPS_PENALTY = 1e-6  # regularisation weight of the elastic probe (1 / exact-penalty weight)
+
+
+def _dense(prob: Problem, n: int) -> bool:
+    """Whether length n is solved by the condensed (dense) formulation."""
+    return prob.system.nx + n * prob.system.nu <= DENSE_MAX_VARIABLES
+
+
+def _flat(x0: FloatArray, u: FloatArray) -> FloatArray:
+    return np.concatenate([x0, u.reshape(-1)])
+
+
+def _ipm_probe(prob: Problem, n: int, u_lo: FloatArray, u_hi: FloatArray, tol: float,
+               ) -> tuple[bool | None, FloatArray | None]:
+    """Feasibility of length n by the banded elastic probe: (verdict, z of the probe).
+
+    The smallest total violation is 0 exactly when a window exists; an answer with a small
+    violation is re-checked with a 1000 times stronger penalty (so that a large multiplier
+    of the probe cannot pass for infeasibility).  The verdict is None when the
+    interior-point method did not converge.
+    """
+    sys_ = prob.system
+    assert sys_.c is not None
+    eps = _EPS_PENALTY
+    for _ in range(3):
+        P = elastic_stages(sys_.A, sys_.B, sys_.c, prob.Fn, prob.gn, u_lo, u_hi, n,
+                           prob.x_ref, eps)
+        y0 = np.zeros((n + 1, sys_.nx + 1))
+        y0[:, : sys_.nx] = prob.x_ref
+        sol = solve_stages(P, y_start=y0)
+        violation = float(np.max(sol.y[:, -1]))
+        if not sol.converged:
+            return None, None
+        z = _flat(sol.y[0, : sys_.nx], sol.u)
+        if violation <= 0.1 * tol:
+            return True, z
+        if violation > 1e-6:
+            return False, None
+        eps *= 1e-3
+    return False, None
+
+
+def _ipm_min_norm(prob: Problem, n: int) -> FloatArray | None:
+    """Problem 3 at a feasible length n by the banded interior-point method (None: failed)."""
+    sys_ = prob.system
+    assert sys_.c is not None
+    P = min_norm_stages(sys_.A, sys_.B, sys_.c, prob.Fn, prob.gn, prob.u_lo, prob.u_hi, n)
+    sol = solve_stages(P, y_start=np.tile(prob.x_ref, (n + 1, 1)))
+    return _flat(sol.y[0], sol.u) if sol.converged else None
+
+
 @dataclass(frozen=True)
 class _Trajectory:
     x0: FloatArray
@@ -496,6 +557,13 @@ def _verified(prob: Problem, ws: _Workspace, n: int, z: FloatArray, solver: str,
               ) -> tuple[_Trajectory, str]:
     """Re-simulate a Problem-3 answer; re-solve with HiGHS if it violates ``tol``."""
     traj = _trajectory(prob, z, n)
+    if traj.residual > tol and solver == "ipm":
+        status, z2 = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol)
+        if status == "optimal":
+            assert z2 is not None
+            traj2 = _trajectory(prob, z2, n)
+            if traj2.residual < traj.residual:
+                traj, solver = traj2, "daqp"
     if traj.residual > tol and solver != "highs":
         status, z2 = _qp_highs(ws, n, prob.u_lo, prob.u_hi)
         if status == "optimal":
@@ -513,6 +581,10 @@ def _feasible(prob: Problem, ws: _Workspace, n: int, tol: float, free_inputs: bo
         return True
     lo = np.full(prob.system.nu, -np.inf) if free_inputs else prob.u_lo
     hi = np.full(prob.system.nu, np.inf) if free_inputs else prob.u_hi
+    if not _dense(prob, n):
+        ok, _ = _ipm_probe(prob, n, lo, hi, tol)
+        if ok is not None:
+            return ok
     status, _ = _qp_daqp(ws, n, lo, hi, 1e-2 * tol, probe=True)
     if status == "failed":
         return _lp_feasible(ws, n, lo, hi)
@@ -529,6 +601,14 @@ def _min_norm(prob: Problem, ws: _Workspace, n: int, tol: float, known_feasible:
     if n == 0:
         center, _ = prob.region.chebyshev_center()
         return "optimal", _trajectory(prob, center, 0), "highs"
+    if not _dense(prob, n):
+        if not known_feasible and not _feasible(prob, ws, n, tol):
+            return "infeasible", None, "ipm"
+        z = _ipm_min_norm(prob, n)
+        if z is not None:
+            traj, solver = _verified(prob, ws, n, z, "ipm", tol)
+            return "optimal", traj, solver
+        start = None  # the dense path below is the fallback
     status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol, start=start)
     solver = "daqp"
     if status == "infeasible" and not known_feasible and not _feasible(prob, ws, n, tol):
@@ -591,6 +671,24 @@ def _drift_bound(prob: Problem) -> int | None:
     return int(math.floor(best * (1 + 1e-9) + 1e-9))
 
 
+def _dense_probe(prob: Problem, ws: _Workspace, n: int, tol: float, final: bool,
+                 ) -> tuple[bool, FloatArray | None, bool]:
+    """Feasibility of length n by DAQP: (verdict, z, whether z solves Problem 3).
+
+    With ``final`` Problem 3 is tried first (its answer ends the search); its infeasible
+    verdict is not trusted, so the strictly convex probe decides, and the LP when DAQP fails.
+    """
+    status, z = "failed", None
+    if final:
+        status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol)
+    if status != "optimal":
+        final = False
+        status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol, probe=True)
+    ok = status == "optimal" if status != "failed" else _lp_feasible(
+        ws, n, prob.u_lo, prob.u_hi)
+    return ok, z, final
+
+
 def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: int | None,
              ) -> tuple[int, _Trajectory | None, str, list[tuple[int, bool]]]:
     """Largest feasible length <= max_steps, with its verified minimum-norm trajectory.
@@ -610,7 +708,8 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
     if hint is not None and max_steps > 0:
         top = min(hint + 1, hi)
         pending = min(max(1, int(0.85 * hint)), max_steps)
-        ws.reserve(min(top, max_steps))
+        if _dense(prob, min(top, max_steps)):
+            ws.reserve(min(top, max_steps))
     while hi - lo > 1:
         if pending is not None:
             n, pending = pending, None
@@ -621,14 +720,14 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
         else:
             n = min(2 * lo, hi - 1) if lo else 1
         final = n + 1 >= hi  # a feasible verdict ends the search: solve Problem 3 directly
-        status, z = "failed", None
-        if final:
-            status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol)
-        if status != "optimal":  # Problem 3's infeasible verdict is not trusted: probe
-            final = False
-            status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol, probe=True)
-        ok = status == "optimal" if status != "failed" else _lp_feasible(
-            ws, n, prob.u_lo, prob.u_hi)
+        if _dense(prob, n):
+            ok, z, final = _dense_probe(prob, ws, n, tol, final)
+        else:  # long horizon: the banded elastic probe, Problem 3 once at the end
+            verdict, z = _ipm_probe(prob, n, prob.u_lo, prob.u_hi, tol)
+            if verdict is None:  # not converged: the dense formulation decides
+                ok, z, final = _dense_probe(prob, ws, n, tol, False)
+            else:
+                ok, final = verdict, False
         probes.append((n, ok))
         if ok:
             lo, z_lo, lo_is_final = n, z, final
@@ -725,6 +824,16 @@ def feasible_trajectory(
     if steps == 0:
         center, _ = prob.region.chebyshev_center()
         traj, solver = _trajectory(prob, center, 0), "highs"
+    elif not _dense(prob, steps) and (
+            probe := _ipm_probe(prob, steps, prob.u_lo, prob.u_hi, tol))[0] is not None:
+        if not probe[0]:
+            raise _diagnose(prob, ws, steps, tol)
+        assert probe[1] is not None
+        traj, solver = _trajectory(prob, probe[1], steps), "ipm"
+        if traj.residual > tol:
+            _, traj2, solver2 = _min_norm(prob, ws, steps, tol, known_feasible=True)
+            if traj2 is not None and traj2.residual < traj.residual:
+                traj, solver = traj2, solver2
     else:
         M, b = ws.rows(steps)
         nx, nu = prob.system.nx, prob.system.nu
@@ -863,6 +972,9 @@ def most_precise(
             f"center must lie in the interior of the region; row {i} of F x <= g has slack "
             f"{slack[i]:.3g}"
         )
+    if not _dense(prob, steps) and (
+            fast := _ipm_precise(prob, steps, xc, tol, t0)) is not None:
+        return fast
     ws = _Workspace(prob)
     M, b = ws.rows(steps)
     # F x(t) - F xc <= gamma (g - F xc)  <=>  M z - gamma * tile(slack) <= F xc - e_t
@@ -887,4 +999,29 @@ def most_precise(
         problem="most_precise", steps=steps, x0=traj.x0, u=traj.u, states=traj.states,
         objective=gamma, status=_status(traj.residual, tol), max_residual=traj.residual,
         solve_time=time.perf_counter() - t0, gamma=gamma, dt=prob.system.dt, solver="highs",
+    )
+
+
+def _ipm_precise(prob: Problem, steps: int, xc: FloatArray, tol: float, t0: float,
+                 ) -> SynthesisResult | None:
+    """Problem 5 for a long horizon by the banded interior-point method (None: failed)."""
+    sys_ = prob.system
+    assert sys_.c is not None
+    P = precise_stages(sys_.A, sys_.B, sys_.c, prob.Fn, prob.gn, prob.u_lo, prob.u_hi, steps,
+                       xc)
+    y0 = np.zeros((steps + 1, sys_.nx + 1))
+    y0[:, : sys_.nx] = xc
+    y0[:, -1] = 1.0
+    sol = solve_stages(P, y_start=y0)
+    if not sol.converged:
+        return None
+    gamma = float(sol.y[0, -1])
+    traj = _trajectory(prob, _flat(sol.y[0, : sys_.nx], sol.u), steps,
+                       region=prob.region.scale(gamma, xc))
+    if traj.residual > tol:
+        return None
+    return SynthesisResult(
+        problem="most_precise", steps=steps, x0=traj.x0, u=traj.u, states=traj.states,
+        objective=gamma, status=_status(traj.residual, tol), max_residual=traj.residual,
+        solve_time=time.perf_counter() - t0, gamma=gamma, dt=prob.system.dt, solver="ipm",
     )
