@@ -195,7 +195,7 @@ class _Newton:
         return (-(py + np.einsum("tij,tj->ti", self.Py, ety)), -(pu + self.Pu * (dnu @ P.U)),
                 dnu)
 
-    def direction(self, rc: list[FloatArray]) -> _Iterate:
+    def direction(self, rc: list[FloatArray], refine: int) -> _Iterate:
         """Newton direction for the complementarity right-hand sides ``rc`` (per group)."""
         P, N, it = self.P, self.N, self.it
         rdy, rdu, re, riy, ril, rih = self.res
@@ -207,7 +207,7 @@ class _Newton:
         hu[:, self.lo_i] -= w[1]
         hu[:, self.hi_i] += w[2]
         dy, du, dnu = self._reduced(hy, hu, re)
-        for _ in range(2):  # iterative refinement against the unregularised matrix
+        for _ in range(refine):  # iterative refinement against the unregularised matrix
             ry = np.einsum("tij,tj->ti", self.Phi_y, dy) + hy
             ry[:N] += dnu @ P.Y0
             ry[1:] += dnu @ P.Y1
@@ -223,10 +223,9 @@ class _Newton:
 
 
 def _max_step(it: _Iterate, d: _Iterate) -> float:
-    a = 1.0
-    for v, dv in zip(it.z + it.lam, d.z + d.lam, strict=True):
-        a = min(a, _step_length(v, dv))
-    return a
+    v = np.concatenate([a.ravel() for a in it.z + it.lam])
+    dv = np.concatenate([a.ravel() for a in d.z + d.lam])
+    return _step_length(v, dv)
 
 
 def _complementarity(z: list[FloatArray], lam: list[FloatArray]) -> float:
@@ -280,10 +279,11 @@ def solve_stages(
     scale_e = 1.0 + float(np.max(np.abs(P.e), initial=0.0))
     scale_h = 1.0 + float(np.max(np.abs(h), initial=0.0))
     scale_d = 1.0 + float(np.max(np.abs(P.q), initial=0.0))
+    scale_y = float(max(np.max(np.abs(P.Y0)), np.max(np.abs(P.Y1)), np.max(np.abs(P.U))))
     converged = False
     mu = float("inf")
     k = 0
-    best: tuple[FloatArray, FloatArray, int, float] | None = None
+    best: tuple[FloatArray, FloatArray, int, float, float] | None = None
     for k in range(1, max_iter + 1):  # noqa: B007 - the count is reported
         # ---- residuals
         y, u, nu = it.y, it.u, it.nu
@@ -300,28 +300,37 @@ def solve_stages(
         mu = _complementarity(it.z, it.lam) / n_comp
         res_p = max(np.max(np.abs(re), initial=0.0) / scale_e,
                     max(np.max(np.abs(v), initial=0.0) for v in (riy, ril, rih)) / scale_h)
-        res_d = max(np.max(np.abs(rdy), initial=0.0), np.max(np.abs(rdu), initial=0.0)) / scale_d
+        # dual residual relative to the largest term of the stationarity rows
+        terms = max(P.rho * float(np.max(np.abs(u), initial=0.0)),
+                    float(np.max(np.abs(it.lam[0] @ G), initial=0.0)),
+                    float(np.max(np.abs(nu), initial=0.0)) * scale_y)
+        res_d = max(np.max(np.abs(rdy), initial=0.0), np.max(np.abs(rdu), initial=0.0)) / (
+            scale_d + terms)
+        if res_p <= 1e1 * tol and res_d <= 1e2 * tol and mu <= 1e1 * tol and (
+                best is None or res_p <= best[4]):
+            # acceptable, and the most accurate so far: kept in case rounding wins later
+            best = (y.copy(), u.copy(), k, mu, res_p)
         if res_p <= tol and res_d <= 1e1 * tol and mu <= 1e-2 * tol:
-            converged, best = True, None
+            converged = True
             break
-        if res_p <= 1e1 * tol and res_d <= 1e2 * tol and mu <= 1e1 * tol:
-            best = (y.copy(), u.copy(), k, mu)  # acceptable: kept in case rounding wins
-        elif best is not None and res_p > 1e3 * tol:
+        if best is not None and res_p > 1e3 * tol:
             break  # the iterates degrade (ill-conditioned Newton matrix): keep the best
         try:
             newton = _Newton(P, lo_i, hi_i, it, [rdy, rdu, re, riy, ril, rih], band)
         except np.linalg.LinAlgError:
             break
         # ---- predictor (affine scaling), then Mehrotra's corrector
-        aff = newton.direction([zi * li for zi, li in zip(it.z, it.lam, strict=True)])
+        # late iterations: the Newton matrix is ill-conditioned, refine the directions
+        refine = 1 if mu > 1e-8 else 2
+        aff = newton.direction([zi * li for zi, li in zip(it.z, it.lam, strict=True)], refine)
         a_aff = _max_step(it, aff)
         trial = it.moved(a_aff, aff)
         sigma = min(1.0, (_complementarity(trial.z, trial.lam) / n_comp / mu) ** 3)
         rc = [zi * li + dz * dl - sigma * mu
               for zi, li, dz, dl in zip(it.z, it.lam, aff.z, aff.lam, strict=True)]
-        d = newton.direction(rc)
+        d = newton.direction(rc, refine)
         it = it.moved(0.995 * _max_step(it, d), d)
-    if best is not None:
+    if best is not None:  # the most accurate acceptable iterate
         return StageSolution(True, best[0], best[1], best[2], best[3])
     return StageSolution(converged, it.y, it.u, k, mu)
 

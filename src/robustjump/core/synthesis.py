@@ -477,7 +477,7 @@ def _qp_highs(
 # Largest number of decision variables (nx + N nu) solved by the condensed dense
 # formulation; longer horizons go to the banded interior-point method (measured crossover,
 # benchmarks/bench_horizon.py).
-DENSE_MAX_VARIABLES = 120
+DENSE_MAX_VARIABLES = 300
 _EPS_PENALTY = 1e-6  # regularisation weight of the elastic probe (1 / exact-penalty weight)
 
 
@@ -520,13 +520,29 @@ def _ipm_probe(prob: Problem, n: int, u_lo: FloatArray, u_hi: FloatArray, tol: f
     return False, None
 
 
-def _ipm_min_norm(prob: Problem, n: int) -> FloatArray | None:
-    """Problem 3 at a feasible length n by the banded interior-point method (None: failed)."""
+def _ipm_min_norm(prob: Problem, n: int, tol: float) -> FloatArray | None:
+    """Problem 3 at a feasible length n by the banded interior-point method (None: failed).
+
+    The answer is re-simulated from ``(x0, u)``; through unstable dynamics the solver's
+    rounding can grow into a violation above ``tol``, and then the region is tightened by
+    twice that violation and the problem solved once more.
+    """
     sys_ = prob.system
     assert sys_.c is not None
-    P = min_norm_stages(sys_.A, sys_.B, sys_.c, prob.Fn, prob.gn, prob.u_lo, prob.u_hi, n)
-    sol = solve_stages(P, y_start=np.tile(prob.x_ref, (n + 1, 1)))
-    return _flat(sol.y[0], sol.u) if sol.converged else None
+    margin = 0.0
+    z: FloatArray | None = None
+    for _ in range(2):
+        P = min_norm_stages(sys_.A, sys_.B, sys_.c, prob.Fn, prob.gn - margin, prob.u_lo,
+                            prob.u_hi, n)
+        sol = solve_stages(P, y_start=np.tile(prob.x_ref, (n + 1, 1)))
+        if not sol.converged:
+            return z
+        z = _flat(sol.y[0], sol.u)
+        residual = _trajectory(prob, z, n).residual
+        if residual <= tol:
+            return z
+        margin = 2.0 * residual
+    return z
 
 
 @dataclass(frozen=True)
@@ -604,7 +620,7 @@ def _min_norm(prob: Problem, ws: _Workspace, n: int, tol: float, known_feasible:
     if not _dense(prob, n):
         if not known_feasible and not _feasible(prob, ws, n, tol):
             return "infeasible", None, "ipm"
-        z = _ipm_min_norm(prob, n)
+        z = _ipm_min_norm(prob, n, tol)
         if z is not None:
             traj, solver = _verified(prob, ws, n, z, "ipm", tol)
             return "optimal", traj, solver
