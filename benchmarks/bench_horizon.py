@@ -10,9 +10,9 @@ m in (1, 2) and N in (50, 100, 200, 400) the script times
 * ``most_robust(..., max_steps=N)`` (Problem 4: the window reaches N; every probe and the
   final minimum-norm solve included) and ``min_norm_trajectory(..., steps=N)`` (Problem 3),
 * with the automatic choice (dense condensed QP for short horizons, the banded
-  interior-point method of :mod:`robustjump.core.sparse` for long ones) and with the dense
-  formulation forced (the formulation before the banded solver), where it finishes in
-  reasonable time,
+  interior-point method of :mod:`robustjump.core.sparse` for long ones), with the banded
+  method forced at every length, and with the dense formulation forced (the formulation
+  before the banded solver), the last while one solve takes less than ``--dense-limit``,
 * and the same Problem-3 QP written in cvxpy (states as variables, Clarabel) as an
   independent reference, whose objective is compared.
 
@@ -157,6 +157,11 @@ def dense(fn, *args):
     return with_threshold(10**9, partial(fn, *args))
 
 
+def banded(fn, *args):
+    """``fn(*args)`` with the banded interior-point method forced at every length."""
+    return with_threshold(-1, partial(fn, *args))
+
+
 def one_horizon(case, N: int, runs: int, with_dense: bool) -> tuple[dict[str, float], str]:
     """Timings (ms) of Problems 4 and 3 at one horizon, and the objective columns."""
     cells = {}
@@ -164,6 +169,10 @@ def one_horizon(case, N: int, runs: int, with_dense: bool) -> tuple[dict[str, fl
     t3, r3 = median_ms(partial(synthesis.min_norm_trajectory, *case, N), runs)
     assert r4.steps == N and r4.max_residual <= 1e-9 and r3.max_residual <= 1e-9
     cells["P4 auto"], cells["P3 auto"] = t4, t3
+    b4, s4 = median_ms(partial(banded, synthesis.most_robust, *case, N), runs)
+    b3, s3 = median_ms(partial(banded, synthesis.min_norm_trajectory, *case, N), runs)
+    assert s4.steps == N and abs(s3.objective - r3.objective) <= 1e-6 * (1 + r3.objective)
+    cells["P4 banded"], cells["P3 banded"] = b4, b3
     if with_dense:
         d4, q4 = median_ms(partial(dense, synthesis.most_robust, *case, N), 1)
         d3, q3 = median_ms(partial(dense, synthesis.min_norm_trajectory, *case, N), 1)
@@ -177,7 +186,8 @@ def one_horizon(case, N: int, runs: int, with_dense: bool) -> tuple[dict[str, fl
 
 def scaling(runs: int, dense_limit: float, horizons: tuple[int, ...]) -> None:
     print("time per problem, median ms; ratio = t(N)/t(50) / (N/50)")
-    keys = ("P4 auto", "P4 dense", "P3 auto", "P3 dense", "cvxpy P3")
+    keys = ("P4 auto", "P4 dense", "P4 banded", "P3 auto", "P3 dense", "P3 banded",
+            "cvxpy P3")
     head = (f"{'n':>2} {'m':>2} {'N':>4} | " + " | ".join(f"{k:>9} {'ratio':>5}" for k in keys)
             + f" | {'|u| ours':>10} {'|u| cvxpy':>10}")
     print(head)
