@@ -34,6 +34,16 @@ than :math:`(\max_P w^\top x - \min_P w^\top x)/\delta`.  The search then bracke
 bisects; correctness never depends on the guess.  Problems 2 and 5 are single LPs solved
 with HiGHS.  Every answer is re-simulated with the system matrices and its largest
 constraint violation is stored in the result (``max_residual``).
+
+Long horizons.  The condensed matrices are dense, ``(N + 1) m x (nx + N nu)``, and the
+active-set QP on them costs up to cubic in N (and loses accuracy through the powers of an
+unstable A).  A length whose ``nx + N nu`` exceeds :data:`DENSE_MAX_VARIABLES` is solved
+with the states kept as variables, by the banded interior-point method of
+:mod:`robustjump.core.sparse` (cost linear in N): an elastic probe (one violation per
+stage, an exact penalty of the strictly convex probe) decides feasibility, Problem 3 is
+solved once at the length found, Problem 5 carries gamma as a constant extra state.  Its
+answers are re-simulated and checked like every other; when the method does not converge,
+or its answer misses the tolerance, the dense path decides (solver ``"daqp"``/``"highs"``).
 """
 
 from __future__ import annotations
@@ -133,7 +143,8 @@ class SynthesisResult(Record):
     dt : float or None
         Sample time of the system when known, s.
     solver : str
-        Back-end that produced the answer (``"daqp"``, ``"highs"`` or ``"none"``).
+        Back-end that produced the answer (``"daqp"``, ``"highs"``, ``"ipm"`` for the banded
+        interior-point method of long horizons, or ``"none"``).
     probes : tuple of (int, bool)
         Problem 4 only: the lengths tested and whether each was feasible, in order.
     """
@@ -474,9 +485,9 @@ def _qp_highs(
     return "failed", None
 
 
-# Largest number of decision variables (nx + N nu) solved by the condensed dense
-# formulation; longer horizons go to the banded interior-point method (measured crossover,
-# benchmarks/bench_horizon.py).
+#: Largest number of decision variables (nx + N nu) solved by the condensed dense
+#: formulation; longer horizons go to the banded interior-point method (measured crossover,
+#: benchmarks/bench_horizon.py).
 DENSE_MAX_VARIABLES = 300
 _EPS_PENALTY = 1e-6  # regularisation weight of the elastic probe (1 / exact-penalty weight)
 
