@@ -39,7 +39,7 @@ import numpy as np  # noqa: E402
 import scipy.linalg  # noqa: E402
 
 import robustjump.core.synthesis as synthesis  # noqa: E402
-from robustjump import AffineSystem, Polytope  # noqa: E402
+from robustjump import AffineSystem, Polytope, RobustJumpError  # noqa: E402
 
 HORIZONS = (50, 100, 200, 400)
 
@@ -174,17 +174,23 @@ def one_horizon(case, N: int, runs: int, with_dense: bool) -> tuple[dict[str, fl
     assert s4.steps == N and abs(s3.objective - r3.objective) <= 1e-6 * (1 + r3.objective)
     cells["P4 banded"], cells["P3 banded"] = b4, b3
     if with_dense:
-        d4, q4 = median_ms(partial(dense, synthesis.most_robust, *case, N), 1)
-        d3, q3 = median_ms(partial(dense, synthesis.min_norm_trajectory, *case, N), 1)
-        assert q4.steps == N
-        assert abs(q3.objective - r3.objective) <= 1e-6 * (1 + r3.objective)
-        cells["P4 dense"], cells["P3 dense"] = d4, d3
+        try:
+            d4, q4 = median_ms(partial(dense, synthesis.most_robust, *case, N), 1)
+            d3, q3 = median_ms(partial(dense, synthesis.min_norm_trajectory, *case, N), 1)
+        except RobustJumpError as err:  # the dense solvers can fail on long horizons
+            print(f"   dense formulation failed at N = {N}: {err}")
+            cells["P4 dense"] = cells["P3 dense"] = float("inf")
+        else:
+            assert q4.steps == N
+            assert abs(q3.objective - r3.objective) <= 1e-6 * (1 + r3.objective)
+            cells["P4 dense"], cells["P3 dense"] = d4, d3
     tc, vc, _ = cvx_min_norm(*case, N)
     cells["cvxpy P3"] = tc
     return cells, f"{r3.objective:10.6f} {vc:10.6f}"
 
 
-def scaling(runs: int, dense_limit: float, horizons: tuple[int, ...]) -> None:
+def scaling(runs: int, dense_limit: float, horizons: tuple[int, ...],
+            sizes: tuple[int, ...] = (2, 4, 8)) -> None:
     print("time per problem, median ms; ratio = t(N)/t(50) / (N/50)")
     keys = ("P4 auto", "P4 dense", "P4 banded", "P3 auto", "P3 dense", "P3 banded",
             "cvxpy P3")
@@ -192,7 +198,7 @@ def scaling(runs: int, dense_limit: float, horizons: tuple[int, ...]) -> None:
             + f" | {'|u| ours':>10} {'|u| cvxpy':>10}")
     print(head)
     print("-" * len(head))
-    for n in (2, 4, 8):
+    for n in sizes:
         for m in (1, 2):
             case = box_system(n, m, seed=10 * n + m)
             base: dict[str, float] = {}
@@ -240,9 +246,11 @@ def main() -> None:
     ap.add_argument("--dense-limit", type=float, default=3.0,
                     help="stop timing the dense formulation once one solve exceeds this (s)")
     ap.add_argument("--quick", action="store_true", help="N = 50 and 100 only")
+    ap.add_argument("--n", type=int, nargs="+", default=[2, 4, 8], help="state dimensions")
     args = ap.parse_args()
     print(f"DENSE_MAX_VARIABLES = {synthesis.DENSE_MAX_VARIABLES}")
-    scaling(args.runs, args.dense_limit, HORIZONS[:2] if args.quick else HORIZONS)
+    scaling(args.runs, args.dense_limit, HORIZONS[:2] if args.quick else HORIZONS,
+            tuple(args.n))
     arm(max(args.runs, 50))
 
 
