@@ -145,6 +145,9 @@ class SectionedConfig:
     """
 
     SECTIONS: ClassVar[dict[str, type]] = {}
+    #: Value of the optional top-level key ``system`` this configuration accepts (``None``:
+    #: no such key).
+    SYSTEM: ClassVar[str | None] = None
 
     def check_sections(self) -> None:
         """Raise :class:`~robustjump.errors.ConfigError` unless every section has its class."""
@@ -164,6 +167,12 @@ class SectionedConfig:
         """
         if not isinstance(data, Mapping):
             raise ConfigError(f"scenario must be a table, got {type(data).__name__}")
+        if "system" in data and cls.SYSTEM is not None:
+            if data["system"] != cls.SYSTEM:
+                raise ConfigError(
+                    f"system must be {cls.SYSTEM!r} for this scenario, got {data['system']!r}"
+                )
+            data = {k: v for k, v in data.items() if k != "system"}
         unknown = sorted(set(data) - set(cls.SECTIONS))
         if unknown:
             raise ConfigError(

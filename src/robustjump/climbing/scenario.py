@@ -519,6 +519,7 @@ class Scenario(SectionedConfig):
     """
 
     SECTIONS: ClassVar[dict[str, type]] = _SECTIONS
+    SYSTEM: ClassVar[str | None] = "climbing"
 
     robot: RobotParams = field(default_factory=RobotParams)
     jump: JumpParams = field(default_factory=JumpParams)

@@ -1,0 +1,1 @@
+"""The throwing arm: a planar two-link arm that releases a ball into a basket."""
