@@ -1,0 +1,257 @@
+r"""Release states and free-fall carries of the throwing arm.
+
+* :func:`release_candidates` -- release states that land the ball at the basket centre
+  with the least tip speed from each tip position (the minimum-speed launch to a point:
+  :math:`v^2 = g(\Delta y + \sqrt{\Delta x^2 + \Delta y^2})`), the tip within a fraction of
+  the reach and the joint rates within their limits, slowest first.
+* :func:`auto_release` -- ``nominal.release = "auto"``: the slowest candidate that a swing
+  from the start reaches under the torque limits
+  (:func:`robustjump.throwing.swing.smoothest_swing`).
+* :func:`freefall_carry` -- the insight behind the robust throw.  If the tip moves along
+  the ball's own free-fall path, the ball in the gripper is in free fall (the gripper
+  pushes on it with no force), and a release at any instant of that motion puts the ball
+  on the same parabola: every state of the carry lies in the release preimage.  The carry
+  is the longest stretch of a parabola through the basket centre that the arm can follow
+  with its joint rates within their limits and the torques of the inverse dynamics within
+  a fraction of their limits.  The parabolas searched launch from points of the circle of
+  radius ``reach_fraction`` of the reach towards the basket centre at a grid of angles.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robustjump.errors import UnreachableError
+from robustjump.throwing.arm import ThrowingArm
+from robustjump.throwing.swing import Swing, smoothest_swing
+
+__all__ = ["release_candidates", "auto_release", "Carry", "carry_states", "freefall_carry"]
+
+FloatArray = NDArray[np.float64]
+
+
+def _joint_state(arm: ThrowingArm, p: FloatArray, v: FloatArray, elbow: float) -> FloatArray:
+    q = arm.inverse_kinematics(p, elbow)
+    qd = np.linalg.solve(arm.tip_jacobian(q), v[..., None])[..., 0]
+    return np.concatenate([q, qd], axis=-1)
+
+
+def release_candidates(
+    arm: ThrowingArm, rate_limits: ArrayLike, reach_fraction: float = 0.9,
+    angles: int = 721, radii: int = 4,
+) -> tuple[FloatArray, FloatArray]:
+    """Release states landing at the basket centre, slowest tip first.
+
+    Parameters
+    ----------
+    arm : ThrowingArm
+    rate_limits : array_like, shape (2,)
+        rad/s.
+    reach_fraction : float
+        The tip stays within this fraction of the reach.
+    angles, radii : int
+        Tip positions searched: ``angles`` directions times ``radii`` distances up to the
+        bound.
+
+    Returns
+    -------
+    states : ndarray, shape (k, 4)
+    speeds : ndarray, shape (k,)
+        Tip speeds, m/s, ascending.
+    """
+    lim = np.asarray(rate_limits, float)
+    g = arm.gravity
+    xT, yT = arm.target
+    phi = np.linspace(-np.pi, np.pi, angles, endpoint=False)
+    rs = reach_fraction * arm.reach * np.linspace(1.0, 0.55, radii)
+    states, speeds = [], []
+    for r in rs:
+        p = np.stack([r * np.cos(phi), r * np.sin(phi)], -1)
+        dx, dy = xT - p[:, 0], yT - p[:, 1]
+        v2 = g * (dy + np.hypot(dx, dy))
+        th = np.arctan2(v2, g * dx)
+        v = np.sqrt(v2)[:, None] * np.stack([np.cos(th), np.sin(th)], -1)
+        for elbow in (1.0, -1.0):
+            x = _joint_state(arm, p, v, elbow)
+            ok = np.all(np.isfinite(x), axis=1) & np.all(np.abs(x[:, 2:]) <= lim, axis=1)
+            ok &= arm.goal_margin(x) <= -0.5 * arm.half_width
+            states.append(x[ok])
+            speeds.append(np.sqrt(v2)[ok])
+    X, S = np.concatenate(states), np.concatenate(speeds)
+    order = np.argsort(S, kind="stable")
+    return X[order], S[order]
+
+
+def auto_release(
+    arm: ThrowingArm, start: ArrayLike, rate_limits: ArrayLike, dt: float,
+    tries: int = 4,
+) -> tuple[FloatArray, Swing]:
+    """The slowest release candidate a swing from ``start`` reaches, and that swing.
+
+    Raises
+    ------
+    UnreachableError
+        If no candidate exists (the basket is too far for the rate limits) or no swing
+        reaches the ``tries`` slowest distinct ones.
+    """
+    X, S = release_candidates(arm, rate_limits)
+    if not X.shape[0]:
+        raise UnreachableError(
+            f"unreachable: no release with the tip within 90 % of the reach and joint rates "
+            f"within {list(np.asarray(rate_limits, float))} rad/s lands the ball in the "
+            f"basket at {list(arm.target)}"
+        )
+    tried: list[FloatArray] = []
+    last: UnreachableError | None = None
+    for x in X:
+        if any(np.max(np.abs(x - y)) < 0.2 for y in tried):
+            continue
+        tried.append(x)
+        try:
+            return x, smoothest_swing(arm, start, x, dt)
+        except UnreachableError as err:
+            last = err
+        if len(tried) >= tries:
+            break
+    raise UnreachableError(
+        f"unreachable: none of the {len(tried)} slowest release states is reached from the "
+        f"start under the torque limits ({last})"
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class Carry:
+    """A stretch of the ball's free-fall path that the arm follows.
+
+    Attributes
+    ----------
+    times : ndarray, shape (K,)
+        Instants of the stretch on its parabola's clock, s (0 at the launch point).
+    states : ndarray, shape (K, 4)
+        Arm states along it (every one a release landing at the basket centre).
+    torques : ndarray, shape (K, 2)
+        Inverse-dynamics torques along it, N m.
+    launch : ndarray, shape (2, 2)
+        Position and velocity of the parabola at time 0.
+    elbow : float
+        Sign of ``q2`` along the carry.
+    """
+
+    times: FloatArray
+    states: FloatArray
+    torques: FloatArray
+    launch: FloatArray
+    elbow: float
+
+    @property
+    def duration(self) -> float:
+        """s."""
+        return float(self.times[-1] - self.times[0])
+
+
+def carry_states(arm: ThrowingArm, launch: ArrayLike, t: ArrayLike, elbow: float
+                 ) -> tuple[FloatArray, FloatArray]:
+    """Arm states and inverse-dynamics torques with the tip on the ball's path at ``t``."""
+    pv = np.asarray(launch, float)
+    tt = np.asarray(t, float)[..., None]
+    gv = np.array([0.0, -arm.gravity])
+    p = pv[0] + pv[1] * tt + 0.5 * gv * tt**2
+    v = pv[1] + gv * tt
+    x = _joint_state(arm, p, v, elbow)
+    l1, l2 = arm.link_lengths
+    q1, q12 = x[..., 0], x[..., 0] + x[..., 1]
+    w1, w12 = x[..., 2], x[..., 2] + x[..., 3]
+    jdot = np.stack([-l1 * np.cos(q1) * w1**2 - l2 * np.cos(q12) * w12**2,
+                     -l1 * np.sin(q1) * w1**2 - l2 * np.sin(q12) * w12**2], -1)
+    qdd = np.linalg.solve(arm.tip_jacobian(x[..., :2]), (gv - jdot)[..., None])[..., 0]
+    return x, arm.inverse_dynamics(x, qdd)
+
+
+def _longest_run(ok: NDArray[np.bool_]) -> tuple[int, int]:
+    """``(start, stop)`` of the longest run of True (``stop`` exclusive); (0, 0) if none."""
+    best, cur = (0, 0), None
+    for i, v in enumerate(np.append(ok, False)):
+        if v and cur is None:
+            cur = i
+        elif not v and cur is not None:
+            if i - cur > best[1] - best[0]:
+                best = (cur, i)
+            cur = None
+    return best
+
+
+def freefall_carry(
+    arm: ThrowingArm, rate_limits: ArrayLike, torque_fraction: float = 0.9,
+    reach_fraction: float = 0.9, angles: int = 36, launch_angles: int = 16,
+    sample: float = 2.5e-3, horizon: float = 1.2,
+) -> Carry:
+    """The longest free-fall carry over a family of parabolas through the basket centre.
+
+    Parameters
+    ----------
+    arm : ThrowingArm
+    rate_limits : array_like, shape (2,)
+        rad/s.
+    torque_fraction : float
+        The inverse-dynamics torques stay within this fraction of the limits.
+    reach_fraction : float
+        Launch points lie on the circle of this fraction of the reach.
+    angles, launch_angles : int
+        Launch points and launch directions searched.
+    sample : float
+        Time step of the search along each parabola, s.
+    horizon : float
+        The stretch is sought within ``horizon`` s before and after the launch point.
+
+    Raises
+    ------
+    UnreachableError
+        If no parabola through the basket centre can be carried at all.
+    """
+    lim = np.asarray(rate_limits, float)
+    tau = torque_fraction * np.asarray(arm.torque_limits, float)
+    g = arm.gravity
+    xT, yT = arm.target
+    r = reach_fraction * arm.reach
+    t = np.arange(-horizon, horizon + 0.5 * sample, sample)
+    best: Carry | None = None
+    for phi in np.linspace(-np.pi, np.pi, angles, endpoint=False):
+        p0 = r * np.array([np.cos(phi), np.sin(phi)])
+        dx, dy = xT - p0[0], yT - p0[1]
+        if dx <= 0:
+            continue
+        # launch angles above the straight line to the basket, each with the speed that
+        # lands the ball at its centre: dy = dx tan(th) - g dx^2 / (2 v^2 cos^2 th)
+        base = np.arctan2(dy, dx)
+        for th in np.linspace(base + 0.05, 0.5 * np.pi - 0.05, launch_angles):
+            den = dx * np.tan(th) - dy
+            if den <= 0:
+                continue
+            v = np.sqrt(g * dx**2 / (2 * np.cos(th) ** 2 * den))
+            launch = np.array([p0, v * np.array([np.cos(th), np.sin(th)])])
+            # the stretch must end before the ball reaches the basket
+            t_land = dx / launch[1, 0]
+            for elbow in (1.0, -1.0):
+                with np.errstate(invalid="ignore"):
+                    x, tq = carry_states(arm, launch, t, elbow)
+                pos = np.hypot(*(launch[0] + launch[1] * t[:, None]
+                                 + 0.5 * np.array([0.0, -g]) * t[:, None] ** 2).T)
+                ok = (np.all(np.isfinite(x), axis=1) & (pos <= r + 1e-9) & (t < t_land)
+                      & np.all(np.abs(x[:, 2:]) <= lim, axis=1)
+                      & np.all(np.abs(tq) <= tau, axis=1))
+                ok &= np.abs(x[:, 1]) >= 0.05  # away from the straight-arm singularity
+                a, b = _longest_run(ok)
+                if b - a >= 2 and (best is None or t[b - 1] - t[a] > best.duration):
+                    xs = x[a:b].copy()
+                    xs[:, :2] = np.unwrap(xs[:, :2], axis=0)  # a continuous motion
+                    best = Carry(times=t[a:b], states=xs, torques=tq[a:b], launch=launch,
+                                 elbow=elbow)
+    if best is None:
+        raise UnreachableError(
+            "unreachable: the arm cannot follow any free-fall path through the basket "
+            f"at {list(arm.target)} within its rate and torque limits"
+        )
+    return best

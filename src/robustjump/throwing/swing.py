@@ -1,0 +1,232 @@
+r"""The smoothest swing from a start state to a given state: minimum :math:`\int\tau^2`.
+
+The torques are piecewise constant over steps of ``dt`` (the control of every plan of the
+package); the states are the RK4 rollout of :func:`robustjump.core.integrate.rollout`.
+Direct collocation: the horizon is cut into segments of ``hold`` control steps, each with
+one held torque; the unknowns are those torques and the states at the segment joints, the
+cost is :math:`\sum_k \|\tau_k\|^2 dt`, the constraints are the Hermite-Simpson defects of
+the segments (with the exact Jacobians of the arm) and the bounds the torque limits; SLSQP
+(scipy) solves it.  A minimum-norm Gauss-Newton correction of the last torques (on the
+control step) then removes the arrival error.  Several horizons are tried and the cheapest
+arrival is kept.  The answer is re-simulated by the adaptive integrator
+(:func:`robustjump.core.integrate.simulate`) and accepted only if it arrives within
+``tol``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import minimize
+
+from robustjump.core import integrate
+from robustjump.core.maneuver import input_bounds
+from robustjump.errors import UnreachableError
+from robustjump.throwing.arm import ThrowingArm
+
+__all__ = ["Swing", "smoothest_swing", "arrival_jacobian"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class Swing:
+    """A swing from ``start`` under ``torque`` (N, 2), arriving at ``states[-1]``.
+
+    Attributes
+    ----------
+    start : ndarray, shape (4,)
+    torque : ndarray, shape (N, 2)
+    states : ndarray, shape (N + 1, 4)
+        RK4 rollout.
+    dt : float
+    cost : float
+        :math:`\\int \\tau^2 dt`, N^2 m^2 s.
+    arrival_error : float
+        Largest coordinate error of the adaptive re-simulation at the goal.
+    """
+
+    start: FloatArray
+    torque: FloatArray
+    states: FloatArray
+    dt: float
+    cost: float
+    arrival_error: float
+
+    @property
+    def duration(self) -> float:
+        """s."""
+        return self.torque.shape[0] * self.dt
+
+
+def arrival_jacobian(A: FloatArray, B: FloatArray) -> FloatArray:
+    """:math:`\\partial x_N/\\partial u` ``(n, N m)`` from per-step derivatives ``A`` (N, n, n),
+    ``B`` (N, n, m)."""
+    N, n, m = B.shape
+    out = np.empty((n, N * m))
+    P = np.eye(n)
+    for k in range(N - 1, -1, -1):
+        out[:, k * m:(k + 1) * m] = P @ B[k]
+        P = P @ A[k]
+    return out
+
+
+def _collocation(arm: ThrowingArm, start: FloatArray, goal: FloatArray, K: int,
+                       hold: int, dt: float, substeps: int) -> tuple[FloatArray, float]:
+    """Torques (K, 2), each held ``hold`` steps, of the cheapest arrival, and its defect."""
+    lo, hi = input_bounds(arm)
+    n, m = 4, 2
+    h = hold * dt
+    scale = np.array([1.0, 1.0, 10.0, 10.0])
+    nu, ns = K * m, (K - 1) * n
+
+    def split(z: FloatArray) -> tuple[FloatArray, FloatArray]:
+        u = z[:nu].reshape(K, m)
+        S = np.vstack([start, z[nu:].reshape(K - 1, n), goal])
+        return u, S
+
+    cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
+    eye = np.eye(n)
+
+    def defects(z: FloatArray) -> tuple[FloatArray, FloatArray]:
+        # Hermite-Simpson collocation of each segment under its held torque
+        key = z.tobytes()
+        if key in cache:
+            return cache[key]
+        u, S = split(z)
+        a, b = S[:-1], S[1:]
+        fa, fb = arm.dynamics(a, u), arm.dynamics(b, u)
+        Aa, Ba = arm.jacobians(a, u)
+        Ab, Bb = arm.jacobians(b, u)
+        xm = 0.5 * (a + b) + h / 8 * (fa - fb)
+        fm = arm.dynamics(xm, u)
+        Am, Bm = arm.jacobians(xm, u)
+        d = (b - a - h / 6 * (fa + 4 * fm + fb)) / scale
+        # derivatives of x_mid and of the defect
+        dxm_da = 0.5 * eye + h / 8 * Aa
+        dxm_db = 0.5 * eye - h / 8 * Ab
+        dxm_du = h / 8 * (Ba - Bb)
+        dd_da = -eye - h / 6 * (Aa + 4 * Am @ dxm_da)
+        dd_db = eye - h / 6 * (Ab + 4 * Am @ dxm_db)
+        dd_du = -h / 6 * (Ba + 4 * (Am @ dxm_du + Bm) + Bb)
+        J = np.zeros((K * n, nu + ns))
+        for k in range(K):
+            r = slice(k * n, (k + 1) * n)
+            J[r, k * m:(k + 1) * m] = dd_du[k] / scale[:, None]
+            if k >= 1:
+                J[r, nu + (k - 1) * n:nu + k * n] = dd_da[k] / scale[:, None]
+            if k <= K - 2:
+                J[r, nu + k * n:nu + (k + 1) * n] = dd_db[k] / scale[:, None]
+        cache.clear()
+        cache[key] = (d.ravel(), J)
+        return cache[key]
+
+    # initial guess: straight line in state space, zero torque
+    s = np.linspace(0.0, 1.0, K + 1)[1:-1, None]
+    z0 = np.concatenate([np.zeros(nu), (start + s * (goal - start)).ravel()])
+    w = np.concatenate([np.full(nu, h / 1e3), np.zeros(ns)])
+    bounds = list(zip(np.tile(lo, K), np.tile(hi, K), strict=True)) + [(None, None)] * ns
+    res = minimize(
+        lambda z: float(np.sum(w * z * z)), z0, jac=lambda z: 2 * w * z, method="SLSQP",
+        bounds=bounds,
+        constraints=[{"type": "eq", "fun": lambda z: defects(z)[0],
+                      "jac": lambda z: defects(z)[1]}],
+        options={"maxiter": 300, "ftol": 1e-14},
+    )
+    z = res.x.copy()
+    z[:nu] = np.clip(z[:nu], np.tile(lo, K), np.tile(hi, K))
+    u, _ = split(z)
+    X = integrate.rollout(arm, start, np.repeat(u, hold, axis=0), dt, substeps)
+    assert isinstance(X, np.ndarray)
+    return u, float(np.max(np.abs((X[-1] - goal) / scale)))
+
+
+def _polish(arm: ThrowingArm, start: FloatArray, goal: FloatArray, u: FloatArray, dt: float,
+            substeps: int, iterations: int = 6) -> tuple[FloatArray, float]:
+    """Minimum-norm Gauss-Newton corrections of the last torques until the rollout arrives."""
+    lo, hi = input_bounds(arm)
+    u = u.copy()
+    err = np.inf
+    tail = min(u.shape[0], 40)
+    for _ in range(iterations):
+        X, A, B = integrate.rollout(arm, start, u, dt, substeps, sensitivities=True)
+        r = goal - X[-1]
+        err = float(np.max(np.abs(r)))
+        if err < 1e-10:
+            break
+        J = arrival_jacobian(A[-tail:], B[-tail:])
+        du = J.T @ np.linalg.solve(J @ J.T, r)
+        u[-tail:] = np.clip(u[-tail:] + du.reshape(tail, 2), lo, hi)
+    X = integrate.rollout(arm, start, u, dt, substeps)
+    assert isinstance(X, np.ndarray)
+    return u, float(np.max(np.abs(goal - X[-1])))
+
+
+def smoothest_swing(
+    arm: ThrowingArm,
+    start: ArrayLike,
+    goal: ArrayLike,
+    dt: float,
+    horizons: Sequence[float] = (0.4, 0.55, 0.7, 0.9),
+    *,
+    substeps: int = 4,
+    hold: int = 4,
+    tol: float = 1e-6,
+) -> Swing:
+    """The cheapest swing (least :math:`\\int\\tau^2`) from ``start`` to ``goal`` (module notes).
+
+    Parameters
+    ----------
+    arm : ThrowingArm
+    start, goal : array_like, shape (4,)
+    dt : float
+        Control step, s.
+    horizons : sequence of float
+        Durations tried, s (rounded to whole steps).
+    substeps : int
+        RK4 steps per control step.
+    hold : int
+        Control steps each optimised torque is held (the multiple-shooting segments).
+    tol : float
+        Largest arrival error accepted (rad, rad/s), after the adaptive re-simulation.
+
+    Raises
+    ------
+    UnreachableError
+        If no horizon arrives within ``tol`` under the torque limits; the message gives the
+        closest arrival.
+    """
+    x0 = np.asarray(start, float)
+    xg = np.asarray(goal, float)
+    best: Swing | None = None
+    closest = np.inf
+    for T in horizons:
+        K = max(2, int(round(T / (hold * dt))))
+        uk, err = _collocation(arm, x0, xg, K, hold, dt, substeps)
+        if err > 1e-2:
+            closest = min(closest, err)
+            continue
+        u, err = _polish(arm, x0, xg, np.repeat(uk, hold, axis=0), dt, substeps)
+        closest = min(closest, err)
+        if err > tol:
+            continue
+        sim = integrate.simulate(arm, x0, u, dt)
+        arr = float(np.max(np.abs(sim.states[-1] - xg)))
+        if arr > tol:
+            closest = min(closest, arr)
+            continue
+        X = integrate.rollout(arm, x0, u, dt, substeps)
+        assert isinstance(X, np.ndarray)
+        cost = float(np.sum(u**2) * dt)
+        if best is None or cost < best.cost:
+            best = Swing(start=x0, torque=u, states=X, dt=dt, cost=cost, arrival_error=arr)
+    if best is None:
+        raise UnreachableError(
+            "unreachable: no swing of " + ", ".join(f"{T:g}" for T in horizons)
+            + f" s from {x0.round(4).tolist()} reaches {xg.round(4).tolist()} under the torque "
+            f"limits {list(arm.torque_limits)} (closest scaled arrival error {closest:.3g})"
+        )
+    return best
