@@ -32,6 +32,7 @@ LAYERS = {
     "stepresults": 3,
     "routes": 3,
     "report": 4,
+    "throwreport": 4,
     "plots": 4,
     "cli": 5,
     "commands": 5,

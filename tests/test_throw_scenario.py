@@ -112,3 +112,28 @@ def test_configuration_reference_lists_every_key_with_its_default() -> None:
         for key, cell in tables[section].items():
             assert tomllib.loads(f"v = {cell}")["v"] == pytest.approx(keys[key]) if not \
                 isinstance(keys[key], str) else tomllib.loads(f"v = {cell}")["v"] == keys[key]
+
+
+def test_reproduce_picks_the_system_from_the_flag_or_the_file(tmp_path: Path) -> None:
+    import argparse
+
+    from robustjump.cli import build_parser
+    from robustjump.commands.reproduce_throw import chosen_system
+
+    throw = tmp_path / "throw.toml"
+    throw.write_text(ThrowScenario.embedded().to_toml(), "utf-8")
+    climb = tmp_path / "climb.toml"
+    climb.write_text('system = "climbing"\n', "utf-8")
+    plain = tmp_path / "plain.toml"
+    plain.write_text("[robot]\nmass = 2.0\n", "utf-8")
+    ns = argparse.Namespace
+    assert chosen_system(ns(config=None, system=None)) == "climbing"
+    assert chosen_system(ns(config=None, system="throw")) == "throw"
+    assert chosen_system(ns(config=str(throw), system=None)) == "throw"
+    assert chosen_system(ns(config=str(throw), system="throw")) == "throw"
+    assert chosen_system(ns(config=str(climb), system=None)) == "climbing"
+    assert chosen_system(ns(config=str(plain), system=None)) == "climbing"
+    with pytest.raises(ConfigError, match="contradicts"):
+        chosen_system(ns(config=str(climb), system="throw"))
+    args = build_parser().parse_args(["reproduce", "--system", "throw", "--out", "x"])
+    assert args.system == "throw"

@@ -38,11 +38,18 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "(default: planner.time_limit)")
     p.add_argument("--quiet", action="store_true", help="no progress display")
     add_figure_args(p)
+    p.add_argument("--system", choices=("climbing", "throw"), default=None,
+                   help="the system (default: the scenario's system key, else climbing); "
+                        "throw runs the throwing arm (robustjump.throwing)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the pipeline and write its files."""
+    from robustjump.commands import reproduce_throw
+
+    if reproduce_throw.chosen_system(args) == "throw":
+        return reproduce_throw.run(args)
     # the pipeline loads the solvers and numba: imported when the command runs, not for --help
     from robustjump.pipeline import STEPS, PipelineError, run_pipeline
     from robustjump.report import is_paper_scenario, write_outputs

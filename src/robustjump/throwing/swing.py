@@ -170,7 +170,7 @@ def smoothest_swing(
     start: ArrayLike,
     goal: ArrayLike,
     dt: float,
-    horizons: Sequence[float] = (0.4, 0.55, 0.7, 0.9),
+    horizons: Sequence[float] = (0.5, 0.8),
     *,
     substeps: int = 4,
     hold: int = 4,

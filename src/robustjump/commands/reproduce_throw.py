@@ -1,0 +1,59 @@
+"""``robustjump reproduce --system throw``: the throwing arm end to end."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from robustjump.config import read_toml
+from robustjump.core.io import staged_output
+from robustjump.errors import ConfigError
+
+
+def chosen_system(args: argparse.Namespace) -> str:
+    """``--system``, else the ``system`` key of ``--config``, else ``"climbing"``.
+
+    Raises
+    ------
+    ConfigError
+        If ``--system`` contradicts the file's ``system`` key, or that key is unknown.
+    """
+    from robustjump.scenarios import system_of
+
+    declared = system_of(read_toml(args.config)) if getattr(args, "config", None) else None
+    given = getattr(args, "system", None)
+    if given and declared and "system" in read_toml(args.config) and given != declared:
+        raise ConfigError(f"--system {given} contradicts system = {declared!r} in {args.config}")
+    return given or declared or "climbing"
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the throw and write its files."""
+    from robustjump.throwing.pipeline import run_throw
+    from robustjump.throwing.scenario import ThrowScenario
+    from robustjump.throwreport import write_throw_outputs
+
+    scenario = (ThrowScenario.from_toml(args.config) if getattr(args, "config", None)
+                else ThrowScenario.embedded())
+    t0 = time.perf_counter()
+
+    def say(stage: str) -> None:
+        if not args.quiet:
+            print(f"[throw] {stage}  ({time.perf_counter() - t0:5.1f} s)", file=sys.stderr,
+                  flush=True)
+
+    result = run_throw(scenario, progress=say)
+    with staged_output(args.out) as stage:
+        summary = write_throw_outputs(result, stage)
+    tr = summary["trajectories"]
+    best = summary["best"]
+    print(f"wrote {args.out}/ in {time.perf_counter() - t0:.1f} s")
+    print(f"  time in the release preimage: arbitrary "
+          f"{tr['arbitrary']['time_in_preimage_nonlinear']:.4f} s, most robust ({best}) "
+          f"{tr[best]['time_in_preimage_nonlinear']:.4f} s")
+    at = summary["success_at_delay_max"]
+    print(f"  success at delays uniform in [0, {scenario.release.delay_max}] s: "
+          f"{best} {100 * at[best]['success_rate']:.3f} %, arbitrary "
+          f"{100 * at['arbitrary']['success_rate']:.3f} %")
+    return 0

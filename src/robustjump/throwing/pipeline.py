@@ -1,0 +1,395 @@
+"""The throw, end to end, through the core: arbitrary, most-robust and non-convex throws.
+
+:func:`run_throw` takes a :class:`~robustjump.throwing.scenario.ThrowScenario` and
+
+1. resolves the nominal release state (``"auto"``: :func:`~robustjump.throwing.release.
+   auto_release`) and plans the *arbitrary* throw, the smoothest swing from the start to it
+   (:func:`~robustjump.throwing.swing.smoothest_swing`), the release commanded on arrival;
+2. linearises the arm at the nominal release state (:func:`robustjump.core.subset.
+   linearized_model`), certifies a convex subset of the release preimage around it in 4-D
+   (a slab between two planes parallel to the tangent plane of :math:`x_{cross} = x_T`, cut
+   by a box; :func:`robustjump.core.subset.user_subset`, shrunk until certified), and solves
+   Problems 2-5 there with both torques (:mod:`robustjump.core.synthesis`); the
+   *most-robust* throw is the swing to the Problem 4 window's first state followed by its
+   torques;
+3. starts the non-convex SCP on the nonlinear arm (:func:`robustjump.core.scp.
+   non_convex_most_robust`) from the free-fall carry (:func:`~robustjump.throwing.release.
+   freefall_carry`): the *non-convex* throw is the swing to the SCP window's first state
+   followed by its torques;
+4. re-simulates every throw from the start with the adaptive integrator and measures its
+   continuous time in the release preimage from the release command
+   (:func:`robustjump.core.windowcheck.window_time_in_goal`), and estimates the success
+   rate against the delay, uniform in ``[0, D']`` (:func:`success_vs_delay`).
+
+Past the end of its torques a throw holds the last torque (the convention of
+:mod:`robustjump.core.montecarlo`).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robustjump.core import integrate
+from robustjump.core.maneuver import input_bounds
+from robustjump.core.montecarlo import estimate_success
+from robustjump.core.polytope import Polytope
+from robustjump.core.scp import ScpSettings, non_convex_most_robust
+from robustjump.core.stats import SuccessEstimate
+from robustjump.core.subset import linearized_model, user_subset
+from robustjump.core.synthesis import (
+    feasible_trajectory,
+    min_norm_trajectory,
+    most_precise,
+    most_robust,
+)
+from robustjump.core.windowcheck import window_time_in_goal
+from robustjump.errors import CertificationError, InfeasibleError, UnreachableError
+from robustjump.throwing.arm import ThrowingArm
+from robustjump.throwing.release import Carry, auto_release, carry_states, freefall_carry
+from robustjump.throwing.scenario import ThrowScenario
+from robustjump.throwing.swing import smoothest_swing
+
+__all__ = ["Throw", "ThrowRun", "measure_throw", "release_states", "success_vs_delay",
+           "slab_subset",
+           "run_throw"]
+
+FloatArray = NDArray[np.float64]
+Progress = Callable[[str], None]
+
+
+@dataclass(frozen=True, eq=False)
+class Throw:
+    """A whole throw from the start state.
+
+    Attributes
+    ----------
+    name : str
+    start : ndarray, shape (4,)
+    torque : ndarray, shape (N, 2)
+        N m, held over steps of ``dt``; the last is held past the end.
+    dt : float
+    window_start_index : int
+        Step at which the release is commanded.
+    window_steps : int
+        Steps of the synthesised window (the delays it is designed to tolerate).
+    time_in_preimage_nonlinear : float
+        Continuous stay in the release preimage from the release command, re-simulated
+        from the start with the adaptive integrator, s.
+    """
+
+    name: str
+    start: FloatArray
+    torque: FloatArray
+    dt: float
+    window_start_index: int
+    window_steps: int
+    time_in_preimage_nonlinear: float
+
+    def summary(self) -> dict[str, Any]:
+        """The ``summary.json`` entry of the throw."""
+        return {
+            "start": self.start.tolist(), "torque": self.torque.tolist(), "dt": self.dt,
+            "window_start_index": self.window_start_index, "window_steps": self.window_steps,
+            "time_in_preimage_nonlinear": self.time_in_preimage_nonlinear,
+        }
+
+
+def measure_throw(arm: ThrowingArm, start: ArrayLike, torque: ArrayLike, dt: float,
+                  window_start_index: int, horizon: float) -> float:
+    """Continuous time in the release preimage from the release command (DOP853), s."""
+    u = np.asarray(torque, float)
+    k = int(window_start_index)
+    sim = integrate.simulate(arm, start, u[:k], dt) if k else None
+    x = sim.states[-1] if sim is not None else np.asarray(start, float)
+    rest = u[k:] if k < u.shape[0] else u[-1:]
+    return float(window_time_in_goal(arm, x, rest, dt, horizon)["t_exit"])
+
+
+def _grid(arm: ThrowingArm, throw: Throw, until: float) -> tuple[FloatArray, FloatArray]:
+    """RK4 states on the control grid up to ``until`` s, and the torques (last one held)."""
+    steps = int(np.ceil(until / throw.dt)) + 1
+    u = throw.torque
+    if steps > u.shape[0]:
+        u = np.vstack([u, np.repeat(u[-1:], steps - u.shape[0], axis=0)])
+    X = integrate.rollout(arm, throw.start, u[:steps], throw.dt, 4)
+    assert isinstance(X, np.ndarray)
+    return X, u[:steps]
+
+
+def release_states(arm: ThrowingArm, throw: Throw, delays: ArrayLike,
+                   grid: tuple[FloatArray, FloatArray] | None = None) -> FloatArray:
+    """States at the release command plus each delay (RK4 on the control grid), (k, 4).
+
+    ``grid`` (states and torques on the control grid, long enough) saves the rollout.
+    """
+    d = np.asarray(delays, float)
+    t = throw.window_start_index * throw.dt + d
+    X, u = _grid(arm, throw, float(t.max()) if d.size else 0.0) if grid is None else grid
+    steps = u.shape[0]
+    j = np.clip(np.floor(t / throw.dt + 1e-12).astype(int), 0, steps - 1)
+    h = np.clip(t - j * throw.dt, 0.0, None)
+    return integrate.advance(arm, X[j], u[j], h, 4)
+
+
+def success_vs_delay(arm: ThrowingArm, throw: Throw, delay_max: Sequence[float],
+                     samples: int, seed: int = 0) -> list[SuccessEstimate]:
+    """Success rate (Wilson 95 % interval) with the delay uniform in ``[0, D']`` per ``D'``."""
+    rng = np.random.default_rng(seed)
+    grid = _grid(arm, throw, throw.window_start_index * throw.dt + max(delay_max, default=0.0))
+    out = []
+    for D in delay_max:
+        d = rng.uniform(0.0, float(D), samples)
+        out.append(estimate_success(arm, release_states(arm, throw, d, grid)))
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class ThrowRun:
+    """Everything :func:`run_throw` computed.
+
+    Attributes
+    ----------
+    scenario : ThrowScenario
+    arm : ThrowingArm
+    nominal : ndarray, shape (4,)
+    throws : dict of str to Throw
+        ``"arbitrary"``, ``"most_robust"``, ``"non_convex"``.
+    synthesis : dict
+        Problems 2-5 on the linearisation: steps, objectives and solve times.
+    subset : dict
+        The certified convex subset: half-widths, slab, certificate.
+    carry : Carry
+    delays : list of float
+        The ``D'`` of the success curves, s.
+    success : dict of str to list of SuccessEstimate
+    success_at_D : dict of str to SuccessEstimate
+    timings : dict of str to float
+    """
+
+    scenario: ThrowScenario
+    arm: ThrowingArm
+    nominal: FloatArray
+    throws: dict[str, Throw]
+    synthesis: dict[str, Any]
+    subset: dict[str, Any]
+    carry: Carry
+    delays: list[float]
+    success: dict[str, list[SuccessEstimate]]
+    success_at_D: dict[str, SuccessEstimate]
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def best(self) -> Throw:
+        """The most robust of ``most_robust`` and ``non_convex`` (longest time in the
+        preimage)."""
+        a, b = self.throws["most_robust"], self.throws["non_convex"]
+        return a if a.time_in_preimage_nonlinear >= b.time_in_preimage_nonlinear else b
+
+    def summary(self) -> dict[str, Any]:
+        """The ``summary.json`` of a run."""
+        arb = self.throws["arbitrary"].time_in_preimage_nonlinear
+        best = self.best
+        return {
+            "system": "throw",
+            "scenario": self.scenario.resolved_dict(),
+            "nominal_release": self.nominal.tolist(),
+            "trajectories": {k: t.summary() for k, t in self.throws.items()},
+            "best": best.name,
+            "ratio_best_to_arbitrary": (best.time_in_preimage_nonlinear / arb
+                                        if arb > 0 else None),
+            "synthesis": self.synthesis,
+            "subset": self.subset,
+            "carry": {"duration": self.carry.duration, "launch": self.carry.launch.tolist(),
+                      "elbow": self.carry.elbow,
+                      "max_abs_torque": np.abs(self.carry.torques).max(axis=0).tolist()},
+            "success_vs_delay": {
+                "delay_max": self.delays,
+                **{k: [e.to_dict() for e in v] for k, v in self.success.items()},
+            },
+            "success_at_delay_max": {k: e.to_dict() for k, e in self.success_at_D.items()},
+            "timings": self.timings,
+        }
+
+
+def slab_subset(arm: ThrowingArm, nominal: FloatArray, dt: float, max_steps: int,
+                 half_steps: float = 3.0, across: float = 0.05, fraction: float = 0.5,
+                 tries: int = 8) -> tuple[Polytope, dict[str, Any]]:
+    """A certified convex subset of the release preimage about ``nominal``: a slab between
+    two planes parallel to the tangent plane of :math:`x_{cross} = x_T`, long along the
+    free-fall direction of motion (in which :math:`x_{cross}` does not change) and short
+    across it; shrunk by 0.6 until :func:`robustjump.core.subset.user_subset` certifies it."""
+    grad = arm.goal_constraints(nominal[None])[1][0, 0]  # gradient of x_cross
+    g_norm = float(np.linalg.norm(grad))
+    n = grad / g_norm
+    # the free-fall motion through the nominal state (tip on the ball's parabola)
+    pos, vel = arm.tip(nominal)
+    xs, _ = carry_states(arm, np.array([pos, vel]), np.array([-1e-4, 1e-4]),
+                         float(np.sign(nominal[1]) or 1.0))
+    d = (xs[1] - xs[0]) / 2e-4
+    speed = float(np.linalg.norm(d))
+    d = d - (d @ n) * n
+    d /= np.linalg.norm(d)
+    basis = np.linalg.qr(np.column_stack([n, d, np.eye(4)[:, :2]]))[0]
+    t1, t2 = basis[:, 2], basis[:, 3]
+    e = float(arm.flight(nominal[None]).x_cross[0] - arm.target[0])
+    last: Exception | None = None
+    for k in range(tries):
+        s = 0.6**k
+        w = fraction * arm.half_width / g_norm
+        L = half_steps * speed * dt * s
+        r = across * s
+        F = np.vstack([n, -n, d, -d, t1, -t1, t2, -t2])
+        off = np.array([w - e / g_norm, w + e / g_norm, L, L, r, r, r, r])
+        g = off + F @ nominal
+        try:
+            res = user_subset(arm, F, g, nominal, dt, max_steps,
+                              certify_options={"initial_cells": 4, "target_fraction": 0.0,
+                                               "max_evaluations": 400_000})
+        except CertificationError as err:
+            last = err
+            continue
+        return res.polytope, {"F": F.tolist(), "g": g.tolist(), "scale": s,
+                              "along_half_length": L, "across_half_width": r,
+                              "slab_half_width": w,
+                              "certificate": res.certificate.to_dict(),
+                              "window_steps": res.window_steps}
+    raise CertificationError(f"no slab about the nominal release could be certified: {last}")
+
+
+def _carry_init(arm: ThrowingArm, carry: Carry, dt: float, offset: int
+                ) -> tuple[FloatArray, FloatArray]:
+    """The carry from sample ``offset`` as a plan: first state and midpoint torques."""
+    step = int(round(dt / float(carry.times[1] - carry.times[0])))
+    idx = np.arange(offset + step // 2, carry.times.size - step // 2, step)
+    lo, hi = input_bounds(arm)
+    return carry.states[offset].copy(), np.clip(carry.torques[idx], lo, hi)
+
+
+def run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: int = 100_000,
+              delays: Sequence[float] | None = None, seed: int = 0,
+              scp_extra_steps: int = 4, progress: Progress | None = None) -> ThrowRun:
+    """Run the throw end to end (module notes).
+
+    Parameters
+    ----------
+    scenario : ThrowScenario
+    samples : int
+        Monte-Carlo samples per point of the success curves.
+    samples_at_D : int
+        Samples of the success rate at ``D = release.delay_max``.
+    delays : sequence of float, optional
+        The ``D'`` of the curves (default 0 to 0.1 s in steps of 0.01 s).
+    seed : int
+        Root seed of the delay draws.
+    scp_extra_steps : int
+        Steps the SCP may grow the carry's window by.
+    progress : callable, optional
+        Called with the name of each stage as it starts.
+
+    Raises
+    ------
+    UnreachableError
+        If no release state, carry or swing exists under the limits.
+    """
+    say = progress or (lambda _s: None)
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    arm = ThrowingArm.from_scenario(scenario)
+    dt = scenario.synthesis.dt
+    start = np.asarray(scenario.start.state, float)
+    rates = scenario.arm.joint_rate_limits
+    horizon = scenario.synthesis.max_window
+    max_steps = scenario.synthesis.max_steps
+    D = scenario.release.delay_max
+
+    say("arbitrary")
+    if scenario.nominal.automatic:
+        nominal, swing = auto_release(arm, start, rates, dt)
+    else:
+        nominal = np.asarray(scenario.nominal.release, float)
+        swing = smoothest_swing(arm, start, nominal, dt)
+    n_sw = swing.torque.shape[0]
+    t_arb = measure_throw(arm, start, swing.torque, dt, n_sw, horizon)
+    throws = {"arbitrary": Throw("arbitrary", start, swing.torque, dt, n_sw,
+                                 int(np.floor(t_arb / dt + 1e-9)), t_arb)}
+    timings["arbitrary"] = time.perf_counter() - t0
+
+    say("convex")
+    t1 = time.perf_counter()
+    poly, subset = slab_subset(arm, nominal, dt, max_steps)
+    model = linearized_model(arm, nominal, dt)
+    lo, hi = input_bounds(arm)
+    synthesis: dict[str, Any] = {}
+    try:
+        p4 = most_robust(model, poly, lo, hi, max_steps)
+    except InfeasibleError as err:  # no state of the subset survives one step
+        synthesis["most_robust"] = {"steps": 0, "reason": err.reason, "message": str(err)}
+        sw4 = swing
+        u4 = swing.torque
+        window4 = 0
+    else:
+        steps = max(int(p4.steps), 1)
+        p2 = feasible_trajectory(model, poly, lo, hi, steps)
+        p3 = min_norm_trajectory(model, poly, lo, hi, steps)
+        p5 = most_precise(model, poly, lo, hi, steps, nominal)
+        synthesis = {name: {"steps": int(r.steps), "objective": float(r.objective),
+                            "solve_time": float(r.solve_time),
+                            "max_residual": float(r.max_residual)}
+                     for name, r in (("feasible", p2), ("min_norm", p3), ("most_robust", p4),
+                                     ("most_precise", p5))}
+        sw4 = smoothest_swing(arm, start, p4.x0, dt)
+        u4 = np.vstack([sw4.torque, np.asarray(p4.u).reshape(-1, 2)])
+        window4 = int(p4.steps)
+    n4 = sw4.torque.shape[0]
+    t4 = measure_throw(arm, start, u4, dt, n4, horizon)
+    throws["most_robust"] = Throw("most_robust", start, u4, dt, n4, window4, t4)
+    timings["convex"] = time.perf_counter() - t1
+
+    say("non_convex")
+    t2 = time.perf_counter()
+    carry = freefall_carry(arm, rates, sample=0.5 * dt)
+    box_lo = carry.states.min(axis=0) - np.array([0.3, 0.3, 3.0, 3.0])
+    box_hi = carry.states.max(axis=0) + np.array([0.3, 0.3, 3.0, 3.0])
+    box_lo[2:] = np.maximum(box_lo[2:], -np.asarray(rates))
+    box_hi[2:] = np.minimum(box_hi[2:], np.asarray(rates))
+    chosen: Throw | None = None
+    last: Exception | None = None
+    for offset in (0, 20, 40):
+        if offset >= carry.times.size - 4:
+            break
+        x0, u0 = _carry_init(arm, carry, dt, offset)
+        try:
+            res = non_convex_most_robust(
+                arm, (x0, u0), np.vstack([box_lo, box_hi]), dt, ScpSettings(max_iter=15),
+                max_steps=min(max_steps, u0.shape[0] + scp_extra_steps), max_window=horizon)
+            swn = smoothest_swing(arm, start, res.x0, dt)
+        except (InfeasibleError, UnreachableError) as err:
+            last = err
+            continue
+        un = np.vstack([swn.torque, res.u])
+        nn = swn.torque.shape[0]
+        tn = measure_throw(arm, start, un, dt, nn, horizon)
+        chosen = Throw("non_convex", start, un, dt, nn, int(res.window_steps), tn)
+        break
+    if chosen is None:
+        raise UnreachableError(f"unreachable: no swing reaches a free-fall carry ({last})")
+    throws["non_convex"] = chosen
+    timings["non_convex"] = time.perf_counter() - t2
+
+    say("monte_carlo")
+    t3 = time.perf_counter()
+    grid = [round(0.01 * k, 10) for k in range(11)] if delays is None else list(delays)
+    success = {k: success_vs_delay(arm, t, grid, samples, seed) for k, t in throws.items()}
+    at_D = {k: success_vs_delay(arm, t, [D], samples_at_D, seed + 1)[0]
+            for k, t in throws.items()}
+    timings["monte_carlo"] = time.perf_counter() - t3
+    timings["total"] = time.perf_counter() - t0
+    return ThrowRun(scenario=scenario, arm=arm, nominal=nominal, throws=throws,
+                    synthesis=synthesis, subset=subset, carry=carry, delays=grid,
+                    success=success, success_at_D=at_D, timings=timings)

@@ -1,0 +1,63 @@
+"""The throw end to end on a coarse setting: the three throws, their windows re-simulated,
+Monte-Carlo, and the files of ``reproduce --system throw``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robustjump.throwing.pipeline import release_states, run_throw
+from robustjump.throwing.scenario import ThrowScenario
+from robustjump.throwreport import write_throw_outputs
+
+KEYS = {"start", "torque", "dt", "window_start_index", "window_steps",
+        "time_in_preimage_nonlinear"}
+
+
+@pytest.fixture(scope="module")
+def run():  # type: ignore[no-untyped-def]
+    return run_throw(ThrowScenario.embedded().replace(synthesis={"dt": 0.01}), samples=200,
+                     samples_at_D=5000, delays=[0.0, 0.04, 0.1])
+
+
+def test_three_throws_from_rest(run) -> None:  # type: ignore[no-untyped-def]
+    arm = run.arm
+    for name, t in run.throws.items():
+        assert np.array_equal(t.start, run.scenario.start.state), name
+        assert np.all(np.abs(t.torque) <= np.asarray(arm.torque_limits) + 1e-9), name
+    # the arbitrary throw lands in the basket at zero delay
+    arb = run.throws["arbitrary"]
+    assert float(arm.goal_margin(release_states(arm, arb, [0.0])[0])) <= 0.0
+
+
+def test_the_most_robust_throw_tolerates_its_window(run) -> None:  # type: ignore[no-untyped-def]
+    arm, best = run.arm, run.best
+    D = run.scenario.release.delay_max
+    t_best = best.time_in_preimage_nonlinear
+    t_arb = run.throws["arbitrary"].time_in_preimage_nonlinear
+    assert t_best >= 0.2 and t_best >= D
+    assert t_best >= 30 * t_arb
+    # every delay in the window lands (dense, on the re-simulated throw)
+    d = np.linspace(0.0, best.window_steps * best.dt, 400)
+    assert np.all(arm.goal_margin(release_states(arm, best, d)) <= 0.0)
+    assert run.success_at_D[best.name].rate >= 0.999
+    assert run.success_at_D["arbitrary"].rate < run.success_at_D[best.name].rate
+
+
+def test_outputs(run, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    summary = write_throw_outputs(run, tmp_path)
+    for f in ("summary.json", "report.md", "throw.gif", "throw_torques.png",
+              "throw_preimage_sections.png", "throw_success_vs_delay.png",
+              "throw_strobe_most_robust.png"):
+        assert (tmp_path / f).stat().st_size > 0, f
+    data = json.loads((tmp_path / "summary.json").read_text("utf-8"))
+    assert data == json.loads(json.dumps(summary))
+    assert set(data["trajectories"]) == {"arbitrary", "most_robust", "non_convex"}
+    for t in data["trajectories"].values():
+        assert set(t) == KEYS
+        assert len(t["start"]) == 4 and np.asarray(t["torque"]).shape[1] == 2
+    assert ThrowScenario.from_dict(data["scenario"]) == run.scenario
+    assert "tube acceleration" in (tmp_path / "report.md").read_text("utf-8").lower()
