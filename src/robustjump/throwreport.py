@@ -8,7 +8,7 @@ from typing import Any
 
 from robustjump.core.io import write_json
 from robustjump.plots import throw as plots
-from robustjump.throwing.pipeline import ThrowRun
+from robustjump.throwing.pipeline import ThrowRun, release_states, throw_states
 
 __all__ = ["write_throw_outputs", "throw_report"]
 
@@ -72,17 +72,25 @@ def throw_report(run: ThrowRun) -> str:
 def write_throw_outputs(run: ThrowRun, out: Path, gif: bool = True) -> dict[str, Any]:
     """Write every file of the run into ``out``; returns the summary."""
     out = Path(out)
+    states = {name: throw_states(run.arm, t) for name, t in run.throws.items()}
+    delays = (0.0, 0.02, 0.04, 0.08)
+    best = run.best.name
+
+    def strobe(name: str) -> Any:
+        rel = release_states(run.arm, run.throws[name], delays)
+        return plots.strobe(run, name, states[name], delays, rel)
+
     figs = {
-        "throw_preimage_sections.png": plots.preimage_sections(run),
-        "throw_strobe_most_robust.png": plots.strobe(run, run.best.name),
-        "throw_strobe_arbitrary.png": plots.strobe(run, "arbitrary"),
+        "throw_preimage_sections.png": plots.preimage_sections(run, states),
+        "throw_strobe_most_robust.png": strobe(best),
+        "throw_strobe_arbitrary.png": strobe("arbitrary"),
         "throw_torques.png": plots.torques(run),
         "throw_success_vs_delay.png": plots.success_curves(run),
     }
     for name, fig in figs.items():
         fig.savefig(out / name, dpi=110)
     if gif:
-        plots.throw_animation(run, out / "throw.gif")
+        plots.throw_animation(run, out / "throw.gif", best, states[best])
     summary = run.summary()
     write_json(out / "summary.json", summary)
     (out / "report.md").write_text(throw_report(run), "utf-8")

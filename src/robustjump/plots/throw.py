@@ -10,38 +10,22 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
-from robustjump.core import integrate
 from robustjump.plots.base import new_figure
-from robustjump.throwing.arm import ThrowingArm
-from robustjump.throwing.pipeline import Throw, ThrowRun, release_states
 
-__all__ = ["throw_states", "preimage_sections", "strobe", "torques", "success_curves",
-           "throw_animation"]
+__all__ = ["preimage_sections", "strobe", "torques", "success_curves", "throw_animation"]
 
 FloatArray = NDArray[np.float64]
 COLOURS = {"arbitrary": "tab:gray", "most_robust": "tab:blue", "non_convex": "tab:red"}
 
 
-def throw_states(arm: ThrowingArm, throw: Throw, extra: float = 0.0) -> FloatArray:
-    """RK4 states of a throw on its control grid, ``extra`` s past its torques (held)."""
-    u = throw.torque
-    more = int(round(extra / throw.dt))
-    if more:
-        u = np.vstack([u, np.repeat(u[-1:], more, axis=0)])
-    X = integrate.rollout(arm, throw.start, u, throw.dt, 4)
-    assert isinstance(X, np.ndarray)
-    return X
-
-
-def _window(arm: ThrowingArm, throw: Throw) -> FloatArray:
-    X = throw_states(arm, throw)
-    k = throw.window_start_index
-    return X[k:k + max(throw.window_steps, 0) + 1]
-
-
-def preimage_sections(run: ThrowRun, resolution: int = 160) -> Figure:
+def preimage_sections(run: Any, states: dict[str, FloatArray], resolution: int = 160
+                      ) -> Figure:
     """Two 2-D sections of the 4-D release preimage through the nominal state, with the
-    windows of the three throws (projected)."""
+    windows of the three throws (projected).
+
+    ``run`` is a :class:`~robustjump.throwing.pipeline.ThrowRun`, ``states`` the control-grid
+    states of each throw (:func:`robustjump.throwing.pipeline.throw_states`).
+    """
     arm, x0 = run.arm, run.nominal
     fig = new_figure((12.0, 5.0))
     axes = fig.subplots(1, 2)
@@ -56,7 +40,8 @@ def preimage_sections(run: ThrowRun, resolution: int = 160) -> Figure:
         ax.contourf(A, B, (m <= 0).astype(float), levels=[0.5, 1.5], colors=["#f4c28f"])
         ax.contour(A, B, m, levels=[0.0], colors="tab:orange", linewidths=0.6)
         for name, t in run.throws.items():
-            W = _window(arm, t)
+            k = t.window_start_index
+            W = states[name][k:k + max(t.window_steps, 0) + 1]
             ax.plot(W[:, i], W[:, j], ".-", ms=3, color=COLOURS[name],
                     label=f"{name} ({t.time_in_preimage_nonlinear:.3f} s)")
         ax.plot(x0[i], x0[j], "k*", ms=9, label="nominal release")
@@ -70,17 +55,21 @@ def preimage_sections(run: ThrowRun, resolution: int = 160) -> Figure:
     return fig
 
 
-def _draw_basket(ax: Any, arm: ThrowingArm) -> None:
+def _draw_basket(ax: Any, arm: Any) -> None:
     xT, yT = arm.target
     w = arm.half_width
     ax.plot([xT - w, xT - w, xT + w, xT + w], [yT + 0.15, yT, yT, yT + 0.15], "k-", lw=2)
 
 
-def strobe(run: ThrowRun, name: str, delays: Sequence[float] = (0.0, 0.02, 0.04, 0.08)
-           ) -> Figure:
-    """The arm at every few steps of a throw and the ball's arc for several delays."""
+def strobe(run: Any, name: str, states: FloatArray, delays: Sequence[float],
+           releases: FloatArray) -> Figure:
+    """The arm at every few steps of a throw and the ball's arc for several delays.
+
+    ``states`` are the throw's control-grid states, ``releases`` the states at the release
+    command plus each delay (:func:`robustjump.throwing.pipeline.release_states`).
+    """
     arm, t = run.arm, run.throws[name]
-    X = throw_states(arm, t)
+    X = states
     fig = new_figure((8.0, 5.0))
     ax = fig.subplots()
     l1 = arm.link_lengths[0]
@@ -89,7 +78,7 @@ def strobe(run: ThrowRun, name: str, delays: Sequence[float] = (0.0, 0.02, 0.04,
         p, _ = arm.tip(X[k])
         shade = 0.25 + 0.6 * k / X.shape[0]
         ax.plot([0, e[0], p[0]], [0, e[1], p[1]], "-", color=(0, 0, 0, shade), lw=1)
-    xs = release_states(arm, t, np.asarray(delays, float))
+    xs = releases
     cmap = ("tab:green", "tab:blue", "tab:purple", "tab:red", "tab:brown")
     for d, x, c in zip(delays, xs, cmap, strict=False):
         tt = np.linspace(0.0, float(arm.flight(x).t_cross) * 1.05 + 0.05, 200)
@@ -106,7 +95,7 @@ def strobe(run: ThrowRun, name: str, delays: Sequence[float] = (0.0, 0.02, 0.04,
     return fig
 
 
-def torques(run: ThrowRun) -> Figure:
+def torques(run: Any) -> Figure:
     """Joint torques of the three throws against time, with the limits and release command."""
     fig = new_figure((10.0, 6.0))
     axes = fig.subplots(2, 1, sharex=True)
@@ -126,7 +115,7 @@ def torques(run: ThrowRun) -> Figure:
     return fig
 
 
-def success_curves(run: ThrowRun) -> Figure:
+def success_curves(run: Any) -> Figure:
     """Success rate against the largest delay D', with 95 % intervals."""
     fig = new_figure((7.0, 4.5))
     ax = fig.subplots()
@@ -145,15 +134,15 @@ def success_curves(run: ThrowRun) -> Figure:
     return fig
 
 
-def throw_animation(run: ThrowRun, path: str | Path, name: str | None = None,
+def throw_animation(run: Any, path: str | Path, name: str, states: FloatArray,
                     fps: int = 25) -> Path:
-    """``throw.gif``: the throw and the ball's flight after a release at the window's
-    middle (Pillow writer)."""
+    """``throw.gif``: the throw ``name`` (control-grid ``states``) and the ball's flight
+    after a release at the window's middle (Pillow writer)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     arm = run.arm
-    t = run.best if name is None else run.throws[name]
-    X = throw_states(arm, t)
+    t = run.throws[name]
+    X = states
     k_rel = t.window_start_index + max(t.window_steps, 0) // 2
     x_rel = X[min(k_rel, X.shape[0] - 1)]
     f = arm.flight(x_rel)

@@ -56,6 +56,7 @@ from robustjump.throwing.scenario import ThrowScenario
 from robustjump.throwing.swing import smoothest_swing
 
 __all__ = ["Throw", "ThrowRun", "measure_throw", "release_states", "success_vs_delay",
+           "throw_states",
            "slab_subset",
            "run_throw"]
 
@@ -120,6 +121,13 @@ def _grid(arm: ThrowingArm, throw: Throw, until: float) -> tuple[FloatArray, Flo
     X = integrate.rollout(arm, throw.start, u[:steps], throw.dt, 4)
     assert isinstance(X, np.ndarray)
     return X, u[:steps]
+
+
+def throw_states(arm: ThrowingArm, throw: Throw) -> FloatArray:
+    """RK4 states of a throw on its control grid, ``(N + 1, 4)``."""
+    X = integrate.rollout(arm, throw.start, throw.torque, throw.dt, 4)
+    assert isinstance(X, np.ndarray)
+    return X
 
 
 def release_states(arm: ThrowingArm, throw: Throw, delays: ArrayLike,
