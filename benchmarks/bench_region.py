@@ -131,13 +131,12 @@ def main() -> None:
         from robustjump.views import subset_grid
 
         _, sol = subset.robust_window(robot, res.polytope, nominal, dt, max_steps)
-        fig = new_figure((6.0, 4.6))
+        fig = new_figure((9.0, 4.6), layout="constrained")
         ax = fig.subplots()
         plot_subset(res, subset_grid(res, robot, 241), ax=ax,
                     window_states=None if sol is None else sol.states)
         ax.set_title("Certified convex subset of the goal preimage (paper scenario)",
                      fontsize=10)
-        fig.tight_layout()
         fig.savefig(args.figure, dpi=90)
         print(f"wrote {args.figure}")
 
