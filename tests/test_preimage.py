@@ -85,6 +85,40 @@ def test_matches_brute_force_on_random_states(engine):
         assert abs(cd.distance[i] - ref) <= 1e-9, (th[i], om[i], cd.distance[i], ref)
 
 
+_FLAT = """
+import math, sys
+import numpy as np
+from robustjump import ClimbingRobot
+from robustjump.climbing.preimage import catch_distance
+rows = []
+for end in (1, 2):
+    for px in (-5.0, -2.0, 3.0):
+        robot = ClimbingRobot(peg_offset=(px, 0.0), catch_end=end)
+        th = np.array([-math.pi / 2, math.pi / 2, 0.0, math.pi])
+        cd = catch_distance(robot, th, np.zeros(4), engine=sys.argv[1])
+        rows.append([end, px, *cd.distance.tolist()])
+print(rows)
+"""
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_flat_distance_terminates(engine):
+    # an end that starts at rest beside a level peg: the distance is flat to 1e-12 m near
+    # t = 0, and a search that splits every cell it cannot prune never ends; run in a
+    # subprocess so that a regression fails instead of hanging the suite
+    import ast
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _FLAT, engine], capture_output=True,
+                         text=True, timeout=240, check=True)
+    for end, px, *dist in ast.literal_eval(out.stdout.strip()):
+        robot = ClimbingRobot(peg_offset=(px, 0.0), catch_end=end)
+        for th, d in zip((-math.pi / 2, math.pi / 2, 0.0, math.pi), dist, strict=True):
+            ref, _, _, _ = _brute_force(robot, th, 0.0, end)
+            assert abs(d - ref) <= 1e-9, (end, px, th, d, ref)
+
+
 @pytest.mark.parametrize("engine", ENGINES)
 def test_time_returned_realises_the_distance(engine):
     rng = np.random.default_rng(7)

@@ -379,7 +379,9 @@ def _split_cell(th, w, r0x, r0y, v0x, v0y, g, h, sh, aw, ta, width, qpp_hi, qpp_
             da, ga, g2a, va, Qa = vals[i, 0], vals[i, 1], vals[i, 2], vals[i, 3], vals[i, 4]
             db, gb, g2b, vb, Qb = (vals[i + 1, 0], vals[i + 1, 1], vals[i + 1, 2],
                                    vals[i + 1, 3], vals[i + 1, 4])
-            ub = U * (1.0 + 1e-12)
+            # split only what may improve the minimum by more than the cut (CUT_REL,
+            # CUT_ABS of catch_numpy): a flat distance would split without end
+            ub = U * (1.0 - 1e-12) - 1e-12
             if _annulus_lb(Qa, Qb, qpp_hi, qpp_lo, q, h) > ub:
                 continue
             qm = max(da, db) + 1.0

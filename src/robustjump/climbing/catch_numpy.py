@@ -31,7 +31,7 @@ from robustjump.climbing.flight import (
     half_second_derivative,
 )
 
-__all__ = ["NumpyEngine", "COARSE_CELLS", "PHASE_STEP", "PATH_STEP"]
+__all__ = ["NumpyEngine", "COARSE_CELLS", "PHASE_STEP", "PATH_STEP", "CUT_REL", "CUT_ABS"]
 
 FloatArray = NDArray[np.float64]
 
@@ -47,6 +47,13 @@ PHASE_STEP = 0.7
 PATH_STEP = 0.7
 #: Relative slack on the pruning comparisons (guards against rounding).
 _PRUNE_SLACK = 1e-12
+#: A cell is split further only when its lower bound is below ``U (1 - CUT_REL) - CUT_ABS``
+#: (``U`` the best distance found): a cell that cannot improve the minimum by more than that
+#: is dropped.  Without it a distance that is flat to 1e-12 m over an interval (an end that
+#: starts at rest beside a level peg) keeps every cell of the interval, four times more at
+#: every level.  The minimum is exact to ``CUT_ABS + CUT_REL U`` m plus rounding.
+CUT_REL = 1e-12
+CUT_ABS = 1e-12
 #: Levels of four-way splitting of cells that the derivative test cannot decide.
 _MAX_SPLIT_DEPTH = 24
 #: Newton iterations before a bracket is accepted as it is.
@@ -478,7 +485,7 @@ class NumpyEngine:
                                  g1a[sel], g1b[sel], par, U, best_d, best_t)
             if not undecided.any():
                 return
-            ub = np.take(U, st) * slack
+            ub = np.take(U, st) * (1.0 - CUT_REL) - CUT_ABS
             undecided &= cell.lb <= ub
             if depth < _MAX_SPLIT_DEPTH - 1:
                 # f'/2 >= (linear interpolation) - e on the cell: integrate from either end
