@@ -21,6 +21,14 @@ from robustjump.core.io import to_jsonable
 from robustjump.core.iris import iris
 from robustjump.core.polytope import Polytope
 from robustjump.core.record import Record, record_format
+from robustjump.core.mpc import MPCSettings
+from robustjump.core.robustness import (
+    Candidate,
+    RobustnessChoice,
+    RobustnessSettings,
+    choose,
+    score_plans,
+)
 from robustjump.core.scp import ScpSettings
 from robustjump.core.stats import SuccessEstimate
 from robustjump.core.tvlqr import LQRWeights, design_tvlqr
@@ -108,6 +116,11 @@ def _instances(run: PipelineResult) -> dict[str, list[Any]]:
     empty = evaluate_jump(run.scenario, (0.0, 9.0), 1, tiny)
     ev = FieldEvaluation((jump, empty), 2, 1, reach_bound(run.scenario), 0, 2, 1.5)
     route = plan_route(field, [jump])
+    rob = RobustnessSettings(headroom=(0.0, 0.5), margin=(0.0,), samples=30)
+    scored = [run.plans["most_robust"].plan, run.plans["most_precise"].plan]
+    ests = score_plans(robot, scored, settings, 30)
+    cands = (Candidate(0.0, 0.0, 21, 0.21, ests[0], "a"), Candidate(0.5, 0.0, 10, 0.1, ests[1], "b"),
+             Candidate(0.5, 0.01, 0, 0.0, None, "", "InfeasibleError: none"))
     return {
         "Field": [field],
         "ReachBound": [ev.bound],
@@ -115,6 +128,11 @@ def _instances(run: PipelineResult) -> dict[str, list[Any]]:
         "PlanOutcome": [p for p in (jump.robust, jump.arbitrary) if p is not None],
         "FieldEvaluation": [ev],
         "Route": [route],
+        "MPCSettings": [MPCSettings(), MPCSettings(lead=3, margin=0.01, block=2)],
+        "RobustnessSettings": [rob, RobustnessSettings()],
+        "Candidate": list(cands),
+        "RobustnessChoice": [RobustnessChoice(rob, 0.1, 0, cands, choose(cands),
+                                              {"note": "x"})],
         "GlobalWindow": [coarse],
         "KernelPath": [coarse.path],
         "PlanValidation": list(report.plans),

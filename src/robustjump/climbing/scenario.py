@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 
 from robustjump.config import SectionedConfig, parse_toml, set_field
 from robustjump.core import checks
+from robustjump.core.robustness import RobustnessSettings
 from robustjump.core.validation import ValidationSettings
 from robustjump.errors import ConfigError
 
@@ -32,6 +33,7 @@ __all__ = [
     "RegionParams",
     "NonConvexParams",
     "GlobalParams",
+    "RobustnessParams",
     "Scenario",
 ]
 
@@ -230,7 +232,7 @@ class ValidateParams(ValidationSettings):
     The fields and their checks are those of
     :class:`robustjump.core.validation.ValidationSettings`; the per-state vectors
     (``initial_error``, ``measurement_noise``, ``lqr_q``, ``lqr_qf``) have the climber's two
-    entries (theta rad, thetadot rad/s).
+    entries (theta rad, thetadot rad/s); ``mpc_margin`` is in metres of catch distance.
     """
 
     state_dim: ClassVar[int | None] = 2
@@ -485,6 +487,17 @@ class GlobalParams:
         put("refine", checks.integer(self.refine, "global_mode.refine", 0, 3))
 
 
+@dataclass(frozen=True)
+class RobustnessParams(RobustnessSettings):
+    """The choice of torque headroom and catch margin (``robustjump validate --robust``).
+
+    The fields and their checks are those of
+    :class:`robustjump.core.robustness.RobustnessSettings`: ``headroom`` in N m (the plan's
+    torque stays within ``torque_limit - h``), ``margin`` in m (its window stays where the
+    catch distance is at most ``catch_radius - mu``).
+    """
+
+
 _SECTIONS: dict[str, type] = {
     "robot": RobotParams,
     "jump": JumpParams,
@@ -497,6 +510,7 @@ _SECTIONS: dict[str, type] = {
     "region": RegionParams,
     "nonconvex": NonConvexParams,
     "global_mode": GlobalParams,
+    "robustness": RobustnessParams,
 }
 
 
@@ -532,6 +546,7 @@ class Scenario(SectionedConfig):
     region: RegionParams = field(default_factory=RegionParams)
     nonconvex: NonConvexParams = field(default_factory=NonConvexParams)
     global_mode: GlobalParams = field(default_factory=GlobalParams)
+    robustness: RobustnessParams = field(default_factory=RobustnessParams)
 
     def __post_init__(self) -> None:
         self.check_sections()

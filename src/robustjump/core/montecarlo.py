@@ -32,7 +32,7 @@ import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -47,6 +47,7 @@ from robustjump.errors import DimensionError
 
 __all__ = [
     "NoiseModel",
+    "Feedback",
     "SampleBatch",
     "SuccessCheck",
     "nominal_states",
@@ -58,6 +59,22 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+
+@runtime_checkable
+class Feedback(Protocol):
+    """A state-feedback controller along a plan (the interface of the closed loops)."""
+
+    @property
+    def steps(self) -> int:
+        """Control steps covered."""
+        ...
+
+    def command(self, k: int, x_measured: ArrayLike) -> FloatArray:
+        """Saturated commands at step ``k`` for measured states of shape (..., n)."""
+        ...
+
+
 #: ``check(x) -> bool array``: does a transition at each state ``x`` (shape (k, n)) succeed?
 SuccessCheck = Callable[[FloatArray], NDArray[np.bool_]]
 
@@ -200,7 +217,7 @@ def simulate_batch(
     last_step: int,
     noise: NoiseModel,
     seed: np.random.SeedSequence | int,
-    controller: TimeVaryingLQR | None = None,
+    controller: TimeVaryingLQR | Feedback | None = None,
     first_step: int = 0,
     substeps: int = 1,
 ) -> SampleBatch:
@@ -220,9 +237,11 @@ def simulate_batch(
         errors, its input noise and its measurement noise from three streams fixed by the
         seed and the block, so that the open and closed loops simulated from the same seed
         meet the same disturbances.
-    controller : TimeVaryingLQR, optional
+    controller : TimeVaryingLQR or Feedback, optional
         Closed loop when given (its horizon must cover ``last_step`` steps); open loop
-        (the plan's input) otherwise.
+        (the plan's input) otherwise.  Any :class:`Feedback` (e.g. the receding-horizon
+        controller of :mod:`robustjump.core.mpc`) is asked for its saturated commands at
+        every step; the LQR has an inlined fast path.
     first_step : int
         First step whose state is kept.
     substeps : int
@@ -281,7 +300,7 @@ def _simulate_block(
     system: Maneuver, plan: Plan, n: int, last_step: int, sigma_u: float,
     init_std: FloatArray, meas_std: FloatArray, rngs: list[np.random.Generator],
     u_nom: FloatArray, bounds: tuple[FloatArray, FloatArray],
-    controller: TimeVaryingLQR | None, first_step: int, substeps: int,
+    controller: TimeVaryingLQR | Feedback | None, first_step: int, substeps: int,
     out: tuple[FloatArray, FloatArray, FloatArray],
 ) -> tuple[float, int]:
     """One block of :func:`simulate_batch`, written into the views ``out``."""
@@ -296,6 +315,10 @@ def _simulate_block(
     for k in range(last_step):
         if controller is None:
             u = np.broadcast_to(u_nom[k], (n, m))
+        elif not isinstance(controller, TimeVaryingLQR):
+            x_hat = x + meas_std * rng_meas.standard_normal((n, n_state)) if measured else x
+            u = np.asarray(controller.command(k, x_hat), dtype=float)
+            n_sat += int(np.count_nonzero((u <= bounds[0]) | (u >= bounds[1])))
         else:
             err = x - controller.nominal_states[k]
             if measured:

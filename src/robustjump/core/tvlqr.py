@@ -30,7 +30,7 @@ system's input bounds, where :math:`\hat x_k` is the state it measures at step `
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -207,6 +207,9 @@ class TimeVaryingLQR(Record):
         (non-Joseph) form; the design is rejected if it exceeds ``tol``.
     min_eigenvalue : float
         Smallest eigenvalue of any :math:`S_k` (positive for a valid design).
+    phi, gamma : ndarray, shape (N, n, n) and (N, n, m), optional
+        The discretised linearisation of every step (kept by :func:`design_tvlqr` for
+        controllers built on top of this one; not serialised).
     """
 
     dt: float
@@ -219,6 +222,8 @@ class TimeVaryingLQR(Record):
     weights: LQRWeights
     riccati_residual: float
     min_eigenvalue: float
+    phi: FloatArray | None = field(default=None, repr=False)
+    gamma: FloatArray | None = field(default=None, repr=False)
 
     @property
     def steps(self) -> int:
@@ -390,6 +395,8 @@ def design_tvlqr(
         weights=weights,
         riccati_residual=residual,
         min_eigenvalue=min_eig,
+        phi=Phis,
+        gamma=Gams,
     )
 
 

@@ -21,6 +21,11 @@ Digital controller at f Hz
 Noise
     Input noise, initial-state error and measurement noise as in
     :mod:`robustjump.core.montecarlo`.
+Controllers
+    The noisy curve is computed open loop, with the time-varying LQR and (``mpc``) with the
+    receding-horizon re-synthesis of :mod:`robustjump.core.mpc`; the three meet the same
+    draws.  The report names the plan and controller with the best lower confidence bound
+    at ``objective_jitter`` (:meth:`ValidationReport.recommendation`).
 
 Random numbers come from ``numpy.random.SeedSequence(seed)``: every plan gets a child
 sequence keyed by its label and every sweep point a child of that, so the same seed gives
@@ -31,16 +36,12 @@ numbers: the curves differ only through what they vary).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import zlib
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
-from typing import Any, ClassVar
 
 import numpy as np
 
-from robustjump.core import checks
 from robustjump.core.maneuver import Maneuver, input_bounds
 from robustjump.core.montecarlo import (
     TIME_SLACK,
@@ -48,14 +49,17 @@ from robustjump.core.montecarlo import (
     SampleBatch,
     SuccessCheck,
     estimate_success,
+    seed_child,
     simulate_batch,
     transition_states,
 )
+from robustjump.core.mpc import design_mpc
 from robustjump.core.plan import Plan
-from robustjump.core.record import Record
-from robustjump.core.stats import CI_METHODS, SuccessEstimate, curve
-from robustjump.core.tvlqr import LQRWeights, design_tvlqr
-from robustjump.errors import ConfigError, DimensionError
+from robustjump.core.stats import SuccessEstimate
+from robustjump.core.tvlqr import TimeVaryingLQR, design_tvlqr
+from robustjump.core.validation_report import PlanValidation, ValidationReport
+from robustjump.core.validation_settings import ValidationSettings
+from robustjump.errors import ConfigError
 
 __all__ = [
     "ValidationSettings",
@@ -69,325 +73,7 @@ __all__ = [
 FloatArray = np.ndarray
 Progress = Callable[[int], None]
 
-_DEFAULT_JITTER = (*(round(0.0025 * i, 10) for i in range(8)),
-                   *(round(0.01 * i, 10) for i in range(2, 21)))
-_STATE_VECTORS = ("initial_error", "measurement_noise", "lqr_q", "lqr_qf")
 
-
-@dataclass(frozen=True)
-class ValidationSettings(Record):
-    """What ``validate`` sweeps: the ``[validate]`` section of a scenario, for any system.
-
-    Every field is checked once, here; the messages name it ``validate.<field>``.  The four
-    per-state vectors must have one entry per state coordinate (all the same length, and
-    :attr:`state_dim` entries where a subclass fixes it).
-
-    Attributes
-    ----------
-    samples, seed : int
-        Monte-Carlo samples per point; root seed.
-    jitter : tuple of float
-        Half-widths J of the uniform transition-time error, s.  Half of each plan's window
-        is added to the list for that plan, so the claim "robust for J up to half the
-        window" is checked where it is tightest.
-    controller_rates : tuple of float
-        Sample rates f of a digital controller that commands the transition, Hz.
-    torque_noise : float
-        Std of the white input noise per control step of the noisy curves.
-    torque_noise_levels : tuple of float
-        Input-noise stds of the input-noise sweep.
-    initial_error, measurement_noise : tuple of float
-        Stds, one per state coordinate, of the start-state error and of the state the
-        closed-loop controller measures at each step.
-    measurement_noise_scales : tuple of float
-        Multipliers of ``measurement_noise`` in the measurement-noise sweep.
-    noise_jitter : float
-        Transition jitter J of the two noise sweeps, s.
-    lqr_q, lqr_r, lqr_qf : tuple of float, float, tuple of float
-        Time-varying LQR weights: state (diagonal), input, terminal state (diagonal).
-    substeps : int
-        Runge-Kutta steps per control step.
-    confidence : float
-        Level of the confidence intervals.
-    ci_method : str
-        ``"wilson"`` or ``"clopper-pearson"``.
-    """
-
-    #: Number of entries of the per-state vectors (``None``: any, but the same for all).
-    state_dim: ClassVar[int | None] = None
-
-    samples: int = 10000
-    seed: int = 0
-    jitter: tuple[float, ...] = _DEFAULT_JITTER
-    controller_rates: tuple[float, ...] = (5.0, 10.0, 20.0, 50.0)
-    torque_noise: float = 0.2
-    torque_noise_levels: tuple[float, ...] = (0.0, 0.1, 0.2, 0.5, 1.0)
-    initial_error: tuple[float, ...] = (0.005, 0.02)
-    measurement_noise: tuple[float, ...] = (0.002, 0.01)
-    measurement_noise_scales: tuple[float, ...] = (0.0, 1.0, 2.0, 5.0, 10.0)
-    noise_jitter: float = 0.05
-    lqr_q: tuple[float, ...] = (2500.0, 100.0)
-    lqr_r: float = 1.0
-    lqr_qf: tuple[float, ...] = (2500.0, 100.0)
-    substeps: int = 1
-    confidence: float = 0.95
-    ci_method: str = "wilson"
-
-    def __post_init__(self) -> None:
-        def put(key: str, value: Any) -> None:
-            object.__setattr__(self, key, value)
-
-        put("samples", checks.integer(self.samples, "validate.samples", 1))
-        put("seed", checks.integer(self.seed, "validate.seed", 0))
-        put("substeps", checks.integer(self.substeps, "validate.substeps", 1, 10_000))
-        for key in ("jitter", "torque_noise_levels", "measurement_noise_scales"):
-            put(key, checks.number_list(getattr(self, key), f"validate.{key}", lower=0.0))
-        put("controller_rates", checks.number_list(
-            self.controller_rates, "validate.controller_rates", lower=0.0, strict=True))
-        size = self.state_dim if self.state_dim is not None else _length(self.initial_error)
-        for key in _STATE_VECTORS:
-            vals = checks.vector(getattr(self, key), f"validate.{key}", size)
-            put(key, checks.number_list(vals, f"validate.{key}", lower=0.0))
-        for key in ("torque_noise", "noise_jitter"):
-            put(key, checks.non_negative(getattr(self, key), f"validate.{key}"))
-        put("lqr_r", checks.positive(self.lqr_r, "validate.lqr_r"))
-        put("confidence",
-            checks.in_open_interval(self.confidence, "validate.confidence", 0.0, 1.0))
-        if self.ci_method not in CI_METHODS:
-            raise ConfigError(
-                f'validate.ci_method must be "wilson" or "clopper-pearson", got {self.ci_method!r}'
-            )
-
-    @property
-    def noise(self) -> NoiseModel:
-        """The noise of the noisy curves."""
-        return NoiseModel(self.torque_noise, self.initial_error, self.measurement_noise)
-
-    @property
-    def lqr(self) -> LQRWeights:
-        """The weights of the time-varying LQR."""
-        return LQRWeights(q=self.lqr_q, r=self.lqr_r, qf=self.lqr_qf)
-
-    def check_system(self, system: Maneuver) -> None:
-        """Raise :class:`~robustjump.errors.DimensionError` unless the per-state vectors fit.
-
-        The vectors must have one entry per state coordinate of ``system``.
-        """
-        n = system.state_dim
-        for key in _STATE_VECTORS:
-            if len(getattr(self, key)) != n:
-                raise DimensionError(
-                    f"validate.{key} must have {n} entries (one per state of the system), "
-                    f"got {len(getattr(self, key))}"
-                )
-
-    def with_overrides(self, samples: int | None = None, seed: int | None = None
-                       ) -> ValidationSettings:
-        """A copy with ``samples`` and/or ``seed`` replaced (``None`` keeps the value)."""
-        return dataclasses.replace(
-            self,
-            samples=self.samples if samples is None else samples,
-            seed=self.seed if seed is None else seed,
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        """The settings as ``validation.json`` records them (noise and LQR grouped)."""
-        return {
-            "samples": self.samples, "seed": self.seed, "jitter": list(self.jitter),
-            "controller_rates": list(self.controller_rates), "noise": self.noise.to_dict(),
-            "torque_noise_levels": list(self.torque_noise_levels),
-            "measurement_noise_scales": list(self.measurement_noise_scales),
-            "noise_jitter": self.noise_jitter,
-            "lqr": {"q": list(self.lqr_q), "r": self.lqr_r, "qf": list(self.lqr_qf)},
-            "substeps": self.substeps, "confidence": self.confidence,
-            "ci_method": self.ci_method,
-        }
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> ValidationSettings:
-        """Inverse of :meth:`to_dict`."""
-        noise, lqr = data["noise"], data["lqr"]
-        return cls(
-            samples=data["samples"], seed=data["seed"], jitter=tuple(data["jitter"]),
-            controller_rates=tuple(data["controller_rates"]),
-            torque_noise=noise["torque_noise"],
-            torque_noise_levels=tuple(data["torque_noise_levels"]),
-            initial_error=tuple(noise["initial_error"]),
-            measurement_noise=tuple(noise["measurement_noise"]),
-            measurement_noise_scales=tuple(data["measurement_noise_scales"]),
-            noise_jitter=data["noise_jitter"], lqr_q=tuple(lqr["q"]), lqr_r=lqr["r"],
-            lqr_qf=tuple(lqr["qf"]), substeps=data["substeps"],
-            confidence=data["confidence"], ci_method=data["ci_method"],
-        )
-
-
-def _length(value: Any) -> int:
-    try:
-        return len(value)
-    except TypeError as err:
-        raise ConfigError(f"validate.initial_error must be a list of numbers, got {value!r}"
-                          ) from err
-
-
-# =========================================================================== results
-@dataclass(frozen=True)
-class PlanValidation(Record):
-    """Every sweep of one plan; :meth:`summary_entry` is its entry in ``validation.json``."""
-
-    plan: Plan
-    jitter_limit: float
-    jitter: tuple[float, ...]
-    noise_free: tuple[SuccessEstimate, ...]
-    rates: tuple[float, ...]
-    rate_estimates: tuple[SuccessEstimate, ...]
-    noisy_open: tuple[SuccessEstimate, ...]
-    noisy_closed: tuple[SuccessEstimate, ...]
-    torque_levels: tuple[float, ...]
-    torque_open: tuple[SuccessEstimate, ...]
-    torque_closed: tuple[SuccessEstimate, ...]
-    noise_jitter: float
-    measurement_scales: tuple[float, ...]
-    measurement_open: SuccessEstimate
-    measurement_closed: tuple[SuccessEstimate, ...]
-    tracking: dict[str, Any]
-    controller: dict[str, Any]
-    samples: int
-
-    def jitter_below(self, level: float = 0.99) -> float | None:
-        """Smallest swept J whose noise-free success rate is below ``level`` (None if none)."""
-        for j, e in zip(self.jitter, self.noise_free, strict=True):
-            if e.rate < level:
-                return j
-        return None
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of every field (the plan whole, each estimate as its dict)."""
-        def est(values: Sequence[SuccessEstimate]) -> list[dict[str, Any]]:
-            return [e.to_dict() for e in values]
-
-        return {
-            "plan": self.plan.to_dict(), "jitter_limit": self.jitter_limit,
-            "jitter": list(self.jitter), "noise_free": est(self.noise_free),
-            "rates": list(self.rates), "rate_estimates": est(self.rate_estimates),
-            "noisy_open": est(self.noisy_open), "noisy_closed": est(self.noisy_closed),
-            "torque_levels": list(self.torque_levels), "torque_open": est(self.torque_open),
-            "torque_closed": est(self.torque_closed), "noise_jitter": self.noise_jitter,
-            "measurement_scales": list(self.measurement_scales),
-            "measurement_open": self.measurement_open.to_dict(),
-            "measurement_closed": est(self.measurement_closed),
-            "tracking": self.tracking, "controller": self.controller, "samples": self.samples,
-        }
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> PlanValidation:
-        """Inverse of :meth:`to_dict`."""
-        def est(key: str) -> tuple[SuccessEstimate, ...]:
-            return tuple(SuccessEstimate.from_dict(e) for e in data[key])
-
-        def floats(key: str) -> tuple[float, ...]:
-            return tuple(float(v) for v in data[key])
-
-        return cls(
-            plan=Plan.from_dict(data["plan"]), jitter_limit=float(data["jitter_limit"]),
-            jitter=floats("jitter"), noise_free=est("noise_free"), rates=floats("rates"),
-            rate_estimates=est("rate_estimates"), noisy_open=est("noisy_open"),
-            noisy_closed=est("noisy_closed"), torque_levels=floats("torque_levels"),
-            torque_open=est("torque_open"), torque_closed=est("torque_closed"),
-            noise_jitter=float(data["noise_jitter"]),
-            measurement_scales=floats("measurement_scales"),
-            measurement_open=SuccessEstimate.from_dict(data["measurement_open"]),
-            measurement_closed=est("measurement_closed"), tracking=dict(data["tracking"]),
-            controller=dict(data["controller"]), samples=int(data["samples"]),
-        )
-
-    def summary_entry(self) -> dict[str, Any]:
-        """JSON-ready dict (the layout of ``validation.json``'s ``plans`` entries)."""
-        p = self.plan
-        rates = list(self.rates)
-        return {
-            "dt": p.dt,
-            "start": p.start.tolist(),
-            "window_start_index": p.window_start_index,
-            "window_steps": p.window_steps,
-            "window_duration": p.window_duration,
-            "half_window": 0.5 * p.window_duration,
-            "detach_time": p.detach_time,
-            "jitter_limit": self.jitter_limit,
-            "samples": self.samples,
-            "jitter": list(self.jitter),
-            **curve(self.noise_free),
-            "jitter_below_99": self.jitter_below(0.99),
-            "controller_rate": {"rate_hz": rates, "jitter": [0.5 / r for r in rates],
-                                **curve(self.rate_estimates)},
-            "noisy_jitter": {"jitter": list(self.jitter), "open_loop": curve(self.noisy_open),
-                             "closed_loop": curve(self.noisy_closed)},
-            "torque_noise": {"jitter": self.noise_jitter, "sigma_tau": list(self.torque_levels),
-                             "open_loop": curve(self.torque_open),
-                             "closed_loop": curve(self.torque_closed)},
-            "measurement_noise": {"jitter": self.noise_jitter,
-                                  "scale": list(self.measurement_scales),
-                                  "open_loop": self.measurement_open.to_dict(),
-                                  "closed_loop": curve(self.measurement_closed)},
-            "tracking": self.tracking,
-            "controller": self.controller,
-        }
-
-
-_MODELS = {
-    "detach": "commanded at the middle of the plan's window; actual instant uniform in +-J "
-              "about it",
-    "controller_rate": "detach issued at the controller sample nearest the commanded "
-                       "instant, unknown phase: uniform in +-1/(2f)",
-    "torque_noise": "white Gaussian, std sigma_tau, constant over each control step, added "
-                    "to the saturated command",
-    "initial_error": "Gaussian error of the start state, std per coordinate",
-    "measurement_noise": "white Gaussian error of the state the closed-loop controller "
-                         "measures at each step; time-triggered detach",
-    "closed_loop": "time-varying LQR along the plan, ZOH of the linearisation at each "
-                   "step's midpoint, command saturated at the input bounds",
-}
-
-
-@dataclass(frozen=True)
-class ValidationReport(Record):
-    """Validation of every plan; :meth:`summary` is the content of ``validation.json``."""
-
-    settings: ValidationSettings
-    plans: tuple[PlanValidation, ...]
-    system: dict[str, Any] = dataclasses.field(default_factory=dict)
-
-    def plan(self, label: str) -> PlanValidation:
-        """The validation of the plan labelled ``label``."""
-        for p in self.plans:
-            if p.plan.label == label:
-                return p
-        raise KeyError(label)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict of every field: ``settings``, ``plans`` (a list), ``system``."""
-        return {"settings": self.settings.to_dict(),
-                "plans": [p.to_dict() for p in self.plans], "system": self.system}
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> ValidationReport:
-        """Inverse of :meth:`to_dict`."""
-        return cls(ValidationSettings.from_dict(data["settings"]),
-                   tuple(PlanValidation.from_dict(p) for p in data["plans"]),
-                   dict(data.get("system", {})))
-
-    def summary(self) -> dict[str, Any]:
-        """``validation.json``: ``settings``, ``system``, ``models`` and ``plans`` by label."""
-        s = self.settings
-        return {
-            "settings": s.to_dict(),
-            "system": self.system,
-            "models": {**_MODELS,
-                       "confidence_interval": f"{s.ci_method}, {100 * s.confidence:g}%"},
-            "plans": {p.plan.label: p.summary_entry() for p in self.plans},
-        }
-
-
-# =========================================================================== sweeps
 def _usable(values: Sequence[float], limit: float) -> tuple[float, ...]:
     """The values a plan can be evaluated at: transition instants may not precede its start."""
     return tuple(v for v in values if v <= limit * (1.0 + TIME_SLACK) + TIME_SLACK)
@@ -397,7 +83,10 @@ def _plan_points(plan: Plan, s: ValidationSettings) -> tuple[tuple[float, ...],
                                                                 tuple[float, ...]]:
     limit = plan.detach_time
     half = 0.5 * plan.window_duration
-    extra = [half] if half > 0 and not any(abs(j - half) < 1e-12 for j in s.jitter) else []
+    extra = []
+    for v in (half, s.objective_jitter):
+        if v > 0 and not any(abs(j - v) < 1e-12 for j in [*s.jitter, *extra]):
+            extra.append(v)
     jit = _usable(sorted([*s.jitter, *extra]), limit)
     rates = tuple(f for f in s.controller_rates if _usable([0.5 / f], limit))
     return jit, rates
@@ -410,6 +99,8 @@ def count_points(plans: Sequence[Plan], settings: ValidationSettings) -> int:
         jit, rates = _plan_points(p, settings)
         total += (3 * len(jit) + len(rates) + 2 * len(settings.torque_noise_levels)
                   + 1 + len(settings.measurement_noise_scales))
+        if settings.mpc:
+            total += len(jit) * (1 if settings.mpc_samples >= settings.samples else 3)
     return total
 
 
@@ -500,6 +191,13 @@ def validate_plan(
 
     (noisy_open, noisy_closed), (b_open, b_closed) = noisy_pair(
         seeds[2], s.noise, jit, (False, True))
+    by_controller: dict[str, tuple[SuccessEstimate, ...]] = {}
+    mpc_info: dict[str, object] = {}
+    n_cmp = min(n, s.mpc_samples) if s.mpc else 0
+    if s.mpc:
+        by_controller, mpc_info = _compare(
+            system, plan, s, ctrl, seeds[2], jit, (first, last), n_cmp,
+            {"open_loop": b_open, "tvlqr": b_closed} if n_cmp == n else {}, est, tick)
     k_c = min(max(int(round(t_c / dt)) - first, 0), b_open.states.shape[0] - 1)
     x_ref = X[first + k_c]
     err_o = b_open.states[k_c] - x_ref
@@ -556,7 +254,46 @@ def validate_plan(
                     "max_abs_gain": (gain[0] if gain.shape[0] == 1 else gain).tolist(),
                     "steps": ctrl.steps},
         samples=n,
+        by_controller=by_controller,
+        comparison_samples=n_cmp,
+        mpc=mpc_info,
     )
+
+
+def _compare(
+    system: Maneuver, plan: Plan, s: ValidationSettings, lqr: TimeVaryingLQR,
+    ss: np.random.SeedSequence, jit: Sequence[float], steps: tuple[int, int], n: int,
+    reuse: dict[str, SampleBatch], est: Callable[[FloatArray], SuccessEstimate],
+    tick: Progress,
+) -> tuple[dict[str, tuple[SuccessEstimate, ...]], dict[str, object]]:
+    """The noisy curve of the open loop, the LQR and the MPC on the same ``n`` samples.
+
+    The draws are those of the noisy curve (children of ``ss``); with ``n`` equal to the
+    validation's samples the open and LQR batches of that curve are ``reuse``-d.
+    """
+    first, last = steps
+    swing_ss = seed_child(ss, 0)
+    point_ss = [seed_child(ss, 1 + i) for i in range(len(jit))]
+    t_c = plan.detach_time
+    mpc = design_mpc(system, lqr, plan.window_start_index, plan.window_steps,
+                     s.mpc_settings)
+    out: dict[str, tuple[SuccessEstimate, ...]] = {}
+    for name, ctrl in (("open_loop", None), ("tvlqr", lqr), ("mpc", mpc)):
+        batch = reuse.get(name)
+        if batch is None:
+            batch = simulate_batch(system, plan, n, last, s.noise, swing_ss, ctrl, first,
+                                   s.substeps)
+        row = []
+        for pss, J in zip(point_ss, jit, strict=True):
+            rng = np.random.default_rng(pss)
+            times = t_c + rng.uniform(-J, J, n) if J > 0 else np.full(n, t_c)
+            row.append(est(transition_states(system, batch, times, s.substeps)))
+            if name == "mpc" or not reuse:
+                tick(1)
+        out[name] = tuple(row)
+    info = {"first_step": mpc.first, "end_step": mpc.end, **mpc.settings.to_dict(),
+            **mpc.counts()}
+    return out, info
 
 
 def validate_plans(
