@@ -20,10 +20,16 @@ For every plan of a reproduce run (DIR/summary.json), or of plan files written b
 catching end comes within epsilon of peg B when the detach instant jitters (uniform in +-J
 about the middle of the plan's window), when a digital controller at f Hz commands the
 detach (+-1/(2f)), and under torque noise, an initial-state error and measurement noise,
-open loop and with a time-varying LQR along the plan.  Writes validation.json and one
-figure per question: fig10_success_vs_jitter, fig10b_controller_rate, fig10c_torque_noise
-and fig10d_measurement_noise.  Settings: the [validate] section of the scenario (--config,
-else the scenario stored with the plans)."""
+open loop, with a time-varying LQR along the plan and with receding-horizon re-synthesis
+(MPC).  The report names the plan and controller to fly (best lower confidence bound at
+validate.objective_jitter).  With --robust, a plan is first synthesised in the global mode
+for every torque headroom and catch margin of [robustness], all are scored by their
+closed-loop catch probability under the noise model (common random numbers) and the best
+joins the validated plans as "robust" (robustness.json).  Writes validation.json, one
+figure per question (fig10_success_vs_jitter, fig10b_controller_rate, fig10c_torque_noise,
+fig10d_measurement_noise) and fig14_robustness.png.  Settings: the [validate] and
+[robustness] sections of the scenario (--config, else the scenario stored with the
+plans)."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -45,6 +51,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=None,
                    help="root random seed (default: validate.seed)")
     add_figure_args(p)
+    p.add_argument("--robust", action="store_true",
+                   help="synthesise a plan for every (headroom, margin) of [robustness], choose "
+                        "by the closed-loop catch probability and validate it with the others")
     p.set_defaults(func=run)
 
 
@@ -53,10 +62,12 @@ def run(args: argparse.Namespace) -> int:
     # tqdm, the Monte-Carlo engine and matplotlib load when the command runs, not for --help
     from tqdm import tqdm
 
+    from robustjump.climbing.noiserobust import choose_robust_plan
     from robustjump.climbing.plans import load_plans
     from robustjump.climbing.robot import ClimbingRobot
     from robustjump.core.validation import count_points, validate_plans
     from robustjump.plots.validation import save_validation_figures
+    from robustjump.plots.robustness import save_robustness_figure
 
     formats, dpi = figure_options(args)
     if args.samples is not None:
@@ -85,16 +96,37 @@ def run(args: argparse.Namespace) -> int:
     out_dir = Path(args.out) if args.out else (first if first.is_dir() else first.parent)
 
     t0 = time.perf_counter()
-    total = count_points(plan_set.plans, settings)
+    plans = list(plan_set.plans)
+    choice = None
+    if args.robust:
+        grid = scenario.robustness.grid()
+        with tqdm(total=len(grid) + 1, desc="robust", unit="step", file=sys.stderr,
+                  mininterval=0.5) as bar:
+            def tell(text: str) -> None:
+                if text.endswith("synthesis") or text.startswith("scoring"):
+                    bar.update(1)
+                bar.set_postfix_str(text)
+
+            choice, candidates = choose_robust_plan(
+                dataclasses.replace(scenario, validate=settings), progress=tell)
+        best = candidates[choice.best.label]
+        plans = [p for p in plans if p.label != "robust"]
+        plans.append(dataclasses.replace(best, label="robust"))
+    total = count_points(plans, settings)
     with tqdm(total=total, desc="validate", unit="point", file=sys.stderr,
               mininterval=0.5) as bar:
-        report = validate_plans(robot, plan_set.plans, settings, progress=bar.update)
+        report = validate_plans(robot, plans, settings, progress=bar.update)
     data = report.summary()
     data["robot"] = {f.name: getattr(robot, f.name) for f in dataclasses.fields(robot)
                      if not f.name.startswith("_")}
+    choice_data = None if choice is None else choice.to_dict()
     with staged_output(out_dir) as stage:
         write_json(stage / "validation.json", data)
         figures = save_validation_figures(data, stage, formats, dpi)
+        figures.append(save_robustness_figure(choice_data, data,
+                                              stage / "fig14_robustness.png"))
+        if choice_data is not None:
+            write_json(stage / "robustness.json", choice_data)
     elapsed = time.perf_counter() - t0
 
     print(f"validated {len(report.plans)} plans, {settings.samples} samples per point, "
@@ -114,6 +146,35 @@ def run(args: argparse.Namespace) -> int:
         upto = f"J evaluated up to {max(d['jitter']):g} s" if d["jitter"] else "no J evaluable"
         print(f"  {pv.plan.label:18s} half window {d['half_window']:.3f} s, "
               f"{upto}: {below_txt}{noisy}")
-    print(f"wrote {out_dir / 'validation.json'} and {', '.join(f.name for f in figures)} to "
-          f"{out_dir}")
+    J = settings.objective_jitter
+    print(f"under all the noise at J = {J:g} s (success, {100 * settings.confidence:g}% "
+          "interval), by controller:")
+    for pv in report.plans:
+        i = next((k for k, j in enumerate(pv.jitter) if abs(j - J) <= 1e-12), None)
+        if i is None:
+            print(f"  {pv.plan.label:18s} not evaluable (J beyond the plan's start)")
+            continue
+        parts = [f"{c} {_pct(pv.noisy(c)[i])}" for c in pv.controllers()]
+        print(f"  {pv.plan.label:18s} " + ", ".join(parts))
+    rec = data["recommendation"]
+    if rec is not None:
+        print(f"fly: {rec['plan']} with {rec['controller']}: {100 * rec['success_rate']:.2f}% "
+              f"[{100 * rec['ci_low']:.2f}, {100 * rec['ci_high']:.2f}] at J = {J:g} s "
+              f"({rec['samples']} samples)")
+    if choice is not None:
+        b, cost = choice.best, choice.cost()
+        print(f"robust: chose headroom {b.headroom:g} N m, margin {1000 * b.margin:g} mm: "
+              f"window {b.window_duration:.2f} s (untightened {cost['reference_window']:.2f} s, "
+              f"the margin and headroom cost {cost['window_cost']:.2f} s of window)")
+    written = ["validation.json", *(f.name for f in figures)]
+    if choice is not None:
+        written.append("robustness.json")
+    print(f"wrote {', '.join(written)} to {out_dir}")
     return 0
+
+
+def _pct(e: object) -> str:
+    from robustjump.core.stats import SuccessEstimate
+
+    assert isinstance(e, SuccessEstimate)
+    return f"{100 * e.rate:.2f}% [{100 * e.ci_low:.2f}, {100 * e.ci_high:.2f}]"

@@ -262,6 +262,25 @@ class RecedingHorizon:
         return np.clip(out.reshape(base.shape), lo, hi)
 
 
+def _local_constraints(system: Maneuver, X: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The local goal constraints at ``X``; the margin's own linearisation for a system
+    without :meth:`~robustjump.core.maneuver.Maneuver.goal_constraints` (central
+    differences)."""
+    own = getattr(system, "goal_constraints", None)
+    if own is not None:
+        return own(X)
+    n = X.shape[-1]
+    g = np.asarray(system.goal_margin(X), dtype=float)
+    grads = np.empty(X.shape[:-1] + (n,))
+    for i in range(n):
+        h = 1e-6 * max(1.0, float(np.max(np.abs(X[..., i])))) if X.size else 1e-6
+        e = np.zeros(n)
+        e[i] = h
+        grads[..., i] = (np.asarray(system.goal_margin(X + e), dtype=float)
+                         - np.asarray(system.goal_margin(X - e), dtype=float)) / (2.0 * h)
+    return g[..., None], grads[..., None, :]
+
+
 def design_mpc(system: Maneuver, lqr: TimeVaryingLQR, window_start: int, window_steps: int,
                settings: MPCSettings | None = None) -> RecedingHorizon:
     """Build the receding-horizon controller of a plan (module notes).
@@ -304,7 +323,7 @@ def design_mpc(system: Maneuver, lqr: TimeVaryingLQR, window_start: int, window_
         psi[j, j] = np.eye(n)
         for i in range(j, R):
             psi[i + 1, j] = Acl[i] @ psi[i, j]
-    vals, grads = system.goal_constraints(X[first:end + 1])
+    vals, grads = _local_constraints(system, X[first:end + 1])
     vals = np.asarray(vals, float).reshape(R + 1, -1)
     grads = np.asarray(grads, float).reshape(R + 1, vals.shape[1], n)
     in_window = np.arange(first, end + 1) >= w0
