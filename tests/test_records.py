@@ -19,9 +19,9 @@ from robustjump.climbing.scenario import Scenario
 from robustjump.core.ellipsoid import max_volume_inscribed_ellipsoid
 from robustjump.core.io import to_jsonable
 from robustjump.core.iris import iris
+from robustjump.core.mpc import MPCSettings
 from robustjump.core.polytope import Polytope
 from robustjump.core.record import Record, record_format
-from robustjump.core.mpc import MPCSettings
 from robustjump.core.robustness import (
     Candidate,
     RobustnessChoice,
@@ -119,7 +119,8 @@ def _instances(run: PipelineResult) -> dict[str, list[Any]]:
     rob = RobustnessSettings(headroom=(0.0, 0.5), margin=(0.0,), samples=30)
     scored = [run.plans["most_robust"].plan, run.plans["most_precise"].plan]
     ests = score_plans(robot, scored, settings, 30)
-    cands = (Candidate(0.0, 0.0, 21, 0.21, ests[0], "a"), Candidate(0.5, 0.0, 10, 0.1, ests[1], "b"),
+    cands = (Candidate(0.0, 0.0, 21, 0.21, ests[0], "a"),
+             Candidate(0.5, 0.0, 10, 0.1, ests[1], "b"),
              Candidate(0.5, 0.01, 0, 0.0, None, "", "InfeasibleError: none"))
     return {
         "Field": [field],

@@ -108,7 +108,8 @@ def run(args: argparse.Namespace) -> int:
                 bar.set_postfix_str(text)
 
             choice, candidates = choose_robust_plan(
-                dataclasses.replace(scenario, validate=settings), progress=tell)
+                scenario.replace(validate={"samples": settings.samples, "seed": settings.seed}),
+                progress=tell)
         best = candidates[choice.best.label]
         plans = [p for p in plans if p.label != "robust"]
         plans.append(dataclasses.replace(best, label="robust"))

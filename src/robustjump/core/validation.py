@@ -39,6 +39,7 @@ from __future__ import annotations
 import math
 import zlib
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -83,7 +84,7 @@ def _plan_points(plan: Plan, s: ValidationSettings) -> tuple[tuple[float, ...],
                                                                 tuple[float, ...]]:
     limit = plan.detach_time
     half = 0.5 * plan.window_duration
-    extra = []
+    extra: list[float] = []
     for v in (half, s.objective_jitter):
         if v > 0 and not any(abs(j - v) < 1e-12 for j in [*s.jitter, *extra]):
             extra.append(v)
@@ -192,7 +193,7 @@ def validate_plan(
     (noisy_open, noisy_closed), (b_open, b_closed) = noisy_pair(
         seeds[2], s.noise, jit, (False, True))
     by_controller: dict[str, tuple[SuccessEstimate, ...]] = {}
-    mpc_info: dict[str, object] = {}
+    mpc_info: dict[str, Any] = {}
     n_cmp = min(n, s.mpc_samples) if s.mpc else 0
     if s.mpc:
         by_controller, mpc_info = _compare(
@@ -265,7 +266,7 @@ def _compare(
     ss: np.random.SeedSequence, jit: Sequence[float], steps: tuple[int, int], n: int,
     reuse: dict[str, SampleBatch], est: Callable[[FloatArray], SuccessEstimate],
     tick: Progress,
-) -> tuple[dict[str, tuple[SuccessEstimate, ...]], dict[str, object]]:
+) -> tuple[dict[str, tuple[SuccessEstimate, ...]], dict[str, Any]]:
     """The noisy curve of the open loop, the LQR and the MPC on the same ``n`` samples.
 
     The draws are those of the noisy curve (children of ``ss``); with ``n`` equal to the
