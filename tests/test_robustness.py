@@ -337,3 +337,15 @@ def test_validation_with_mpc_is_deterministic_and_names_a_plan():
         for key in ("open_loop", "closed_loop"):
             assert d3["plans"][name]["noisy_jitter"][key] == d1["plans"][name]["noisy_jitter"][key]
         assert set(d3["plans"][name]["noisy_jitter"]["by_controller"]) == {"open_loop", "tvlqr"}
+
+
+def test_the_code_defaults_are_the_paper_preset():
+    """A scenario stored without the newer keys (an older summary.json) gets the preset's."""
+    sc = Scenario.paper()
+    assert RobustnessSettings().to_dict() == sc.robustness.to_dict()
+    v = ValidationSettings()
+    for key in ("mpc", "mpc_samples", "mpc_lead", "mpc_margin", "objective_jitter"):
+        assert getattr(v, key) == getattr(sc.validate, key)
+    data = sc.to_dict()
+    del data["robustness"]
+    assert Scenario.from_dict(data).robustness.grid() == sc.robustness.grid()

@@ -138,6 +138,8 @@ class RecedingHorizon:
     _ufree: FloatArray    # (R, R, m, n): -K_j Psi(j, k)
     _counts: dict[str, int] = field(default_factory=dict, repr=False)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+    _cache: dict[int, tuple[FloatArray, FloatArray, FloatArray, FloatArray]] = field(
+        default_factory=dict, repr=False)
 
     def counts(self) -> dict[str, int]:
         """How many states :meth:`command` was asked about in its region, and how many of
@@ -188,8 +190,9 @@ class RecedingHorizon:
         -------
         v : ndarray, shape (end - k, m)
             Corrections of steps ``k .. end - 1`` (zero when none is needed).
-        s : ndarray, shape (rows,)
-            Slacks of the window states ahead (their predicted violation of ``-margin``).
+        s : ndarray, shape (2,)
+            The two slacks: the largest predicted violation of ``-margin`` by a window
+            state ahead, and the largest predicted excess of a command over its bounds.
         how : str
             ``"free"`` (no QP needed), ``"qp"`` or ``"failed"`` (DAQP gave up: no
             correction).
@@ -199,15 +202,41 @@ class RecedingHorizon:
         e = np.asarray(dx, dtype=float).reshape(1, -1)
         m = self.lqr.input_dim
         marg, inp = self.free_response(k, e)
-        r, rows = self._blocks(k)
         lo, hi = self.lqr.input_lower, self.lqr.input_upper
         mu = self.settings.margin
         nv = (self.end - k) * m
         if np.all(marg <= -mu) and np.all((inp >= lo) & (inp <= hi)):
-            return np.zeros((self.end - k, m)), np.zeros(rows.size), "free"
+            return np.zeros((self.end - k, m)), np.zeros(2), "free"
+        steps = self.end - k
+        A, H, f, T = self._qp(k)
+        nz = T.shape[1]
+        upper = np.concatenate([np.full(nz, _BIG), [_BIG, _BIG], (-mu - marg[0]).reshape(-1),
+                                (hi[None] - inp[0]).reshape(-1), np.full(nv, _BIG)])
+        lower = np.concatenate([np.full(nz, -_BIG), [0.0, 0.0], np.full(marg[0].size, -_BIG),
+                                np.full(nv, -_BIG), (lo[None] - inp[0]).reshape(-1)])
+        z, _, flag, _ = daqp.solve(H, f, A, upper, lower, primal_tol=1e-9)
+        if flag not in (1, 2):
+            return np.zeros((steps, m)), np.zeros(2), "failed"
+        z = np.asarray(z, float)
+        return (T @ z[:nz]).reshape(steps, m), z[nz:], "qp"
+
+    def _qp(self, k: int) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The QP of step ``k`` that does not depend on the measured state, built once.
+
+        Returns the constraint matrix (margin rows, then the input rows twice: upper bound
+        with the input slack subtracted, lower bound with it added), the Hessian, the
+        linear cost and the blocking matrix ``T`` (corrections ``v = T z``).
+        """
+        with self._lock:
+            cached = self._cache.get(k)
+        if cached is not None:
+            return cached
+        r, rows = self._blocks(k)
+        m = self.lqr.input_dim
         ns = rows.size
         c = self._gvals.shape[1]
         steps = self.end - k
+        nv = steps * m
         blk = self.settings.block
         nb = -(-steps // blk)
         # corrections held over blocks of `block` steps: v = T z
@@ -220,18 +249,13 @@ class RecedingHorizon:
         A = np.vstack([np.hstack([A_m, -np.ones((ns * c, 1)), np.zeros((ns * c, 1))]),
                        np.hstack([A_u, np.zeros((nv, 1)), -np.ones((nv, 1))]),
                        np.hstack([A_u, np.zeros((nv, 1)), np.ones((nv, 1))])])
-        upper = np.concatenate([np.full(nz, _BIG), [_BIG, _BIG], (-mu - marg[0]).reshape(-1),
-                                (hi[None] - inp[0]).reshape(-1), np.full(nv, _BIG)])
-        lower = np.concatenate([np.full(nz, -_BIG), [0.0, 0.0], np.full(ns * c, -_BIG),
-                                np.full(nv, -_BIG), (lo[None] - inp[0]).reshape(-1)])
         st = self.settings
         H = np.diag(np.concatenate([np.full(nz, st.input_weight * blk), [1e-3, 1e-3]]))
         f = np.concatenate([np.zeros(nz), [st.slack_weight, st.input_slack_weight]])
-        z, _, flag, _ = daqp.solve(H, f, A, upper, lower, primal_tol=1e-9)
-        if flag not in (1, 2):
-            return np.zeros((steps, m)), np.zeros(2), "failed"
-        z = np.asarray(z, float)
-        return (T @ z[:nz]).reshape(steps, m), z[nz:], "qp"
+        out = (A, H, f, T)
+        with self._lock:
+            self._cache[k] = out
+        return out
 
     def command(self, k: int, x_measured: ArrayLike) -> FloatArray:
         """Saturated commands at step ``k`` for measured states, shape (..., m).

@@ -72,8 +72,8 @@ class RobustnessSettings(Record):
         Feedback of the scored closed loop: ``"tvlqr"``, ``"mpc"`` or ``"open_loop"``.
     """
 
-    headroom: tuple[float, ...] = (0.0,)
-    margin: tuple[float, ...] = (0.0,)
+    headroom: tuple[float, ...] = (0.0, 1.0, 2.0)
+    margin: tuple[float, ...] = (0.0, 0.02, 0.04)
     samples: int = 2000
     controller: str = "tvlqr"
 
