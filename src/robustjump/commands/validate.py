@@ -66,8 +66,8 @@ def run(args: argparse.Namespace) -> int:
     from robustjump.climbing.plans import load_plans
     from robustjump.climbing.robot import ClimbingRobot
     from robustjump.core.validation import count_points, validate_plans
-    from robustjump.plots.validation import save_validation_figures
     from robustjump.plots.robustness import save_robustness_figure
+    from robustjump.plots.validation import save_validation_figures
 
     formats, dpi = figure_options(args)
     if args.samples is not None:

@@ -252,7 +252,8 @@ class RecedingHorizon:
         st = self.settings
         H = np.diag(np.concatenate([np.full(nz, st.input_weight * blk), [1e-3, 1e-3]]))
         f = np.concatenate([np.zeros(nz), [st.slack_weight, st.input_slack_weight]])
-        out = (A, H, f, T)
+        out = (np.asarray(A, dtype=np.float64), np.asarray(H, dtype=np.float64),
+               np.asarray(f, dtype=np.float64), np.asarray(T, dtype=np.float64))
         with self._lock:
             self._cache[k] = out
         return out
