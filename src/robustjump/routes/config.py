@@ -206,8 +206,11 @@ class RouteParams:
         """``scenario`` for one jump: the peg offset, the catching end, the coarse settings."""
         return scenario.replace(
             jump={"peg_offset": [float(offset[0]), float(offset[1])], "catch_end": int(end)},
+            # the closing stages of the global mode (direct search, finer bound) cost
+            # seconds to minutes on thin bands: off, like the shooting read-off by default
             global_mode={"resolution": list(self.resolution), "starts": self.starts,
-                         "beam_width": self.beam_width, "shots": self.shots},
+                         "beam_width": self.beam_width, "shots": self.shots,
+                         "direct_starts": 0, "refine": 0},
             nonconvex={"scp_max_iter": self.scp_max_iter,
                        "check_resolution": self.check_resolution},
         )
