@@ -29,8 +29,8 @@ def test_writes_npz_and_figure(tmp_path, capsys):
     assert not list(tmp_path.glob(".res.partial-*"))  # staging folder cleaned up
 
 
-def _one_line_error(capsys, argv, match):
-    assert main(argv) == 2
+def _one_line_error(capsys, argv, match, status=2):
+    assert main(argv) == status
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1, err
     assert "Traceback" not in err
@@ -55,7 +55,7 @@ def test_unreachable_peg_and_outside_nominal(tmp_path, capsys):
     far = tmp_path / "far.toml"
     far.write_text("[jump]\npeg_offset = [0.0, 30.0]\n")
     _one_line_error(capsys, ["preimage", "--config", str(far), "--out", str(tmp_path / "o"),
-                             "--resolution", "20"], "cannot be reached")
+                             "--resolution", "20"], "cannot be reached", status=3)
     off = tmp_path / "off.toml"
     off.write_text("[nominal]\nthetadot0 = -3.2\n")
     _one_line_error(capsys, ["preimage", "--config", str(off), "--out", str(tmp_path / "o"),

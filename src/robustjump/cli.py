@@ -1,9 +1,12 @@
 """Command-line interface: ``robustjump <command> [options]``.
 
 This is the only module that prints.  Every sub-command lives in
-``robustjump/commands/<name>.py`` and exposes ``register(subparsers)``.  Errors raised on
-purpose by the package become one line on stderr and exit status 2; anything else becomes
-one line and exit status 1 (set ``ROBUSTJUMP_DEBUG=1`` to see the traceback).
+``robustjump/commands/<name>.py`` and exposes ``register(subparsers)``.  Every failure is
+one line on stderr and an exit status (:func:`robustjump.errors.exit_status`): 2 for bad
+input (arguments, configuration, input files, output folder), 3 for a valid question
+without an answer (unreachable, infeasible, no plan found), 1 for an internal error (set
+``ROBUSTJUMP_DEBUG=1`` to see the traceback) and 130 when interrupted (Ctrl-C).  Every
+sub-command takes ``--quiet``; progress is shown only when stderr is a terminal.
 """
 
 from __future__ import annotations
@@ -16,54 +19,84 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from robustjump import __version__
-from robustjump.errors import RobustJumpError
+from robustjump.errors import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERNAL,
+    EXIT_INTERRUPTED,
+    RobustJumpError,
+    exit_status,
+    shorten,
+)
 
 __all__ = ["main", "build_parser"]
 
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMANDS: tuple[str, ...] = ("preimage", "plan", "reproduce", "validate", "route")
 
+#: Longest error line, characters.
+LINE_LIMIT = 400
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> NoReturn:  # one line, status 2, like argparse but shorter
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {shorten(message, LINE_LIMIT)}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every sub-command registered."""
+    """The argument parser with every sub-command registered (each with ``--quiet``)."""
     parser = _Parser(
         prog="robustjump",
         description="Plan robot maneuvers that are robust to the timing of a discrete "
-        "transition (the climbing robot's detach instant).",
+        "transition (the climbing robot's detach instant).  Exit status: 0 done, 1 internal "
+        "error, 2 bad input, 3 no answer (unreachable, infeasible), 130 interrupted.",
     )
     parser.add_argument("--version", action="version", version=f"robustjump {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name in COMMANDS:
         importlib.import_module(f"robustjump.commands.{name}").register(sub)
+    for p in sub.choices.values():
+        if "--quiet" not in p._option_string_actions:
+            p.add_argument("--quiet", action="store_true",
+                           help="no progress display and no notes on stderr")
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if getattr(args, "func", None) is None:
-        parser.print_help(sys.stderr)
-        return 2
+def _say(command: str, kind: str, err: BaseException | str) -> None:
+    text = str(err) if str(err) else type(err).__name__
+    line = shorten(f"robustjump {command}: {kind}: {text}", LINE_LIMIT)
     try:
+        print(line, file=sys.stderr, flush=True)
+    except (OSError, ValueError):  # pragma: no cover - stderr closed
+        pass
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit status (see the module notes)."""
+    command = "?"
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        command = str(getattr(args, "command", None) or "?")
+        if getattr(args, "func", None) is None:
+            parser.print_help(sys.stderr)
+            return EXIT_BAD_INPUT
         return int(args.func(args) or 0)
-    except RobustJumpError as err:
-        print(f"robustjump {args.command}: error: {err}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
-        print(f"robustjump {args.command}: interrupted", file=sys.stderr)
-        return 130
+        _say(command, "interrupted", "stopped by the user")
+        return EXIT_INTERRUPTED
+    except RobustJumpError as err:
+        status = exit_status(err)
+        _say(command, "error" if status != EXIT_INTERNAL else "internal error", err)
+        return status
+    except RecursionError as err:
+        _say(command, "error", f"input nested too deeply ({err})")
+        return EXIT_BAD_INPUT
+    except MemoryError:
+        _say(command, "internal error", "out of memory (lower the resolution or sample "
+             "counts, or the memory limit ROBUSTJUMP_MAX_MEMORY_MB)")
+        return EXIT_INTERNAL
     except Exception as err:  # noqa: BLE001 - never show a traceback to a user
         if os.environ.get("ROBUSTJUMP_DEBUG"):
             raise
-        msg = str(err).splitlines()[0] if str(err) else ""
-        print(
-            f"robustjump {args.command}: internal error: {type(err).__name__}: {msg}",
-            file=sys.stderr,
-        )
-        return 1
+        _say(command, "internal error", f"{type(err).__name__}: {err}")
+        return EXIT_INTERNAL

@@ -11,17 +11,21 @@ configuration needs: reading and writing TOML, refusing unknown sections and key
 from __future__ import annotations
 
 import dataclasses
+import os
 import tomllib
 from collections.abc import Mapping
 from dataclasses import fields
 from pathlib import Path
 from typing import Any, ClassVar, Self, cast
 
-from robustjump.errors import ConfigError
+from robustjump.core.io import read_text_file
+from robustjump.errors import ConfigError, shorten
 
 __all__ = [
     "SectionedConfig",
     "read_toml",
+    "read_text_file",
+    "check_shape",
     "parse_toml",
     "dump_toml",
     "toml_value",
@@ -29,12 +33,46 @@ __all__ = [
     "section_from_dict",
     "section_to_dict",
     "set_field",
+    "MAX_CONFIG_BYTES",
+    "MAX_NESTING",
+    "MAX_STRING",
 ]
+
+#: Largest configuration file read, bytes.
+MAX_CONFIG_BYTES = 1 << 20
+#: Deepest nesting of tables and arrays in a configuration.
+MAX_NESTING = 16
+#: Longest string (value or key) in a configuration, characters.
+MAX_STRING = 1024
 
 
 # --------------------------------------------------------------------------- TOML text
+def check_shape(data: Any, source: str) -> None:
+    """Refuse nesting deeper than :data:`MAX_NESTING` and strings over :data:`MAX_STRING`."""
+    todo: list[tuple[Any, str, int]] = [(data, "", 0)]
+    while todo:
+        value, where, depth = todo.pop()
+        if depth > MAX_NESTING:
+            raise ConfigError(f"config {source!r}: {shorten(where) or 'the document'} is "
+                              f"nested more than {MAX_NESTING} levels deep")
+        if isinstance(value, str):
+            if len(value) > MAX_STRING:
+                raise ConfigError(f"config {source!r}: {shorten(where)} is a string of "
+                                  f"{len(value)} characters (at most {MAX_STRING})")
+        elif isinstance(value, Mapping):
+            for key, item in value.items():
+                if len(str(key)) > MAX_STRING:
+                    raise ConfigError(f"config {source!r}: a key of {len(str(key))} "
+                                      f"characters (at most {MAX_STRING}) in "
+                                      f"{shorten(where) or 'the document'}")
+                todo.append((item, f"{where}.{key}" if where else str(key), depth + 1))
+        elif isinstance(value, list):
+            for i, item in enumerate(value):
+                todo.append((item, f"{where}[{i}]", depth + 1))
+
+
 def parse_toml(text: str, source: str = "<string>") -> dict[str, Any]:
-    """Parse TOML text.
+    """Parse TOML text, with nesting and string lengths capped.
 
     Parameters
     ----------
@@ -46,28 +84,40 @@ def parse_toml(text: str, source: str = "<string>") -> dict[str, Any]:
     Raises
     ------
     ConfigError
-        If the text is not valid TOML.
+        If the text is not a string of valid TOML, is longer than
+        :data:`MAX_CONFIG_BYTES`, nests deeper than :data:`MAX_NESTING` or holds a string
+        longer than :data:`MAX_STRING`.
     """
+    source = shorten(str(source))
+    if not isinstance(text, str):
+        raise ConfigError(f"config {source!r} must be TOML text, got {type(text).__name__}")
+    if len(text) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"config {source!r} holds {len(text)} characters (at most "
+                          f"{MAX_CONFIG_BYTES})")
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"config file {source!r} is not valid TOML: {err}") from err
+        raise ConfigError(
+            f"config file {source!r} is not valid TOML: {shorten(str(err), 200)}"
+        ) from err
+    except RecursionError:
+        raise ConfigError(f"config {source!r} is nested too deeply (at most "
+                          f"{MAX_NESTING} levels)") from None
+    check_shape(data, source)
+    return data
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Read and parse a TOML file.
+    """Read and parse a TOML file (a bounded UTF-8 regular file).
 
     Raises
     ------
     ConfigError
-        If the file cannot be read or is not valid TOML; the message names the file.
+        If the file cannot be read, is not a regular UTF-8 file of at most
+        :data:`MAX_CONFIG_BYTES` bytes, or is not valid TOML; the message names the file.
     """
-    path = Path(path)
-    try:
-        text = path.read_text("utf-8")
-    except OSError as err:
-        raise ConfigError(f"cannot read config file {str(path)!r}: {err.strerror}") from err
-    return parse_toml(text, str(path))
+    text = read_text_file(path, "config file", MAX_CONFIG_BYTES)
+    return parse_toml(text, os.fspath(path))
 
 
 def to_plain(value: Any) -> Any:
@@ -123,13 +173,15 @@ def section_from_dict(name: str, cls: type, raw: Any) -> Any:
     known = {f.name for f in fields(cls)}
     bad = sorted(set(raw) - known)
     if bad:
-        raise ConfigError(f"unknown key {name}.{bad[0]}; expected one of {sorted(known)}")
+        raise ConfigError(
+            f"unknown key {name}.{shorten(str(bad[0]))}; expected one of {sorted(known)}"
+        )
     try:
         return cls(**raw)
     except ConfigError:
         raise
-    except (TypeError, ValueError) as err:  # pragma: no cover - defensive
-        raise ConfigError(f"[{name}]: {err}") from err
+    except (TypeError, ValueError, ArithmeticError) as err:
+        raise ConfigError(f"[{name}]: {shorten(str(err), 200)}") from err
 
 
 def section_to_dict(section: Any) -> dict[str, Any]:
@@ -176,7 +228,8 @@ class SectionedConfig:
         unknown = sorted(set(data) - set(cls.SECTIONS))
         if unknown:
             raise ConfigError(
-                f"unknown section [{unknown[0]}]; expected one of {sorted(cls.SECTIONS)}"
+                f"unknown section [{shorten(str(unknown[0]))}]; expected one of "
+                f"{sorted(cls.SECTIONS)}"
             )
         sections = {
             name: section_from_dict(name, sec_cls, data.get(name, {}))

@@ -21,7 +21,39 @@ __all__ = [
     "PlanningError",
     "UnreachableStateError",
     "DependencyError",
+    "ResourceLimitError",
+    "OutputError",
+    "EXIT_OK",
+    "EXIT_INTERNAL",
+    "EXIT_BAD_INPUT",
+    "EXIT_NO_ANSWER",
+    "EXIT_INTERRUPTED",
+    "exit_status",
+    "shorten",
 ]
+
+#: Exit status of a command that succeeded.
+EXIT_OK = 0
+#: Exit status of an internal error (a bug, or a failure of the environment).
+EXIT_INTERNAL = 1
+#: Exit status of bad input: arguments, configuration, input files, output folder.
+EXIT_BAD_INPUT = 2
+#: Exit status of a valid question with no answer (unreachable, infeasible, no plan found).
+EXIT_NO_ANSWER = 3
+#: Exit status of a run stopped by Ctrl-C (SIGINT).
+EXIT_INTERRUPTED = 130
+
+#: Longest quotation of a value in an error message, characters.
+QUOTE_LIMIT = 80
+
+
+def shorten(text: str, limit: int = QUOTE_LIMIT) -> str:
+    """``text`` on one line and at most ``limit`` characters (an ellipsis marks a cut)."""
+    one = " ".join(str(text).split())
+    if len(one) <= limit:
+        return one
+    keep = max(limit - 1, 1)
+    return one[:keep] + "\u2026"
 
 
 class RobustJumpError(Exception):
@@ -122,3 +154,56 @@ class UnreachableStateError(UnreachableError, PlanningError):
 
 class DependencyError(RobustJumpError, ImportError):
     """An optional or required third-party package is missing or broken."""
+
+
+class ResourceLimitError(ConfigError):
+    """An input asks for more memory or time than the limit allows.
+
+    The message names the key, the estimate and the limit, and how to raise the limit.
+
+    Parameters
+    ----------
+    message : str
+        Human-readable reason.
+    key : str
+        The input at fault (``"preimage --resolution"``, ``"nonconvex.check_resolution"``).
+    estimate : float
+        Estimated need, in the unit of ``limit``.
+    limit : float
+        The limit in force.
+    """
+
+    def __init__(self, message: str, key: str = "", estimate: float = 0.0,
+                 limit: float = 0.0):
+        super().__init__(message)
+        self.key = key
+        self.estimate = estimate
+        self.limit = limit
+
+
+class OutputError(ConfigError, OSError):
+    """An output folder cannot be used (a file, read-only, locked) or could not be written."""
+
+
+def exit_status(err: BaseException) -> int:
+    """The CLI exit status of an exception.
+
+    :data:`EXIT_BAD_INPUT` (2) for bad input (:class:`ConfigError`, :class:`DimensionError`,
+    :class:`OutputError`, :class:`ResourceLimitError`); :data:`EXIT_NO_ANSWER` (3) for a
+    valid question without an answer (:class:`UnreachableError`,
+    :class:`InfeasibleError`, :class:`PlanningError`, :class:`CertificationError`,
+    :class:`RegionError`); :data:`EXIT_INTERRUPTED` (130) for :class:`KeyboardInterrupt`;
+    :data:`EXIT_INTERNAL` (1) for anything else.  An error that wraps a cause (a failed
+    pipeline step) takes the status of its cause.
+    """
+    if isinstance(err, KeyboardInterrupt):
+        return EXIT_INTERRUPTED
+    cause = getattr(err, "cause", None)
+    if isinstance(err, RobustJumpError) and isinstance(cause, BaseException) and cause is not err:
+        return exit_status(cause)
+    if isinstance(err, (UnreachableError, InfeasibleError, PlanningError, CertificationError,
+                        RegionError)):
+        return EXIT_NO_ANSWER
+    if isinstance(err, (ConfigError, DimensionError)):
+        return EXIT_BAD_INPUT
+    return EXIT_INTERNAL

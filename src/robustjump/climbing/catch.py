@@ -65,7 +65,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from robustjump.climbing.catch_numpy import COARSE_CELLS, PATH_STEP, PHASE_STEP, NumpyEngine
 from robustjump.climbing.flight import JumpModel
-from robustjump.errors import ConfigError, DependencyError
+from robustjump.core import limits
+from robustjump.errors import ConfigError, DependencyError, ResourceLimitError
 
 __all__ = [
     "CatchDistance",
@@ -74,6 +75,9 @@ __all__ = [
     "catch_margin",
     "in_preimage",
     "flight_end_time",
+    "catch_work",
+    "STATE_EVALS",
+    "EVAL_SECONDS",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -81,6 +85,15 @@ FloatArray = NDArray[np.float64]
 #: States handed to one worker at a time (numpy engine, compiled kernel).
 _CHUNK = 32768
 _KERNEL_CHUNK = 16384
+#: Estimated fine evaluations handed to one worker at a time (about 0.1 s: Ctrl-C is
+#: honoured between chunks).
+_CHUNK_EVALS = 4e6
+#: Fine evaluations one detach state may need; a state estimated to need more is refused,
+#: and the compiled search gives up (and the call is refused) past ``_STATE_EVALS_HARD``.
+STATE_EVALS = 5e7
+_STATE_EVALS_HARD = 2e8
+#: Seconds per fine evaluation (the estimate checked against the time limit).
+EVAL_SECONDS = 2e-8
 
 
 class CatchDistance(NamedTuple):
@@ -180,10 +193,14 @@ def catch_distance(
     if engine == "numba" and kernel is None:
         raise DependencyError('engine="numba" needs the numba package (pip install numba)')
     n = th.size
+    limits.require("theta0/thetadot0 (detach states)", count=n, nbytes=n * 96.0)
+    work = _state_work(flight, th, w)
+    _check_work(work, th, w, flight)
+    limits.require("theta0/thetadot0 (catch test)", seconds=float(work.sum()) * EVAL_SECONDS)
     d = np.empty(n)
     t = np.empty(n)
     chunk = _CHUNK if kernel is None else _KERNEL_CHUNK
-    bounds = [(i, min(i + chunk, n)) for i in range(0, n, chunk)]
+    bounds = _chunks(work, chunk)
 
     def run(b: tuple[int, int]) -> int:
         i, k = b
@@ -192,7 +209,7 @@ def catch_distance(
         else:
             kernel.catch_many(th[i:k], w[i:k], flight.h, flight.g, flight.eps, flight.px,
                               flight.py, flight.s, COARSE_CELLS, PHASE_STEP, PATH_STEP,
-                              d[i:k], t[i:k])
+                              int(_STATE_EVALS_HARD), d[i:k], t[i:k])
         return k - i
 
     nw = min(_workers(workers), len(bounds))
@@ -202,11 +219,83 @@ def catch_distance(
             if progress is not None:
                 progress(done)
     else:
-        with ThreadPoolExecutor(max_workers=nw) as pool:
+        pool = ThreadPoolExecutor(max_workers=nw)
+        try:
             for done in pool.map(run, bounds):
                 if progress is not None:
                     progress(done)
+        except BaseException:
+            # Ctrl-C or a failure: drop the queued chunks, do not wait for them
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
+    bad = np.flatnonzero(np.isnan(d))
+    if bad.size:
+        i = int(bad[0])
+        raise ResourceLimitError(
+            f"thetadot0 = {w[i]:.4g} rad/s (theta0 = {th[i]:.4g} rad): the catch test of "
+            f"this detach state did not finish within {_STATE_EVALS_HARD:.3g} evaluations",
+            "thetadot0", _STATE_EVALS_HARD, _STATE_EVALS_HARD)
     return CatchDistance(d.reshape(shape), t.reshape(shape))
+
+
+def _check_work(work: FloatArray, th: FloatArray, w: FloatArray, flight: NumpyEngine) -> None:
+    if not work.size:
+        return
+    worst = int(np.argmax(work))
+    if not work[worst] <= STATE_EVALS:
+        te = flight.state_constants(th[worst:worst + 1], w[worst:worst + 1])[6][0]
+        raise ResourceLimitError(
+            f"thetadot0 = {w[worst]:.4g} rad/s (theta0 = {th[worst]:.4g} rad) with gravity "
+            f"{flight.g:.4g} m/s^2: the catch test of this detach state needs about "
+            f"{work[worst]:.3g} evaluations (a flight of {te:.3g} s), over the limit of "
+            f"{STATE_EVALS:.3g} per state; smaller rates or a stronger gravity shorten it",
+            "thetadot0", float(work[worst]), STATE_EVALS)
+
+
+def catch_work(model: JumpModel, theta0: ArrayLike, thetadot0: ArrayLike,
+               end: int | None = None) -> FloatArray:
+    """Estimated fine evaluations of the catch test of each detach state (a generous bound).
+
+    :func:`catch_distance` refuses a state estimated above :data:`STATE_EVALS` and a call
+    whose total estimate, at about :data:`EVAL_SECONDS` each, exceeds the time limit of
+    :mod:`robustjump.core.limits`.
+    """
+    th, w = np.broadcast_arrays(np.asarray(theta0, float), np.asarray(thetadot0, float))
+    out = _state_work(NumpyEngine(model, end), np.ascontiguousarray(th).ravel(),
+                      np.ascontiguousarray(w).ravel())
+    return out.reshape(th.shape)
+
+
+def _state_work(flight: NumpyEngine, th: FloatArray, w: FloatArray) -> FloatArray:
+    """Estimated fine evaluations of the catch test of each state (a generous bound)."""
+    if th.size == 0:
+        return np.zeros(0)
+    with np.errstate(all="ignore"):
+        te = np.zeros(th.size)
+        for i in range(0, th.size, _CHUNK):
+            te[i:i + _CHUNK] = flight.state_constants(th[i:i + _CHUNK], w[i:i + _CHUNK])[6]
+        aw = np.abs(w)
+        h = max(flight.h, 1e-300)
+        vmax = 2.0 * h * aw + flight.g * te
+        rate = np.maximum(aw / PHASE_STEP, vmax / (2.0 * PATH_STEP * h))
+        work = 4.0 * COARSE_CELLS + 2.0 * te * rate
+    return np.where(np.isfinite(work), work, np.inf)
+
+
+def _chunks(work: FloatArray, most: int) -> list[tuple[int, int]]:
+    """Index ranges of at most ``most`` states and about ``_CHUNK_EVALS`` evaluations."""
+    n = work.size
+    out: list[tuple[int, int]] = []
+    csum = np.cumsum(work)
+    i = 0
+    while i < n:
+        base = csum[i - 1] if i else 0.0
+        k = int(np.searchsorted(csum, base + _CHUNK_EVALS, side="right"))
+        k = min(max(k, i + 1), i + most, n)
+        out.append((i, k))
+        i = k
+    return out
 
 
 def flight_end_time(model: JumpModel, theta0: ArrayLike, thetadot0: ArrayLike) -> FloatArray:

@@ -26,6 +26,11 @@ Per detach state, in double precision:
    (exact evaluations) until it is; cells whose lower bounds exceed the best distance
    found are skipped.  So no local minimum can hide in a cell.
 
+The search terminates for every finite input: a state that would need more than
+``max_evals`` fine evaluations (an extremely fast spin or an extremely long flight) returns
+``nan``, and :func:`robustjump.climbing.catch.catch_distance` refuses it (it also refuses
+such states before calling the kernel, from an estimate of their work).
+
 All comparisons carry a margin for the rounding of the recurrence (bounded by
 ``_REC_TOL`` per step, relative).
 """
@@ -155,11 +160,14 @@ def _integrated_lb(fa, ga, gb, e, width):
 
 
 @njit(cache=True, nogil=True, fastmath={"contract"})
-def catch_one(th, w, h, g, eps, px, py, s, K, phase_step, path_step, stack):
+def catch_one(th, w, h, g, eps, px, py, s, K, phase_step, path_step, stack, max_evals):
     """Exact minimum distance (and its time) of one detach state; see the module notes.
 
-    ``stack`` is scratch space of shape (_STACK, 3).
+    ``stack`` is scratch space of shape (_STACK, 3).  At most about ``max_evals`` fine
+    evaluations are spent: a state that needs more returns ``(nan, nan)`` (the search
+    terminates for every finite input).
     """
+    evals = 0
     sh = s * h
     ct = math.cos(th)
     st = math.sin(th)
@@ -172,7 +180,7 @@ def catch_one(th, w, h, g, eps, px, py, s, K, phase_step, path_step, stack):
         te = max((v0y + math.sqrt(disc)) / g, 0.0)
     best = math.hypot(r0x + sh * ct, r0y + sh * st)
     best_t = 0.0
-    if te <= 0.0:
+    if te <= 0.0 or best <= 0.0:  # no flight, or the end starts on the peg: nothing is closer
         return best, best_t
     aw = abs(w)
     v0x2 = v0x * v0x
@@ -268,6 +276,9 @@ def catch_one(th, w, h, g, eps, px, py, s, K, phase_step, path_step, stack):
             U = min(U, d_p + h * 4.0 * _REC_TOL)
             restart = False
         t_prev = ta_k
+        evals += m
+        if evals > max_evals:
+            return np.nan, np.nan
         for jj in range(1, m + 1):
             c, sn = c * cw - sn * sw, sn * cw + c * sw
             nsteps += 1
@@ -303,9 +314,13 @@ def catch_one(th, w, h, g, eps, px, py, s, K, phase_step, path_step, stack):
                                                   dts, d_p, d_c, g1_p, g1_c, err, best,
                                                   best_t, U)
                 elif kind == 2:
-                    best, best_t, U = _split_cell(th, w, r0x, r0y, v0x, v0y, g, h, sh, aw,
-                                                  t_prev, dts, qpp_hi, qpp_lo, best,
-                                                  best_t, U, stack)
+                    best, best_t, U, used = _split_cell(th, w, r0x, r0y, v0x, v0y, g, h, sh,
+                                                        aw, t_prev, dts, qpp_hi, qpp_lo, best,
+                                                        best_t, U, stack,
+                                                        max_evals - evals)
+                    evals += used
+                    if evals > max_evals:
+                        return np.nan, np.nan
             t_prev = t
             d_p, g1_p, g2_p, v_p, Q_p = d_c, g1_c, g2_c, v_c, Q_c
     if last_kept:
@@ -349,8 +364,13 @@ def _refine_min(th, w, r0x, r0y, v0x, v0y, g, sh, ta, width, da, db, ga, gb, err
 
 @njit(cache=True, nogil=True, fastmath={"contract"})
 def _split_cell(th, w, r0x, r0y, v0x, v0y, g, h, sh, aw, ta, width, qpp_hi, qpp_lo, best,
-                best_t, U, stack):
-    """Split an undecided cell in four, recursively, with exact evaluations."""
+                best_t, U, stack, budget):
+    """Split an undecided cell in four, recursively, with exact evaluations.
+
+    Returns ``(best, best_t, U, evaluations)``; stops once ``budget`` evaluations are spent
+    (the caller then gives up on the state).
+    """
+    used = 0
     n = 1
     stack[0, 0] = ta
     stack[0, 1] = width
@@ -360,6 +380,11 @@ def _split_cell(th, w, r0x, r0y, v0x, v0y, g, h, sh, aw, ta, width, qpp_hi, qpp_
         a = stack[n, 0]
         wd = stack[n, 1]
         depth = stack[n, 2]
+        used += 5
+        if used > budget:
+            return best, best_t, U, used
+        if best <= 0.0:  # the end touches the peg: no distance is smaller
+            return best, best_t, U, used
         q = 0.25 * wd
         vals = np.empty((5, 5))
         for i in range(5):
@@ -414,14 +439,16 @@ def _split_cell(th, w, r0x, r0y, v0x, v0y, g, h, sh, aw, ta, width, qpp_hi, qpp_
                 stack[n, 1] = q
                 stack[n, 2] = depth + 1.0
                 n += 1
-    return best, best_t, U
+    return best, best_t, U, used
 
 
 @njit(cache=True, nogil=True, fastmath={"contract"})
-def catch_many(th, w, h, g, eps, px, py, s, K, phase_step, path_step, out_d, out_t):
+def catch_many(th, w, h, g, eps, px, py, s, K, phase_step, path_step, max_evals, out_d,
+               out_t):
     """:func:`catch_one` over arrays (in place)."""
     stack = np.empty((_STACK, 3))
     for i in range(th.size):
-        d, t = catch_one(th[i], w[i], h, g, eps, px, py, s, K, phase_step, path_step, stack)
+        d, t = catch_one(th[i], w[i], h, g, eps, px, py, s, K, phase_step, path_step, stack,
+                         max_evals)
         out_d[i] = d
         out_t[i] = t

@@ -7,15 +7,19 @@ Two sources: the ``summary.json`` of ``robustjump reproduce`` (every entry of it
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
+from robustjump.config import check_shape
+from robustjump.core import limits
+from robustjump.core.io import read_json_file
 from robustjump.core.plan import Plan
-from robustjump.errors import ConfigError
+from robustjump.errors import ConfigError, shorten
 
 __all__ = ["PlanSet", "load_plans", "load_summary_plans", "load_plan_files"]
 
@@ -55,28 +59,47 @@ def load_summary_plans(summary_path: str | Path) -> PlanSet:
     path = Path(summary_path)
     if path.is_dir():
         path = path / "summary.json"
-    try:
-        text = path.read_text("utf-8")
-    except OSError as err:
-        raise ConfigError(
-            f"cannot read plans file {str(path)!r}: {err.strerror}; run `robustjump reproduce` "
-            "first or pass --plans DIR"
-        ) from err
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        raise ConfigError(f"plans file {str(path)!r} is not valid JSON: {err}") from err
+    shown = repr(shorten(str(path)))
+    if not path.exists():
+        raise ConfigError(f"cannot read plans file {shown}: no such file; run `robustjump "
+                          "reproduce` first or pass --plans DIR")
+    data = read_json_file(path, f"plans file {shown}")
     if not isinstance(data, dict) or not isinstance(data.get("trajectories"), dict):
-        raise ConfigError(f"plans file {str(path)!r} has no 'trajectories' table")
+        raise ConfigError(f"plans file {shown} has no 'trajectories' table")
     if not data["trajectories"]:
-        raise ConfigError(f"plans file {str(path)!r} has an empty 'trajectories' table")
-    scenario = Scenario.from_dict(data["scenario"]) if "scenario" in data else Scenario.paper()
+        raise ConfigError(f"plans file {shown} has an empty 'trajectories' table")
+    scenario = _stored_scenario(data.get("scenario"), f"{shown}: scenario")
     robot = ClimbingRobot.from_scenario(scenario)
     plans = tuple(
-        Plan.from_compact(robot, entry, name, f"trajectories.{name}")
+        _within_limit(Plan.from_compact(robot, entry, name, f"trajectories.{name}"), robot,
+                      f"trajectories.{shorten(str(name))}")
         for name, entry in data["trajectories"].items()
     )
     return PlanSet(scenario=scenario, plans=plans, source=str(path))
+
+
+def _stored_scenario(data: object, where: str) -> Scenario:
+    """The scenario stored with plans, validated as a TOML file would be (paper if none)."""
+    if data is None:
+        return Scenario.paper()
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where} must be a table, got {type(data).__name__}")
+    check_shape(data, where)
+    try:
+        return Scenario.from_dict(data)
+    except ConfigError as err:
+        raise ConfigError(f"{where}: {err}") from err
+
+
+def _within_limit(plan: Plan, robot: ClimbingRobot, where: str) -> Plan:
+    """``plan`` when its torques respect the robot's limit (and its size the limits)."""
+    limits.require(f"{where}.torque", count=float(plan.n_steps),
+                   nbytes=float(plan.n_steps) * 512)
+    peak = float(np.max(np.abs(plan.torque))) if plan.torque.size else 0.0
+    if peak > robot.torque_limit * (1.0 + 1e-9) + 1e-12:
+        raise ConfigError(f"{where}.torque reaches |torque| = {peak:.6g} N m, over "
+                          f"robot.torque_limit = {robot.torque_limit:g} N m")
+    return plan
 
 
 def load_plan_files(paths: Sequence[str | Path]) -> PlanSet:
@@ -95,14 +118,16 @@ def load_plan_files(paths: Sequence[str | Path]) -> PlanSet:
     plans: list[Plan] = []
     scenario: Scenario | None = None
     for p in paths:
+        if not isinstance(p, (str, Path)) or not str(p).strip():
+            raise ConfigError(f"plan file paths must be non-empty paths, got {p!r}")
         plan = Plan.load(p)
         if not plan.label:
             plan = Plan(plan.dt, plan.start, plan.torque, plan.states, plan.window_start_index,
                         plan.window_steps, Path(p).stem, plan.metadata, plan.state_names,
                         plan.input_names)
         stored = plan.metadata.get("scenario")
-        if isinstance(stored, dict):
-            here = Scenario.from_dict(stored)
+        if stored is not None:
+            here = _stored_scenario(stored, f"{shorten(str(p))!r}: metadata.scenario")
             if scenario is not None and here != scenario:
                 raise ConfigError(f"{str(p)!r} was made for another scenario than the plans "
                                   "before it; validate them separately")
@@ -110,9 +135,13 @@ def load_plan_files(paths: Sequence[str | Path]) -> PlanSet:
         plans.append(plan)
     labels = [p.label for p in plans]
     if len(set(labels)) != len(labels):
-        raise ConfigError(f"the plans must have distinct labels, got {labels}")
-    return PlanSet(scenario=scenario if scenario is not None else Scenario.paper(),
-                   plans=tuple(plans), source=", ".join(str(p) for p in paths))
+        raise ConfigError(f"the plans must have distinct labels, got "
+                          f"{shorten(str(labels), 200)}")
+    final = scenario if scenario is not None else Scenario.paper()
+    robot = ClimbingRobot.from_scenario(final)
+    for p, plan in zip(paths, plans, strict=True):
+        _within_limit(plan, robot, f"plan {shorten(str(p))!r}")
+    return PlanSet(scenario=final, plans=tuple(plans), source=", ".join(str(p) for p in paths))
 
 
 def load_plans(source: str | Path | Sequence[str | Path]) -> PlanSet:
@@ -131,8 +160,8 @@ def load_plans(source: str | Path | Sequence[str | Path]) -> PlanSet:
             return load_summary_plans(one)
         if one.suffix.lower() == ".json":
             try:
-                data = json.loads(one.read_text("utf-8"))
-            except (OSError, json.JSONDecodeError):
+                data = read_json_file(one, f"plan file {shorten(str(one))!r}")
+            except ConfigError:
                 data = None  # Plan.load names the problem
             if isinstance(data, dict) and "trajectories" in data:
                 return load_summary_plans(one)

@@ -113,6 +113,11 @@ class JumpParams:
     def __post_init__(self) -> None:
         set_field(self, "peg_offset", checks.vector(self.peg_offset, "jump.peg_offset", 2))
         set_field(self, "catch_radius", checks.positive(self.catch_radius, "jump.catch_radius"))
+        if math.hypot(*self.peg_offset) <= self.catch_radius:
+            raise ConfigError(
+                f"jump.peg_offset = {list(self.peg_offset)} puts peg B within "
+                f"jump.catch_radius = {self.catch_radius:g} m of peg A: there is no jump"
+            )
         try:
             ce = checks.integer(self.catch_end, "jump.catch_end", 1, 2)
         except ConfigError:

@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
+from robustjump.climbing import budget
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.commands.common import add_config_arg, load_resolved_scenario
+from robustjump.commands.common import add_config_arg, load_resolved_scenario, output_folder
 from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
 from robustjump.core.io import staged_output
@@ -60,13 +61,18 @@ def run(args: argparse.Namespace) -> int:
     if args.time_limit is not None:
         checks.positive(args.time_limit, "--planner-time")
     if args.seed is not None:
-        checks.integer(args.seed, "--seed", 0)
+        checks.integer(args.seed, "--seed", 0, 2**32 - 2)
     formats, dpi = figure_options(args)
+    out = output_folder(args.out)
     scenario = load_resolved_scenario(args)
+    budget.check_scenario(scenario, synthesis=False, non_convex=False, global_mode=False)
+    # the overrides go into the scenario, so the recorded scenario is the one that ran
+    overrides = {k: v for k, v in (("seed", args.seed), ("algorithm", args.algorithm),
+                                   ("time_limit", args.time_limit)) if v is not None}
+    if overrides:
+        scenario = scenario.replace(planner=overrides)
     robot = ClimbingRobot.from_scenario(scenario)
-    result = plan_swing(
-        scenario, seed=args.seed, algorithm=args.algorithm, time_limit=args.time_limit
-    )
+    result = plan_swing(scenario)
     stay = time_in_goal(robot, result.trajectory)
     traj = dataclasses.replace(
         result.trajectory,
@@ -78,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
         },
     )
     view = swing_view(robot, traj, stay=stay)
-    with staged_output(args.out) as stage:
+    with staged_output(out, owner="plan") as stage:
         traj.save(stage / "arbitrary.json")
         traj.save(stage / "arbitrary.csv")
         save_figure(figure_arbitrary(view), stage / "fig4_arbitrary.png", formats, dpi)

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from collections.abc import Callable
-from pathlib import Path
-from typing import Any
 
+from robustjump.climbing import budget
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.commands.common import add_config_arg, load_resolved_scenario
+from robustjump.commands.common import (
+    add_config_arg,
+    load_resolved_scenario,
+    output_folder,
+    progress,
+)
 from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
 from robustjump.core.io import staged_output
@@ -60,8 +62,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Compute the grid, write the files, print a summary; returns the exit status."""
     # numba and matplotlib load when the command runs, not for --help
-    from tqdm import tqdm
-
     from robustjump.climbing.preimage import (
         centre_curve,
         check_reachable,
@@ -72,34 +72,24 @@ def run(args: argparse.Namespace) -> int:
     from robustjump.plots.style import save_figure
 
     formats, dpi = figure_options(args)
+    out_dir = output_folder(args.out)
     scenario = load_resolved_scenario(args)
+    budget.check_preimage(scenario, args.resolution)
     robot = ClimbingRobot.from_scenario(scenario)
     win = scenario.preimage
-    out_dir = Path(args.out)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise ConfigError(f"--out: {str(out_dir)!r} exists and is not a folder")
 
     t0 = time.perf_counter()
     check_reachable(robot, win.theta0_range, win.thetadot0_range)
     nominal = None if args.no_nominal else nominal_state(scenario)
     n = args.resolution
-    bar = None
-    progress: Callable[[int], Any] | None = None
-    if n * n > _BAR_THRESHOLD:
-        bar = tqdm(total=n * n, desc="preimage", unit="state", unit_scale=True,
-                   file=sys.stderr, mininterval=0.5, leave=False)
-        progress = bar.update
     t_grid = time.perf_counter()
-    try:
+    with progress(args, n * n, "preimage", "state", threshold=_BAR_THRESHOLD) as update:
         grid = compute_preimage_grid(robot, win.theta0_range, win.thetadot0_range, (n, n),
-                                     progress=progress)
-    finally:
-        if bar is not None:
-            bar.close()
+                                     progress=update)
     t_grid = time.perf_counter() - t_grid
     curves = centre_curve(robot, win.theta0_range, win.thetadot0_range)
 
-    with staged_output(out_dir) as stage:
+    with staged_output(out_dir, owner="preimage") as stage:
         grid.save(stage / "preimage.npz")
         fig = figure_preimage(grid, nominal=nominal, curves=curves, peg=robot.peg_offset,
                               catch_end=robot.catch_end)

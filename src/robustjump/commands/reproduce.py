@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 
-from robustjump.commands.common import add_config_arg, load_scenario
+from robustjump.climbing import budget
+from robustjump.commands.common import (
+    add_config_arg,
+    load_scenario,
+    output_folder,
+    step_reporter,
+)
 from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
 from robustjump.core.io import staged_output
@@ -36,7 +41,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--planner-time", type=float, default=None, metavar="S",
                    help="time budget of each randomized swing search, s "
                         "(default: planner.time_limit)")
-    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress display and no notes on stderr")
     add_figure_args(p)
     p.add_argument("--system", choices=("climbing", "throw"), default=None,
                    help="the system (default: the scenario's system key, else climbing); "
@@ -56,22 +62,23 @@ def run(args: argparse.Namespace) -> int:
 
     checks.integer(args.resolution, "--resolution", 10)
     formats, dpi = figure_options(args)
+    out = output_folder(args.out)
     scenario = load_scenario(args)
+    # every override is written into the scenario, so summary.json records what ran
     if args.planner_time is not None:
         checks.positive(args.planner_time, "--planner-time")
         scenario = scenario.replace(planner={"time_limit": float(args.planner_time)})
+    if args.seed is not None:
+        scenario = scenario.replace(planner={"seed": args.seed})
+    budget.check_scenario(scenario, preimage_resolution=args.resolution,
+                          non_convex=not args.no_non_convex, global_mode=not args.no_global)
     t0 = time.perf_counter()
 
-    def report(i: int, n: int, name: str) -> None:
-        if not args.quiet:
-            print(f"[{i}/{n}] {name}  ({time.perf_counter() - t0:5.1f} s)", file=sys.stderr,
-                  flush=True)
-
-    result = run_pipeline(scenario, seed=args.seed, report=report,
+    result = run_pipeline(scenario, report=step_reporter(args),
                           preimage_resolution=args.resolution,
                           non_convex=not args.no_non_convex,
                           global_mode=not args.no_global)
-    with staged_output(args.out) as stage:
+    with staged_output(out, owner="reproduce", supersedes=None) as stage:
         try:
             write_outputs(result, stage, formats=formats, dpi=dpi)
         except Exception as err:  # noqa: BLE001 - every failure names its step

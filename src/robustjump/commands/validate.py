@@ -8,7 +8,8 @@ import sys
 import time
 from pathlib import Path
 
-from robustjump.commands.common import add_config_arg, load_scenario
+from robustjump.climbing import budget
+from robustjump.commands.common import add_config_arg, load_scenario, note, output_folder, progress
 from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
 from robustjump.core.io import staged_output, write_json
@@ -73,7 +74,9 @@ def run(args: argparse.Namespace) -> int:
     if args.samples is not None:
         checks.integer(args.samples, "--samples", 1)
     if args.seed is not None:
-        checks.integer(args.seed, "--seed", 0)
+        checks.integer(args.seed, "--seed", 0, 2**64 - 1)
+    if args.out is not None:
+        output_folder(args.out)
     sources = [Path(p) for p in args.plans]
     for src in sources:
         if not src.exists():
@@ -86,14 +89,17 @@ def run(args: argparse.Namespace) -> int:
     if args.config:
         scenario = load_scenario(args)
         if (scenario.robot, scenario.jump) != (plan_set.scenario.robot, plan_set.scenario.jump):
-            print("robustjump validate: note: the robot or jump of --config differ from those "
-                  "the plans were made for; validating on the --config model", file=sys.stderr)
+            note(args, "the robot or jump of --config differ from those the plans were made "
+                 "for; validating on the --config model")
     else:
         scenario = plan_set.scenario
     settings = scenario.validate.with_overrides(args.samples, args.seed)
     robot = ClimbingRobot.from_scenario(scenario)
     first = sources[0]
-    out_dir = Path(args.out) if args.out else (first if first.is_dir() else first.parent)
+    out_dir = output_folder(args.out if args.out else (first if first.is_dir() else first.parent))
+    budget.check_scenario(scenario.replace(validate={"samples": settings.samples}),
+                          planner=False, synthesis=False, non_convex=False, global_mode=False,
+                          validate=True)
 
     t0 = time.perf_counter()
     plans = list(plan_set.plans)
@@ -114,14 +120,13 @@ def run(args: argparse.Namespace) -> int:
         plans = [p for p in plans if p.label != "robust"]
         plans.append(dataclasses.replace(best, label="robust"))
     total = count_points(plans, settings)
-    with tqdm(total=total, desc="validate", unit="point", file=sys.stderr,
-              mininterval=0.5) as bar:
-        report = validate_plans(robot, plans, settings, progress=bar.update)
+    with progress(args, total, "validate", "point") as update:
+        report = validate_plans(robot, plans, settings, progress=update)
     data = report.summary()
     data["robot"] = {f.name: getattr(robot, f.name) for f in dataclasses.fields(robot)
                      if not f.name.startswith("_")}
     choice_data = None if choice is None else choice.to_dict()
-    with staged_output(out_dir) as stage:
+    with staged_output(out_dir, owner="validate") as stage:
         write_json(stage / "validation.json", data)
         figures = save_validation_figures(data, stage, formats, dpi)
         figures.append(save_robustness_figure(choice_data, data,

@@ -43,11 +43,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.core import checks, integrate
-from robustjump.core.io import to_jsonable
+from robustjump.core import checks, integrate, limits
+from robustjump.core.io import read_text_file, to_jsonable
 from robustjump.core.maneuver import Maneuver
 from robustjump.core.record import Record
-from robustjump.errors import ConfigError, DimensionError
+from robustjump.errors import ConfigError, DimensionError, shorten
 
 __all__ = ["Plan"]
 
@@ -258,6 +258,9 @@ class Plan(Record):
         extra = wanted - self.n_steps
         if extra <= 0:
             return self
+        limits.require("max_window (steps of the held continuation)", count=extra,
+                       nbytes=extra * 64.0 * (self.state_dim + self.input_dim),
+                       seconds=extra * 2e-4)
         tail_u = np.repeat(self.torque[-1:], extra, axis=0)
         tail = integrate.simulate(system, self.states[-1], tail_u, self.dt).states
         return self._replace(
@@ -357,8 +360,8 @@ class Plan(Record):
         try:
             return cls.from_inputs(system, data["start"], data["torque"], data["dt"],
                                    data["window_start_index"], data["window_steps"], label)
-        except (ConfigError, DimensionError) as err:
-            raise ConfigError(f"{where}: {err}") from err
+        except (ConfigError, DimensionError, TypeError, ValueError) as err:
+            raise ConfigError(f"{where}: {shorten(str(err), 200)}") from err
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (see the module docstring for the layout)."""
@@ -445,11 +448,8 @@ class Plan(Record):
         instant.
         """
         path = Path(path)
-        where = repr(str(path))
-        try:
-            text = path.read_text("utf-8")
-        except OSError as err:
-            raise ConfigError(f"cannot read plan file {where}: {err.strerror}") from err
+        where = repr(shorten(str(path)))
+        text = read_text_file(path, f"plan file {where}")
         lines = text.splitlines()
         meta: dict[str, str] = {}
         for tag, parts in ((CSV_TAG, 3), (LEGACY_CSV_TAG, 2)):

@@ -35,16 +35,17 @@ describe a valid record.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import re
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, TypeVar, cast
 
-from robustjump.core.io import to_jsonable
-from robustjump.errors import ConfigError, RobustJumpError
+from robustjump.core.io import read_json_file, to_jsonable
+from robustjump.errors import ConfigError, RobustJumpError, shorten
 
 __all__ = ["Record", "atomic_write", "record_format"]
 
@@ -89,6 +90,29 @@ def atomic_write(path: str | Path, write: Callable[[Path], object]) -> Path:
     return target
 
 
+def _guarded_from_dict(func: Callable[..., Any]) -> Callable[..., Any]:
+    """``func`` (a ``from_dict``) with foreign exceptions on bad data as ConfigError."""
+
+    @functools.wraps(func)
+    def from_dict(cls: type, data: Any, *args: Any, **kwargs: Any) -> Any:
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"{cls.__name__}.from_dict: expected a mapping, got "
+                              f"{type(data).__name__}")
+        try:
+            return func(cls, data, *args, **kwargs)
+        except RobustJumpError:
+            raise
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError,
+                ArithmeticError) as err:
+            what = f"missing key {err}" if isinstance(err, KeyError) else str(err)
+            raise ConfigError(
+                f"{cls.__name__}.from_dict: not a valid record: {shorten(what, 200)}"
+            ) from err
+
+    setattr(from_dict, "_guarded", True)
+    return from_dict
+
+
 class Record:
     """Mixin: ``save(path)`` / ``load(path)`` from ``to_dict()`` / ``from_dict()``.
 
@@ -117,6 +141,13 @@ class Record:
     RECORD_TAGGED: ClassVar[bool] = True
     RECORD_SORT_KEYS: ClassVar[bool] = False
     RECORD_STRICT_JSON: ClassVar[bool] = False
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """Make a subclass's ``from_dict`` raise only the package's errors on bad data."""
+        super().__init_subclass__(**kwargs)
+        raw = cls.__dict__.get("from_dict")
+        if isinstance(raw, classmethod) and not getattr(raw.__func__, "_guarded", False):
+            setattr(cls, "from_dict", classmethod(_guarded_from_dict(raw.__func__)))
 
     if TYPE_CHECKING:  # every record defines both; declared here for the type checker only
 
@@ -203,12 +234,5 @@ class Record:
         if suffix != ".json":
             return cast(R, getattr(cls, f"from_{suffix[1:]}")(p))
         where = f"{record_format(cls).partition('.')[2].replace('_', ' ')} file {str(p)!r}"
-        try:
-            text = p.read_text("utf-8")
-        except (OSError, UnicodeDecodeError) as err:
-            raise ConfigError(f"cannot read {where}: {err}") from err
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as err:
-            raise ConfigError(f"{where} is not valid JSON: {err}") from err
+        data = read_json_file(p, where)
         return cls.from_record_dict(data, where)
