@@ -59,7 +59,7 @@ def test_unreachable_peg_and_outside_nominal(tmp_path, capsys):
     off = tmp_path / "off.toml"
     off.write_text("[nominal]\nthetadot0 = -3.2\n")
     _one_line_error(capsys, ["preimage", "--config", str(off), "--out", str(tmp_path / "o"),
-                             "--resolution", "20"], "nearest preimage state")
+                             "--resolution", "20"], "nearest preimage state", status=3)
     assert not (tmp_path / "o").exists()
 
 

@@ -220,7 +220,7 @@ def test_plan_command_failure_leaves_no_files(tmp_path, capsys):
     cfg = tmp_path / "weak.toml"
     cfg.write_text("[robot]\ntorque_limit = 0.05\n[planner]\ntime_limit = 0.2\n")
     out = tmp_path / "out"
-    assert main(["plan", "--config", str(cfg), "--out", str(out)]) == 2
+    assert main(["plan", "--config", str(cfg), "--out", str(out)]) == 3
     assert "closest approach" in capsys.readouterr().err
     assert not out.exists()
 
@@ -250,7 +250,7 @@ def test_plan_command_refuses_a_proven_unreachable_state(tmp_path, capsys):
 
     cfg = tmp_path / "weak.toml"
     cfg.write_text("[robot]\ntorque_limit = 0.05\n")
-    assert main(["plan", "--config", str(cfg), "--out", str(tmp_path / "out")]) == 2
+    assert main(["plan", "--config", str(cfg), "--out", str(tmp_path / "out")]) == 3
     err = capsys.readouterr().err
     assert "unreachable: the detach state" in err and "0.05 N m" in err
     assert not (tmp_path / "out").exists()

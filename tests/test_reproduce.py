@@ -133,7 +133,7 @@ def test_failed_step_leaves_existing_folder_untouched(tmp_path, monkeypatch, cap
     monkeypatch.setattr(robustjump.core.subset, "convex_subset", broken)
     status = main(["reproduce", "--out", str(out), "--resolution", "40", "--quiet"])
     err = capsys.readouterr().err
-    assert status == 2
+    assert status == 1  # an internal failure, not bad input
     assert err.count("\n") == 1 and "convex subset" in err and "synthetic failure" in err
     assert (out / "summary.json").read_text() == "old"
     assert sorted(p.name for p in out.iterdir()) == ["summary.json"]

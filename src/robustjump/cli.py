@@ -19,8 +19,10 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from robustjump import __version__
+from robustjump.core import limits
 from robustjump.errors import (
     EXIT_BAD_INPUT,
+    ConfigError,
     EXIT_INTERNAL,
     EXIT_INTERRUPTED,
     RobustJumpError,
@@ -58,7 +60,24 @@ def build_parser() -> argparse.ArgumentParser:
         if "--quiet" not in p._option_string_actions:
             p.add_argument("--quiet", action="store_true",
                            help="no progress display and no notes on stderr")
+        if "--max-memory" not in p._option_string_actions:
+            p.add_argument("--max-memory", type=float, default=None, metavar="MB",
+                           help="refuse inputs estimated to need more memory, MB (default: "
+                                "ROBUSTJUMP_MAX_MEMORY_MB, else 4096)")
+        if "--max-seconds" not in p._option_string_actions:
+            p.add_argument("--max-seconds", type=float, default=None, metavar="S",
+                           help="refuse inputs estimated to need more computing time, s "
+                                "(default: ROBUSTJUMP_MAX_SECONDS, else 3600)")
     return parser
+
+
+def _limit(args: argparse.Namespace, attr: str, flag: str) -> float | None:
+    value = getattr(args, attr, None)
+    if value is None:
+        return None
+    if not value > 0 or value != value or value == float("inf"):
+        raise ConfigError(f"{flag} must be a finite number > 0, got {value}")
+    return float(value)
 
 
 def _say(command: str, kind: str, err: BaseException | str) -> None:
@@ -80,7 +99,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if getattr(args, "func", None) is None:
             parser.print_help(sys.stderr)
             return EXIT_BAD_INPUT
-        return int(args.func(args) or 0)
+        with limits.override(memory_mb=_limit(args, "max_memory", "--max-memory"),
+                             seconds=_limit(args, "max_seconds", "--max-seconds")):
+            limits.current()  # a bad ROBUSTJUMP_MAX_* variable is refused before any work
+            return int(args.func(args) or 0)
     except KeyboardInterrupt:
         _say(command, "interrupted", "stopped by the user")
         return EXIT_INTERRUPTED

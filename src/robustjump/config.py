@@ -267,7 +267,10 @@ class SectionedConfig:
         data = self.to_dict()
         for name, upd in changes.items():
             if name not in self.SECTIONS:
-                raise ConfigError(f"unknown section [{name}]")
+                raise ConfigError(f"unknown section [{shorten(name)}]")
+            if not isinstance(upd, Mapping):
+                raise ConfigError(f"[{name}] changes must be a mapping of keys, got "
+                                  f"{type(upd).__name__}")
             data[name].update(upd)
         return type(self).from_dict(data)
 

@@ -65,8 +65,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from robustjump.climbing.catch_numpy import COARSE_CELLS, PATH_STEP, PHASE_STEP, NumpyEngine
 from robustjump.climbing.flight import JumpModel
-from robustjump.core import limits
-from robustjump.errors import ConfigError, DependencyError, ResourceLimitError
+from robustjump.core import checks, limits
+from robustjump.errors import ConfigError, DependencyError, DimensionError, ResourceLimitError
 
 __all__ = [
     "CatchDistance",
@@ -116,9 +116,7 @@ class CatchDistance(NamedTuple):
 def _workers(workers: int | None) -> int:
     if workers is None:
         return max(1, min(2, os.cpu_count() or 1))
-    if workers < 1:
-        raise ConfigError(f"workers must be >= 1, got {workers}")
-    return int(workers)
+    return checks.integer(workers, "workers", 1, 1024)
 
 
 @functools.lru_cache(maxsize=1)
@@ -180,9 +178,15 @@ def catch_distance(
     DependencyError
         ``engine="numba"`` without numba.
     """
-    if engine not in ("auto", "numba", "numpy"):
-        raise ConfigError(f'engine must be "auto", "numba" or "numpy", got {engine!r}')
-    th, w = np.broadcast_arrays(np.asarray(theta0, float), np.asarray(thetadot0, float))
+    if not isinstance(engine, str) or engine not in ("auto", "numba", "numpy"):
+        raise ConfigError(f'engine must be "auto", "numba" or "numpy", got {engine!r:.40}')
+    th0 = checks.array(theta0, "theta0")
+    w0 = checks.array(thetadot0, "thetadot0")
+    try:
+        th, w = np.broadcast_arrays(th0, w0)
+    except ValueError:
+        raise DimensionError(f"theta0 and thetadot0 must broadcast together, got shapes "
+                             f"{th0.shape} and {w0.shape}") from None
     shape = th.shape
     th = np.ascontiguousarray(th).ravel()
     w = np.ascontiguousarray(w).ravel()
@@ -244,7 +248,8 @@ def _check_work(work: FloatArray, th: FloatArray, w: FloatArray, flight: NumpyEn
         return
     worst = int(np.argmax(work))
     if not work[worst] <= STATE_EVALS:
-        te = flight.state_constants(th[worst:worst + 1], w[worst:worst + 1])[6][0]
+        with np.errstate(all="ignore"):
+            te = flight.state_constants(th[worst:worst + 1], w[worst:worst + 1])[6][0]
         raise ResourceLimitError(
             f"thetadot0 = {w[worst]:.4g} rad/s (theta0 = {th[worst]:.4g} rad) with gravity "
             f"{flight.g:.4g} m/s^2: the catch test of this detach state needs about "

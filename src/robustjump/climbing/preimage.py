@@ -47,9 +47,10 @@ from robustjump.climbing.centre import (
 from robustjump.climbing.flight import end_sign
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
+from robustjump.core import checks, limits
 from robustjump.core.checks import interval
 from robustjump.core.record import Record
-from robustjump.errors import ConfigError, DimensionError, UnreachableError
+from robustjump.errors import ConfigError, DimensionError, UnreachableError, shorten
 
 __all__ = [
     "CatchDistance",
@@ -206,11 +207,15 @@ def compute_preimage_grid(
     """
     lo_t, hi_t = interval(theta0_range, "theta0_range")
     lo_w, hi_w = interval(thetadot0_range, "thetadot0_range")
-    if isinstance(resolution, (int, np.integer)):
+    if isinstance(resolution, (int, np.integer)) and not isinstance(resolution, bool):
         resolution = (int(resolution), int(resolution))
-    n, m = (int(r) for r in resolution)
-    if n < 2 or m < 2:
-        raise ConfigError(f"resolution must be at least 2 x 2, got {n} x {m}")
+    if isinstance(resolution, (str, bytes)) or not hasattr(resolution, "__len__") \
+            or len(resolution) != 2:
+        raise ConfigError(f"resolution must be an integer or two integers, got "
+                          f"{shorten(repr(resolution))}")
+    n, m = (checks.integer(r, "resolution", 2) for r in resolution)
+    limits.require("resolution (preimage grid states)", count=float(n) * m,
+                   nbytes=float(n) * m * 64.0)
     th = np.linspace(lo_t, hi_t, n)
     om = np.linspace(lo_w, hi_w, m)
     TH, OM = np.meshgrid(th, om, indexing="ij")
@@ -422,6 +427,8 @@ def _nominal_cached(
 
 def nominal_state(scenario: Scenario) -> FloatArray:
     """The nominal detach state of a :class:`~robustjump.climbing.scenario.Scenario` (see there)."""
+    if not isinstance(scenario, Scenario):
+        raise ConfigError(f"scenario must be a Scenario, got {type(scenario).__name__}")
     nom, win = scenario.nominal, scenario.preimage
     if nom.automatic:
         raise ConfigError(

@@ -223,8 +223,13 @@ class ClimbingRobot:
 
     def dynamics(self, x: ArrayLike, u: ArrayLike) -> FloatArray:
         r"""The swing :math:`\dot x = f(x, u)` with ``u`` of shape ``(..., 1)`` (contract form)."""
+        if np.iscomplexobj(x) or np.iscomplexobj(u):
+            raise DimensionError("x and u must be real arrays, got complex entries")
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
+        if x.shape[-1:] != (2,) or u.shape[-1:] != (1,):
+            raise DimensionError(f"x and u must have shapes (..., 2) and (..., 1), got "
+                                 f"{x.shape} and {u.shape}")
         lead = x.shape[:-1]
         if u.shape[:-1] != lead:
             lead = np.broadcast_shapes(lead, u.shape[:-1])

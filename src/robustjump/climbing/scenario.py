@@ -555,6 +555,12 @@ class Scenario(SectionedConfig):
 
     def __post_init__(self) -> None:
         self.check_sections()
+        eps = self.jump.catch_radius
+        if self.nonconvex.margin >= eps:
+            raise ConfigError(
+                f"nonconvex.margin = {self.nonconvex.margin:g} m must be smaller than "
+                f"jump.catch_radius = {eps:g} m (the margin is kept inside the catch radius)"
+            )
 
     @classmethod
     def paper(cls) -> Scenario:

@@ -50,14 +50,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan, measure, write the files and print a summary."""
-    # the planner loads ompl and the integrators: imported when the command runs
-    from robustjump.climbing.planner import plan_swing
-    from robustjump.core.timing import time_in_goal
-    from robustjump.plots.style import save_figure
-    from robustjump.plots.swing import figure_arbitrary
-    from robustjump.plots.torque import figure_torques
-    from robustjump.views import swing_view
-
     if args.time_limit is not None:
         checks.positive(args.time_limit, "--planner-time")
     if args.seed is not None:
@@ -66,6 +58,14 @@ def run(args: argparse.Namespace) -> int:
     out = output_folder(args.out)
     scenario = load_resolved_scenario(args)
     budget.check_scenario(scenario, synthesis=False, non_convex=False, global_mode=False)
+    # the planner loads ompl and the integrators: imported once the input is checked
+    from robustjump.climbing.planner import plan_swing
+    from robustjump.core.timing import time_in_goal
+    from robustjump.plots.style import save_figure
+    from robustjump.plots.swing import figure_arbitrary
+    from robustjump.plots.torque import figure_torques
+    from robustjump.views import swing_view
+
     # the overrides go into the scenario, so the recorded scenario is the one that ran
     overrides = {k: v for k, v in (("seed", args.seed), ("algorithm", args.algorithm),
                                    ("time_limit", args.time_limit)) if v is not None}

@@ -10,6 +10,7 @@ from robustjump.climbing.robot import ClimbingRobot
 from robustjump.commands.common import (
     add_config_arg,
     load_resolved_scenario,
+    note,
     output_folder,
     progress,
 )
@@ -103,6 +104,14 @@ def run(args: argparse.Namespace) -> int:
     if nominal is not None:
         print(f"nominal detach state: theta0 = {nominal[0]:.6f} rad, "
               f"thetadot0 = {nominal[1]:.6f} rad/s")
+    if grid.fraction_inside == 0.0:
+        note(args, "no state of the grid is inside the goal preimage (the window of "
+             "[preimage] misses it, or the grid is too coarse)")
+    if nominal is not None and not (win.theta0_range[0] <= nominal[0] <= win.theta0_range[1]
+                                    and win.thetadot0_range[0] <= nominal[1]
+                                    <= win.thetadot0_range[1]):
+        note(args, f"the nominal detach state ({nominal[0]:.4f}, {nominal[1]:.4f}) lies outside "
+             "the window of [preimage] (theta0_range, thetadot0_range)")
     print(f"grid {t_grid:.2f} s ({n * n / max(t_grid, 1e-9) / 1e6:.2f} M states/s), "
           f"total {total:.2f} s")
     return 0

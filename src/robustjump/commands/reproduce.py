@@ -56,10 +56,6 @@ def run(args: argparse.Namespace) -> int:
 
     if reproduce_throw.chosen_system(args) == "throw":
         return reproduce_throw.run(args)
-    # the pipeline loads the solvers and numba: imported when the command runs, not for --help
-    from robustjump.pipeline import STEPS, PipelineError, run_pipeline
-    from robustjump.report import is_paper_scenario, write_outputs
-
     checks.integer(args.resolution, "--resolution", 10)
     formats, dpi = figure_options(args)
     out = output_folder(args.out)
@@ -72,8 +68,11 @@ def run(args: argparse.Namespace) -> int:
         scenario = scenario.replace(planner={"seed": args.seed})
     budget.check_scenario(scenario, preimage_resolution=args.resolution,
                           non_convex=not args.no_non_convex, global_mode=not args.no_global)
-    t0 = time.perf_counter()
+    # the pipeline loads the solvers and numba: imported once the input is checked
+    from robustjump.pipeline import STEPS, PipelineError, run_pipeline
+    from robustjump.report import is_paper_scenario, write_outputs
 
+    t0 = time.perf_counter()
     result = run_pipeline(scenario, report=step_reporter(args),
                           preimage_resolution=args.resolution,
                           non_convex=not args.no_non_convex,

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.errors import ConfigError, DimensionError
+from robustjump.errors import ConfigError, DimensionError, shorten
 
 __all__ = [
     "finite",
@@ -29,16 +29,45 @@ __all__ = [
     "array",
     "state",
     "step_length",
+    "seed",
+    "real_arrays",
 ]
 
 FloatArray = NDArray[np.float64]
 _NUMBER = (int, float, np.floating, np.integer)
+#: Longest quotation of a value in a message, characters.
+_QUOTE = 80
+
+
+def _show(value: Any) -> str:
+    """``repr(value)`` cut to at most ``_QUOTE`` characters."""
+    try:
+        text = repr(value)
+    except Exception:  # noqa: BLE001 - a broken __repr__ must not hide the real error
+        text = f"<{type(value).__name__}>"
+    return shorten(text, _QUOTE)
+
+
+def _cut(err: BaseException) -> str:
+    return shorten(str(err), 2 * _QUOTE)
+
+
+def seed(value: Any, name: str, maximum: int = 2**64 - 1) -> int:
+    """A random seed: an ``int`` in ``[0, maximum]`` (default below 2**64)."""
+    return integer(value, name, 0, maximum)
+
+
+def real_arrays(name: str, *values: Any) -> None:
+    """Refuse complex arrays (``name`` names them in the message)."""
+    for v in values:
+        if np.iscomplexobj(v):
+            raise ConfigError(f"{name} must be real, got complex entries")
 
 
 def finite(value: Any, name: str) -> float:
     """``value`` as a finite float (bools and non-numbers are refused)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, _NUMBER):
-        raise ConfigError(f"{name} must be a number, got {type(value).__name__} {value!r}")
+        raise ConfigError(f"{name} must be a number, got {type(value).__name__} {_show(value)}")
     out = float(value)
     if not math.isfinite(out):
         raise ConfigError(f"{name} must be finite, got {out}")
@@ -72,7 +101,8 @@ def in_open_interval(value: Any, name: str, lo: float, hi: float) -> float:
 def integer(value: Any, name: str, minimum: int = 0, maximum: int | None = None) -> int:
     """``value`` as an ``int`` in ``[minimum, maximum]`` (integral floats are refused)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise ConfigError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        hi = "" if maximum is None else f" and <= {maximum}"
+        raise ConfigError(f"{name} must be an integer >= {minimum}{hi}, got {_show(value)}")
     out = int(value)
     if out < minimum or (maximum is not None and out > maximum):
         hi = "" if maximum is None else f" and <= {maximum}"
@@ -82,7 +112,7 @@ def integer(value: Any, name: str, minimum: int = 0, maximum: int | None = None)
 
 def _sequence(value: Any, name: str, what: str) -> Any:
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
-        raise ConfigError(f"{name} must be a list of {what}, got {value!r}")
+        raise ConfigError(f"{name} must be a list of {what}, got {_show(value)}")
     return value
 
 
@@ -123,7 +153,7 @@ def choice(value: Any, name: str, options: tuple[str, ...]) -> str:
     """One of the strings ``options``."""
     if not isinstance(value, str) or value not in options:
         listed = ", ".join(repr(o) for o in options)
-        raise ConfigError(f"{name} must be one of {listed}, got {value!r}")
+        raise ConfigError(f"{name} must be one of {listed}, got {_show(value)}")
     return value
 
 
@@ -131,10 +161,14 @@ def array(
     value: ArrayLike, name: str, shape: tuple[int | None, ...] | None = None,
 ) -> FloatArray:
     """A finite float array, optionally of a given shape (``None`` entries match any size)."""
+    if isinstance(value, (str, bytes)):
+        raise ConfigError(f"{name} must be an array of numbers, got {_show(value)}")
+    if np.iscomplexobj(value):
+        raise ConfigError(f"{name} must be real, got complex entries")
     try:
         out = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise ConfigError(f"{name} must be an array of numbers: {err}") from err
+    except (TypeError, ValueError, OverflowError) as err:
+        raise ConfigError(f"{name} must be an array of numbers: {_cut(err)}") from err
     if shape is not None:
         ok = out.ndim == len(shape) and all(
             want is None or have == want for have, want in zip(out.shape, shape, strict=True)

@@ -221,6 +221,8 @@ def check_output_dir(value: str | Path, name: str = "--out") -> Path:
         if not os.access(anc, os.W_OK | os.X_OK):
             raise OutputError(f"{name}: cannot create {_q(out)}: folder {_q(anc)} is not "
                               "writable")
+    except OutputError:
+        raise
     except OSError as err:
         raise OutputError(f"{name}: {_q(out)}: {err.strerror or err}") from err
     return out

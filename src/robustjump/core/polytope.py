@@ -161,6 +161,8 @@ class Polytope(Record):
     g: FloatArray
 
     def __post_init__(self) -> None:
+        if np.iscomplexobj(self.F) or np.iscomplexobj(self.g):
+            raise DimensionError("F and g must be real arrays, got complex entries")
         try:
             F = np.asarray(self.F, dtype=float)
             g = np.asarray(self.g, dtype=float)

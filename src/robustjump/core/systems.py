@@ -58,6 +58,8 @@ def _frozen(a: np.ndarray) -> FloatArray:
 
 
 def _as_float(value: ArrayLike, name: str) -> np.ndarray:
+    if np.iscomplexobj(value):
+        raise DimensionError(f"{name} must be a real array, got complex entries")
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as err:

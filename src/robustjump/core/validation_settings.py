@@ -105,7 +105,7 @@ class ValidationSettings(Record):
             object.__setattr__(self, key, value)
 
         put("samples", checks.integer(self.samples, "validate.samples", 1))
-        put("seed", checks.integer(self.seed, "validate.seed", 0))
+        put("seed", checks.seed(self.seed, "validate.seed"))
         put("substeps", checks.integer(self.substeps, "validate.substeps", 1, 10_000))
         for key in ("jitter", "torque_noise_levels", "measurement_noise_scales"):
             put(key, checks.number_list(getattr(self, key), f"validate.{key}", lower=0.0))
