@@ -26,8 +26,8 @@ _GRID_BYTES = 64
 #: Bytes and seconds per step of a planned, extended or checked trajectory.
 _STEP_BYTES = 256
 _STEP_S = 2e-4
-#: Bytes and seconds per cell of a viability or reachability grid (per sweep).
-_CELL_BYTES = 96
+#: Bytes per cell of a viability grid and seconds per cell and step of the reachability grid.
+_CELL_BYTES = 48
 _CELL_S = 2e-7
 #: Seconds per Monte-Carlo sample and step.
 _SAMPLE_STEP_S = 2e-7
@@ -104,21 +104,18 @@ def check_scenario(
     if non_convex:
         nc = scenario.nonconvex
         cells = float(nc.grid_resolution[0]) * float(nc.grid_resolution[1])
-        limits.require("nonconvex.grid_resolution", count=cells,
-                       nbytes=cells * _CELL_BYTES * float(nc.grid_torque_segments),
-                       seconds=cells * _CELL_S * float(nc.grid_torque_segments) * steps)
+        limits.require("nonconvex.grid_resolution", count=cells, nbytes=cells * _CELL_BYTES)
+        limits.require("nonconvex.grid_torque_segments",
+                       count=cells * float(nc.grid_torque_segments))
     if global_mode:
         gm = scenario.global_mode
         cells = float(gm.resolution[0]) * float(gm.resolution[1])
         seg = float(gm.torque_segments) * (1.0 + float(gm.interior))
-        limits.require("global_mode.resolution", count=cells,
-                       nbytes=cells * _CELL_BYTES * seg,
-                       seconds=cells * _CELL_S * seg * steps)
-        limits.require("global_mode.beam_width", count=float(gm.beam_width) * gm.starts,
-                       seconds=float(gm.beam_width) * gm.starts * gm.torque_levels * steps
-                       * _STEP_S * 0.01)
-        limits.require("global_mode.shots", count=float(gm.shots) * gm.torque_levels,
-                       seconds=float(gm.shots) * gm.torque_levels * steps * _STEP_S * 0.01)
+        limits.require("global_mode.resolution", count=cells, nbytes=cells * _CELL_BYTES)
+        limits.require("global_mode.torque_segments / global_mode.interior", count=cells * seg)
+        limits.require("global_mode.beam_width",
+                       count=float(gm.beam_width) * gm.starts * gm.torque_levels * steps)
+        limits.require("global_mode.shots", count=float(gm.shots) * gm.torque_levels * steps)
     if validate:
         v = scenario.validate
         per_plan = float(v.samples) * (len(v.jitter) + len(v.controller_rates)

@@ -354,12 +354,21 @@ class Plan(Record):
         if not isinstance(data, dict):
             raise ConfigError(f"{where} must be a table, got {type(data).__name__}")
         keys = ("dt", "start", "torque", "window_start_index", "window_steps")
-        missing = [k for k in keys if k not in data]
+        missing = [k for k in keys if data.get(k) is None]
         if missing:
-            raise ConfigError(f"{where} lacks {', '.join(missing)}")
+            raise ConfigError(f"{where} lacks {', '.join(missing)} (or they are null)")
+        dt = checks.step_length(data["dt"], f"{where}.dt")
+        start = checks.state(data["start"], system.state_dim, f"{where}.start")
+        torque = checks.array(data["torque"], f"{where}.torque")
+        if torque.ndim not in (1, 2) or torque.shape[0] < 1:
+            raise ConfigError(f"{where}.torque must be a non-empty list of inputs (N or "
+                              f"N x m), got shape {torque.shape}")
+        w0 = checks.integer(data["window_start_index"], f"{where}.window_start_index", 0,
+                            max(torque.shape[0], 0))
+        w = checks.integer(data["window_steps"], f"{where}.window_steps", 0,
+                           max(torque.shape[0] - w0, 0))
         try:
-            return cls.from_inputs(system, data["start"], data["torque"], data["dt"],
-                                   data["window_start_index"], data["window_steps"], label)
+            return cls.from_inputs(system, start, torque, dt, w0, w, label)
         except (ConfigError, DimensionError, TypeError, ValueError) as err:
             raise ConfigError(f"{where}: {shorten(str(err), 200)}") from err
 
