@@ -1,5 +1,5 @@
 """Allow ``python -m robustjump``."""
 
-from robustjump.cli import main
+from robustjump.cli import console
 
-raise SystemExit(main())
+console()

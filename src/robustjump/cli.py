@@ -30,7 +30,7 @@ from robustjump.errors import (
     shorten,
 )
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "console", "build_parser"]
 
 #: Sub-command modules, in the order ``--help`` lists them.
 COMMANDS: tuple[str, ...] = ("preimage", "plan", "reproduce", "validate", "route")
@@ -69,6 +69,23 @@ def build_parser() -> argparse.ArgumentParser:
                            help="refuse inputs estimated to need more computing time, s "
                                 "(default: ROBUSTJUMP_MAX_SECONDS, else 3600)")
     return parser
+
+
+def console() -> NoReturn:
+    """The ``robustjump`` program: :func:`main`, then exit with its status.
+
+    After Ctrl-C the process ends at once (``os._exit``), without waiting for the
+    interpreter's teardown or for worker threads to finish the chunk in hand.
+    """
+    status = main()
+    if status == EXIT_INTERRUPTED:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(status)
+    raise SystemExit(status)
 
 
 def _limit(args: argparse.Namespace, attr: str, flag: str) -> float | None:

@@ -84,12 +84,18 @@ def run_subprocess(argv: list[str], *, env: dict[str, str] | None = None,
             proc.returncode = -9
             for r in readers:
                 r.join()
+            for f in (proc.stdout, proc.stderr):
+                if f is not None:
+                    f.close()
             raise AssertionError(f"{argv} did not finish in {timeout} s")
         time.sleep(0.01)
     seconds = time.perf_counter() - t0
     proc.returncode = os.waitstatus_to_exitcode(st)
     for r in readers:
         r.join()
+    for f in (proc.stdout, proc.stderr):
+        if f is not None:
+            f.close()
     return Outcome(proc.returncode, chunks.get("out", b"").decode("utf-8", "replace"),
                    chunks.get("err", b"").decode("utf-8", "replace"), seconds,
                    usage.ru_maxrss * 1024)

@@ -56,7 +56,6 @@ from __future__ import annotations
 import functools
 import os
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from types import ModuleType
 from typing import Any, NamedTuple
 
@@ -66,6 +65,7 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.climbing.catch_numpy import COARSE_CELLS, PATH_STEP, PHASE_STEP, NumpyEngine
 from robustjump.climbing.flight import JumpModel
 from robustjump.core import checks, limits
+from robustjump.core.parallel import interruptible_map
 from robustjump.errors import ConfigError, DependencyError, DimensionError, ResourceLimitError
 
 __all__ = [
@@ -87,7 +87,7 @@ _CHUNK = 32768
 _KERNEL_CHUNK = 16384
 #: Estimated fine evaluations handed to one worker at a time (about 0.1 s: Ctrl-C is
 #: honoured between chunks).
-_CHUNK_EVALS = 4e6
+_CHUNK_EVALS = 1e6
 #: Fine evaluations one detach state may need; a state estimated to need more is refused,
 #: and the compiled search gives up (and the call is refused) past ``_STATE_EVALS_HARD``.
 STATE_EVALS = 5e7
@@ -216,23 +216,10 @@ def catch_distance(
                               int(_STATE_EVALS_HARD), d[i:k], t[i:k])
         return k - i
 
-    nw = min(_workers(workers), len(bounds))
-    if nw <= 1:
-        for b in bounds:
-            done = run(b)
-            if progress is not None:
-                progress(done)
-    else:
-        pool = ThreadPoolExecutor(max_workers=nw)
-        try:
-            for done in pool.map(run, bounds):
-                if progress is not None:
-                    progress(done)
-        except BaseException:
-            # Ctrl-C or a failure: drop the queued chunks, do not wait for them
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-        pool.shutdown(wait=True)
+    # chunks of about 0.02 s on daemon threads: Ctrl-C stops the call between chunks
+    for done in interruptible_map(run, bounds, min(_workers(workers), len(bounds))):
+        if progress is not None:
+            progress(done)
     bad = np.flatnonzero(np.isnan(d))
     if bad.size:
         i = int(bad[0])

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
@@ -39,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from robustjump.core import checks, integrate
 from robustjump.core.maneuver import Maneuver, input_bounds
+from robustjump.core.parallel import interruptible_map
 from robustjump.core.plan import Plan
 from robustjump.core.record import Record
 from robustjump.core.stats import SuccessEstimate
@@ -287,8 +287,7 @@ def simulate_batch(
     if workers <= 1:
         out = [run(b) for b in range(len(blocks))]
     else:  # numpy releases the GIL inside its loops: blocks run in parallel
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            out = list(pool.map(run, range(len(blocks))))
+        out = list(interruptible_map(run, range(len(blocks)), workers))
     max_cmd = max(c for c, _ in out) if out else 0.0
     n_sat = sum(k for _, k in out)
     sat = n_sat / (n * last_step * m) if last_step and controller is not None else 0.0
