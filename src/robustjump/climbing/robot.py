@@ -44,7 +44,7 @@ from robustjump.climbing.flight import catch_time_bound, end_position, end_sign
 from robustjump.climbing.scenario import JumpParams, RobotParams, Scenario
 from robustjump.core import checks
 from robustjump.core.systems import AffineSystem, ContinuousAffineSystem
-from robustjump.errors import DimensionError
+from robustjump.errors import ConfigError, DimensionError
 
 __all__ = ["ClimbingRobot"]
 
@@ -95,7 +95,10 @@ class ClimbingRobot:
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> ClimbingRobot:
         """The robot and jump of a :class:`~robustjump.climbing.scenario.Scenario`."""
-        return cls.from_sections(scenario.robot, scenario.jump)
+        robot, jump = getattr(scenario, "robot", None), getattr(scenario, "jump", None)
+        if robot is None or jump is None:
+            raise ConfigError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+        return cls.from_sections(robot, jump)
 
     @classmethod
     def from_sections(cls, r: RobotParams, j: JumpParams) -> ClimbingRobot:
