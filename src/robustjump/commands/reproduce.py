@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import json
 import time
+from pathlib import Path
 
 from robustjump.climbing import budget
 from robustjump.commands.common import (
@@ -14,7 +16,7 @@ from robustjump.commands.common import (
 )
 from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
-from robustjump.core.io import staged_output
+from robustjump.core.io import staged_output, write_json
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -50,6 +52,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _record_run(path: Path, args: argparse.Namespace) -> None:
+    """Add the options that are not scenario keys to summary.json (``run``)."""
+    data = json.loads(path.read_text("utf-8"))
+    data["run"] = {"command": "reproduce", "resolution": int(args.resolution),
+                   "non_convex": not args.no_non_convex, "global_mode": not args.no_global}
+    write_json(path, data)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the pipeline and write its files."""
     from robustjump.commands import reproduce_throw
@@ -80,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
     with staged_output(out, owner="reproduce", supersedes=None) as stage:
         try:
             write_outputs(result, stage, formats=formats, dpi=dpi)
+            _record_run(stage / "summary.json", args)
         except Exception as err:  # noqa: BLE001 - every failure names its step
             raise PipelineError(STEPS[-1], err) from err
     tr = result.metrics
