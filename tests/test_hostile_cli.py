@@ -13,8 +13,8 @@ import time
 
 import numpy as np
 import pytest
-
 from hostile.util import SRC, assert_refused, run_inprocess, run_subprocess, warm
+
 from robustjump import ClimbingRobot, Scenario
 from robustjump.core.plan import Plan
 

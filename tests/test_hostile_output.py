@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from hostile.util import SRC
+
 from robustjump.core import io as rio
 from robustjump.errors import OutputError
 

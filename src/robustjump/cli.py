@@ -22,9 +22,9 @@ from robustjump import __version__
 from robustjump.core import limits
 from robustjump.errors import (
     EXIT_BAD_INPUT,
-    ConfigError,
     EXIT_INTERNAL,
     EXIT_INTERRUPTED,
+    ConfigError,
     RobustJumpError,
     exit_status,
     shorten,

@@ -40,8 +40,8 @@ def check_preimage(scenario: Any, resolution: int, key: str = "--resolution") ->
     states = float(resolution) ** 2
     limits.require(key, count=states, nbytes=states * _GRID_BYTES)
     p = scenario.preimage
-    th = np.linspace(*p.theta0_range, 17)
-    w = np.linspace(*p.thetadot0_range, 33)
+    th = np.linspace(float(p.theta0_range[0]), float(p.theta0_range[1]), 17)
+    w = np.linspace(float(p.thetadot0_range[0]), float(p.thetadot0_range[1]), 33)
     TH, W = np.meshgrid(th, w, indexing="ij")
     work = catch_work(ClimbingRobot.from_scenario(scenario), TH, W)
     per = float(np.max(work))

@@ -213,7 +213,8 @@ def compute_preimage_grid(
             or len(resolution) != 2:
         raise ConfigError(f"resolution must be an integer or two integers, got "
                           f"{shorten(repr(resolution))}")
-    n, m = (checks.integer(r, "resolution", 2) for r in resolution)
+    pair: Any = resolution
+    n, m = (checks.integer(r, "resolution", 2) for r in pair)
     limits.require("resolution (preimage grid states)", count=float(n) * m,
                    nbytes=float(n) * m * 64.0)
     th = np.linspace(lo_t, hi_t, n)

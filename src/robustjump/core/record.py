@@ -109,7 +109,7 @@ def _guarded_from_dict(func: Callable[..., Any]) -> Callable[..., Any]:
                 f"{cls.__name__}.from_dict: not a valid record: {shorten(what, 200)}"
             ) from err
 
-    setattr(from_dict, "_guarded", True)
+    from_dict.__dict__["_guarded"] = True
     return from_dict
 
 
@@ -147,7 +147,8 @@ class Record:
         super().__init_subclass__(**kwargs)
         raw = cls.__dict__.get("from_dict")
         if isinstance(raw, classmethod) and not getattr(raw.__func__, "_guarded", False):
-            setattr(cls, "from_dict", classmethod(_guarded_from_dict(raw.__func__)))
+            guarded: Any = classmethod(_guarded_from_dict(raw.__func__))
+            type.__setattr__(cls, "from_dict", guarded)
 
     if TYPE_CHECKING:  # every record defines both; declared here for the type checker only
 
