@@ -275,8 +275,9 @@ def test_every_drawing_command_takes_format_and_dpi(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["preimage", "--out", str(out), "--resolution", "12", "--format", "svg",
                  "pdf", "--dpi", "40"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["fig3_preimage.pdf", "fig3_preimage.svg",
-                                                     "preimage.npz"]
+    # (besides the folder's manifest of the files robustjump wrote)
+    assert sorted(p.name for p in out.iterdir() if p.name != ".robustjump-manifest.json") == [
+        "fig3_preimage.pdf", "fig3_preimage.svg", "preimage.npz"]
     capsys.readouterr()
     for bad, match in ((["--format", "gif"], "format"), (["--dpi", "0"], "--dpi"),
                        (["--dpi", "1e9"], "--dpi")):

@@ -224,6 +224,10 @@ ARG_CASES = {
     "config-long-name": (["preimage", "--config", "/nonexistent/" + "n" * 5000],
                          "cannot read"),
     "plans-missing": (["validate", "--plans", "/nonexistent/dir"], "--plans"),
+    "format-bad": (["preimage", "--format", "bmp"], "bmp"),
+    "dpi-zero": (["plan", "--dpi", "0"], "--dpi"),
+    "dpi-huge": (["reproduce", "--dpi", "1e9", "--resolution", "10"], "--dpi"),
+    "dpi-nan": (["preimage", "--dpi", "nan"], "--dpi"),
 }
 
 

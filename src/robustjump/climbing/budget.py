@@ -89,6 +89,7 @@ def check_scenario(
         cells = float(pl.reach_grid[0]) * float(pl.reach_grid[1])
         limits.require("planner.reach_grid", count=cells, nbytes=cells * _CELL_BYTES,
                        seconds=cells * _CELL_S * min(horizon, 1e4))
+        limits.require("planner.time_limit", seconds=float(pl.time_limit))
         limits.require("planner.steer_steps", count=float(pl.steer_steps),
                        seconds=float(pl.steer_steps) * _STEP_S * 10)
     if synthesis:

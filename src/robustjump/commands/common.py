@@ -16,6 +16,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
+from robustjump.climbing import budget
 from robustjump.climbing.scenario import Scenario
 from robustjump.core.io import check_output_dir
 from robustjump.errors import ConfigError
@@ -129,6 +130,9 @@ def load_resolved_scenario(args: argparse.Namespace) -> Scenario:
     scenario = load_scenario(args)
     if not scenario.nominal.automatic:
         return scenario
+    # the global window is searched first: its sizes are checked before it runs
+    budget.check_scenario(scenario, planner=False, synthesis=False, non_convex=False,
+                          global_mode=True)
     # the global mode loads the solvers and numba: imported only when it is needed
     from robustjump.climbing.autonominal import resolve_nominal
 
