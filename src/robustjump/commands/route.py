@@ -7,6 +7,7 @@ import json
 import time
 from pathlib import Path
 
+from robustjump.commands.common import output_folder, show_progress
 from robustjump.core import checks
 from robustjump.core.io import staged_output, write_json
 
@@ -46,21 +47,24 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers is not None:
         checks.integer(args.workers, "--workers", 1)
+    out = output_folder(args.out)
     cfg = RouteConfig.from_toml(args.config) if args.config else RouteConfig.embedded()
     field = cfg.build_field()
-    cache = Path(args.cache) if args.cache else Path(args.out) / "cache"
-    bar = tqdm(total=0, unit="jump", desc="jumps", leave=False)
+    cache = Path(args.cache) if args.cache else out / "cache"
+    bar = tqdm(total=0, unit="jump", desc="jumps", leave=False) if show_progress(args) else None
 
     def progress(done: int, total: int) -> None:
-        bar.total = total
-        bar.n = done
-        bar.refresh()
+        if bar is not None:
+            bar.total = total
+            bar.n = done
+            bar.refresh()
 
     try:
         ev = evaluate_field(field, cfg.scenario, cfg.route, workers=args.workers,
                             scheduler=args.scheduler, cache=cache, progress=progress)
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
     t_eval = time.perf_counter()
     routes = three_routes(field, ev, cfg)
     doc = route_document(cfg, field, ev, routes)
@@ -70,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
 
     by_key = {r.key: r for r in ev.results}
     best = routes[0]
-    with staged_output(args.out) as stage:
+    with staged_output(out, owner="route") as stage:
         (stage / "route.json").write_text(json.dumps(doc, indent=2, sort_keys=True) + "\n",
                                           "utf-8")
         fig = new_figure(figsize=(10.0, 5.5))
