@@ -235,7 +235,7 @@ class ValidateParams(ValidationSettings):
     """Monte-Carlo validation and closed-loop execution (``robustjump validate``).
 
     The fields and their checks are those of
-    :class:`robustjump.core.validation.ValidationSettings`; the per-state vectors
+    :class:`robustjump.core.validation_settings.ValidationSettings`; the per-state vectors
     (``initial_error``, ``measurement_noise``, ``lqr_q``, ``lqr_qf``) have the climber's two
     entries (theta rad, thetadot rad/s); ``mpc_margin`` is in metres of catch distance.
     """

@@ -2,10 +2,10 @@ r"""Monte-Carlo validation of plans: how often does the transition really succee
 
 For every plan, on any :class:`~robustjump.core.maneuver.Maneuver`, :func:`validate_plans`
 estimates the success probability (goal margin :math:`\le 0` at the transition state)
-under the sweeps of :class:`ValidationSettings`, open loop and with a time-varying LQR
-along the plan (:mod:`robustjump.core.tvlqr`).  The noisy motions are simulated by
-:mod:`robustjump.core.montecarlo`; every probability carries a confidence interval
-(:mod:`robustjump.core.stats`).
+under the sweeps of :class:`~robustjump.core.validation_settings.ValidationSettings`, open
+loop and with a time-varying LQR along the plan (:mod:`robustjump.core.tvlqr`).  The noisy
+motions are simulated by :mod:`robustjump.core.montecarlo`; every probability carries a
+confidence interval (:mod:`robustjump.core.stats`).
 
 Models
 ------
@@ -25,7 +25,8 @@ Controllers
     The noisy curve is computed open loop, with the time-varying LQR and (``mpc``) with the
     receding-horizon re-synthesis of :mod:`robustjump.core.mpc`; the three meet the same
     draws.  The report names the plan and controller with the best lower confidence bound
-    at ``objective_jitter`` (:meth:`ValidationReport.recommendation`).
+    at ``objective_jitter``
+    (:meth:`~robustjump.core.validation_report.ValidationReport.recommendation`).
 
 Random numbers come from ``numpy.random.SeedSequence(seed)``: every plan gets a child
 sequence keyed by its label and every sweep point a child of that, so the same seed gives

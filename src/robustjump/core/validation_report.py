@@ -43,10 +43,10 @@ class PlanValidation(Record):
     mpc: dict[str, Any] = dataclasses.field(default_factory=dict)
 
     def noisy(self, controller: str) -> tuple[SuccessEstimate, ...]:
-        """The noisy curve (every J of :attr:`jitter`) of one controller.
+        """The noisy curve (every J of ``jitter``) of one controller.
 
         ``"open_loop"`` and ``"tvlqr"`` on all samples, ``"mpc"`` on
-        :attr:`comparison_samples`.
+        ``comparison_samples``.
         """
         if controller == "open_loop":
             return self.noisy_open

@@ -1,7 +1,7 @@
 """Figure 10: Monte-Carlo probabilities of missing peg B, one figure per question.
 
 Each figure function takes the content of ``validation.json`` (the mapping returned by
-:meth:`robustjump.core.validation.ValidationReport.summary`) and draws the failure
+:meth:`robustjump.core.validation_report.ValidationReport.summary`) and draws the failure
 probability ``1 - P(catch)`` on a log axis, so that 99 %, 99.9 % and 100 % are told apart:
 the confidence intervals as bands, a line at the resolution the sample count allows (one
 failure in n samples), and the points without a single failure on a floor below it.

@@ -3,7 +3,7 @@
 :func:`candidates` lists the distinct ``(offset, catching end)`` of a field's ordered peg
 pairs that are not proven out of reach (:mod:`robustjump.routes.screen`).
 :func:`evaluate_field` evaluates them on any ``dask.distributed.Client`` (a
-:class:`~dask.distributed.LocalCluster` of one single-threaded worker process per core when
+``dask.distributed.LocalCluster`` of one single-threaded worker process per core when
 none is given): each jump is one task, ``client.submit(evaluate_task, ..., key=..., pure=True,
 retries=...)``, keyed by the content hash of its inputs (:func:`robustjump.routes.jump.inputs_key`).
 The task writes its :class:`~robustjump.routes.jump.JumpResult` to ``<cache>/<key>.json``

@@ -103,7 +103,9 @@ class ReleaseFlight:
 
 @dataclass(frozen=True, eq=False)
 class ThrowingArm:
-    """Planar RR arm with a ball at the tip (module notes); implements :class:`Maneuver`.
+    """Planar RR arm with a ball at the tip (module notes).
+
+    It implements :class:`~robustjump.core.maneuver.Maneuver`.
 
     Parameters
     ----------

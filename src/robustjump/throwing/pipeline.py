@@ -2,19 +2,22 @@
 
 :func:`run_throw` takes a :class:`~robustjump.throwing.scenario.ThrowScenario` and
 
-1. resolves the nominal release state (``"auto"``: :func:`~robustjump.throwing.release.
-   auto_release`) and plans the *arbitrary* throw, the smoothest swing from the start to it
+1. resolves the nominal release state (``"auto"``:
+   :func:`~robustjump.throwing.release.auto_release`) and plans the *arbitrary* throw, the
+   smoothest swing from the start to it
    (:func:`~robustjump.throwing.swing.smoothest_swing`), the release commanded on arrival;
-2. linearises the arm at the nominal release state (:func:`robustjump.core.subset.
-   linearized_model`), certifies a convex subset of the release preimage around it in 4-D
+2. linearises the arm at the nominal release state
+   (:func:`robustjump.core.subset.linearized_model`), certifies a convex subset of the
+   release preimage around it in 4-D
    (a slab between two planes parallel to the tangent plane of :math:`x_{cross} = x_T`, cut
    by a box; :func:`robustjump.core.subset.user_subset`, shrunk until certified), and solves
    Problems 2-5 there with both torques (:mod:`robustjump.core.synthesis`); the
    *most-robust* throw is the swing to the Problem 4 window's first state followed by its
    torques;
-3. starts the non-convex SCP on the nonlinear arm (:func:`robustjump.core.scp.
-   non_convex_most_robust`) from the free-fall carry (:func:`~robustjump.throwing.release.
-   freefall_carry`): the *non-convex* throw is the swing to the SCP window's first state
+3. starts the non-convex SCP on the nonlinear arm
+   (:func:`robustjump.core.scp.non_convex_most_robust`) from the free-fall carry
+   (:func:`~robustjump.throwing.release.freefall_carry`): the *non-convex* throw is the
+   swing to the SCP window's first state
    followed by its torques;
 4. re-simulates every throw from the start with the adaptive integrator and measures its
    continuous time in the release preimage from the release command
