@@ -470,7 +470,9 @@ def test_ctrl_c_stops_a_long_grid_with_130(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(SRC)}
     proc = subprocess.Popen(
         [sys.executable, "-m", "robustjump", "preimage", "--resolution", "4000", "--no-nominal",
-         "--out", str(tmp_path / "o")], stderr=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
+         "--out", str(tmp_path / "o")], stderr=subprocess.PIPE, stdout=subprocess.PIPE, env=env,
+        # SIGINT back to its default: a test run started in the background inherits it ignored
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(8.0)  # imports, then well into the grid
     assert proc.poll() is None
     t0 = time.perf_counter()

@@ -116,9 +116,11 @@ def test_a_worker_that_dies_loses_only_its_task(reference, client, cfg, tmp_path
 
 def _cli(args: list[str]) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(SRC)}
+    # SIGINT back to its default: a test run started in the background inherits it ignored
     return subprocess.Popen([sys.executable, "-m", "robustjump", "route", *args], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def _hits(stdout: str) -> int:
