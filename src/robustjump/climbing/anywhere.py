@@ -391,25 +391,18 @@ def _close_gap(
     if short() and gm.direct_starts and bound.bound_steps <= CLOSE_MAX_STEPS:
         lo, hi = input_bounds(robot)
         cells = np.asarray(bound.final_cells, dtype=float).reshape(-1, 2)
+        lengths = range(bound.bound_steps, max(window.window_steps, bound.bound_steps - 2), -1)
+        tries = [(steps, x0, level) for steps in lengths
+                 for x0 in _spread(cells, gm.direct_starts) for level in (lo, 0.5 * (lo + hi), hi)]
         tried = 0
-        found = None
-        for steps in range(bound.bound_steps, max(window.window_steps, bound.bound_steps - 2),
-                           -1):
-            for x0 in _spread(cells, gm.direct_starts):
-                for level in (lo, 0.5 * (lo + hi), hi):
-                    tried += 1
-                    cand = direct_window(robot, x0, np.tile(level, (steps, 1)), dt,
-                                         substeps=settings.substeps)
-                    if cand.headroom <= 0:
-                        continue
-                    res = scp(cand.x0, cand.u)
-                    if res is not None and res.window_steps > window.window_steps:
-                        window = res
-                        found = steps
-                        break
-                if found:
-                    break
-            if found:
+        found = False
+        for steps, x0, level in tries:
+            tried += 1
+            cand = direct_window(robot, x0, np.tile(level, (steps, 1)), dt,
+                                 substeps=settings.substeps)
+            res = scp(cand.x0, cand.u) if cand.headroom > 0 else None
+            if res is not None and res.window_steps > window.window_steps:
+                window, found = res, True
                 break
         closing["direct"] = {"tried": tried, "steps": window.window_steps if found else None}
     # (c) the bound on a grid with cells halved
