@@ -12,6 +12,11 @@ from robustjump.core.plan import Plan
 from robustjump.core.polytope import Polytope
 from robustjump.core.scp_result import NonConvexResult
 from robustjump.core.timing import TimeInSet
+from robustjump.routes.config import Field
+from robustjump.routes.frames import TraverseFrames
+from robustjump.routes.jump import JumpResult, PlanOutcome
+from robustjump.routes.search import Route
+from robustjump.throwing.views import ArmScene, SectionView, StrobeView, ThrowCurves, ThrowFrames
 from robustjump.views import JumpFrames, SwingView
 
 
@@ -125,3 +130,154 @@ def jump_frames(k: int = 24) -> JumpFrames:
                       phase=("swing",) * ks + ("flight",) * (k - ks - 2) + ("caught",) * 2,
                       peg=np.array([2.0, -2.0]), catch_radius=0.1, catch_end=2, caught=True,
                       frame_dt=0.05, states=states)
+
+
+# --------------------------------------------------------------------------- the throw
+SCENE = ArmScene(np.array([2.0, 0.0]), 0.05, 1.0)
+THROWS = ("arbitrary", "most_robust", "non_convex")
+
+
+def throw_sections() -> list[SectionView]:
+    """Two sections of a made-up release preimage (a ring), with three short windows."""
+    out = []
+    for axes, names, units, r in (((0, 1), ("q1", "q2"), ("rad", "rad"), 1.0),
+                                  ((2, 3), ("q1dot", "q2dot"), ("rad/s", "rad/s"), 8.0)):
+        a = np.linspace(-r, r, 40)
+        b = np.linspace(-r, r, 36)
+        A, B = np.meshgrid(a, b)
+        margin = np.abs(np.hypot(A, B) - 0.6 * r) - 0.08 * r
+        t = np.linspace(0.0, 0.6, 7)[:, None]
+        windows = {n: 0.6 * r * np.column_stack([np.cos(t[:, 0] * (k + 1)),
+                                                 np.sin(t[:, 0] * (k + 1))])[: 2 + 2 * k]
+                   for k, n in enumerate(THROWS)}
+        out.append(SectionView(axes, names, units, a, b, margin, np.array([0.6 * r, 0.0]),
+                               windows, {"arbitrary": 0.002, "most_robust": 0.01,
+                                         "non_convex": 0.3}))
+    return out
+
+
+def _arm(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
+    e = 0.5 * np.column_stack([np.cos(q1), np.sin(q1)])
+    tip = e + 0.5 * np.column_stack([np.cos(q1 + q2), np.sin(q1 + q2)])
+    return np.stack([np.zeros_like(e), e, tip], axis=1)
+
+
+def throw_strobe() -> StrobeView:
+    """An arm swinging up and three ball arcs, two landing (made up)."""
+    arms = _arm(np.linspace(-2.5, 0.2, 10), np.linspace(0.2, 0.9, 10))
+    tip = arms[-1, 2]
+    arcs = []
+    for vx in (2.2, 2.35, 2.6):
+        t = np.linspace(0.0, 1.1, 40)[:, None]
+        arcs.append(tip + t * np.array([vx, 2.5]) - 0.5 * 9.81 * t**2 * np.array([0.0, 1.0]))
+    return StrobeView("non_convex", arms, np.linspace(0.0, 0.45, 10),
+                      np.array([0.0, 0.02, 0.04]), arcs, np.array([True, True, False]), 0.3,
+                      SCENE)
+
+
+def throw_curves() -> ThrowCurves:
+    """Torques, windows and success curves of three made-up throws."""
+    rng = np.random.default_rng(3)
+    torques = {n: np.clip(np.cumsum(rng.normal(0, 3.0, (40 + 10 * k, 2)), axis=0),
+                          [-40.0, -20.0], [40.0, 20.0]) for k, n in enumerate(THROWS)}
+    d = np.array([0.0, 0.01, 0.02, 0.04, 0.08])
+    fail = {"arbitrary": [0.0, 0.5, 0.8, 0.9, 0.95], "most_robust": [0.0, 0.01, 0.2, 0.6, 0.8],
+            "non_convex": [0.0, 0.0, 0.0, 0.0, 0.004]}
+    succ = {n: 1.0 - np.array(f) for n, f in fail.items()}
+    half = {n: np.minimum(0.5, 2e-3 + 1.96 * np.sqrt(np.array(f) * (1 - np.array(f)) / 2000))
+            for n, f in fail.items()}
+    return ThrowCurves(
+        torques=torques, dt=dict.fromkeys(THROWS, 0.005),
+        release={"arbitrary": 40, "most_robust": 40, "non_convex": 30},
+        window_steps={"arbitrary": 0, "most_robust": 2, "non_convex": 20},
+        limits=np.array([40.0, 20.0]), delay_max=d, success=succ,
+        ci_low={n: np.maximum(0.0, succ[n] - half[n]) for n in THROWS},
+        ci_high={n: np.minimum(1.0, succ[n] + half[n]) for n in THROWS}, samples=2000,
+        delay_design=0.04,
+        at_design={"arbitrary": (0.1, 0.098, 0.102, 100_000),
+                   "most_robust": (0.4, 0.397, 0.403, 100_000),
+                   "non_convex": (1.0, 0.99996, 1.0, 100_000)})
+
+
+def throw_frames(k: int = 16) -> ThrowFrames:
+    """An arm swinging up, then the ball in flight towards the basket (made up)."""
+    ks = k // 2
+    arms = _arm(np.linspace(-2.5, 0.2, ks), np.linspace(0.2, 0.9, ks))
+    tip = arms[-1, 2]
+    t = np.linspace(0.0, 0.9, k - ks)[:, None]
+    fly = tip + t * np.array([2.0, 2.5]) - 0.5 * 9.81 * t**2 * np.array([0.0, 1.0])
+    return ThrowFrames(t=np.arange(k) * 0.04,
+                       arms=np.concatenate([arms, np.repeat(arms[-1:], k - ks, axis=0)]),
+                       ball=np.concatenate([arms[:, 2], fly]),
+                       released=np.arange(k) >= ks, t_release=ks * 0.04, caught=True,
+                       frame_dt=0.04, name="non_convex", scene=SCENE)
+
+
+# --------------------------------------------------------------------------- routes
+FIELD = Field(np.array([[0.0, 0.0], [1.0, 0.3], [2.0, 0.6], [1.0, -0.7], [2.0, -0.4],
+                        [3.0, 0.9], [3.0, -0.1]]), 0, 5)
+
+
+def _outcome(p: float, n: int = 2000) -> PlanOutcome:
+    k = int(round(p * n))
+    half = 0.0 if k == n else 1.96 * np.sqrt(p * (1 - p) / n) + 1e-3
+    return PlanOutcome(probability=p, ci_low=max(0.0, p - half - (1.8e-3 if k == n else 0)),
+                       ci_high=min(1.0, p + half), successes=k, samples=n, method="sampled",
+                       swing_time=1.0, start=(0.0, 0.0), torque=(0.0,), dt=0.01,
+                       window_start_index=0, window_steps=5, arrival_error=0.0)
+
+
+def route_results() -> list[JumpResult]:
+    """A catch probability for every ordered pair of pegs of :data:`FIELD` (made up)."""
+    out = []
+    seen = set()
+    for i in range(FIELD.size):
+        for j in range(FIELD.size):
+            if i == j:
+                continue
+            dx, dy = FIELD.offset(i, j)
+            dist = float(np.hypot(dx, dy))
+            if dist > 2.5 or (dx, dy) in seen:
+                continue
+            seen.add((dx, dy))
+            p_rob = 1.0 if dist < 1.2 else max(0.2, 1.2 - 0.4 * dist)
+            p_arb = max(0.05, p_rob - 0.3)
+            for end in (1, 2):
+                out.append(JumpResult(offset=(dx, dy), end=end, status="ok", reason="",
+                                      key=f"{dx:g},{dy:g},{end}",
+                                      robust=_outcome(p_rob if end == 2 else 0.9 * p_rob),
+                                      arbitrary=_outcome(p_arb)))
+    return out
+
+
+def routes() -> list[Route]:
+    """The three routes over :data:`FIELD` (hand-made, consistent with route_results)."""
+    by = {(r.offset, r.end): r for r in route_results()}
+
+    def make(name: str, kind: str, pegs: tuple[int, ...]) -> Route:
+        keys, probs = [], []
+        for a, b in zip(pegs, pegs[1:], strict=False):
+            r = by[(FIELD.offset(a, b), 2)]
+            keys.append(r.key)
+            probs.append(r.probability(kind))
+        p = float(np.prod(probs))
+        return Route(name=name, kind=kind, pegs=pegs, ends=(2,) * len(keys), keys=tuple(keys),
+                     probabilities=tuple(probs), probability=p, ci_low=max(0.0, p - 0.02),
+                     ci_high=min(1.0, p + 0.01), total_time=3.0 * len(keys))
+
+    return [make("most_robust", "robust", (0, 1, 2, 5)),
+            make("fewest_jumps", "robust", (0, 2, 5)),
+            make("arbitrary_plans", "arbitrary", (0, 1, 4, 5))]
+
+
+def traverse_frames(k: int = 18) -> TraverseFrames:
+    """The bar along the first two pegs of the most robust route (made up)."""
+    t = np.arange(k) * 0.2
+    th = np.linspace(-1.2, 0.6, k)
+    p1 = np.zeros((k, 2))
+    p2 = np.column_stack([np.cos(th), np.sin(th)])
+    half = k // 2
+    p1[half:] = np.linspace([0.0, 0.0], [1.0, 0.3], k - half)
+    p2[half:] = p1[half:] + [0.9, -0.4]
+    return TraverseFrames(t, p1, p2, np.array(["swing"] * half + ["flight"] * (k - half)),
+                          np.zeros(k, dtype=int))

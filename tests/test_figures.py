@@ -19,6 +19,8 @@ from PIL import Image
 
 from robustjump.errors import ConfigError
 from robustjump.plots import globaljump, nonconvex, preimage, swing, synthesis, torque
+from robustjump.plots import route as proute
+from robustjump.plots import throw as pthrow
 from robustjump.plots import validation as pval
 from robustjump.plots.animation import BlitPillowWriter, animate_jump, write_jump_animation
 from robustjump.plots.style import (
@@ -73,6 +75,13 @@ def _figures():
             local_states=fx.window(6), local_box=[[-0.6, -1.5], [0.6, 1.5]],
             nominal=fx.NOMINAL),
         "fig13_torque": lambda: torque.figure_torques(plans, lower=-5.0, upper=5.0),
+        "throw_preimage_sections": lambda: pthrow.figure_throw_sections(fx.throw_sections()),
+        "throw_strobe": lambda: pthrow.figure_throw_strobe(fx.throw_strobe()),
+        "throw_torques": lambda: pthrow.figure_throw_torques(fx.throw_curves()),
+        "throw_success_vs_delay": lambda: pthrow.figure_throw_failure(fx.throw_curves()),
+        "fig_route": lambda: proute.figure_route_field(fx.FIELD, fx.route_results(),
+                                                       fx.routes()),
+        "fig_route_jumps": lambda: proute.figure_route_jumps(fx.routes(), fx.route_results()),
     }
 
 
@@ -88,6 +97,9 @@ def _check_labels_and_legend(fig):
     titled = bool(fig.get_suptitle())
     for ax in fig.get_axes():
         if not ax.get_visible():
+            continue
+        if ax.get_label() == "<colorbar>":  # a colour bar: its one axis says what it means
+            assert (ax.get_xlabel() + ax.get_ylabel()).strip(), ax
             continue
         assert ax.get_xlabel().strip() and ax.get_ylabel().strip(), ax
         titled = titled or bool(ax.get_title())
@@ -249,7 +261,7 @@ def test_no_figure_module_imports_anything_that_simulates_or_solves():
     allowed = {"PreimageGrid", "JumpFrames", "SwingView", "Plan", "Polytope",
                "ConvexSubsetResult", "NonConvexResult", "ViabilityResult", "checks",
                "ConfigError", "DimensionError", "Field", "TraverseFrames", "JumpResult",
-               "Route"}
+               "Route", "ArmScene", "SectionView", "StrobeView", "ThrowCurves", "ThrowFrames"}
     plots = pathlib.Path(__file__).resolve().parents[1] / "src" / "robustjump" / "plots"
     for path in sorted(plots.glob("*.py")):
         for node in ast.walk(ast.parse(path.read_text("utf-8"))):
@@ -285,3 +297,118 @@ def test_every_drawing_command_takes_format_and_dpi(tmp_path, capsys):
                      *bad]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and match in err[0], err
+
+
+# --------------------------------------------------------------------------- throw, routes
+def test_throw_and_route_failure_figures_are_on_a_log_axis_with_the_resolution():
+    for name in ("throw_success_vs_delay", "fig_route_jumps"):
+        fig = FIGURES[name]()
+        ax = fig.get_axes()[0]
+        assert ax.get_yscale() == "log", name
+        assert "resolution: 1 failure in 2000 samples" in legend_texts(fig), name
+    # the throw without a failure at D in 100 000 samples: below the 2000-sample resolution
+    ax = FIGURES["throw_success_vs_delay"]().get_axes()[0]
+    assert ax.get_ylim()[0] < 1.0 / 100_000
+    # a jump at 99 % and one at 90 % lie a decade apart on the route figure
+    ax = FIGURES["fig_route_jumps"]().get_axes()[0]
+    lines = {a.get_label(): a for a in ax.get_lines()}
+    fewest = next(v for k, v in lines.items() if k.startswith("fewest jumps"))
+    y = fewest.get_ydata()
+    assert y[0] == pytest.approx(1.0 - fx.routes()[1].probabilities[0])
+
+
+def test_throw_sections_show_the_release_preimage_and_every_window():
+    texts = legend_texts(FIGURES["throw_preimage_sections"]())
+    assert "release preimage (the ball lands in the basket)" in texts
+    assert sum(t.startswith("window: ") for t in texts) == 3
+    texts = legend_texts(FIGURES["throw_strobe"]())
+    assert "ball, release delay 40 ms: misses" in texts
+    assert any(t.startswith("basket") for t in texts)
+
+
+def test_throw_torques_draw_both_joints_the_limits_and_the_window():
+    fig = FIGURES["throw_torques"]()
+    texts = legend_texts(fig)
+    assert {"limits of $\\tau_1$", "limits of $\\tau_2$", "release command",
+            "window (the ball may leave at any instant)"} <= texts
+    assert sum(t.startswith("shoulder") or t.startswith("elbow") for t in texts) == 6
+    for ax in fig.get_axes():
+        lo, hi = ax.get_ylim()
+        assert lo <= -40.0 and hi >= 40.0
+
+
+def _animation_checks(fig, anim, path, frames, baseline, names, fps):
+    _check_labels_and_legend(fig)
+    first_gif = path.with_name("first.gif")
+    anim.save(first_gif, writer=BlitPillowWriter(fps=fps))
+    assert first_gif.read_bytes() == path.read_bytes()
+    scene = fig.get_axes()[0]
+    assert scene.get_xlabel() == "x [m]" and scene.get_ylabel() == "y [m]"
+    texts = [t.get_text() for t in scene.texts]
+    assert set(names) <= set(texts), texts
+    with Image.open(path) as im:
+        assert im.size[0] >= 720 and im.size[1] >= 720
+        assert im.n_frames == frames
+        first = np.asarray(im.convert("RGB"))
+        im.seek(frames - 2)
+        later = np.asarray(im.convert("RGB"))
+        frame = path.with_name(path.stem + "_frame.png")
+        im.convert("RGB").save(frame)
+    assert np.any(first != later)  # the moving parts move
+    base = str(pathlib.Path(__file__).parent / BASELINE / baseline)
+    assert compare_images(base, str(frame), tol=TOL) is None
+
+
+def test_the_throw_animation_is_large_labelled_and_deterministic(tmp_path):
+    frames = fx.throw_frames()
+    fig, anim = pthrow.animate_throw(frames)
+    a = pthrow.write_throw_animation(tmp_path / "a.gif", frames, mp4=False)[0]
+    b = pthrow.write_throw_animation(tmp_path / "b.gif", frames, mp4=False)[0]
+    assert a.read_bytes() == b.read_bytes()
+    _animation_checks(fig, anim, a, len(frames.t), "throw_frame.png",
+                      ["basket", "shoulder"], 25)
+    assert any(t.get_text().startswith("t = ") for t in fig.get_axes()[0].texts)  # a clock
+
+
+def test_the_route_animation_is_large_labelled_and_deterministic(tmp_path):
+    frames = fx.traverse_frames()
+    route = fx.routes()[0]
+    fig, anim = proute.animate_traverse(fx.FIELD, frames, route)
+    a = proute.write_route_animation(tmp_path / "a.gif", fx.FIELD, frames, route, mp4=False)[0]
+    b = proute.write_route_animation(tmp_path / "b.gif", fx.FIELD, frames, route, mp4=False)[0]
+    assert a.read_bytes() == b.read_bytes()
+    _animation_checks(fig, anim, a, len(frames.t), "route_frame.png", ["start", "goal"], 8)
+    assert proute.write_traverse_gif(tmp_path / "c.gif", fx.FIELD, frames, route,
+                                     max_frames=5) == 5
+
+
+def test_throw_and_route_commands_take_format_and_dpi(monkeypatch, tmp_path, capsys):
+    from robustjump.cli import build_parser, main
+
+    parser = build_parser()
+    for argv in (["reproduce", "--system", "throw"], ["route"]):
+        args = parser.parse_args([*argv, "--format", "svg", "pdf", "--dpi", "70"])
+        assert args.formats == ["svg", "pdf"] and args.dpi == 70.0
+    # reproduce --system throw hands the formats and the resolution to the figure writer
+    import robustjump.throwing.pipeline as tp
+    import robustjump.throwreport as tr
+
+    seen = {}
+
+    def fake_write(run, stage, gif=True, *, formats=("png",), dpi=0.0):
+        seen.update(formats=formats, dpi=dpi)
+        (stage / "summary.json").write_text("{}", "utf-8")
+        traj = {"time_in_preimage_nonlinear": 0.1}
+        rate = {"success_rate": 1.0}
+        return {"trajectories": {"arbitrary": traj, "non_convex": traj}, "best": "non_convex",
+                "success_at_delay_max": {"arbitrary": rate, "non_convex": rate}}
+
+    monkeypatch.setattr(tp, "run_throw", lambda scenario, progress=None: None)
+    monkeypatch.setattr(tr, "write_throw_outputs", fake_write)
+    assert main(["reproduce", "--system", "throw", "--out", str(tmp_path / "t"), "--quiet",
+                 "--format", "pdf,svg", "--dpi", "75"]) == 0
+    assert seen == {"formats": ("pdf", "svg"), "dpi": 75.0}
+    capsys.readouterr()
+    assert main(["reproduce", "--system", "throw", "--out", str(tmp_path / "u"),
+                 "--format", "gif"]) == 2
+    assert "format" in capsys.readouterr().err

@@ -3,14 +3,17 @@ report.md."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 from robustjump.core.io import write_json
 from robustjump.plots import throw as plots
-from robustjump.throwing.pipeline import ThrowRun, release_states, throw_states
+from robustjump.plots.style import DPI, check_formats, save_figure
+from robustjump.throwing.pipeline import ThrowRun
+from robustjump.throwing.views import throw_views
 
-__all__ = ["write_throw_outputs", "throw_report"]
+__all__ = ["THROW_FIGURES", "write_throw_outputs", "throw_report"]
 
 #: The tube-acceleration result on planar throws of real objects (EPFL), for comparison.
 TUBE_ACCELERATION_SUCCESS = 0.97
@@ -69,28 +72,42 @@ def throw_report(run: ThrowRun) -> str:
     return "\n".join(lines)
 
 
-def write_throw_outputs(run: ThrowRun, out: Path, gif: bool = True) -> dict[str, Any]:
-    """Write every file of the run into ``out``; returns the summary."""
+#: The figures of a throw run (without suffix), in the order written.
+THROW_FIGURES: tuple[str, ...] = (
+    "throw_preimage_sections", "throw_strobe_most_robust", "throw_strobe_arbitrary",
+    "throw_torques", "throw_success_vs_delay")
+
+
+def write_throw_outputs(run: ThrowRun, out: Path, gif: bool = True, *,
+                        formats: Iterable[str] = ("png",), dpi: float = DPI) -> dict[str, Any]:
+    """Write every file of the run into ``out``; returns the summary.
+
+    Parameters
+    ----------
+    run : ThrowRun
+    out : Path
+        The folder to write into.
+    gif : bool
+        Also write ``throw.gif`` (and ``throw.mp4`` when ffmpeg is installed).
+    formats : iterable of {"png", "pdf", "svg"}
+        The formats of each figure.
+    dpi : float
+        Resolution of PNG figures.
+    """
     out = Path(out)
-    states = {name: throw_states(run.arm, t) for name, t in run.throws.items()}
-    delays = (0.0, 0.02, 0.04, 0.08)
+    fmts = check_formats(formats)
+    views = throw_views(run)
     best = run.best.name
-
-    def strobe(name: str) -> Any:
-        rel = release_states(run.arm, run.throws[name], delays)
-        return plots.strobe(run, name, states[name], delays, rel)
-
-    figs = {
-        "throw_preimage_sections.png": plots.preimage_sections(run, states),
-        "throw_strobe_most_robust.png": strobe(best),
-        "throw_strobe_arbitrary.png": strobe("arbitrary"),
-        "throw_torques.png": plots.torques(run),
-        "throw_success_vs_delay.png": plots.success_curves(run),
-    }
-    for name, fig in figs.items():
-        fig.savefig(out / name, dpi=110)
+    names = dict(zip(THROW_FIGURES, (
+        lambda: plots.figure_throw_sections(views.sections),
+        lambda: plots.figure_throw_strobe(views.strobes[best]),
+        lambda: plots.figure_throw_strobe(views.strobes["arbitrary"]),
+        lambda: plots.figure_throw_torques(views.curves),
+        lambda: plots.figure_throw_failure(views.curves)), strict=True))
+    for name, draw in names.items():
+        save_figure(draw(), out / f"{name}.png", fmts, dpi)
     if gif:
-        plots.throw_animation(run, out / "throw.gif", best, states[best])
+        plots.write_throw_animation(out / "throw.gif", views.frames)
     summary = run.summary()
     write_json(out / "summary.json", summary)
     (out / "report.md").write_text(throw_report(run), "utf-8")

@@ -30,10 +30,12 @@ def chosen_system(args: argparse.Namespace) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run the throw and write its files."""
+    from robustjump.commands.figopts import figure_options
     from robustjump.throwing.pipeline import run_throw
     from robustjump.throwing.scenario import ThrowScenario
     from robustjump.throwreport import write_throw_outputs
 
+    formats, dpi = figure_options(args)
     scenario = (ThrowScenario.from_toml(args.config) if getattr(args, "config", None)
                 else ThrowScenario.embedded())
     t0 = time.perf_counter()
@@ -45,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
 
     result = run_throw(scenario, progress=say)
     with staged_output(args.out) as stage:
-        summary = write_throw_outputs(result, stage)
+        summary = write_throw_outputs(result, stage, formats=formats, dpi=dpi)
     tr = summary["trajectories"]
     best = summary["best"]
     print(f"wrote {args.out}/ in {time.perf_counter() - t0:.1f} s")

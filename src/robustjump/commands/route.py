@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from robustjump.commands.common import output_folder, show_progress
+from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
 from robustjump.core.io import staged_output, write_json
 
@@ -20,8 +21,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Evaluate every candidate jump of a field of pegs in parallel on Dask "
         "(cached on disk), find the route that maximises the product of the catch "
         "probabilities, compare it with the fewest-jumps route and the arbitrary-plan route, "
-        "and write DIR/route.json, DIR/fig_route.png, DIR/route.gif, DIR/report.md and "
-        "DIR/run.json.",
+        "and write DIR/route.json, DIR/fig_route.png, DIR/fig_route_jumps.png, DIR/route.gif, "
+        "DIR/report.md and DIR/run.json.",
     )
     p.add_argument("--config", metavar="FILE", default=None,
                    help="route TOML file: scenario sections, [field], [route] "
@@ -34,6 +35,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="worker processes of the local cluster (default: one per core)")
     p.add_argument("--cache", metavar="DIR", default=None,
                    help="folder of the jump cache (default: DIR/cache)")
+    add_figure_args(p)
     p.set_defaults(func=run)
 
 
@@ -47,6 +49,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers is not None:
         checks.integer(args.workers, "--workers", 1)
+    formats, dpi = figure_options(args)
     out = output_folder(args.out)
     cfg = RouteConfig.from_toml(args.config) if args.config else RouteConfig.embedded()
     field = cfg.build_field()
@@ -68,8 +71,8 @@ def run(args: argparse.Namespace) -> int:
     t_eval = time.perf_counter()
     routes = three_routes(field, ev, cfg)
     doc = route_document(cfg, field, ev, routes)
-    from robustjump.plots.base import new_figure
-    from robustjump.plots.route import plot_route_field, write_traverse_gif
+    from robustjump.plots.route import figure_route_field, figure_route_jumps, write_route_animation
+    from robustjump.plots.style import save_figure
     from robustjump.routes.frames import traverse_frames
 
     by_key = {r.key: r for r in ev.results}
@@ -77,12 +80,12 @@ def run(args: argparse.Namespace) -> int:
     with staged_output(out, owner="route") as stage:
         (stage / "route.json").write_text(json.dumps(doc, indent=2, sort_keys=True) + "\n",
                                           "utf-8")
-        fig = new_figure(figsize=(10.0, 5.5))
-        plot_route_field(field, ev.results, routes, ax=fig.subplots())
-        fig.tight_layout()
-        fig.savefig(stage / "fig_route.png", dpi=130)
+        save_figure(figure_route_field(field, ev.results, routes), stage / "fig_route.png",
+                    formats, dpi)
+        save_figure(figure_route_jumps(routes, ev.results), stage / "fig_route_jumps.png",
+                    formats, dpi)
         frames = traverse_frames(field, best, by_key, cfg.scenario, frame_dt=0.2)
-        write_traverse_gif(stage / "route.gif", field, frames, best)
+        write_route_animation(stage / "route.gif", field, frames, best)
         (stage / "report.md").write_text(route_report(cfg, field, ev, routes), "utf-8")
         write_json(stage / "run.json", {
             "cache_hits": ev.cache_hits, "computed": ev.computed, "jumps": len(ev.results),
@@ -95,6 +98,6 @@ def run(args: argparse.Namespace) -> int:
         f"{best.probability:.4f} [{best.ci_low:.4f}, {best.ci_high:.4f}]; fewest jumps: "
         f"{routes[1].jumps} jumps, P = {routes[1].probability:.4f}; arbitrary plans: "
         f"{routes[2].jumps} jumps, P = {routes[2].probability:.4f}.  Wrote route.json, "
-        f"fig_route.png, route.gif, report.md and run.json to {args.out}."
+        f"fig_route.png, fig_route_jumps.png, route.gif, report.md and run.json to {args.out}."
     )
     return 0

@@ -36,8 +36,8 @@ from robustjump.plots.style import (
 )
 from robustjump.views import JumpFrames
 
-__all__ = ["BlitFFMpegWriter", "BlitPillowWriter", "animate_jump", "write_jump_animation",
-           "write_jump_gif"]
+__all__ = ["BlitFFMpegWriter", "BlitPillowWriter", "animate_jump", "frame_canvas",
+           "write_jump_animation", "write_jump_gif"]
 
 _PHASES = {"swing": "swing on peg A", "flight": "free flight"}
 
@@ -47,6 +47,11 @@ class _FrameCanvas(FigureCanvasAgg):
 
     def draw_idle(self, *args: Any, **kwargs: Any) -> None:
         """Nothing: the writers render each frame themselves."""
+
+
+def frame_canvas(fig: Figure) -> FigureCanvasAgg:
+    """Attach to ``fig`` an Agg canvas that renders only when a writer grabs a frame."""
+    return _FrameCanvas(fig)
 
 
 class _Blitter:

@@ -42,6 +42,9 @@ __all__ = [
     "add_legend",
     "axis_label",
     "check_formats",
+    "figure_legend",
+    "fixed_layout",
+    "legend_height",
     "labelled_artists",
     "legend_texts",
     "plan_colour",
@@ -231,6 +234,52 @@ def add_legend(
     else:
         raise ConfigError(f"where must be 'right', 'below' or 'inside', got {where!r}")
     legend: Legend = ax.legend(items, labels, **kw)
+    return legend
+
+
+def legend_height(entries: int, ncols: int = 1) -> float:
+    """Height in inches of a legend of ``entries`` one-line entries in ``ncols`` columns."""
+    rows = -(-max(entries, 0) // max(ncols, 1))
+    return 0.12 + 0.18 * rows
+
+
+def fixed_layout(
+    fig: Figure,
+    *,
+    left: float = 0.75,
+    right: float = 0.3,
+    top: float = 0.55,
+    bottom: float = 0.55,
+    wspace: float | None = None,
+    hspace: float | None = None,
+) -> None:
+    """Place the axes of ``fig`` with fixed margins, in inches (no layout pass when saving).
+
+    Laying a figure out once, by its margins, costs nothing at drawing time, where a layout
+    engine measures every text of the figure each time it is drawn.
+    """
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(left=left / w, right=1.0 - right / w, top=1.0 - top / h,
+                        bottom=bottom / h, wspace=wspace, hspace=hspace)
+
+
+def figure_legend(fig: Figure, handles: Sequence[Any], *, ncols: int = 1,
+                  where: str = "below") -> Legend:
+    """One legend of ``handles`` for the whole figure, at its bottom edge or right edge.
+
+    With :func:`fixed_layout`, reserve :func:`legend_height` inches (plus the axis labels)
+    below the axes for ``where="below"``.
+    """
+    items = list(handles)
+    kw: dict[str, Any] = {"handler_map": HANDLERS, "ncols": ncols, "borderaxespad": 0.0}
+    if where == "below":
+        kw.update(loc="lower center", bbox_to_anchor=(0.5, 0.06 / fig.get_size_inches()[1]))
+    elif where == "right":
+        kw.update(loc="upper right", bbox_to_anchor=(1.0 - 0.06 / fig.get_size_inches()[0],
+                                                     0.98))
+    else:
+        raise ConfigError(f"where must be 'below' or 'right', got {where!r}")
+    legend: Legend = fig.legend(items, [h.get_label() for h in items], **kw)
     return legend
 
 

@@ -46,6 +46,8 @@ __all__ = [
     "QUESTION_PLANS",
     "VALIDATION_FIGURES",
     "controllers",
+    "failure_axis",
+    "failure_floor",
     "figure_controller_rate",
     "figure_jitter",
     "figure_measurement_noise",
@@ -111,14 +113,29 @@ def _samples(data: Mapping[str, Any]) -> int:
     return int(data["settings"]["samples"])
 
 
-def _floor(samples: int) -> float:
+def failure_floor(samples: int) -> float:
+    """Where points without a failure in ``samples`` are drawn (below the resolution)."""
     return 0.3 / samples
 
 
-def _failure_axis(ax: Axes, samples: int) -> Line2D:
-    """Log axis of the failure probability; the resolution line at one failure in n."""
+def failure_axis(ax: Axes, samples: int, lowest: int | None = None) -> Line2D:
+    """Log axis of the failure probability; the resolution line at one failure in n.
+
+    Parameters
+    ----------
+    ax : Axes
+    samples : int
+        Samples per point: the resolution line is at ``1 / samples``.
+    lowest : int, optional
+        The largest sample count of any point drawn (the axis reaches below its floor).
+
+    Returns
+    -------
+    Line2D
+        The resolution line.
+    """
     ax.set_yscale("log")
-    ax.set_ylim(0.15 / samples, 1.5)
+    ax.set_ylim(0.15 / max(samples, lowest or 0), 1.5)
     ax.yaxis.set_major_locator(LogLocator(base=10.0))
     ax.yaxis.set_minor_formatter(NullFormatter())
     ax.yaxis.set_major_formatter(FuncFormatter(
@@ -152,7 +169,7 @@ def plot_failure(
     """
     xs = np.asarray(x, float)
     fail = 1.0 - np.asarray(curve["success_rate"], float)
-    floor = _floor(samples)
+    floor = failure_floor(samples)
     y = np.maximum(fail, floor)
     out: dict[str, Any] = {}
     (out["line"],) = ax.plot(xs, y, ls=ls, color=colour, marker="o", ms=3, label=label)
@@ -188,7 +205,7 @@ def _common_entries(resolution: Line2D, samples: int) -> list[Any]:
 def _jitter_panel(ax: Axes, data: Mapping[str, Any]) -> list[Any]:
     n = _samples(data)
     names = shown_plans(data, "jitter")
-    res = _failure_axis(ax, n)
+    res = failure_axis(ax, n)
     for name in names:
         p = data["plans"][name]
         if not p["jitter"]:
@@ -208,7 +225,7 @@ def _noisy_panel(ax: Axes, data: Mapping[str, Any], key: str, xkey: str) -> tupl
         list[Any], list[str]]:
     n = _samples(data)
     names = shown_plans(data, "noise")
-    res = _failure_axis(ax, n)
+    res = failure_axis(ax, n)
     keys: list[str] = []
     for name in names:
         block = data["plans"][name][key]
@@ -227,7 +244,7 @@ def _noisy_panel(ax: Axes, data: Mapping[str, Any], key: str, xkey: str) -> tupl
                     plot_failure(ax, x, curve, n, colour=c, ls=ls, label=f"_{name} {k}",
                                  band=k != "open_loop")
             else:  # one estimate that does not depend on x: a level
-                f = max(1.0 - float(curve["success_rate"]), _floor(n))
+                f = max(1.0 - float(curve["success_rate"]), failure_floor(n))
                 ax.axhline(f, color=c, ls=ls, lw=0.9, label=f"_{name} {k}")
     return [*_proxies(names, names, keys), *_common_entries(res, n)], keys
 
@@ -271,7 +288,7 @@ def figure_controller_rate(data: Mapping[str, Any], ax: Axes | None = None) -> F
     ax = axes_or_new(ax, (9.0, 5.0), layout="constrained")
     n = _samples(data)
     names = shown_plans(data, "jitter")
-    res = _failure_axis(ax, n)
+    res = failure_axis(ax, n)
     for name in names:
         r = data["plans"][name]["controller_rate"]
         if r["rate_hz"]:
