@@ -10,7 +10,11 @@ before the window to its end) and ``TimeVaryingLQR.command`` at the same steps o
 runs.  Printed per plan: median, 99th percentile and maximum of the time per step, the
 share of steps that needed a QP, and the same statistics of the QP steps alone.
 
-Targets: MPC median <= 1 ms and 99th percentile <= 3 ms per control step.
+Targets: MPC median <= 1 ms and 99th percentile <= 3 ms per control step.  Each call is
+timed twice: wall clock (``perf_counter``) and the CPU time of the calling thread
+(``thread_time``).  On a shared machine the wall-clock tail is the scheduler's (a call
+preempted for a time slice), not the controller's; the CPU time is what the controller
+costs.  Both are printed, with the ratio of the MPC's median to the LQR's.
 
 Run:  python benchmarks/bench_mpc.py [--runs N] [--points H,MU ...] [--json FILE]
 """
@@ -55,29 +59,33 @@ def bench(h: float, mu: float, runs: int, seed: int) -> dict[str, object]:
     t_design = time.perf_counter() - t0
     rng = np.random.default_rng(seed)
     sig_x0, sig_m = np.asarray(v.initial_error), np.asarray(v.measurement_noise)
-    t_mpc, t_lqr, qp = [], [], []
+    t_mpc, t_lqr, c_mpc, c_lqr, qp = [], [], [], [], []
     for _ in range(runs):
         x = plan.start + rng.standard_normal(2) * sig_x0
         for k in range(mpc.end):
             x_hat = x + rng.standard_normal(2) * sig_m
             if k >= mpc.first:
                 before = mpc.counts()["qp"]
-                t = time.perf_counter()
+                c, t = time.thread_time(), time.perf_counter()
                 u = mpc.command(k, x_hat)
                 t_mpc.append(time.perf_counter() - t)
+                c_mpc.append(time.thread_time() - c)
                 qp.append(mpc.counts()["qp"] > before)
-                t = time.perf_counter()
+                c, t = time.thread_time(), time.perf_counter()
                 lqr.command(k, x_hat)
                 t_lqr.append(time.perf_counter() - t)
+                c_lqr.append(time.thread_time() - c)
             else:
                 u = lqr.command(k, x_hat)
             applied = u + v.torque_noise * rng.standard_normal(1)
             x = np.asarray(step(robot, x, applied, plan.dt, v.substeps))
     ms, lq, q = 1e3 * np.array(t_mpc), 1e3 * np.array(t_lqr), np.array(qp)
+    cm, cl = 1e3 * np.array(c_mpc), 1e3 * np.array(c_lqr)
     return {"headroom": h, "margin": mu, "window_steps": plan.window_steps,
             "plan_time_s": t_plan, "design_time_s": t_design,
             "steps_timed": int(ms.size), "qp_share": float(q.mean()) if q.size else 0.0,
-            "mpc": _stats(ms), "mpc_qp_steps": _stats(ms[q]), "tvlqr": _stats(lq)}
+            "mpc": _stats(ms), "mpc_qp_steps": _stats(ms[q]), "tvlqr": _stats(lq),
+            "mpc_cpu": _stats(cm), "mpc_qp_steps_cpu": _stats(cm[q]), "tvlqr_cpu": _stats(cl)}
 
 
 def main() -> None:
@@ -103,6 +111,12 @@ def main() -> None:
               f"max {m['max_ms']:.3f} ms")
         print(f"  MPC  QP steps: median {mq['median_ms']:.3f} ms, p99 {mq['p99_ms']:.3f} ms")
         print(f"  LQR  per step: median {lq['median_ms']:.4f} ms, p99 {lq['p99_ms']:.4f} ms")
+        cm, cq, cl = r["mpc_cpu"], r["mpc_qp_steps_cpu"], r["tvlqr_cpu"]
+        assert isinstance(cm, dict) and isinstance(cq, dict) and isinstance(cl, dict)
+        print(f"  CPU time per step: MPC median {cm['median_ms']:.3f} ms, p99 "
+              f"{cm['p99_ms']:.3f} ms (QP steps: median {cq['median_ms']:.3f} ms, p99 "
+              f"{cq['p99_ms']:.3f} ms); LQR median {cl['median_ms']:.4f} ms; "
+              f"MPC / LQR median {cm['median_ms'] / cl['median_ms']:.1f}x")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:
             json.dump(rows, f, indent=1)

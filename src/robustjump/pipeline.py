@@ -35,6 +35,7 @@ from robustjump import __version__
 from robustjump.climbing import anywhere, nonconvex, planner, preimage
 from robustjump.climbing.anywhere import GlobalWindow
 from robustjump.climbing.autonominal import resolve_nominal
+from robustjump.climbing.noiserobust import synthesis_scenario
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.core import planar, synthesis
@@ -294,9 +295,12 @@ def run_pipeline(
         When a step fails; the message names the step and the cause.
     """
     steps = _Steps(report)
-    robot = ClimbingRobot.from_scenario(scenario)
+    robot = ClimbingRobot.from_scenario(scenario)  # the true robot: every plan is measured on it
+    # every synthesis works on the scenario tightened by synthesis.headroom / margin
+    syn = synthesis_scenario(scenario)
+    srobot = robot if syn is scenario else ClimbingRobot.from_scenario(syn)
     dt = scenario.synthesis.dt
-    limit = robot.torque_limit
+    limit = srobot.torque_limit
     max_steps = scenario.synthesis.max_steps
     hold = scenario.synthesis.max_window
     checks: dict[str, Any] = {}
@@ -310,8 +314,9 @@ def run_pipeline(
 
     with steps.step(STEPS[0]):
         if automatic:
-            window = anywhere.global_window(scenario)
+            window = anywhere.global_window(syn)
             scenario = resolve_nominal(scenario, window)
+            syn = synthesis_scenario(scenario)
         nominal = np.asarray(preimage.nominal_state(scenario), float)
 
     with steps.step(STEPS[1]):
@@ -323,15 +328,15 @@ def run_pipeline(
         pre = PreimageStep(grid, preimage_resolution)
 
     with steps.step(STEPS[2]):
-        plan = planner.plan_swing(scenario, seed=seed, target=nominal)
+        plan = planner.plan_swing(syn, seed=seed, target=nominal)
         arb = plan.trajectory
         checks["planner_arrival_error"] = float(plan.arrival_error)
 
     with steps.step(STEPS[3]):
-        sub = subsets.convex_subset(robot, nominal, scenario.region.half_widths,
+        sub = subsets.convex_subset(srobot, nominal, scenario.region.half_widths,
                                     scenario.region, dt, scenario.synthesis.max_steps)
         poly = sub.polytope
-        csys = robot.linearize(nominal)
+        csys = srobot.linearize(nominal)
         dsys = csys.discretize(dt)
         subset = ConvexSubsetStep(sub, csys, dsys)
 
@@ -362,7 +367,7 @@ def run_pipeline(
         robust = RobustWindowStep(mr, entry, entry_failure)
 
     with steps.step(STEPS[5]):
-        steer = planner.steer_arrival(robot, arb.start, arb.torque[:d, 0], dt, mr.x0)
+        steer = planner.steer_arrival(srobot, arb.start, arb.torque[:d, 0], dt, mr.x0)
         if steer.converged:
             full_start, lead_u, d_full = arb.start, steer.torque, d
             extra = {"steer_error": rounded(steer.error, 12),
@@ -370,7 +375,7 @@ def run_pipeline(
         else:
             # the window starts too far from the nominal state for the planned swing to be
             # bent onto it: plan a swing to the window's first state instead
-            to_x0 = planner.plan_swing_between(robot, scenario.start.state, mr.x0, dt,
+            to_x0 = planner.plan_swing_between(srobot, scenario.start.state, mr.x0, dt,
                                                scenario.planner, max_window=hold)
             t = to_x0.trajectory
             full_start, d_full = t.start, t.detach_index
@@ -403,8 +408,8 @@ def run_pipeline(
         with steps.step(STEPS[8]):
             # the grid bound first: the SCP starts from its kernel's trajectory when that
             # verifies longer in the box than the convex plan
-            vb = nonconvex.grid_bound(scenario)
-            nc = nonconvex.non_convex_window(scenario, mr, kernel=vb)
+            vb = nonconvex.grid_bound(syn)
+            nc = nonconvex.non_convex_window(syn, mr, kernel=vb)
             nc_step = NonConvexStep(nc, vb)
             evaluate("non_convex", nc.x0, nc.u[:, 0], 0, nc.window_steps,
                      extra={"min_margin": rounded(nc.min_margin, 10)})
@@ -415,8 +420,8 @@ def run_pipeline(
     if global_mode:
         with steps.step(STEPS[9]):
             if window is None:
-                window = anywhere.global_window(scenario)
-            g_step = _global_step(scenario, robot, window, evaluate)
+                window = anywhere.global_window(syn)
+            g_step = _global_step(syn, srobot, window, evaluate)
     else:
         steps.i += 1
 

@@ -65,6 +65,16 @@ def is_paper_scenario(scenario: Scenario) -> bool:
     return all(getattr(scenario, k) == getattr(paper, k) for k in PAPER_SECTIONS)
 
 
+
+def _tightening(syn: Mapping[str, float]) -> str:
+    """The sentence on ``synthesis.headroom`` / ``margin`` (empty when both are zero)."""
+    h, mu = float(syn.get("headroom", 0.0)), float(syn.get("margin", 0.0))
+    if h == 0.0 and mu == 0.0:
+        return ""
+    return (f" Every plan keeps a torque headroom h = {h:g} N·m (|τ| ≤ limit − h) and every "
+            f"window a catch margin μ = {mu:g} m (catch distance ≤ ε − μ); the times below "
+            "are measured on the true robot and ε.")
+
 def render_report(result: PipelineResult) -> str:
     """``report.md``: the run's numbers (beside the paper's on its scenario) and the figures.
 
@@ -97,7 +107,8 @@ def render_report(result: PipelineResult) -> str:
         f"|τ| ≤ {sc['robot']['torque_limit']} N·m, peg B at {sc['jump']['peg_offset']} m, "
         f"ε = {sc['jump']['catch_radius']} m, catching end {sc['jump']['catch_end']}, "
         f"start state {sc['start']['state']}, dt = {sc['synthesis']['dt']} s. Nominal detach "
-        f"state (θ0, θ̇0) = ({nom['theta0']:.4f}, {nom['thetadot0']:.4f}){auto}.",
+        f"state (θ0, θ̇0) = ({nom['theta0']:.4f}, {nom['thetadot0']:.4f}){auto}."
+        + _tightening(sc["synthesis"]),
         "",
         "## Paper vs robustjump" if paper else "## Results",
         "",

@@ -30,7 +30,7 @@ from robustjump.core.robustness import (
 )
 from robustjump.errors import ConfigError, RobustJumpError
 
-__all__ = ["tightened_scenario", "robust_plan", "choose_robust_plan"]
+__all__ = ["tightened_scenario", "synthesis_scenario", "robust_plan", "choose_robust_plan"]
 
 
 def tightened_scenario(scenario: Scenario, headroom: float = 0.0,
@@ -66,6 +66,20 @@ def tightened_scenario(scenario: Scenario, headroom: float = 0.0,
     if h == 0.0 and mu == 0.0:
         return scenario
     return scenario.replace(robot={"torque_limit": tau - h}, jump={"catch_radius": eps - mu})
+
+
+def synthesis_scenario(scenario: Scenario) -> Scenario:
+    """The scenario every synthesis of ``robustjump reproduce`` works on.
+
+    :func:`tightened_scenario` by the scenario's own ``synthesis.headroom`` and
+    ``synthesis.margin`` (which the returned scenario holds as zero, the tightening being in
+    its robot and catch radius); the scenario itself when both are zero.
+    """
+    h, mu = scenario.synthesis.headroom, scenario.synthesis.margin
+    if h == 0.0 and mu == 0.0:
+        return scenario
+    return tightened_scenario(scenario.replace(synthesis={"headroom": 0.0, "margin": 0.0}),
+                              h, mu)
 
 
 def robust_plan(scenario: Scenario, headroom: float, margin: float, label: str = "",

@@ -196,14 +196,26 @@ class SynthesisParams:
         Control and discretisation step, s.
     max_window : float
         Longest window any synthesis may search, s.
+    headroom : float
+        Torque headroom h, N m: every plan of ``robustjump reproduce`` (the arbitrary swing,
+        the convex, non-convex and global syntheses, the swings to their windows) uses
+        ``|u| <= robot.torque_limit - headroom``, so that feedback keeps h.
+    margin : float
+        State margin mu, m: every window stays where the catch distance is at most
+        ``jump.catch_radius - margin`` (a tightened goal preimage).  The plans are then
+        measured and validated against the true limit and radius.
     """
 
     dt: float = 0.01
     max_window: float = 2.0
+    headroom: float = 0.0
+    margin: float = 0.0
 
     def __post_init__(self) -> None:
         set_field(self, "dt", checks.positive(self.dt, "synthesis.dt"))
         set_field(self, "max_window", checks.positive(self.max_window, "synthesis.max_window"))
+        set_field(self, "headroom", checks.non_negative(self.headroom, "synthesis.headroom"))
+        set_field(self, "margin", checks.non_negative(self.margin, "synthesis.margin"))
         if self.max_window < self.dt:
             raise ConfigError(
                 f"synthesis.max_window must be at least synthesis.dt = {self.dt}, "
@@ -560,6 +572,18 @@ class Scenario(SectionedConfig):
             raise ConfigError(
                 f"nonconvex.margin = {self.nonconvex.margin:g} m must be smaller than "
                 f"jump.catch_radius = {eps:g} m (the margin is kept inside the catch radius)"
+            )
+        syn, tau = self.synthesis, self.robot.torque_limit
+        if syn.headroom >= tau:
+            raise ConfigError(
+                f"synthesis.headroom = {syn.headroom:g} N m must be smaller than "
+                f"robot.torque_limit = {tau:g} N m (the plans keep |u| <= limit - headroom)"
+            )
+        if syn.margin + self.nonconvex.margin >= eps:
+            raise ConfigError(
+                f"synthesis.margin + nonconvex.margin = {syn.margin + self.nonconvex.margin:g} m "
+                f"must be smaller than jump.catch_radius = {eps:g} m (both are kept inside "
+                "the catch radius)"
             )
 
     @classmethod

@@ -59,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_resolved_scenario(args)
     budget.check_scenario(scenario, synthesis=False, non_convex=False, global_mode=False)
     # the planner loads ompl and the integrators: imported once the input is checked
+    from robustjump.climbing.noiserobust import synthesis_scenario
     from robustjump.climbing.planner import plan_swing
     from robustjump.core.timing import time_in_goal
     from robustjump.plots.style import save_figure
@@ -72,7 +73,8 @@ def run(args: argparse.Namespace) -> int:
     if overrides:
         scenario = scenario.replace(planner=overrides)
     robot = ClimbingRobot.from_scenario(scenario)
-    result = plan_swing(scenario)
+    # the swing keeps synthesis.headroom of torque, as every plan of reproduce does
+    result = plan_swing(synthesis_scenario(scenario))
     stay = time_in_goal(robot, result.trajectory)
     traj = dataclasses.replace(
         result.trajectory,

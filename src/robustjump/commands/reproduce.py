@@ -17,6 +17,7 @@ from robustjump.commands.common import (
 from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
 from robustjump.core.io import staged_output, write_json
+from robustjump.errors import ConfigError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -43,6 +44,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--planner-time", type=float, default=None, metavar="S",
                    help="time budget of each randomized swing search, s "
                         "(default: planner.time_limit)")
+    p.add_argument("--headroom", type=float, default=None, metavar="H",
+                   help="torque headroom every plan keeps, N m (default: synthesis.headroom)")
+    p.add_argument("--margin", type=float, default=None, metavar="MU",
+                   help="catch margin every window keeps, m (default: synthesis.margin)")
     p.add_argument("--quiet", action="store_true",
                    help="no progress display and no notes on stderr")
     add_figure_args(p)
@@ -65,6 +70,9 @@ def run(args: argparse.Namespace) -> int:
     from robustjump.commands import reproduce_throw
 
     if reproduce_throw.chosen_system(args) == "throw":
+        for flag, value in (("--headroom", args.headroom), ("--margin", args.margin)):
+            if value is not None:
+                raise ConfigError(f"{flag} applies to the climbing robot, not to the throw")
         return reproduce_throw.run(args)
     checks.integer(args.resolution, "--resolution", 10)
     formats, dpi = figure_options(args)
@@ -76,6 +84,11 @@ def run(args: argparse.Namespace) -> int:
         scenario = scenario.replace(planner={"time_limit": float(args.planner_time)})
     if args.seed is not None:
         scenario = scenario.replace(planner={"seed": args.seed})
+    tighten = {k: checks.non_negative(v, f"--{k}")
+               for k, v in (("headroom", args.headroom), ("margin", args.margin))
+               if v is not None}
+    if tighten:
+        scenario = scenario.replace(synthesis=tighten)
     budget.check_scenario(scenario, preimage_resolution=args.resolution,
                           non_convex=not args.no_non_convex, global_mode=not args.no_global)
     # the pipeline loads the solvers and numba: imported once the input is checked
