@@ -200,20 +200,37 @@ class RecedingHorizon:
         if not self.first <= k < self.end:
             raise DimensionError(f"k must be in [{self.first}, {self.end}), got {k}")
         e = np.asarray(dx, dtype=float).reshape(1, -1)
-        m = self.lqr.input_dim
         marg, inp = self.free_response(k, e)
         lo, hi = self.lqr.input_lower, self.lqr.input_upper
-        mu = self.settings.margin
-        nv = (self.end - k) * m
-        if np.all(marg <= -mu) and np.all((inp >= lo) & (inp <= hi)):
-            return np.zeros((self.end - k, m)), np.zeros(2), "free"
+        if np.all(marg <= -self.settings.margin) and np.all((inp >= lo) & (inp <= hi)):
+            return np.zeros((self.end - k, self.lqr.input_dim)), np.zeros(2), "free"
+        return self._correction(k, marg[0], inp[0])
+
+    def _correction(self, k: int, marg: FloatArray, inp: FloatArray,
+                    ) -> tuple[FloatArray, FloatArray, str]:
+        """The QP of step ``k`` from one free response (``marg`` (rows, c), ``inp`` (R - r, m))."""
+        m = self.lqr.input_dim
+        lo, hi = self.lqr.input_lower, self.lqr.input_upper
         steps = self.end - k
+        nv = steps * m
         A, H, f, T = self._qp(k)
         nz = T.shape[1]
-        upper = np.concatenate([np.full(nz, _BIG), [_BIG, _BIG], (-mu - marg[0]).reshape(-1),
-                                (hi[None] - inp[0]).reshape(-1), np.full(nv, _BIG)])
-        lower = np.concatenate([np.full(nz, -_BIG), [0.0, 0.0], np.full(marg[0].size, -_BIG),
-                                np.full(nv, -_BIG), (lo[None] - inp[0]).reshape(-1)])
+        nm = marg.size
+        # bounds of the rows of _qp: variables, the two slacks, margins, inputs (twice)
+        upper = np.empty(nz + 2 + nm + 2 * nv)
+        lower = np.empty_like(upper)
+        upper[:nz + 2] = _BIG
+        lower[:nz] = -_BIG
+        lower[nz:nz + 2] = 0.0
+        a = nz + 2
+        upper[a:a + nm] = -self.settings.margin - marg.reshape(-1)
+        lower[a:a + nm] = -_BIG
+        a += nm
+        upper[a:a + nv] = (hi[None] - inp).reshape(-1)
+        lower[a:a + nv] = -_BIG
+        a += nv
+        upper[a:] = _BIG
+        lower[a:] = (lo[None] - inp).reshape(-1)
         z, _, flag, _ = daqp.solve(H, f, A, upper, lower, primal_tol=1e-9)
         if flag not in (1, 2):
             return np.zeros((steps, m)), np.zeros(2), "failed"
@@ -277,8 +294,8 @@ class RecedingHorizon:
         out = base.reshape(-1, base.shape[-1]).copy()
         need = np.flatnonzero(~ok)
         failed = 0
-        for i in need:
-            v, _, how = self.solve(k, dx[i])
+        for i in need:  # the free response is known: straight to the QP
+            v, _, how = self._correction(k, marg[i], inp[i])
             out[i] += v[0]
             failed += how == "failed"
         self._count("states", flat.shape[0])
