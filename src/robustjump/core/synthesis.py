@@ -60,6 +60,7 @@ import numpy as np
 import scipy.sparse
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core.lazyqp import solve_rows
 from robustjump.core.polytope import Polytope
 from robustjump.core.record import Record
 from robustjump.core.solvers import new_highs, solve_lp
@@ -387,18 +388,26 @@ class _Workspace:
 
 
 # --------------------------------------------------------------------------- solvers
+#: A warm start of the dense solves: a point ``z = (x0, u)`` (of any length) and the rows
+#: of the region active at it.
+_Warm = tuple[FloatArray, NDArray[np.intp]]
+
+
 def _qp_daqp(
     ws: _Workspace, n: int, u_lo: FloatArray, u_hi: FloatArray, tol: float, probe: bool = False,
-    start: FloatArray | None = None,
-) -> tuple[str, FloatArray | None]:
+    start: FloatArray | None = None, warm: _Warm | None = None,
+) -> tuple[str, FloatArray | None, _Warm | None]:
     """One dense QP over ``z = (x0, u)`` with DAQP.
 
     ``probe=False``: Problem 3, objective ``|u|^2 / 2``; ``x0`` carries no cost, and DAQP's
     proximal-point iterations handle the semidefinite Hessian.  ``probe=True``: the
     strictly convex ``(|x0 - x_ref|^2 + |u|^2) / 2``, whose infeasibility verdicts are
     reliable; used to test lengths.  ``start`` warm-starts DAQP (e.g. a probe's answer).
+    ``warm`` (the answer of another length and its active rows) starts the solve on those
+    rows only, grown by :func:`~robustjump.core.lazyqp.solve_rows` until every row holds.
 
-    Returns ("optimal", z), ("infeasible", None) or ("failed", None).
+    Returns ("optimal", z, warm start for the next solve), ("infeasible", None, None) or
+    ("failed", None, None).
     """
     M, b = ws.rows(n)
     nx, nu = ws.prob.system.nx, ws.prob.system.nu
@@ -411,22 +420,24 @@ def _qp_daqp(
     else:
         H[:nx, :nx] = 0.0
         settings = {"eps_prox": _EPS_PROX, "eta_prox": _ETA_PROX}
-    upper = np.empty(nz + b.size)
-    lower = np.empty(nz + b.size)
-    upper[:nx] = _BIG
-    lower[:nx] = -_BIG
-    upper[nx:nz].reshape(n, nu)[:] = np.minimum(u_hi, _BIG)
-    lower[nx:nz].reshape(n, nu)[:] = np.maximum(u_lo, -_BIG)
-    upper[nz:] = b
-    lower[nz:] = -_BIG
-    if start is not None:
-        settings["primal_start"] = start
-    z, _, flag, _ = daqp.solve(H, f, M, upper, lower, primal_tol=tol, **settings)
+    z_lo = np.empty(nz)
+    z_hi = np.empty(nz)
+    z_lo[:nx], z_hi[:nx] = -np.inf, np.inf
+    z_lo[nx:].reshape(n, nu)[:] = u_lo
+    z_hi[nx:].reshape(n, nu)[:] = u_hi
+    rows = None
+    if warm is not None:
+        zw, rows = warm
+        start = np.clip(np.zeros(nz), z_lo, z_hi)
+        k = min(nz, zw.size)
+        start[:k] = zw[:k]
+    flag, z, active = solve_rows(H, f, M, b, z_lo, z_hi, tol, settings, rows, start)
     if flag in (1, 2):
-        return "optimal", np.asarray(z, float)
+        assert z is not None
+        return "optimal", z, (z, active)
     if flag == -1:
-        return "infeasible", None
-    return "failed", None
+        return "infeasible", None, None
+    return "failed", None, None
 
 
 def _lp_feasible(ws: _Workspace, n: int, u_lo: FloatArray, u_hi: FloatArray) -> bool:
@@ -585,7 +596,7 @@ def _verified(prob: Problem, ws: _Workspace, n: int, z: FloatArray, solver: str,
     """Re-simulate a Problem-3 answer; re-solve with HiGHS if it violates ``tol``."""
     traj = _trajectory(prob, z, n)
     if traj.residual > tol and solver == "ipm":
-        status, z2 = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol)
+        status, z2, _ = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol)
         if status == "optimal":
             assert z2 is not None
             traj2 = _trajectory(prob, z2, n)
@@ -612,18 +623,20 @@ def _feasible(prob: Problem, ws: _Workspace, n: int, tol: float, free_inputs: bo
         ok, _ = _ipm_probe(prob, n, lo, hi, tol)
         if ok is not None:
             return ok
-    status, _ = _qp_daqp(ws, n, lo, hi, 1e-2 * tol, probe=True)
+    status, _, _ = _qp_daqp(ws, n, lo, hi, 1e-2 * tol, probe=True)
     if status == "failed":
         return _lp_feasible(ws, n, lo, hi)
     return status == "optimal"
 
 
 def _min_norm(prob: Problem, ws: _Workspace, n: int, tol: float, known_feasible: bool = False,
-              start: FloatArray | None = None) -> tuple[str, _Trajectory | None, str]:
+              start: FloatArray | None = None, warm: _Warm | None = None,
+              ) -> tuple[str, _Trajectory | None, str]:
     """Problem 3 at length n, verified: (status, trajectory, solver).
 
-    DAQP first; a failure, or an infeasibility verdict that the strictly convex probe
-    contradicts, hands over to the HiGHS QP solver.
+    DAQP first (warm-started from ``warm``, a probe's answer and active rows, when given);
+    a failure, or an infeasibility verdict that the strictly convex probe contradicts,
+    hands over to the HiGHS QP solver.
     """
     if n == 0:
         center, _ = prob.region.chebyshev_center()
@@ -635,8 +648,8 @@ def _min_norm(prob: Problem, ws: _Workspace, n: int, tol: float, known_feasible:
         if z is not None:
             traj, solver = _verified(prob, ws, n, z, "ipm", tol)
             return "optimal", traj, solver
-        start = None  # the dense path below is the fallback
-    status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol, start=start)
+        start = warm = None  # the dense path below is the fallback
+    status, z, _ = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol, start=start, warm=warm)
     solver = "daqp"
     if status == "infeasible" and not known_feasible and not _feasible(prob, ws, n, tol):
         return "infeasible", None, solver
@@ -698,22 +711,17 @@ def _drift_bound(prob: Problem) -> int | None:
     return int(math.floor(best * (1 + 1e-9) + 1e-9))
 
 
-def _dense_probe(prob: Problem, ws: _Workspace, n: int, tol: float, final: bool,
-                 ) -> tuple[bool, FloatArray | None, bool]:
-    """Feasibility of length n by DAQP: (verdict, z, whether z solves Problem 3).
+def _dense_probe(prob: Problem, ws: _Workspace, n: int, tol: float, warm: _Warm | None,
+                 ) -> tuple[bool, FloatArray | None, _Warm | None]:
+    """Feasibility of length n by DAQP: (verdict, z, warm start for the next solve).
 
-    With ``final`` Problem 3 is tried first (its answer ends the search); its infeasible
-    verdict is not trusted, so the strictly convex probe decides, and the LP when DAQP fails.
+    The strictly convex probe decides, started on the rows active at ``warm``, and the LP
+    when DAQP fails.
     """
-    status, z = "failed", None
-    if final:
-        status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol)
-    if status != "optimal":
-        final = False
-        status, z = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol, probe=True)
-    ok = status == "optimal" if status != "failed" else _lp_feasible(
-        ws, n, prob.u_lo, prob.u_hi)
-    return ok, z, final
+    status, z, out = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol, probe=True, warm=warm)
+    if status == "failed":
+        return _lp_feasible(ws, n, prob.u_lo, prob.u_hi), None, None
+    return status == "optimal", z, out
 
 
 def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: int | None,
@@ -723,13 +731,14 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
     Feasibility is monotone in the length, so the search keeps a feasible ``lo`` and an
     infeasible ``hi``.  A hint (an upper bound that is not trusted: it is confirmed by a
     probe) starts the search at 85 % of its value and brackets it; without a hint, or when
-    the hint proves wrong, the search doubles upwards.  Then it bisects.  A probe whose
-    success would end the search solves Problem 3 itself, so that its answer is final.
+    the hint proves wrong, the search doubles upwards.  Then it bisects.  Every dense probe
+    starts from the answer of the longest feasible probe so far and the rows active there,
+    and Problem 3 is solved once, at the length found, from the last feasible probe.
     """
     probes: list[tuple[int, bool]] = []
     lo, hi = 0, max_steps + 1  # lo feasible; hi infeasible, or max_steps + 1 (not needed)
     z_lo: FloatArray | None = None
-    lo_is_final = False  # whether z_lo already solves Problem 3 at lo
+    warm: _Warm | None = None  # answer and active rows of the dense probe at lo
     top: int | None = None  # upper end of the current bracket (tentative while > hi - 1)
     pending: int | None = None
     if hint is not None and max_steps > 0:
@@ -746,18 +755,18 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
             n = top  # confirm the hinted bound
         else:
             n = min(2 * lo, hi - 1) if lo else 1
-        final = n + 1 >= hi  # a feasible verdict ends the search: solve Problem 3 directly
+        out: _Warm | None = None
         if _dense(prob, n):
-            ok, z, final = _dense_probe(prob, ws, n, tol, final)
+            ok, z, out = _dense_probe(prob, ws, n, tol, warm)
         else:  # long horizon: the banded elastic probe, Problem 3 once at the end
             verdict, z = _ipm_probe(prob, n, prob.u_lo, prob.u_hi, tol)
             if verdict is None:  # not converged: the dense formulation decides
-                ok, z, final = _dense_probe(prob, ws, n, tol, False)
+                ok, z, out = _dense_probe(prob, ws, n, tol, None)
             else:
-                ok, final = verdict, False
+                ok = verdict
         probes.append((n, ok))
         if ok:
-            lo, z_lo, lo_is_final = n, z, final
+            lo, z_lo, warm = n, z, out
         else:
             hi = n
         if top is not None and lo >= top:
@@ -766,12 +775,7 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
             top = hi if top is None else min(top, hi)
     if lo == 0:
         return 0, None, "none", probes
-    traj: _Trajectory | None
-    if lo_is_final:
-        assert z_lo is not None
-        traj, solver = _verified(prob, ws, lo, z_lo, "daqp", tol)
-    else:
-        _, traj, solver = _min_norm(prob, ws, lo, tol, known_feasible=True, start=z_lo)
+    _, traj, solver = _min_norm(prob, ws, lo, tol, known_feasible=True, start=z_lo, warm=warm)
     return lo, traj, solver, probes
 
 

@@ -1,0 +1,111 @@
+r"""Dense QPs with many inequality rows: DAQP on a growing subset of the rows.
+
+:func:`solve_rows` solves
+
+.. math::  \min_z \tfrac12 z^\top H z + f^\top z \quad \text{s.t.} \quad
+           z_{lo} \le z \le z_{hi}, \qquad M z \le b
+
+with DAQP (a dual active-set solver).  Given a guess of the rows that matter (for example
+the rows active at the answer of a neighbouring problem) it solves the problem on those rows
+only, checks every row at the answer, adds the violated ones and solves again, warm-started,
+until no row is violated.  The answer is exact for the whole problem: a point that solves
+the problem on a subset of the rows and satisfies all of them solves the problem on all of
+them, and a subset without a solution proves that there is none.  DAQP's set-up cost grows
+with the number of rows it is given, so a good guess saves most of the work on problems
+whose rows far outnumber their active ones.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import daqp
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["solve_rows"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+_BIG = 1e30  # "infinite" bound for DAQP
+#: Rounds of row generation before the whole problem is handed to DAQP at once.
+MAX_ROUNDS = 25
+
+
+def solve_rows(
+    H: FloatArray, f: FloatArray, M: FloatArray, b: FloatArray, z_lo: FloatArray,
+    z_hi: FloatArray, tol: float, settings: dict[str, Any], rows: IntArray | None = None,
+    start: FloatArray | None = None,
+) -> tuple[int, FloatArray | None, IntArray]:
+    """Solve the QP above with DAQP, on a subset of the rows grown as needed.
+
+    Parameters
+    ----------
+    H, f : ndarray
+        Cost (``H`` positive semidefinite; see DAQP's proximal settings).
+    M, b : ndarray, shapes (k, nz) and (k,)
+        Inequality rows ``M z <= b``.
+    z_lo, z_hi : ndarray, shape (nz,)
+        Bounds of ``z`` (``+-inf`` allowed).
+    tol : float
+        DAQP's primal tolerance; every row outside the subset must hold to the same
+        tolerance at the answer.
+    settings : dict
+        Further DAQP settings (``eps_prox``, ...).
+    rows : ndarray of int, optional
+        Rows to start with.  None solves with all rows at once.
+    start : ndarray, shape (nz,), optional
+        A primal starting point (warm start); the rows it violates are added to ``rows``.
+
+    Returns
+    -------
+    tuple
+        ``(flag, z, active)``: DAQP's exit flag (1 or 2 optimal, -1 infeasible, other
+        values failed), the answer (None unless optimal) and the indices of the rows with a
+        non-zero multiplier at it.
+    """
+    nz = f.size
+    lo = np.maximum(np.asarray(z_lo, float), -_BIG)
+    hi = np.minimum(np.asarray(z_hi, float), _BIG)
+    if rows is None or rows.size >= b.size:
+        return _solve(H, f, M, b, lo, hi, tol, settings, None, start)
+    sub = np.asarray(rows, dtype=np.intp)
+    sub = np.unique(sub[sub < b.size])
+    if start is not None:
+        sub = np.union1d(sub, np.flatnonzero(M @ start - b > tol))
+    for _ in range(MAX_ROUNDS):
+        flag, z, active = _solve(H, f, M, b, lo, hi, tol, settings, sub, start)
+        if z is None:
+            if flag == -1:
+                return flag, None, active
+            break  # failed on the subset: the whole problem decides
+        bad = np.flatnonzero(M @ z - b > tol)
+        if bad.size == 0:
+            return flag, z, active
+        sub = np.union1d(sub, bad)
+        if sub.size >= b.size:
+            break
+        start = z
+    return _solve(H, f, M, b, lo, hi, tol, settings, None, start)
+
+
+def _solve(H: FloatArray, f: FloatArray, M: FloatArray, b: FloatArray, lo: FloatArray,
+           hi: FloatArray, tol: float, settings: dict[str, Any], sub: IntArray | None,
+           start: FloatArray | None) -> tuple[int, FloatArray | None, IntArray]:
+    """One DAQP call on the rows ``sub`` (all when None)."""
+    nz = f.size
+    Ms, bs = (M, b) if sub is None else (M[sub], b[sub])
+    upper = np.concatenate([hi, bs])
+    lower = np.concatenate([lo, np.full(bs.size, -_BIG)])
+    opts = dict(settings)
+    if start is not None:
+        opts["primal_start"] = start
+    z, _, flag, info = daqp.solve(H, f, Ms, upper, lower, primal_tol=tol, **opts)
+    if flag not in (1, 2):
+        return int(flag), None, np.zeros(0, dtype=np.intp)
+    lam = np.asarray(info["lam"], float)[nz:]
+    active = np.flatnonzero(lam != 0.0)
+    if sub is not None:
+        active = sub[active]
+    return int(flag), np.asarray(z, float), active
