@@ -500,6 +500,9 @@ def _qp_highs(
 #: formulation; longer horizons go to the banded interior-point method (measured crossover,
 #: benchmarks/bench_horizon.py).
 DENSE_MAX_VARIABLES = 300
+#: Iteration limit of the banded Problem 3 tried first at ``max_steps`` (it fails quickly
+#: when that length is infeasible; a converged, verified answer settles the search).
+_IPM_FIRST_ITERATIONS = 40
 _EPS_PENALTY = 1e-6  # regularisation weight of the elastic probe (1 / exact-penalty weight)
 
 
@@ -542,12 +545,12 @@ def _ipm_probe(prob: Problem, n: int, u_lo: FloatArray, u_hi: FloatArray, tol: f
     return False, None
 
 
-def _ipm_min_norm(prob: Problem, n: int, tol: float) -> FloatArray | None:
+def _ipm_min_norm(prob: Problem, n: int, tol: float, max_iter: int = 80) -> FloatArray | None:
     """Problem 3 at a feasible length n by the banded interior-point method (None: failed).
 
     The answer is re-simulated from ``(x0, u)``; through unstable dynamics the solver's
     rounding can grow into a violation above ``tol``, and then the region is tightened by
-    twice that violation and the problem solved once more.
+    twice that violation and the problem solved once more.  ``max_iter`` limits each solve.
     """
     sys_ = prob.system
     assert sys_.c is not None
@@ -556,7 +559,7 @@ def _ipm_min_norm(prob: Problem, n: int, tol: float) -> FloatArray | None:
     for _ in range(2):
         P = min_norm_stages(sys_.A, sys_.B, sys_.c, prob.Fn, prob.gn - margin, prob.u_lo,
                             prob.u_hi, n)
-        sol = solve_stages(P, y_start=np.tile(prob.x_ref, (n + 1, 1)))
+        sol = solve_stages(P, y_start=np.tile(prob.x_ref, (n + 1, 1)), max_iter=max_iter)
         if not sol.converged:
             return z
         z = _flat(sol.y[0], sol.u)
@@ -739,6 +742,7 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
     lo, hi = 0, max_steps + 1  # lo feasible; hi infeasible, or max_steps + 1 (not needed)
     z_lo: FloatArray | None = None
     warm: _Warm | None = None  # answer and active rows of the dense probe at lo
+    z_final: FloatArray | None = None  # Problem 3's answer at lo, when already solved
     top: int | None = None  # upper end of the current bracket (tentative while > hi - 1)
     pending: int | None = None
     if hint is not None and max_steps > 0:
@@ -756,17 +760,23 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
         else:
             n = min(2 * lo, hi - 1) if lo else 1
         out: _Warm | None = None
+        solved = None  # Problem 3's verified answer at n, when the probe gave it
         if _dense(prob, n):
             ok, z, out = _dense_probe(prob, ws, n, tol, warm)
         else:  # long horizon: the banded elastic probe, Problem 3 once at the end
-            verdict, z = _ipm_probe(prob, n, prob.u_lo, prob.u_hi, tol)
+            if n == max_steps:  # Problem 3 first: its verified answer would end the search
+                solved = _ipm_min_norm(prob, n, tol, _IPM_FIRST_ITERATIONS)
+                if solved is not None and _trajectory(prob, solved, n).residual > tol:
+                    solved = None
+            verdict, z = (True, solved) if solved is not None else _ipm_probe(
+                prob, n, prob.u_lo, prob.u_hi, tol)
             if verdict is None:  # not converged: the dense formulation decides
                 ok, z, out = _dense_probe(prob, ws, n, tol, None)
             else:
                 ok = verdict
         probes.append((n, ok))
         if ok:
-            lo, z_lo, warm = n, z, out
+            lo, z_lo, warm, z_final = n, z, out, solved
         else:
             hi = n
         if top is not None and lo >= top:
@@ -775,6 +785,9 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
             top = hi if top is None else min(top, hi)
     if lo == 0:
         return 0, None, "none", probes
+    if z_final is not None:
+        traj, solver = _verified(prob, ws, lo, z_final, "ipm", tol)
+        return lo, traj, solver, probes
     _, traj, solver = _min_norm(prob, ws, lo, tol, known_feasible=True, start=z_lo, warm=warm)
     return lo, traj, solver, probes
 
