@@ -65,7 +65,6 @@ def solve_rows(
         values failed), the answer (None unless optimal) and the indices of the rows with a
         non-zero multiplier at it.
     """
-    nz = f.size
     lo = np.maximum(np.asarray(z_lo, float), -_BIG)
     hi = np.minimum(np.asarray(z_hi, float), _BIG)
     if rows is None or rows.size >= b.size:

@@ -26,14 +26,19 @@ are built once for the longest length needed and sliced for shorter ones (the co
 matrix of length :math:`N` is the top-left block of that of any longer length).
 
 Problem 4 exploits monotonicity (feasible for :math:`N` implies feasible for every shorter
-length).  Every probe is the Problem 3 QP at one length, solved by DAQP (a dual active-set
-solver for small dense QPs) -- so the last feasible probe already is the answer.  In two
-dimensions a drift bound gives a first guess: if every step moves :math:`w^\top x` by at
-least :math:`\delta > 0` inside :math:`P` for every admissible input, no window is longer
-than :math:`(\max_P w^\top x - \min_P w^\top x)/\delta`.  The search then brackets and
-bisects; correctness never depends on the guess.  Problems 2 and 5 are single LPs solved
-with HiGHS.  Every answer is re-simulated with the system matrices and its largest
-constraint violation is stored in the result (``max_residual``).
+length).  Every probe is a strictly convex QP at one length, solved by DAQP (a dual
+active-set solver for small dense QPs).  A probe starts on the region rows active at the
+answer of the longest feasible probe so far and adds the rows it violates until all hold
+(:func:`~robustjump.core.lazyqp.solve_rows`; exact, since a subset without a solution
+proves there is none), so its cost follows the rows that matter rather than all
+:math:`(N + 1) m` of them.  Problem 3 is solved once, at the length found, warm-started from
+the last feasible probe.  In two dimensions a drift bound gives a first guess: if every
+step moves :math:`w^\top x` by at least :math:`\delta > 0` inside :math:`P` for every
+admissible input, no window is longer than :math:`(\max_P w^\top x - \min_P w^\top
+x)/\delta`.  The search then brackets and bisects; correctness never depends on the guess.
+Problems 2 and 5 are single LPs solved with HiGHS.  Every answer is re-simulated with the
+system matrices and its largest constraint violation is stored in the result
+(``max_residual``).
 
 Long horizons.  The condensed matrices are dense, ``(N + 1) m x (nx + N nu)``, and the
 active-set QP on them costs up to cubic in N (and loses accuracy through the powers of an
@@ -41,7 +46,9 @@ unstable A).  A length whose ``nx + N nu`` exceeds :data:`DENSE_MAX_VARIABLES` i
 with the states kept as variables, by the banded interior-point method of
 :mod:`robustjump.core.sparse` (cost linear in N): an elastic probe (one violation per
 stage, an exact penalty of the strictly convex probe) decides feasibility, Problem 3 is
-solved once at the length found, Problem 5 carries gamma as a constant extra state.  Its
+solved once at the length found (at ``max_steps`` it is tried first: a converged, verified
+answer proves that length feasible and ends the search), Problem 5 carries gamma as a
+constant extra state.  Its
 answers are re-simulated and checked like every other; when the method does not converge,
 or its answer misses the tolerance, the dense path decides (solver ``"daqp"``/``"highs"``).
 """
@@ -54,7 +61,6 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-import daqp
 import highspy
 import numpy as np
 import scipy.sparse
@@ -786,8 +792,8 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
     if lo == 0:
         return 0, None, "none", probes
     if z_final is not None:
-        traj, solver = _verified(prob, ws, lo, z_final, "ipm", tol)
-        return lo, traj, solver, probes
+        verified, solver = _verified(prob, ws, lo, z_final, "ipm", tol)
+        return lo, verified, solver, probes
     _, traj, solver = _min_norm(prob, ws, lo, tol, known_feasible=True, start=z_lo, warm=warm)
     return lo, traj, solver, probes
 
