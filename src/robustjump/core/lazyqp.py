@@ -69,21 +69,23 @@ def solve_rows(
     hi = np.minimum(np.asarray(z_hi, float), _BIG)
     if rows is None or rows.size >= b.size:
         return _solve(H, f, M, b, lo, hi, tol, settings, None, start)
-    sub = np.asarray(rows, dtype=np.intp)
-    sub = np.unique(sub[sub < b.size])
+    keep = np.zeros(b.size, dtype=bool)
+    idx = np.asarray(rows, dtype=np.intp)
+    keep[idx[idx < b.size]] = True
     if start is not None:
-        sub = np.union1d(sub, np.flatnonzero(M @ start - b > tol))
+        keep |= M @ start - b > tol
     for _ in range(MAX_ROUNDS):
+        sub = np.flatnonzero(keep)
         flag, z, active = _solve(H, f, M, b, lo, hi, tol, settings, sub, start)
         if z is None:
             if flag == -1:
                 return flag, None, active
             break  # failed on the subset: the whole problem decides
-        bad = np.flatnonzero(M @ z - b > tol)
-        if bad.size == 0:
+        bad = M @ z - b > tol
+        if not bad.any():
             return flag, z, active
-        sub = np.union1d(sub, bad)
-        if sub.size >= b.size:
+        keep |= bad
+        if keep.all():
             break
         start = z
     return _solve(H, f, M, b, lo, hi, tol, settings, None, start)
