@@ -31,6 +31,9 @@ IntArray = NDArray[np.intp]
 _BIG = 1e30  # "infinite" bound for DAQP
 #: Rounds of row generation before the whole problem is handed to DAQP at once.
 MAX_ROUNDS = 25
+#: Problems with at most this many rows are handed to DAQP at once: on them, the checks of
+#: row generation cost more than they save.
+MIN_ROWS = 200
 
 
 def solve_rows(
@@ -54,7 +57,8 @@ def solve_rows(
     settings : dict
         Further DAQP settings (``eps_prox``, ...).
     rows : ndarray of int, optional
-        Rows to start with.  None solves with all rows at once.
+        Rows to start with.  None, or a problem of at most :data:`MIN_ROWS` rows, is solved
+        with all rows at once.
     start : ndarray, shape (nz,), optional
         A primal starting point (warm start); the rows it violates are added to ``rows``.
 
@@ -67,7 +71,7 @@ def solve_rows(
     """
     lo = np.maximum(np.asarray(z_lo, float), -_BIG)
     hi = np.minimum(np.asarray(z_hi, float), _BIG)
-    if rows is None or rows.size >= b.size:
+    if rows is None or b.size <= MIN_ROWS:
         return _solve(H, f, M, b, lo, hi, tol, settings, None, start)
     keep = np.zeros(b.size, dtype=bool)
     idx = np.asarray(rows, dtype=np.intp)
