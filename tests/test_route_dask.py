@@ -14,6 +14,7 @@ import pytest
 
 from robustjump.routes.config import RouteConfig
 from robustjump.routes.distributed import candidates, evaluate_field, evaluate_task
+from robustjump.routes.jump import JumpResult
 
 pytest.importorskip("dask.distributed")
 
@@ -178,3 +179,38 @@ def test_a_run_killed_midway_resumes_to_the_same_route(client, cfg, tmp_path):
     doc = json.loads(a)
     assert set(doc["routes"]) == {"most_robust", "fewest_jumps", "arbitrary_plans"}
     assert len(doc["jumps"]) == 6
+
+
+def test_ctrl_c_ends_a_busy_local_cluster_at_once(cfg, tmp_path):
+    """SIGINT while the workers of the command's own cluster are in the middle of their
+    tasks: exit 130 within 2 s, one line on stderr, the worker processes ended, no
+    route.json, and every cached jump whole."""
+    psutil = pytest.importorskip("psutil")
+    _, path = cfg
+    slow = tmp_path / "slow.toml"  # each jump spends seconds in its Monte-Carlo
+    slow.write_text(path.read_text().replace("samples = 200", "samples = 1000000"))
+    cache, out = tmp_path / "cache", tmp_path / "out"
+    proc = _cli(["--config", str(slow), "--out", str(out), "--cache", str(cache),
+                 "--workers", "2"])
+    deadline = time.monotonic() + 180
+    while not list(cache.glob("*.json")) and proc.poll() is None:
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    assert proc.poll() is None  # two workers in jumps 2 and 3 of 6
+    workers = [p for p in psutil.Process(proc.pid).children(recursive=True)
+               if "spawn_main" in " ".join(p.cmdline())]
+    assert len(workers) == 2
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    waited = time.monotonic() - t0
+    assert proc.returncode == 130, err
+    assert waited <= 2.0, (waited, err)
+    assert err.strip().count("\n") == 0 and "interrupted" in err, err
+    _, alive = psutil.wait_procs(workers, timeout=2.0)
+    assert not alive
+    assert not (out / "route.json").exists()
+    files = list(cache.glob("*.json"))
+    assert 1 <= len(files) < 6
+    for f in files:
+        assert JumpResult.load(f).key == f.stem

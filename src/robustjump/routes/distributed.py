@@ -15,8 +15,11 @@ are returned in the order of :func:`candidates`, whatever order they finish in.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
+import logging
 import os
+import signal
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -32,7 +35,7 @@ from robustjump.routes.jump import JumpResult, evaluate_jump, inputs_key, jump_i
 from robustjump.routes.screen import ReachBound, out_of_reach, reach_bound
 
 __all__ = ["Candidates", "FieldEvaluation", "candidates", "evaluate_task", "evaluate_field",
-           "local_client", "RETRIES"]
+           "local_client", "RETRIES", "STOP_SECONDS"]
 
 #: Times a task that raised is retried by Dask.
 RETRIES = 2
@@ -153,7 +156,10 @@ def local_client(workers: int | None = None, scheduler: str | None = None) -> It
     """A Dask client: of ``scheduler`` when given, else of a new local cluster.
 
     The local cluster has ``workers`` worker processes (default: one per core), one thread
-    each, and no dashboard; both are closed when the block ends.
+    each, and no dashboard; both are closed when the block ends.  When the block ends by an
+    exception (Ctrl-C: ``KeyboardInterrupt``), the worker processes of the local cluster are
+    killed at once instead of being waited for while they finish the tasks in hand; a
+    cluster reached through ``scheduler`` is never stopped, only this client is closed.
     """
     from dask.distributed import Client, LocalCluster
 
@@ -164,9 +170,63 @@ def local_client(workers: int | None = None, scheduler: str | None = None) -> It
     n = (os.cpu_count() or 1) if workers is None else int(workers)
     if n < 1:
         raise ConfigError(f"--workers must be at least 1, got {n}")
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+    # the scheduler's HTTP server (health checks) on a free port: 8787 may be taken
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=None, scheduler_kwargs={"dashboard_address": ":0"})
+    client = None
+    try:
+        client = Client(cluster)
         yield client
+    except BaseException:
+        _stop_now(cluster, client)
+        raise
+    client.close()
+    cluster.close()
+
+
+#: Seconds an interrupted local cluster gets to close once its worker processes are killed.
+STOP_SECONDS = 2.0
+
+
+def _stop_now(cluster: Any, client: Any) -> None:
+    """Kill the worker processes of ``cluster`` now, then close ``client`` and ``cluster``.
+
+    Each nanny is first set closing (so that it does not start its worker again), then its
+    worker process is killed (SIGKILL), so a worker busy in a task neither holds the close
+    up nor logs the tasks it drops.  Dask's own log lines about the tasks and workers lost
+    on the way are silenced meanwhile.
+    """
+    nannies = list(getattr(cluster, "workers", {}).values())
+    log = logging.getLogger("distributed")
+    level = log.level
+    log.setLevel(logging.CRITICAL + 1)
+    try:
+        _close_all(cluster, client, nannies)
+    finally:
+        log.setLevel(level)
+
+
+def _close_all(cluster: Any, client: Any, nannies: list[Any]) -> None:
+    kill = getattr(signal, "SIGKILL", signal.SIGTERM)
+
+    async def close_nannies() -> None:
+        pids = [getattr(nanny, "pid", None) for nanny in nannies]
+        closing = [asyncio.ensure_future(nanny.close(timeout=STOP_SECONDS, reason="interrupted"))
+                   for nanny in nannies]
+        await asyncio.sleep(0)  # every close has begun: its nanny restarts nothing
+        for pid in pids:
+            if pid is not None:
+                with contextlib.suppress(OSError):
+                    os.kill(pid, kill)
+        await asyncio.gather(*closing, return_exceptions=True)
+
+    with contextlib.suppress(Exception):
+        cluster.sync(close_nannies, callback_timeout=STOP_SECONDS)
+    if client is not None:
+        with contextlib.suppress(Exception):
+            client.close(timeout=STOP_SECONDS)
+    with contextlib.suppress(Exception):
+        cluster.close(timeout=STOP_SECONDS)
 
 
 def _load_cached(cache: Path | None, key: str) -> JumpResult | None:
@@ -249,11 +309,18 @@ def evaluate_field(
             futures = [c.submit(fn, sc, list(off), end, rd, where, key=f"jump-{k}", pure=True,
                                 retries=retries) for k, (off, end) in todo]
             done = hits
-            for fut in as_completed(futures):
-                r = JumpResult.from_dict(fut.result())
-                found[r.key] = r
-                done += 1
-                tick(done, total)
+            try:
+                for fut in as_completed(futures):
+                    r = JumpResult.from_dict(fut.result())
+                    found[r.key] = r
+                    done += 1
+                    tick(done, total)
+            except BaseException:
+                # interrupted, or a task failed: nothing of this run is queued any longer
+                # (a task already running finishes on its worker and fills the cache)
+                with contextlib.suppress(Exception):
+                    c.cancel(futures)
+                raise
 
         if client is None:
             with local_client(workers, scheduler) as c:
