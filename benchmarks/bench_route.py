@@ -4,8 +4,9 @@ Three measurements on the candidate jumps of the embedded field (robustjump/data
 in the same run:
 
 * one jump evaluation on one core (global window on the route's grid, two swings from rest,
-  Monte-Carlo with ``route.samples`` = 2000 per plan): wall time per jump, in this process,
-  after one warm-up jump;
+  Monte-Carlo with ``route.samples`` = 2000 per plan): wall time per jump (mean, median,
+  largest), in this process, after one warm-up jump with a window (imports and compiled
+  kernels, paid once per process);
 * jumps per second on a LocalCluster of 1 worker and of 2 workers (one thread each), the
   same jumps, no cache, measured from the first submission to the last result (the
   clusters are started, and their workers warmed up on one jump, beforehand); the speed-up;
@@ -14,12 +15,14 @@ in the same run:
   on the same jumps.
 
 Run:  python benchmarks/bench_route.py [--jumps N] [--fine NX NY] [--quality M]
+          [--parts core dask quality]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import statistics
 import time
 
 from robustjump.config import section_to_dict
@@ -38,33 +41,49 @@ def main() -> None:
     ap.add_argument("--jumps", type=int, default=16, help="jumps per measurement")
     ap.add_argument("--quality", type=int, default=6, help="jumps of the quality comparison")
     ap.add_argument("--fine", type=int, nargs=2, default=(1200, 960), metavar=("NX", "NY"))
+    ap.add_argument("--parts", nargs="+", default=["core", "dask", "quality"],
+                    choices=["core", "dask", "quality"], help="measurements to run")
     args = ap.parse_args()
     cfg = RouteConfig.embedded()
     sc, rp = cfg.scenario, cfg.route
     jobs = _pick(list(candidates(cfg.build_field(), sc).jumps), args.jumps)
 
-    evaluate_jump(sc, jobs[0][0], jobs[0][1], rp)  # warm-up: imports and compiled kernels
+    warm = jobs[0]
+    for warm in jobs:  # warm-up: imports and compiled kernels, once per process
+        if evaluate_jump(sc, warm[0], warm[1], rp).status == "ok":
+            break
     t0 = time.perf_counter()
-    results = [evaluate_jump(sc, off, end, rp) for off, end in jobs]
+    results = []
+    times = []
+    for off, end in jobs:
+        t1 = time.perf_counter()
+        results.append(evaluate_jump(sc, off, end, rp))
+        times.append(time.perf_counter() - t1)
     per = (time.perf_counter() - t0) / len(jobs)
     ok = [r for r in results if r.status == "ok"]
-    print(f"one core: {per:.3f} s per jump over {len(jobs)} jumps ({len(ok)} with a window; "
-          f"{rp.samples} Monte-Carlo samples per plan)")
+    if "core" in args.parts:
+        print(f"one core: {per:.3f} s per jump over {len(jobs)} jumps (median "
+              f"{statistics.median(times):.3f} s, largest {max(times):.3f} s; {len(ok)} with a "
+              f"window; {rp.samples} Monte-Carlo samples per plan)")
 
     rates = {}
     scd, rpd = sc.to_dict(), section_to_dict(rp)
-    for workers in (1, 2):
+    for workers in (1, 2) if "dask" in args.parts else ():
         with local_client(workers) as client:
-            warm = [client.submit(evaluate_task, scd, list(jobs[0][0]), jobs[0][1], rpd, None,
-                                  pure=False) for _ in range(workers)]
-            client.gather(warm)
+            client.wait_for_workers(workers)
+            client.gather([client.submit(evaluate_task, scd, list(warm[0]), warm[1], rpd, None,
+                                         workers=[w], pure=False)  # one warm-up per worker
+                           for w in client.scheduler_info()["workers"]])
             t0 = time.perf_counter()
             futs = [client.submit(evaluate_task, scd, list(off), end, rpd, None, pure=False)
                     for off, end in jobs]
             client.gather(futs)
             rates[workers] = len(jobs) / (time.perf_counter() - t0)
         print(f"{workers} worker(s): {rates[workers]:.2f} jumps/s")
-    print(f"speed-up with 2 workers: {rates[2] / rates[1]:.2f}")
+    if rates:
+        print(f"speed-up with 2 workers: {rates[2] / rates[1]:.2f}")
+    if "quality" not in args.parts:
+        return
 
     fine = dataclasses.replace(rp, resolution=tuple(args.fine), starts=16, beam_width=64,
                                shots=2000, scp_max_iter=30)

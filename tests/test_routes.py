@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 
@@ -193,6 +194,7 @@ def test_an_evaluated_jump_is_verified_and_repeatable(jumps, tmp_path):
             else:
                 assert abs(ok.mean() - plan.probability) < 0.12
         assert r.window["steps"] <= r.window["bound_steps"]
+        assert r.window["steps"] <= r.window["max_steps"] == TINY.window_steps(sc.synthesis.dt)
         assert r.robust.window_steps == r.window["steps"]
         assert r.catch["damped"] and 0 < r.catch["damping_time"] < 30
         assert r.catch["caught"]
@@ -201,6 +203,31 @@ def test_an_evaluated_jump_is_verified_and_repeatable(jumps, tmp_path):
     sc, r = oks[0]
     again = evaluate_jump(sc, r.offset, r.end, TINY)
     assert {**again.to_dict(), "seconds": 0} == {**r.to_dict(), "seconds": 0}
+
+
+def test_the_window_search_stops_at_the_length_the_jitter_needs():
+    sc = scenarios()[0]
+    assert sc.synthesis.dt == 0.01 and sc.synthesis.max_steps == 200
+    for rp, steps in [(RouteParams(), 14), (RouteParams(window_spare=0), 10),
+                      (RouteParams(controller_rate=25.0), 8), (RouteParams(jitter=0.0), 4),
+                      (RouteParams(jitter=0.053), 15), (RouteParams(window_spare=100), 210)]:
+        assert rp.window_steps(0.01) == steps
+        js = rp.jump_scenario(sc, (2.0, -1.0), 1)
+        assert js.synthesis.max_steps == min(steps, 200)
+        assert js.synthesis.dt == sc.synthesis.dt
+    with pytest.raises(ConfigError, match="route.window_spare"):
+        RouteParams(window_spare=-1)
+
+
+def test_the_capped_search_loses_no_probability(jumps):
+    """The same jumps with the search allowed the whole 2 s: no more likely to catch."""
+    whole = dataclasses.replace(TINY, window_spare=100)
+    for sc, r in jumps[:2]:
+        assert r.status == "ok" and r.robust is not None
+        w = evaluate_jump(sc, r.offset, r.end, whole)
+        assert w.window["max_steps"] == 200
+        assert w.window["steps"] > r.window["max_steps"]  # it could grow past the cut ...
+        assert w.robust is not None and w.robust.probability <= r.robust.probability  # no use
 
 
 def test_the_catch_is_a_plastic_impact(jumps):

@@ -20,6 +20,7 @@ Unknown keys are refused with a :class:`~robustjump.errors.ConfigError` naming
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -164,6 +165,10 @@ class RouteParams:
     damping_rate : float
         Natural frequency of the saturated controller that brings the bar to rest after a
         catch, rad/s.
+    window_spare : int
+        Control steps of window wanted beyond the jitter's ``2 J`` at each end: the window
+        search of each jump stops at :meth:`window_steps` (a longer window changes no catch
+        probability under the jitter model).
     """
 
     jitter: float = 0.05
@@ -178,6 +183,7 @@ class RouteParams:
     check_resolution: float = 1e-3
     pump_torque: float = 0.8
     damping_rate: float = 4.0
+    window_spare: int = 2
 
     def __post_init__(self) -> None:
         put = functools.partial(set_field, self)
@@ -196,15 +202,31 @@ class RouteParams:
         put("check_resolution", checks.positive(self.check_resolution, "route.check_resolution"))
         put("pump_torque", checks.in_open_interval(self.pump_torque, "route.pump_torque", 0.0, 1.0))
         put("damping_rate", checks.positive(self.damping_rate, "route.damping_rate"))
+        put("window_spare", checks.integer(self.window_spare, "route.window_spare", 0))
 
     @property
     def half_width(self) -> float:
         """The jitter half-width J actually used, s."""
         return 0.5 / self.controller_rate if self.controller_rate > 0 else self.jitter
 
+    def window_steps(self, dt: float) -> int:
+        """Longest window a jump needs, steps of ``dt``: ``ceil(2 J / dt) + 2 window_spare``.
+
+        Every instant of ``+-J`` about the middle of such a window lies ``window_spare``
+        steps or more inside it.
+        """
+        return int(math.ceil(2.0 * self.half_width / dt - 1e-9)) + 2 * self.window_spare
+
     def jump_scenario(self, scenario: Scenario, offset: tuple[float, float], end: int) -> Scenario:
-        """``scenario`` for one jump: the peg offset, the catching end, the coarse settings."""
+        """``scenario`` for one jump: the peg offset, the catching end, the coarse settings.
+
+        ``synthesis.max_window`` is cut to :meth:`window_steps` when that is shorter: the
+        window search, and the grid bound's iterations, stop at the length the jitter needs.
+        """
+        syn = scenario.synthesis
+        cap = max(1, self.window_steps(syn.dt))
         return scenario.replace(
+            synthesis={"max_window": min(syn.max_window, cap * syn.dt)},
             jump={"peg_offset": [float(offset[0]), float(offset[1])], "catch_end": int(end)},
             # the closing stages of the global mode (direct search, finer bound) cost
             # seconds to minutes on thin bands: off, like the shooting read-off by default

@@ -5,7 +5,10 @@ the catching end and the ``[route]`` settings; its :class:`JumpResult` is plain 
 
 1. The most robust window anywhere (:func:`robustjump.climbing.anywhere.global_window`) on
    the route's coarse grid (:meth:`~robustjump.routes.config.RouteParams.jump_scenario`).
-   An empty band is a proof that the peg cannot be caught with that end.
+   An empty band is a proof that the peg cannot be caught with that end.  The search stops
+   at the length the jitter needs (:meth:`~robustjump.routes.config.RouteParams.window_steps`,
+   ``2 J`` and ``route.window_spare`` steps at each end): every longer window has the same
+   catch probability, 1.
 2. The *robust plan*: the swing from rest (:func:`robustjump.routes.swing.pump_swing`) to
    the window's first state, then the window's torques; the detach is commanded at the
    middle of the window.  The *arbitrary plan*: the swing from rest to the window's middle
@@ -62,7 +65,7 @@ __all__ = ["PlanOutcome", "JumpResult", "evaluate_jump", "jump_inputs", "inputs_
 
 FloatArray = NDArray[np.float64]
 #: Bumped whenever the evaluation changes what it computes (part of every cache key).
-EVALUATION_VERSION = 1
+EVALUATION_VERSION = 2
 #: Outcomes of an evaluation.
 STATUSES = ("ok", "empty_band", "no_window", "no_swing")
 #: Sections of the scenario an evaluation reads.
@@ -153,7 +156,8 @@ class JumpResult(Record):
     key : str
         Content hash of the inputs (:func:`inputs_key`).
     window : dict
-        ``x0``, ``steps``, ``seconds``, ``bound_steps``, ``bound_capped``.
+        ``x0``, ``steps``, ``seconds``, ``bound_steps``, ``bound_capped``, and
+        ``max_steps``, the length at which the search stopped.
     robust, arbitrary : PlanOutcome or None
     catch : dict
         ``flight_time``, ``impact_rate``, ``damping_time``, ``damped``.
@@ -332,7 +336,8 @@ def evaluate_jump(scenario: Scenario, offset: tuple[float, float], end: int,
     res = gw.window
     n = int(res.window_steps)
     window = {"x0": [float(c) for c in res.x0], "steps": n, "seconds": n * dt,
-              "bound_steps": int(gw.bound.bound_steps), "bound_capped": bool(gw.bound.capped)}
+              "bound_steps": int(gw.bound.bound_steps), "bound_capped": bool(gw.bound.capped),
+              "max_steps": int(s.synthesis.max_steps)}
     start = np.asarray(s.start.state, float)
     mid = window_middle(gw, robot)
     pump, horizon, steer = rp.pump_torque, s.planner.max_duration, s.planner.steer_steps
