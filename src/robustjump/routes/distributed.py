@@ -191,34 +191,34 @@ STOP_SECONDS = 2.0
 def _stop_now(cluster: Any, client: Any) -> None:
     """Kill the worker processes of ``cluster`` now, then close ``client`` and ``cluster``.
 
-    Each nanny is first set closing (so that it does not start its worker again), then its
-    worker process is killed (SIGKILL), so a worker busy in a task neither holds the close
-    up nor logs the tasks it drops.  Dask's own log lines about the tasks and workers lost
-    on the way are silenced meanwhile.
+    Every worker process is killed (SIGKILL), and its nanny closed in the same step of the
+    event loop, so that it does not start the worker again: a worker busy in a task neither
+    holds the close up nor logs the tasks it drops.  Logging is off meanwhile: Dask's lines
+    about the tasks and workers lost on the way would only bury the interruption.
     """
     nannies = list(getattr(cluster, "workers", {}).values())
-    log = logging.getLogger("distributed")
-    level = log.level
-    log.setLevel(logging.CRITICAL + 1)
+    previous = logging.root.manager.disable
+    logging.disable(logging.CRITICAL)
     try:
         _close_all(cluster, client, nannies)
     finally:
-        log.setLevel(level)
+        logging.disable(previous)
 
 
 def _close_all(cluster: Any, client: Any, nannies: list[Any]) -> None:
     kill = getattr(signal, "SIGKILL", signal.SIGTERM)
 
     async def close_nannies() -> None:
-        pids = [getattr(nanny, "pid", None) for nanny in nannies]
-        closing = [asyncio.ensure_future(nanny.close(timeout=STOP_SECONDS, reason="interrupted"))
-                   for nanny in nannies]
-        await asyncio.sleep(0)  # every close has begun: its nanny restarts nothing
-        for pid in pids:
+        # kill first: a worker asked to stop would cancel its task and log it; the closes
+        # start in this same step of the loop, before the nannies can see their workers
+        # exit, so that none starts its worker again
+        for nanny in nannies:
+            pid = getattr(nanny, "pid", None)
             if pid is not None:
                 with contextlib.suppress(OSError):
                     os.kill(pid, kill)
-        await asyncio.gather(*closing, return_exceptions=True)
+        await asyncio.gather(*(nanny.close(timeout=STOP_SECONDS, reason="interrupted")
+                               for nanny in nannies), return_exceptions=True)
 
     with contextlib.suppress(Exception):
         cluster.sync(close_nannies, callback_timeout=STOP_SECONDS)
@@ -303,6 +303,10 @@ def evaluate_field(
         sc, rd = scenario.to_dict(), section_to_dict(rp)
         where = None if folder is None else str(folder)
 
+        # this run's own local cluster is killed on an interrupt; another is only told to
+        # drop this run's queued jumps
+        own = client is None and scheduler is None
+
         def run(c: Any) -> None:
             from dask.distributed import as_completed
 
@@ -310,16 +314,19 @@ def evaluate_field(
                                 retries=retries) for k, (off, end) in todo]
             done = hits
             try:
-                for fut in as_completed(futures):
-                    r = JumpResult.from_dict(fut.result())
+                # with_results: fetched in Dask's thread, so that Ctrl-C lands here, in a
+                # plain wait, not inside one of Dask's blocking calls
+                for _fut, data in as_completed(futures, with_results=True):
+                    r = JumpResult.from_dict(data)
                     found[r.key] = r
                     done += 1
                     tick(done, total)
             except BaseException:
                 # interrupted, or a task failed: nothing of this run is queued any longer
                 # (a task already running finishes on its worker and fills the cache)
-                with contextlib.suppress(Exception):
-                    c.cancel(futures)
+                if not own:
+                    with contextlib.suppress(Exception):
+                        c.cancel(futures)
                 raise
 
         if client is None:
