@@ -29,6 +29,10 @@ _STEP_S = 2e-4
 #: Bytes per cell of a viability grid and seconds per cell and step of the reachability grid.
 _CELL_BYTES = 48
 _CELL_S = 2e-7
+#: Bytes per cell of a refined global grid (its depth grid and summed-area table).
+_FINE_BYTES = 16
+#: Seconds of one direct search from one start (an SLSQP solve over at most 20 steps).
+_DIRECT_S = 0.5
 #: Seconds per Monte-Carlo sample and step.
 _SAMPLE_STEP_S = 2e-7
 
@@ -117,6 +121,14 @@ def check_scenario(
         limits.require("global_mode.beam_width",
                        count=float(gm.beam_width) * gm.starts * gm.torque_levels * steps)
         limits.require("global_mode.shots", count=float(gm.shots) * gm.torque_levels * steps)
+        # the closing stages: each refinement halves the cells (x4 per level), and the direct
+        # search tries 3 lengths x 3 torque levels from each start (one SLSQP solve each)
+        fine = cells * 4.0 ** int(gm.refine)
+        limits.require(f"global_mode.refine = {gm.refine} over global_mode.resolution",
+                       count=fine, nbytes=fine * _FINE_BYTES,
+                       seconds=fine * seg * _CELL_S * 4.0)
+        limits.require("global_mode.direct_starts", count=float(gm.direct_starts),
+                       seconds=float(gm.direct_starts) * 9.0 * _DIRECT_S)
     if validate:
         v = scenario.validate
         per_plan = float(v.samples) * (len(v.jitter) + len(v.controller_rates)

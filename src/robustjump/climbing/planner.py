@@ -58,6 +58,7 @@ from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import PlannerParams, Scenario
 from robustjump.climbing.steering import SteeringResult, steer_arrival
 from robustjump.core import checks, integrate
+from robustjump.core.parallel import deferred_interrupt
 from robustjump.core.plan import Plan
 from robustjump.core.record import Record
 from robustjump.errors import (
@@ -582,12 +583,17 @@ def _search(
             ss.setGoal(gs)
         ss.setPlanner(_make_planner(oc, si, algorithm))
         ss.setup()
-        ptc = ob.plannerOrTerminationCondition(
-            ob.timedPlannerTerminationCondition(time_limit),
-            ob.exactSolnPlannerTerminationCondition(ss.getProblemDefinition()),
-        )
         t0 = time.perf_counter()
-        status = ss.solve(ptc)
+        # Ctrl-C ends the search through the termination condition, polled on every
+        # iteration: it needs no exception to unwind through OMPL's C++ code
+        with deferred_interrupt() as interrupted:
+            ptc = ob.plannerOrTerminationCondition(
+                ob.plannerOrTerminationCondition(
+                    ob.timedPlannerTerminationCondition(time_limit),
+                    ob.exactSolnPlannerTerminationCondition(ss.getProblemDefinition())),
+                ob.PlannerTerminationCondition(interrupted),
+            )
+            status = ss.solve(ptc)
         t_plan = time.perf_counter() - t0
         status_text = str(status)
         exact = bool(ss.haveExactSolutionPath())

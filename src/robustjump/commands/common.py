@@ -80,6 +80,24 @@ def progress(
         bar.close()
 
 
+@contextmanager
+def progress_bar(args: argparse.Namespace, total: int, desc: str,
+                 unit: str = "it") -> Iterator[Any | None]:
+    """A tqdm bar on stderr (to ``update`` and ``set_postfix_str``), or ``None`` when
+    progress is not shown (stderr not a terminal, or ``--quiet``)."""
+    if not show_progress(args):
+        yield None
+        return
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, mininterval=0.5,
+               leave=False)
+    try:
+        yield bar
+    finally:
+        bar.close()
+
+
 def step_reporter(args: argparse.Namespace) -> Callable[[int, int, str], None] | None:
     """``report(i, n, name)`` printing one line per pipeline step, or ``None`` (no progress)."""
     if not show_progress(args):

@@ -6,6 +6,7 @@ import argparse
 import sys
 import time
 
+from robustjump.commands.common import output_folder, show_progress
 from robustjump.config import read_toml
 from robustjump.core.io import staged_output
 from robustjump.errors import ConfigError
@@ -31,22 +32,26 @@ def chosen_system(args: argparse.Namespace) -> str:
 def run(args: argparse.Namespace) -> int:
     """Run the throw and write its files."""
     from robustjump.commands.figopts import figure_options
+    from robustjump.throwing.budget import check_throw
     from robustjump.throwing.pipeline import run_throw
     from robustjump.throwing.scenario import ThrowScenario
     from robustjump.throwreport import write_throw_outputs
 
     formats, dpi = figure_options(args)
+    out = output_folder(args.out)
     scenario = (ThrowScenario.from_toml(args.config) if getattr(args, "config", None)
                 else ThrowScenario.embedded())
+    check_throw(scenario)
     t0 = time.perf_counter()
+    shown = show_progress(args)
 
     def say(stage: str) -> None:
-        if not args.quiet:
+        if shown:
             print(f"[throw] {stage}  ({time.perf_counter() - t0:5.1f} s)", file=sys.stderr,
                   flush=True)
 
     result = run_throw(scenario, progress=say)
-    with staged_output(args.out) as stage:
+    with staged_output(out) as stage:
         summary = write_throw_outputs(result, stage, formats=formats, dpi=dpi)
     tr = summary["trajectories"]
     best = summary["best"]

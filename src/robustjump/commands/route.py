@@ -43,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
     """Evaluate, search, write the files and print a summary."""
     from tqdm import tqdm
 
+    from robustjump.routes.budget import check_field, check_jumps
     from robustjump.routes.config import RouteConfig
     from robustjump.routes.distributed import evaluate_field
     from robustjump.routes.output import route_document, route_report, three_routes
@@ -51,8 +52,11 @@ def run(args: argparse.Namespace) -> int:
         checks.integer(args.workers, "--workers", 1)
     formats, dpi = figure_options(args)
     out = output_folder(args.out)
-    cfg = RouteConfig.from_toml(args.config) if args.config else RouteConfig.embedded()
+    cfg = (RouteConfig.from_toml(args.config) if args.config is not None
+           else RouteConfig.embedded())
+    check_field(cfg)
     field = cfg.build_field()
+    check_jumps(cfg, field)
     cache = Path(args.cache) if args.cache else out / "cache"
     bar = tqdm(total=0, unit="jump", desc="jumps", leave=False) if show_progress(args) else None
 

@@ -4,12 +4,18 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 import time
 from pathlib import Path
 
 from robustjump.climbing import budget
-from robustjump.commands.common import add_config_arg, load_scenario, note, output_folder, progress
+from robustjump.commands.common import (
+    add_config_arg,
+    load_scenario,
+    note,
+    output_folder,
+    progress,
+    progress_bar,
+)
 from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
 from robustjump.core.io import staged_output, write_json
@@ -60,9 +66,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the validation; returns the exit status."""
-    # tqdm, the Monte-Carlo engine and matplotlib load when the command runs, not for --help
-    from tqdm import tqdm
-
+    # the Monte-Carlo engine and matplotlib load when the command runs, not for --help
     from robustjump.climbing.noiserobust import choose_robust_plan
     from robustjump.climbing.plans import load_plans
     from robustjump.climbing.robot import ClimbingRobot
@@ -106,9 +110,10 @@ def run(args: argparse.Namespace) -> int:
     choice = None
     if args.robust:
         grid = scenario.robustness.grid()
-        with tqdm(total=len(grid) + 1, desc="robust", unit="step", file=sys.stderr,
-                  mininterval=0.5) as bar:
+        with progress_bar(args, len(grid) + 1, "robust", "step") as bar:
             def tell(text: str) -> None:
+                if bar is None:
+                    return
                 if text.endswith("synthesis") or text.startswith("scoring"):
                     bar.update(1)
                 bar.set_postfix_str(text)

@@ -8,7 +8,9 @@ when the estimate exceeds the limit in force.  The limits are
 * memory, MB: ``ROBUSTJUMP_MAX_MEMORY_MB`` (default 4096);
 * time, s: ``ROBUSTJUMP_MAX_SECONDS`` (default 3600), an estimate of the computing time;
 * for any one count (states, samples, steps, cells): ``ROBUSTJUMP_MAX_COUNT``
-  (default 10**9).
+  (default 10**9);
+* for one call into compiled code that cannot be interrupted (a dense SLSQP iteration), s:
+  ``ROBUSTJUMP_MAX_BLOCKING_SECONDS`` (default 1), so that Ctrl-C is answered in time.
 
 They are read from the environment when checked; :func:`set_limits` (or the CLI's
 ``--max-memory`` and ``--max-seconds``) overrides them for the process, and
@@ -36,12 +38,14 @@ __all__ = [
     "MEMORY_ENV",
     "SECONDS_ENV",
     "COUNT_ENV",
+    "BLOCKING_ENV",
 ]
 
 MEMORY_ENV = "ROBUSTJUMP_MAX_MEMORY_MB"
 SECONDS_ENV = "ROBUSTJUMP_MAX_SECONDS"
 COUNT_ENV = "ROBUSTJUMP_MAX_COUNT"
-_DEFAULTS = {MEMORY_ENV: 4096.0, SECONDS_ENV: 3600.0, COUNT_ENV: 1e9}
+BLOCKING_ENV = "ROBUSTJUMP_MAX_BLOCKING_SECONDS"
+_DEFAULTS = {MEMORY_ENV: 4096.0, SECONDS_ENV: 3600.0, COUNT_ENV: 1e9, BLOCKING_ENV: 1.0}
 
 
 @dataclass(frozen=True)
@@ -56,11 +60,14 @@ class Limits:
         Largest estimated computing time, s.
     count : float
         Largest number of states, samples, steps or cells of any one input.
+    blocking : float
+        Longest estimated time of one uninterruptible call into compiled code, s.
     """
 
     memory_mb: float
     seconds: float
     count: float
+    blocking: float = 1.0
 
 
 _override: dict[str, float] = {}
@@ -83,7 +90,7 @@ def _env(name: str) -> float:
 
 def current() -> Limits:
     """The limits in force (overrides, else the environment, else the defaults)."""
-    return Limits(_env(MEMORY_ENV), _env(SECONDS_ENV), _env(COUNT_ENV))
+    return Limits(_env(MEMORY_ENV), _env(SECONDS_ENV), _env(COUNT_ENV), _env(BLOCKING_ENV))
 
 
 def _positive(value: Any, name: str) -> float:
@@ -96,9 +103,10 @@ def _positive(value: Any, name: str) -> float:
 
 
 def set_limits(memory_mb: float | None = None, seconds: float | None = None,
-               count: float | None = None) -> Limits:
+               count: float | None = None, blocking: float | None = None) -> Limits:
     """Override limits for the process (``None`` keeps a limit); returns the new limits."""
-    for name, value in ((MEMORY_ENV, memory_mb), (SECONDS_ENV, seconds), (COUNT_ENV, count)):
+    for name, value in ((MEMORY_ENV, memory_mb), (SECONDS_ENV, seconds), (COUNT_ENV, count),
+                        (BLOCKING_ENV, blocking)):
         if value is not None:
             _override[name] = _positive(value, name)
     return current()
@@ -106,11 +114,11 @@ def set_limits(memory_mb: float | None = None, seconds: float | None = None,
 
 @contextmanager
 def override(memory_mb: float | None = None, seconds: float | None = None,
-             count: float | None = None) -> Iterator[Limits]:
+             count: float | None = None, blocking: float | None = None) -> Iterator[Limits]:
     """Limits overridden inside a ``with`` block (restored after it)."""
     saved = dict(_override)
     try:
-        yield set_limits(memory_mb, seconds, count)
+        yield set_limits(memory_mb, seconds, count, blocking)
     finally:
         _override.clear()
         _override.update(saved)
@@ -131,7 +139,7 @@ def require_count(key: str, count: float) -> None:
 
 
 def require(key: str, *, nbytes: float = 0.0, seconds: float = 0.0,
-            count: float | None = None) -> None:
+            count: float | None = None, blocking: float = 0.0) -> None:
     """Refuse work whose estimated memory or time exceeds the limits.
 
     Parameters
@@ -144,6 +152,9 @@ def require(key: str, *, nbytes: float = 0.0, seconds: float = 0.0,
         Estimated computing time, s.
     count : float, optional
         The number of items, checked against the count limit.
+    blocking : float
+        Estimated time of the longest single call into compiled code that Ctrl-C cannot
+        interrupt, s.
 
     Raises
     ------
@@ -162,5 +173,10 @@ def require(key: str, *, nbytes: float = 0.0, seconds: float = 0.0,
         raise ResourceLimitError(
             f"{key}: needs about {seconds:.3g} s of computing, over the limit of "
             f"{lim.seconds:g} s ({_how()})", key, seconds, lim.seconds)
+    if not blocking <= lim.blocking:
+        raise ResourceLimitError(
+            f"{key}: one uninterruptible step of the solver would run about {blocking:.3g} s, "
+            f"over the limit of {lim.blocking:g} s within which Ctrl-C is answered (raise "
+            f"{BLOCKING_ENV})", key, blocking, lim.blocking)
 
 

@@ -5,16 +5,23 @@ kernels release the GIL, so they run in parallel) and yields the results in orde
 calling thread waits with a short timeout, so a ``KeyboardInterrupt`` reaches it within a
 fraction of a second; the workers then take no new item, and being daemon threads they do
 not hold up the interpreter's exit while they finish the item in hand.
+
+:func:`deferred_interrupt` serves compiled loops that call back into Python (the OMPL
+planner): inside it Ctrl-C only sets a flag, which the loop polls through a termination
+condition, so no exception has to cross the compiled code; ``KeyboardInterrupt`` is raised
+when the block ends.
 """
 
 from __future__ import annotations
 
 import queue
+import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any, TypeVar
 
-__all__ = ["interruptible_map"]
+__all__ = ["interruptible_map", "deferred_interrupt"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -79,3 +86,37 @@ def interruptible_map(fn: Callable[[T], R], items: Sequence[T], workers: int) ->
             yield value
     finally:
         stop.set()
+
+
+@contextmanager
+def deferred_interrupt() -> Iterator[Callable[[], bool]]:
+    """A block in which Ctrl-C sets a flag instead of raising; raised when the block ends.
+
+    Yields
+    ------
+    callable
+        ``interrupted()``: whether Ctrl-C was pressed since the block began (to poll from a
+        termination condition of compiled work).
+
+    Raises
+    ------
+    KeyboardInterrupt
+        When the block ends after Ctrl-C (in place of any exception of the block).
+
+    Notes
+    -----
+    Only the main thread with Python's default SIGINT handler in place defers the
+    interrupt; anywhere else the block runs unchanged and ``interrupted()`` stays false.
+    """
+    pressed = threading.Event()
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield pressed.is_set
+        return
+    previous = signal.signal(signal.SIGINT, lambda _signum, _frame: pressed.set())
+    try:
+        yield pressed.is_set
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if pressed.is_set():
+            raise KeyboardInterrupt

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from robustjump.climbing.scenario import Scenario
 from robustjump.config import parse_toml, read_toml, section_from_dict, section_to_dict, set_field
-from robustjump.core import checks
+from robustjump.core import checks, limits
 from robustjump.core.record import Record
 from robustjump.errors import ConfigError
 
@@ -83,6 +83,16 @@ class GenerateParams:
         put("seed", checks.integer(self.seed, "field.generate.seed", 0))
         put("lattice", checks.non_negative(self.lattice, "field.generate.lattice"))
         put("shear", checks.finite(self.shear, "field.generate.shear"))
+        # the discs of diameter min_spacing about the pegs are disjoint and lie in the field
+        # (grown by the lattice's rounding and sheared: a parallelogram) grown by
+        # min_spacing / 2, whose area is the Steiner formula's
+        s, w, h = self.min_spacing, self.width + self.lattice, self.height + self.lattice
+        room = w * h + s * (w * math.hypot(1.0, self.shear) + h) + math.pi * s * s / 4
+        if self.n * math.pi * s * s / 4 > room:
+            raise ConfigError(
+                f"field.generate.n: cannot place {self.n} pegs {s:g} m apart in a "
+                f"{self.width:g} x {self.height:g} m field (at most "
+                f"{int(room / (math.pi * s * s / 4))} fit); enlarge the field or lower n")
 
 
 @dataclass(frozen=True)
@@ -292,6 +302,7 @@ class Field(Record):
         if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2 or not np.all(np.isfinite(p)):
             raise ConfigError(f"a field needs at least 2 finite [x, y] pegs, got shape {p.shape}")
         n = p.shape[0]
+        limits.require("field.pegs (pairs of pegs)", count=float(n) * n, nbytes=48.0 * n * n)
         for key in ("start", "goal"):
             i = int(getattr(self, key))
             if not -n <= i < n:
