@@ -15,6 +15,7 @@ import argparse
 import importlib
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 from typing import NoReturn
 
@@ -77,7 +78,11 @@ def console() -> NoReturn:
     After Ctrl-C the process ends at once (``os._exit``), without waiting for the
     interpreter's teardown or for worker threads to finish the chunk in hand.
     """
-    status = main()
+    with warnings.catch_warnings():
+        # numerical warnings (overflow, invalid values) of hostile inputs are not the
+        # one-line answer: every result is verified before it is reported
+        warnings.simplefilter("ignore", RuntimeWarning)
+        status = main()
     if status == EXIT_INTERRUPTED:
         for stream in (sys.stdout, sys.stderr):
             try:

@@ -1,19 +1,21 @@
 """Estimates of the memory and time a route's sizes ask for, checked before any work.
 
 :func:`check_field` bounds the field itself (the pegs listed or drawn, their pairs and the
-reach screen over them) before the field is built; :func:`check_jumps` bounds the jumps
-left after the screen (each a coarse global window on ``route.resolution``, two swings
-and ``route.samples`` Monte-Carlo draws per plan) before any is evaluated.  Both raise
-:class:`~robustjump.errors.ResourceLimitError` naming the key (:mod:`robustjump.core.limits`).
+reach screen over them) before the field is built.  :func:`check_jumps` bounds the jumps
+the screen leaves (each a coarse global window on ``route.resolution``, two swings and
+``route.samples`` Monte-Carlo draws per plan), and refuses at once a goal that no chain of
+them reaches, before any jump is evaluated.  Sizes over a limit raise
+:class:`~robustjump.errors.ResourceLimitError` naming the key
+(:mod:`robustjump.core.limits`).
 """
 
 from __future__ import annotations
 
 from robustjump.climbing import budget
 from robustjump.core import limits
-from robustjump.errors import ResourceLimitError
+from robustjump.errors import ResourceLimitError, UnreachableError
 from robustjump.routes.config import Field, RouteConfig
-from robustjump.routes.distributed import candidates
+from robustjump.routes.screen import out_of_reach, reach_bound
 
 __all__ = ["check_field", "check_jumps"]
 
@@ -54,7 +56,8 @@ def check_field(cfg: RouteConfig) -> None:
 
 
 def check_jumps(cfg: RouteConfig, field: Field) -> int:
-    """Refuse a route whose jumps (those the reach screen leaves) ask for more than the limits.
+    """Refuse a route whose jumps (those the reach screen leaves) ask for more than the limits,
+    or whose goal no chain of them reaches.
 
     Returns
     -------
@@ -66,11 +69,13 @@ def check_jumps(cfg: RouteConfig, field: Field) -> int:
     ResourceLimitError
         Naming the ``[route]`` key (``route.resolution``, ``route.samples``, ...) or the
         scenario key at fault.
+    UnreachableError
+        If no chain of jumps the screen leaves leads from the start peg to the goal.
     """
     check_field(cfg)
     rp = cfg.route
-    jobs = candidates(field, cfg.scenario).jumps
-    scenario = rp.jump_scenario(cfg.scenario, jobs[0][0] if jobs else (1.0, 0.0), 1)
+    offsets = _reachable_offsets(field, cfg)
+    scenario = rp.jump_scenario(cfg.scenario, min(offsets), 1)
     try:
         budget.check_scenario(scenario, planner=False, synthesis=False, non_convex=False,
                               global_mode=True)
@@ -80,11 +85,50 @@ def check_jumps(cfg: RouteConfig, field: Field) -> int:
             text = text.replace(old, new)
         raise ResourceLimitError(text, _RENAMED.get(err.key, err.key), err.estimate,
                                  err.limit) from None
+    held = (rp.half_width + 2 * cfg.scenario.synthesis.dt) / cfg.scenario.synthesis.dt
+    limits.require("route.jitter / route.controller_rate (steps of the held continuation)",
+                   count=held, nbytes=held * 256.0, seconds=held * 2e-4)
     samples = float(rp.samples)
     limits.require("route.samples", count=samples, nbytes=samples * _SAMPLE_BYTES,
                    seconds=samples * _SAMPLE_S)
     cells = float(rp.resolution[0]) * float(rp.resolution[1])
     per_jump = cells * _CELL_S + samples * _SAMPLE_S
-    limits.require(f"the field's {len(jobs)} jumps (route.resolution, route.samples)",
-                   seconds=len(jobs) * per_jump)
-    return len(jobs)
+    jumps = 2 * len(offsets)
+    limits.require(f"the field's {jumps} jumps (route.resolution, route.samples)",
+                   seconds=jumps * per_jump)
+    return jumps
+
+
+def _reachable_offsets(field: Field, cfg: RouteConfig) -> set[tuple[float, float]]:
+    """The distinct offsets of the pairs the reach screen leaves (those a route may use).
+
+    Raises
+    ------
+    UnreachableError
+        If every chain of jumps from the start peg to the goal peg has a jump the flight
+        bound proves out of reach.
+    """
+    bound = reach_bound(cfg.scenario)
+    verdict: dict[tuple[float, float], bool] = {}
+    nexts: list[list[int]] = [[] for _ in range(field.size)]
+    for i in range(field.size):
+        for j in range(field.size):
+            if i != j:
+                off = field.offset(i, j)
+                if off not in verdict:
+                    verdict[off] = out_of_reach(bound, off)
+                if not verdict[off]:
+                    nexts[i].append(j)
+    seen, todo = {field.start}, [field.start]
+    while todo:
+        for j in nexts[todo.pop()]:
+            if j not in seen:
+                seen.add(j)
+                todo.append(j)
+    if field.goal not in seen:
+        raise UnreachableError(
+            f"unreachable: no chain of jumps leads from peg {field.start} to the goal peg "
+            f"{field.goal}: from the {len(seen)} pegs the start reaches, every jump on is "
+            f"proven out of reach (flight speed at most {bound.speed:.3g} m/s, planner."
+            "thetadot_limit and planner.max_duration)")
+    return {off for off, out in verdict.items() if not out}

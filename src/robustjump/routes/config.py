@@ -40,6 +40,8 @@ __all__ = ["GenerateParams", "FieldParams", "RouteParams", "Field", "RouteConfig
            "generate_pegs"]
 
 FloatArray = NDArray[np.float64]
+#: Largest peg coordinate, m: 9 decimals of it still fit a float's precision.
+MAX_COORDINATE = 1e6
 #: Peg coordinates are rounded to this many decimals, so that equal offsets compare equal.
 DECIMALS = 9
 
@@ -83,6 +85,12 @@ class GenerateParams:
         put("seed", checks.integer(self.seed, "field.generate.seed", 0))
         put("lattice", checks.non_negative(self.lattice, "field.generate.lattice"))
         put("shear", checks.finite(self.shear, "field.generate.shear"))
+        for key in ("width", "height", "lattice", "min_spacing"):
+            if getattr(self, key) > MAX_COORDINATE:
+                raise ConfigError(f"field.generate.{key} must be at most {MAX_COORDINATE:g} m, "
+                                  f"got {getattr(self, key):g}")
+        if abs(self.shear) > 1e3:
+            raise ConfigError(f"field.generate.shear must be within +-1000, got {self.shear:g}")
         # the discs of diameter min_spacing about the pegs are disjoint and lie in the field
         # (grown by the lattice's rounding and sheared: a parallelogram) grown by
         # min_spacing / 2, whose area is the Steiner formula's
@@ -120,6 +128,10 @@ class FieldParams:
         if isinstance(raw, (str, bytes)) or not hasattr(raw, "__len__"):
             raise ConfigError(f"field.pegs must be a list of [x, y] pairs, got {raw!r}")
         pegs = tuple(checks.vector(p, f"field.pegs[{i}]", 2) for i, p in enumerate(raw))
+        for i, p in enumerate(pegs):
+            if max(abs(p[0]), abs(p[1])) > MAX_COORDINATE:
+                raise ConfigError(f"field.pegs[{i}] = {list(p)} lies beyond +-{MAX_COORDINATE:g} "
+                                  "m (the coordinates are kept to 9 decimals)")
         set_field(self, "pegs", pegs)
         gen = self.generate
         if isinstance(gen, Mapping):
@@ -298,13 +310,25 @@ class Field(Record):
     goal: int
 
     def __post_init__(self) -> None:
-        p = np.round(np.asarray(self.pegs, float), DECIMALS) + 0.0
+        raw = self.pegs
+        if isinstance(raw, (str, bytes)) or np.iscomplexobj(raw):
+            raise ConfigError("pegs must be a real array of [x, y] pairs")
+        try:
+            p = np.asarray(raw, float)
+        except (TypeError, ValueError):
+            raise ConfigError("pegs must be a real array of [x, y] pairs") from None
         if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 2 or not np.all(np.isfinite(p)):
             raise ConfigError(f"a field needs at least 2 finite [x, y] pegs, got shape {p.shape}")
+        if float(np.max(np.abs(p))) > MAX_COORDINATE:
+            raise ConfigError(f"field.pegs: a peg lies beyond +-{MAX_COORDINATE:g} m")
+        p = np.round(p, DECIMALS) + 0.0
         n = p.shape[0]
         limits.require("field.pegs (pairs of pegs)", count=float(n) * n, nbytes=48.0 * n * n)
         for key in ("start", "goal"):
-            i = int(getattr(self, key))
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+                raise ConfigError(f"field.{key} must be an integer, got {v!r:.80}")
+            i = int(v)
             if not -n <= i < n:
                 raise ConfigError(f"field.{key} = {i} is not a peg index (the field has {n} pegs)")
             object.__setattr__(self, key, i % n)
@@ -330,6 +354,10 @@ class Field(Record):
 
     def offset(self, i: int, j: int) -> tuple[float, float]:
         """Peg ``j`` relative to peg ``i``, m (rounded like the pegs)."""
+        for name, k in (("i", i), ("j", j)):
+            if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not (
+                    0 <= k < self.size):
+                raise ConfigError(f"{name} must be a peg index in [0, {self.size}), got {k!r:.80}")
         d = np.round(self.pegs[j] - self.pegs[i], DECIMALS) + 0.0
         return (float(d[0]), float(d[1]))
 

@@ -63,7 +63,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.core import checks
-from robustjump.errors import ConfigError
+from robustjump.errors import ConfigError, DimensionError
 from robustjump.throwing.interval import Interval, icos, isin, isqrt, isquare, widen
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -72,6 +72,29 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = ["ThrowingArm", "ReleaseFlight"]
 
 FloatArray = NDArray[np.float64]
+
+
+def _real(value: ArrayLike, width: int, name: str) -> FloatArray:
+    """``value`` as a real float array of shape ``(..., width)``, or a DimensionError."""
+    if isinstance(value, (str, bytes)) or np.iscomplexobj(value):
+        raise DimensionError(f"{name} must be a real array of shape (..., {width})")
+    try:
+        out = np.asarray(value, float)
+    except (TypeError, ValueError):
+        raise DimensionError(f"{name} must be a real array of shape (..., {width})") from None
+    if out.shape[-1:] != (width,):
+        raise DimensionError(f"{name} must have shape (..., {width}), got {out.shape}")
+    return out
+
+
+def _lead(x: FloatArray, u: FloatArray) -> None:
+    try:
+        np.broadcast_shapes(x.shape[:-1], u.shape[:-1])
+    except ValueError:
+        raise DimensionError(f"x and u must broadcast, got shapes {x.shape} and {u.shape}"
+                             ) from None
+
+
 #: Smallest square root used in the margin's gradient (a grazing crossing), m/s.
 _SQRT_FLOOR = 1e-9
 
@@ -154,6 +177,8 @@ class ThrowingArm:
     @classmethod
     def from_scenario(cls, scenario: ThrowScenario) -> ThrowingArm:
         """The arm and basket of a :class:`~robustjump.throwing.scenario.ThrowScenario`."""
+        if not hasattr(scenario, "arm") or not hasattr(scenario, "target"):
+            raise ConfigError(f"scenario must be a ThrowScenario, got {type(scenario).__name__}")
         a, t = scenario.arm, scenario.target
         return cls(link_lengths=a.link_lengths, link_masses=a.link_masses,
                    ball_mass=a.ball_mass, torque_limits=a.torque_limits, gravity=a.gravity,
@@ -229,7 +254,8 @@ class ThrowingArm:
 
     def dynamics(self, x: ArrayLike, u: ArrayLike) -> FloatArray:
         """:math:`\\dot x = (\\dot q, M^{-1}(\\tau - c - G))`, shape ``(..., 4)``."""
-        x = np.asarray(x, float)
+        x, u = _real(x, 4, "x"), _real(u, 2, "u")
+        _lead(x, u)
         acc = self.accelerations(x, u)
         rates = np.broadcast_to(x[..., 2:4], acc.shape)
         return np.concatenate([rates, acc], axis=-1)
@@ -237,8 +263,8 @@ class ThrowingArm:
     def jacobians(self, x: ArrayLike, u: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Exact :math:`\\partial f/\\partial x` ``(..., 4, 4)`` and :math:`\\partial f/\\partial
         u` ``(..., 4, 2)``."""
-        x = np.asarray(x, float)
-        u = np.asarray(u, float)
+        x, u = _real(x, 4, "x"), _real(u, 2, "u")
+        _lead(x, u)
         x, _ = np.broadcast_arrays(x, np.concatenate([u, u], axis=-1))
         q1, q2, w1, w2 = (x[..., i] for i in range(4))
         p = self.parameters
@@ -274,7 +300,7 @@ class ThrowingArm:
     # ------------------------------------------------------------------ kinematics
     def tip(self, x: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Tip (ball) position and velocity, each shape ``(..., 2)``."""
-        x = np.asarray(x, float)
+        x = _real(x, 4, "x")
         l1, l2 = self.link_lengths
         q1, q12 = x[..., 0], x[..., 0] + x[..., 1]
         w1, w12 = x[..., 2], x[..., 2] + x[..., 3]

@@ -11,8 +11,11 @@ uninterruptible call (``ROBUSTJUMP_MAX_BLOCKING_SECONDS``).
 
 from __future__ import annotations
 
+import numpy as np
+
 from robustjump.core import limits
 from robustjump.errors import ConfigError
+from robustjump.throwing.arm import ThrowingArm
 from robustjump.throwing.scenario import ThrowScenario
 
 __all__ = ["check_throw", "collocation_size"]
@@ -65,9 +68,17 @@ def check_throw(scenario: ThrowScenario, *, samples: int = 2000,
     ------
     ResourceLimitError
         Naming the key, the estimate and the limit.
+    ConfigError
+        If a given ``nominal.release`` does not land the ball in the basket.
     """
     if not isinstance(scenario, ThrowScenario):
         raise ConfigError(f"scenario must be a ThrowScenario, got {type(scenario).__name__}")
+    if not scenario.nominal.automatic:
+        x = ThrowingArm.from_scenario(scenario).goal_margin(
+            np.asarray(scenario.nominal.release, float))
+        if not float(x) <= 0.0:
+            raise ConfigError(f"nominal.release = {list(scenario.nominal.release)} does not land "
+                              f"the ball in the basket (misses by {float(x):.3g} m)")
     syn = scenario.synthesis
     dt = float(syn.dt)
     steps = float(syn.max_window) / dt

@@ -37,6 +37,11 @@ def _positive_pair(value: Any, name: str) -> tuple[float, float]:
     return out[0], out[1]
 
 
+#: Ranges of the arm's sizes (m, kg) in which its dynamics stay finite in floating point.
+_ARM_RANGES = {"link_lengths": (1e-3, 1e3, "m"), "link_masses": (1e-6, 1e6, "kg"),
+               "ball_mass": (0.0, 1e6, "kg")}
+
+
 @dataclass(frozen=True)
 class ArmParams:
     """The arm: two uniform rods and a ball at the tip.
@@ -68,6 +73,13 @@ class ArmParams:
             set_field(self, key, _positive_pair(getattr(self, key), f"arm.{key}"))
         set_field(self, "ball_mass", checks.non_negative(self.ball_mass, "arm.ball_mass"))
         set_field(self, "gravity", checks.positive(self.gravity, "arm.gravity"))
+        # beyond these the mass matrix's determinant under- or overflows a float
+        for key, (lo, hi, unit) in _ARM_RANGES.items():
+            values = getattr(self, key)
+            for v in values if isinstance(values, tuple) else (values,):
+                if not lo <= v <= hi:
+                    raise ConfigError(f"arm.{key} must be within [{lo:g}, {hi:g}] {unit}, "
+                                      f"got {v:g}")
 
 
 @dataclass(frozen=True)
@@ -197,6 +209,10 @@ class ThrowScenario(SectionedConfig):
                 f"{self.synthesis.max_window}: no window could cover the delay"
             )
         reach = sum(self.arm.link_lengths)
+        if math.hypot(self.target.x, self.target.y) > 1e3 * reach:
+            raise ConfigError(
+                f"the basket ({self.target.x:g}, {self.target.y:g}) lies more than 1000 times "
+                f"the arm's reach {reach:g} m away: target.x and target.y are in m")
         if math.hypot(self.target.x, self.target.y) <= reach:
             raise ConfigError(
                 f"the basket ({self.target.x}, {self.target.y}) lies within the arm's reach "
