@@ -20,7 +20,6 @@ from robustjump.throwing.budget import check_throw, collocation_size
 from robustjump.throwing.scenario import ThrowScenario
 
 
-
 @pytest.fixture(scope="module", autouse=True)
 def _warm():
     """Import what the throw and route commands load on first use, outside the measurements."""
