@@ -15,7 +15,7 @@ import pytest
 import scipy.linalg
 
 from robustjump import AffineSystem, InfeasibleError, Polytope, most_robust
-from robustjump.core.lazyqp import solve_rows
+from robustjump.core.lazyqp import MIN_ROWS, solve_rows
 
 TOL = 1e-9
 
@@ -98,8 +98,8 @@ def test_the_drifting_systems_end_their_windows_inside_the_search():
 def random_qp(seed, feasible=True):
     """A strictly convex QP with many rows, few of them active (or an infeasible one)."""
     rng = np.random.default_rng(seed)
-    nz = int(rng.integers(5, 30))
-    k = int(rng.integers(3, 8)) * nz
+    nz = int(rng.integers(25, 45))
+    k = int(rng.integers(9, 14)) * nz  # more than MIN_ROWS: rows are generated
     M = rng.normal(size=(k, nz))
     b = rng.uniform(0.1, 1.0, k)  # z = 0 is feasible
     f = rng.normal(size=nz) * 3.0
@@ -113,9 +113,14 @@ def random_qp(seed, feasible=True):
     return np.eye(nz), f, M, b, lo, hi
 
 
+def daqp_bounds(b, lo, hi):
+    """Bounds in DAQP's layout: simple bounds first, then one per row."""
+    return (np.r_[np.minimum(hi, 1e30), b],
+            np.r_[np.maximum(lo, -1e30), np.full(b.size, -1e30)])
+
+
 def full_daqp(H, f, M, b, lo, hi):
-    upper = np.r_[np.minimum(hi, 1e30), b]
-    lower = np.r_[np.maximum(lo, -1e30), np.full(b.size, -1e30)]
+    upper, lower = daqp_bounds(b, lo, hi)
     z, _, flag, _ = daqp.solve(H, f, M, upper, lower, primal_tol=1e-11, eps_prox=0.0)
     return flag, (np.asarray(z) if flag in (1, 2) else None)
 
@@ -123,6 +128,7 @@ def full_daqp(H, f, M, b, lo, hi):
 @pytest.mark.parametrize("seed", range(12))
 def test_solve_rows_equals_daqp_on_all_rows(seed):
     H, f, M, b, lo, hi = random_qp(seed)
+    assert b.size > MIN_ROWS
     flag, ref = full_daqp(H, f, M, b, lo, hi)
     assert flag in (1, 2)
     active_ref = np.flatnonzero(M @ ref - b > -1e-9)
@@ -131,8 +137,8 @@ def test_solve_rows_equals_daqp_on_all_rows(seed):
                rng.choice(b.size, size=max(1, b.size // 10), replace=False)]
     for rows in guesses:
         start = None if rows is None else np.zeros(f.size)
-        got_flag, z, active = solve_rows(H, f, M, b, lo, hi, 1e-11, {"eps_prox": 0.0},
-                                         rows, start)
+        got_flag, z, active = solve_rows(H, f, M, *daqp_bounds(b, lo, hi), 1e-11,
+                                         {"eps_prox": 0.0}, rows, start)
         assert got_flag in (1, 2)
         np.testing.assert_allclose(z, ref, rtol=1e-8, atol=1e-8)
         assert np.max(M @ z - b) <= 1e-9
@@ -144,6 +150,6 @@ def test_solve_rows_reports_infeasibility(seed):
     H, f, M, b, lo, hi = random_qp(seed, feasible=False)
     assert full_daqp(H, f, M, b, lo, hi)[0] == -1
     for rows in (np.zeros(0, dtype=np.intp), np.arange(b.size - 2, b.size)):
-        flag, z, _ = solve_rows(H, f, M, b, lo, hi, 1e-11, {"eps_prox": 0.0}, rows,
-                                np.zeros(f.size))
+        flag, z, _ = solve_rows(H, f, M, *daqp_bounds(b, lo, hi), 1e-11, {"eps_prox": 0.0},
+                                rows, np.zeros(f.size))
         assert flag == -1 and z is None

@@ -3,7 +3,7 @@ r"""Dense QPs with many inequality rows: DAQP on a growing subset of the rows.
 :func:`solve_rows` solves
 
 .. math::  \min_z \tfrac12 z^\top H z + f^\top z \quad \text{s.t.} \quad
-           z_{lo} \le z \le z_{hi}, \qquad M z \le b
+           z_{lo} \le z \le z_{hi}, \qquad b_{lo} \le M z \le b
 
 with DAQP (a dual active-set solver).  Given a guess of the rows that matter (for example
 the rows active at the answer of a neighbouring problem) it solves the problem on those rows
@@ -28,7 +28,6 @@ __all__ = ["solve_rows"]
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
-_BIG = 1e30  # "infinite" bound for DAQP
 #: Rounds of row generation before the whole problem is handed to DAQP at once.
 MAX_ROUNDS = 25
 #: Problems with at most this many rows are handed to DAQP at once: on them, the checks of
@@ -37,8 +36,8 @@ MIN_ROWS = 200
 
 
 def solve_rows(
-    H: FloatArray, f: FloatArray, M: FloatArray, b: FloatArray, z_lo: FloatArray,
-    z_hi: FloatArray, tol: float, settings: dict[str, Any], rows: IntArray | None = None,
+    H: FloatArray, f: FloatArray, M: FloatArray, upper: FloatArray, lower: FloatArray,
+    tol: float, settings: dict[str, Any], rows: IntArray | None = None,
     start: FloatArray | None = None,
 ) -> tuple[int, FloatArray | None, IntArray]:
     """Solve the QP above with DAQP, on a subset of the rows grown as needed.
@@ -47,10 +46,11 @@ def solve_rows(
     ----------
     H, f : ndarray
         Cost (``H`` positive semidefinite; see DAQP's proximal settings).
-    M, b : ndarray, shapes (k, nz) and (k,)
-        Inequality rows ``M z <= b``.
-    z_lo, z_hi : ndarray, shape (nz,)
-        Bounds of ``z`` (``+-inf`` allowed).
+    M : ndarray, shape (k, nz)
+        Inequality rows.
+    upper, lower : ndarray, shape (nz + k,)
+        Bounds in DAQP's layout: the first ``nz`` bound ``z``, the others ``M z``
+        (``+-1e30`` for none).
     tol : float
         DAQP's primal tolerance; every row outside the subset must hold to the same
         tolerance at the answer.
@@ -69,48 +69,54 @@ def solve_rows(
         values failed), the answer (None unless optimal) and the indices of the rows with a
         non-zero multiplier at it.
     """
-    lo = np.maximum(np.asarray(z_lo, float), -_BIG)
-    hi = np.minimum(np.asarray(z_hi, float), _BIG)
-    if rows is None or b.size <= MIN_ROWS:
-        return _solve(H, f, M, b, lo, hi, tol, settings, None, start)
-    keep = np.zeros(b.size, dtype=bool)
+    nz = f.size
+    if rows is None or M.shape[0] <= MIN_ROWS:
+        return _solve(H, f, M, upper, lower, tol, settings, None, start)
+    up, low = upper[nz:], lower[nz:]
+
+    def violated(z: FloatArray) -> NDArray[np.bool_]:
+        v = M @ z
+        return (v - up > tol) | (low - v > tol)
+
+    keep = np.zeros(up.size, dtype=bool)
     idx = np.asarray(rows, dtype=np.intp)
-    keep[idx[idx < b.size]] = True
+    keep[idx[idx < up.size]] = True
     if start is not None:
-        keep |= M @ start - b > tol
+        keep |= violated(start)
     for _ in range(MAX_ROUNDS):
         sub = np.flatnonzero(keep)
-        flag, z, active = _solve(H, f, M, b, lo, hi, tol, settings, sub, start)
+        flag, z, active = _solve(H, f, M, upper, lower, tol, settings, sub, start)
         if z is None:
             if flag == -1:
                 return flag, None, active
             break  # failed on the subset: the whole problem decides
-        bad = M @ z - b > tol
+        bad = violated(z)
         if not bad.any():
             return flag, z, active
         keep |= bad
         if keep.all():
             break
         start = z
-    return _solve(H, f, M, b, lo, hi, tol, settings, None, start)
+    return _solve(H, f, M, upper, lower, tol, settings, None, start)
 
 
-def _solve(H: FloatArray, f: FloatArray, M: FloatArray, b: FloatArray, lo: FloatArray,
-           hi: FloatArray, tol: float, settings: dict[str, Any], sub: IntArray | None,
+def _solve(H: FloatArray, f: FloatArray, M: FloatArray, upper: FloatArray, lower: FloatArray,
+           tol: float, settings: dict[str, Any], sub: IntArray | None,
            start: FloatArray | None) -> tuple[int, FloatArray | None, IntArray]:
     """One DAQP call on the rows ``sub`` (all when None)."""
     nz = f.size
-    Ms, bs = (M, b) if sub is None else (M[sub], b[sub])
-    upper = np.concatenate([hi, bs])
-    lower = np.concatenate([lo, np.full(bs.size, -_BIG)])
-    opts = dict(settings)
-    if start is not None:
-        opts["primal_start"] = start
-    z, _, flag, info = daqp.solve(H, f, Ms, upper, lower, primal_tol=tol, **opts)
+    if sub is not None:
+        M = M[sub]
+        upper = np.concatenate([upper[:nz], upper[nz:][sub]])
+        lower = np.concatenate([lower[:nz], lower[nz:][sub]])
+    if start is None:
+        z, _, flag, info = daqp.solve(H, f, M, upper, lower, primal_tol=tol, **settings)
+    else:
+        z, _, flag, info = daqp.solve(H, f, M, upper, lower, primal_tol=tol,
+                                      primal_start=start, **settings)
     if flag not in (1, 2):
         return int(flag), None, np.zeros(0, dtype=np.intp)
-    lam = np.asarray(info["lam"], float)[nz:]
-    active = np.flatnonzero(lam != 0.0)
+    active = np.flatnonzero(info["lam"][nz:])
     if sub is not None:
         active = sub[active]
     return int(flag), np.asarray(z, float), active

@@ -426,18 +426,23 @@ def _qp_daqp(
     else:
         H[:nx, :nx] = 0.0
         settings = {"eps_prox": _EPS_PROX, "eta_prox": _ETA_PROX}
-    z_lo = np.empty(nz)
-    z_hi = np.empty(nz)
-    z_lo[:nx], z_hi[:nx] = -np.inf, np.inf
-    z_lo[nx:].reshape(n, nu)[:] = u_lo
-    z_hi[nx:].reshape(n, nu)[:] = u_hi
+    upper = np.empty(nz + b.size)
+    lower = np.empty(nz + b.size)
+    upper[:nx] = _BIG
+    lower[:nx] = -_BIG
+    upper[nx:nz].reshape(n, nu)[:] = np.minimum(u_hi, _BIG)
+    lower[nx:nz].reshape(n, nu)[:] = np.maximum(u_lo, -_BIG)
+    upper[nz:] = b
+    lower[nz:] = -_BIG
     rows = None
     if warm is not None:
         zw, rows = warm
-        start = np.clip(np.zeros(nz), z_lo, z_hi)
         k = min(nz, zw.size)
+        start = np.empty(nz)
         start[:k] = zw[:k]
-    flag, z, active = solve_rows(H, f, M, b, z_lo, z_hi, tol, settings, rows, start)
+        if k < nz:  # the steps beyond the warm start: inputs nearest zero
+            start[k:] = np.minimum(np.maximum(0.0, lower[k:nz]), upper[k:nz])
+    flag, z, active = solve_rows(H, f, M, upper, lower, tol, settings, rows, start)
     if flag in (1, 2):
         assert z is not None
         return "optimal", z, (z, active)
