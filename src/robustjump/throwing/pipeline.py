@@ -42,7 +42,7 @@ from robustjump.core import integrate
 from robustjump.core.maneuver import input_bounds
 from robustjump.core.montecarlo import estimate_success
 from robustjump.core.polytope import Polytope
-from robustjump.core.scp import ScpSettings, non_convex_most_robust
+from robustjump.core.scp import NonConvexResult, ScpSettings, non_convex_most_robust
 from robustjump.core.stats import SuccessEstimate
 from robustjump.core.subset import linearized_model, user_subset
 from robustjump.core.synthesis import (
@@ -54,13 +54,20 @@ from robustjump.core.synthesis import (
 from robustjump.core.windowcheck import window_time_in_goal
 from robustjump.errors import CertificationError, InfeasibleError, UnreachableError
 from robustjump.throwing.arm import ThrowingArm
-from robustjump.throwing.release import Carry, auto_release, carry_states, freefall_carry
+from robustjump.throwing.release import (
+    LONGER_SWINGS,
+    Carry,
+    auto_release,
+    carry_states,
+    freefall_carries,
+)
 from robustjump.throwing.scenario import ThrowScenario
 from robustjump.throwing.swing import smoothest_swing
 
-__all__ = ["Throw", "ThrowRun", "measure_throw", "release_states", "success_vs_delay",
+__all__ = ["Throw", "ThrowRun", "measure_throw", "non_convex_throw", "release_states",
+           "success_vs_delay",
            "throw_states",
-           "slab_subset",
+           "slab_subset", "window_candidates",
            "run_throw"]
 
 FloatArray = NDArray[np.float64]
@@ -282,6 +289,151 @@ def _carry_init(arm: ThrowingArm, carry: Carry, dt: float, offset: int
     return carry.states[offset].copy(), np.clip(carry.torques[idx], lo, hi)
 
 
+def _carry_box(carry: Carry, rates: ArrayLike) -> FloatArray:
+    """The SCP's neighbourhood box about a carry, rates within their limits, (2, 4)."""
+    lim = np.asarray(rates, float)
+    lo = carry.states.min(axis=0) - np.array([0.3, 0.3, 3.0, 3.0])
+    hi = carry.states.max(axis=0) + np.array([0.3, 0.3, 3.0, 3.0])
+    lo[2:] = np.maximum(lo[2:], -lim)
+    hi[2:] = np.minimum(hi[2:], lim)
+    return np.vstack([lo, hi])
+
+
+def _scaled_distance(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Largest coordinate difference, rates scaled by 0.1 s (rad)."""
+    return np.max(np.abs(a - b) * np.array([1.0, 1.0, 0.1, 0.1]), axis=-1)
+
+
+def window_candidates(carries: Sequence[Carry], path: FloatArray, D: float,
+                      others: int = 6, offsets: Sequence[int] = (20, 40)
+                      ) -> list[tuple[Carry, int]]:
+    """Carries and start samples to try for the non-convex window, in order.
+
+    First the longest carry from its first sample.  Then ``others`` of: the longest carry
+    from ``offsets`` samples in, and the other carries at least ``D`` long and distinct
+    (start states more than 0.3 apart, rates scaled by 0.1 s) from their first sample;
+    those whose start lies nearest to ``path`` (the states of the arbitrary swing, known to
+    be reachable) first.
+    """
+    if not carries:
+        return []
+    first = carries[0]
+    pool = [(first, o) for o in offsets if o < first.times.size - 4]
+    kept = [first.states[0]]
+    for c in carries[1:]:
+        if c.duration < D or c.times.size < 6:
+            continue
+        if np.min(_scaled_distance(np.asarray(kept), c.states[0])) < 0.3:
+            continue
+        kept.append(c.states[0])
+        pool.append((c, 0))
+    near = [float(_scaled_distance(path, c.states[o]).min()) for c, o in pool]
+    order = sorted(range(len(pool)), key=lambda k: (near[k], k))
+    return [(first, 0)] + [pool[k] for k in order[:others]]
+
+
+def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
+                     rates: ArrayLike, dt: float, D: float, *, max_steps: int,
+                     horizon: float, extra_steps: int = 4, max_swings: int = 5
+                     ) -> tuple[Carry, Throw]:
+    """The non-convex throw: the SCP window from a carry that a swing from ``start``
+    reaches.
+
+    The candidates of :func:`window_candidates` are tried in order: the SCP
+    (:func:`robustjump.core.scp.non_convex_most_robust`) is started from the carry, and
+    when its window is at least ``D`` the smoothest swing to its first state is planned
+    (at most ``max_swings`` swings).  The first throw whose window, re-simulated from the
+    start, is at least ``D`` is taken; failing that, the longest.
+
+    Parameters
+    ----------
+    arm : ThrowingArm
+    start : array_like, shape (4,)
+    path : ndarray, shape (k, 4)
+        States known to be reachable from ``start`` (the arbitrary swing).
+    rates : array_like, shape (2,)
+        Joint-rate limits, rad/s.
+    dt : float
+        Control step, s.
+    D : float
+        Delay bound, s.
+    max_steps : int
+        Longest window, steps.
+    horizon : float
+        Horizon of the measured time in the preimage, s.
+    extra_steps : int
+        Steps the SCP may grow a carry's window by.
+    max_swings : int
+        Swings planned at most.
+
+    Returns
+    -------
+    carry : Carry
+        The carry the window started from.
+    throw : Throw
+        The whole throw from ``start``.
+
+    Raises
+    ------
+    UnreachableError
+        If no carry exists, or no swing reaches the first state of any SCP window.
+    """
+    start = np.asarray(start, float)
+    carries = freefall_carries(arm, rates, sample=0.5 * dt)
+    if not carries:
+        raise UnreachableError(
+            "unreachable: the arm cannot follow any free-fall path through the basket "
+            f"at {list(arm.target)} within its rate and torque limits")
+    best: tuple[Carry, Throw] | None = None
+    last: Exception | None = None
+    swings = 0
+    short: list[tuple[float, int, Carry, NonConvexResult]] = []
+
+    def attempt(carry: Carry, res: NonConvexResult) -> float:
+        nonlocal best, last, swings
+        swings += 1
+        try:
+            swn = smoothest_swing(arm, start, res.x0, dt, longer=LONGER_SWINGS)
+        except UnreachableError as err:
+            last = err
+            return -1.0
+        un = np.vstack([swn.torque, res.u])
+        nn = swn.torque.shape[0]
+        tn = measure_throw(arm, start, un, dt, nn, horizon)
+        if best is None or tn > best[1].time_in_preimage_nonlinear:
+            best = (carry, Throw("non_convex", start, un, dt, nn, int(res.window_steps), tn))
+        return tn
+
+    for carry, offset in window_candidates(carries, path, D):
+        if swings >= max_swings:
+            break
+        x0, u0 = _carry_init(arm, carry, dt, offset)
+        try:
+            res = non_convex_most_robust(
+                arm, (x0, u0), _carry_box(carry, rates), dt, ScpSettings(max_iter=15),
+                max_steps=min(max_steps, u0.shape[0] + extra_steps), max_window=horizon)
+        except InfeasibleError as err:
+            last = err
+            continue
+        if res.time_in_preimage < D:  # kept in case no window reaches D
+            short.append((-res.time_in_preimage, len(short), carry, res))
+            continue
+        if attempt(carry, res) >= D:
+            break
+    if best is None or best[1].time_in_preimage_nonlinear < D:
+        for neg_t, _, carry, res in sorted(short, key=lambda r: r[:2]):
+            done = best is not None and best[1].time_in_preimage_nonlinear >= -neg_t
+            if swings >= max_swings or done:
+                break
+            if attempt(carry, res) >= 0.0:
+                break
+    if best is None:
+        raise UnreachableError(
+            f"unreachable: no swing from the start reaches a free-fall carry under the "
+            f"torque limits {list(arm.torque_limits)} ({swings} tried; {last})")
+    return best
+
+
 def run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: int = 100_000,
               delays: Sequence[float] | None = None, seed: int = 0,
               scp_extra_steps: int = 4, progress: Progress | None = None) -> ThrowRun:
@@ -324,7 +476,7 @@ def run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: int
         nominal, swing = auto_release(arm, start, rates, dt)
     else:
         nominal = np.asarray(scenario.nominal.release, float)
-        swing = smoothest_swing(arm, start, nominal, dt)
+        swing = smoothest_swing(arm, start, nominal, dt, longer=LONGER_SWINGS)
     n_sw = swing.torque.shape[0]
     t_arb = measure_throw(arm, start, swing.torque, dt, n_sw, horizon)
     throws = {"arbitrary": Throw("arbitrary", start, swing.torque, dt, n_sw,
@@ -354,9 +506,14 @@ def run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: int
                             "max_residual": float(r.max_residual)}
                      for name, r in (("feasible", p2), ("min_norm", p3), ("most_robust", p4),
                                      ("most_precise", p5))}
-        sw4 = smoothest_swing(arm, start, p4.x0, dt)
-        u4 = np.vstack([sw4.torque, np.asarray(p4.u).reshape(-1, 2)])
-        window4 = int(p4.steps)
+        try:
+            sw4 = smoothest_swing(arm, start, p4.x0, dt, longer=LONGER_SWINGS)
+        except UnreachableError as err:  # the window's first state is out of reach
+            synthesis["most_robust"].update(swing="unreachable", message=str(err))
+            sw4, u4, window4 = swing, swing.torque, 0
+        else:
+            u4 = np.vstack([sw4.torque, np.asarray(p4.u).reshape(-1, 2)])
+            window4 = int(p4.steps)
     n4 = sw4.torque.shape[0]
     t4 = measure_throw(arm, start, u4, dt, n4, horizon)
     throws["most_robust"] = Throw("most_robust", start, u4, dt, n4, window4, t4)
@@ -364,33 +521,9 @@ def run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: int
 
     say("non_convex")
     t2 = time.perf_counter()
-    carry = freefall_carry(arm, rates, sample=0.5 * dt)
-    box_lo = carry.states.min(axis=0) - np.array([0.3, 0.3, 3.0, 3.0])
-    box_hi = carry.states.max(axis=0) + np.array([0.3, 0.3, 3.0, 3.0])
-    box_lo[2:] = np.maximum(box_lo[2:], -np.asarray(rates))
-    box_hi[2:] = np.minimum(box_hi[2:], np.asarray(rates))
-    chosen: Throw | None = None
-    last: Exception | None = None
-    for offset in (0, 20, 40):
-        if offset >= carry.times.size - 4:
-            break
-        x0, u0 = _carry_init(arm, carry, dt, offset)
-        try:
-            res = non_convex_most_robust(
-                arm, (x0, u0), np.vstack([box_lo, box_hi]), dt, ScpSettings(max_iter=15),
-                max_steps=min(max_steps, u0.shape[0] + scp_extra_steps), max_window=horizon)
-            swn = smoothest_swing(arm, start, res.x0, dt)
-        except (InfeasibleError, UnreachableError) as err:
-            last = err
-            continue
-        un = np.vstack([swn.torque, res.u])
-        nn = swn.torque.shape[0]
-        tn = measure_throw(arm, start, un, dt, nn, horizon)
-        chosen = Throw("non_convex", start, un, dt, nn, int(res.window_steps), tn)
-        break
-    if chosen is None:
-        raise UnreachableError(f"unreachable: no swing reaches a free-fall carry ({last})")
-    throws["non_convex"] = chosen
+    carry, throws["non_convex"] = non_convex_throw(
+        arm, start, swing.states, rates, dt, D, max_steps=max_steps, horizon=horizon,
+        extra_steps=scp_extra_steps)
     timings["non_convex"] = time.perf_counter() - t2
 
     say("monte_carlo")

@@ -28,9 +28,14 @@ from robustjump.errors import UnreachableError
 from robustjump.throwing.arm import ThrowingArm
 from robustjump.throwing.swing import Swing, smoothest_swing
 
-__all__ = ["release_candidates", "auto_release", "Carry", "carry_states", "freefall_carry"]
+__all__ = ["LONGER_SWINGS", "release_candidates", "auto_release", "Carry", "carry_states",
+           "freefall_carries", "freefall_carry"]
 
 FloatArray = NDArray[np.float64]
+
+#: Swing durations tried when the default ones do not arrive, s
+#: (:func:`robustjump.throwing.swing.smoothest_swing`, ``longer``).
+LONGER_SWINGS = (1.2,)
 
 
 def _joint_state(arm: ThrowingArm, p: FloatArray, v: FloatArray, elbow: float) -> FloatArray:
@@ -111,7 +116,7 @@ def auto_release(
             continue
         tried.append(x)
         try:
-            return x, smoothest_swing(arm, start, x, dt)
+            return x, smoothest_swing(arm, start, x, dt, longer=LONGER_SWINGS)
         except UnreachableError as err:
             last = err
         if len(tried) >= tries:
@@ -183,12 +188,12 @@ def _longest_run(ok: NDArray[np.bool_]) -> tuple[int, int]:
     return best
 
 
-def freefall_carry(
+def freefall_carries(
     arm: ThrowingArm, rate_limits: ArrayLike, torque_fraction: float = 0.9,
     reach_fraction: float = 0.9, angles: int = 36, launch_angles: int = 16,
-    sample: float = 2.5e-3, horizon: float = 1.2,
-) -> Carry:
-    """The longest free-fall carry over a family of parabolas through the basket centre.
+    sample: float = 2.5e-3, horizon: float = 1.2, min_duration: float = 0.0,
+) -> list[Carry]:
+    """The longest free-fall carry on each parabola of the family, longest first.
 
     Parameters
     ----------
@@ -205,11 +210,14 @@ def freefall_carry(
         Time step of the search along each parabola, s.
     horizon : float
         The stretch is sought within ``horizon`` s before and after the launch point.
+    min_duration : float
+        Shorter carries are left out, s.
 
-    Raises
-    ------
-    UnreachableError
-        If no parabola through the basket centre can be carried at all.
+    Returns
+    -------
+    list of Carry
+        One per parabola and elbow sign that can be carried for at least two samples and
+        ``min_duration``, by decreasing duration (ties in the order searched).
     """
     lim = np.asarray(rate_limits, float)
     tau = torque_fraction * np.asarray(arm.torque_limits, float)
@@ -217,7 +225,7 @@ def freefall_carry(
     xT, yT = arm.target
     r = reach_fraction * arm.reach
     t = np.arange(-horizon, horizon + 0.5 * sample, sample)
-    best: Carry | None = None
+    found: list[Carry] = []
     for phi in np.linspace(-np.pi, np.pi, angles, endpoint=False):
         p0 = r * np.array([np.cos(phi), np.sin(phi)])
         dx, dy = xT - p0[0], yT - p0[1]
@@ -244,14 +252,33 @@ def freefall_carry(
                       & np.all(np.abs(tq) <= tau, axis=1))
                 ok &= np.abs(x[:, 1]) >= 0.05  # away from the straight-arm singularity
                 a, b = _longest_run(ok)
-                if b - a >= 2 and (best is None or t[b - 1] - t[a] > best.duration):
+                if b - a >= 2 and t[b - 1] - t[a] >= min_duration:
                     xs = x[a:b].copy()
                     xs[:, :2] = np.unwrap(xs[:, :2], axis=0)  # a continuous motion
-                    best = Carry(times=t[a:b], states=xs, torques=tq[a:b], launch=launch,
-                                 elbow=elbow)
-    if best is None:
+                    found.append(Carry(times=t[a:b], states=xs, torques=tq[a:b],
+                                       launch=launch, elbow=elbow))
+    order = sorted(range(len(found)), key=lambda k: -found[k].duration)
+    return [found[k] for k in order]
+
+
+def freefall_carry(
+    arm: ThrowingArm, rate_limits: ArrayLike, torque_fraction: float = 0.9,
+    reach_fraction: float = 0.9, angles: int = 36, launch_angles: int = 16,
+    sample: float = 2.5e-3, horizon: float = 1.2,
+) -> Carry:
+    """The longest free-fall carry over a family of parabolas through the basket centre
+    (the first of :func:`freefall_carries`, with the same parameters).
+
+    Raises
+    ------
+    UnreachableError
+        If no parabola through the basket centre can be carried at all.
+    """
+    found = freefall_carries(arm, rate_limits, torque_fraction, reach_fraction, angles,
+                             launch_angles, sample, horizon)
+    if not found:
         raise UnreachableError(
             "unreachable: the arm cannot follow any free-fall path through the basket "
             f"at {list(arm.target)} within its rate and torque limits"
         )
-    return best
+    return found[0]

@@ -7,7 +7,8 @@ one held torque; the unknowns are those torques and the states at the segment jo
 cost is :math:`\sum_k \|\tau_k\|^2 dt`, the constraints are the Hermite-Simpson defects of
 the segments (with the exact Jacobians of the arm) and the bounds the torque limits; SLSQP
 (scipy) solves it.  A minimum-norm Gauss-Newton correction of the last torques (on the
-control step) then removes the arrival error.  Several horizons are tried and the cheapest
+control step) then removes the arrival error, first on the RK4 rollout, then on the
+adaptive re-simulation.  Several horizons are tried and the cheapest
 arrival is kept.  The answer is re-simulated by the adaptive integrator
 (:func:`robustjump.core.integrate.simulate`) and accepted only if it arrives within
 ``tol``.
@@ -151,18 +152,46 @@ def _polish(arm: ThrowingArm, start: FloatArray, goal: FloatArray, u: FloatArray
     u = u.copy()
     err = np.inf
     tail = min(u.shape[0], 40)
+    # only the tail changes: the states before it are rolled out once
+    head = u.shape[0] - tail
+    x_tail = (integrate.rollout(arm, start, u[:head], dt, substeps, sensitivities=True)[0][-1]
+              if head else start)
     for _ in range(iterations):
-        X, A, B = integrate.rollout(arm, start, u, dt, substeps, sensitivities=True)
+        X, A, B = integrate.rollout(arm, x_tail, u[head:], dt, substeps, sensitivities=True)
         r = goal - X[-1]
         err = float(np.max(np.abs(r)))
         if err < 1e-10:
             break
-        J = arrival_jacobian(A[-tail:], B[-tail:])
+        J = arrival_jacobian(A, B)
         du = J.T @ np.linalg.solve(J @ J.T, r)
         u[-tail:] = np.clip(u[-tail:] + du.reshape(tail, 2), lo, hi)
     X = integrate.rollout(arm, start, u, dt, substeps)
     assert isinstance(X, np.ndarray)
     return u, float(np.max(np.abs(goal - X[-1])))
+
+
+def _polish_adaptive(arm: ThrowingArm, start: FloatArray, goal: FloatArray, u: FloatArray,
+                     dt: float, substeps: int, tol: float, iterations: int = 3
+                     ) -> tuple[FloatArray, float]:
+    """Corrections of the last torques against the adaptive re-simulation's arrival error
+    (the RK4 sensitivities as the Jacobian), until it is within ``tol``."""
+    lo, hi = input_bounds(arm)
+    tail = min(u.shape[0], 40)
+    err = np.inf
+    for k in range(iterations + 1):
+        r = goal - integrate.simulate(arm, start, u, dt).states[-1]
+        err = float(np.max(np.abs(r)))
+        if err <= tol or k == iterations:
+            break
+        head = u.shape[0] - tail
+        x_tail = (integrate.rollout(arm, start, u[:head], dt, substeps)[-1] if head
+                  else start)
+        _, A, B = integrate.rollout(arm, x_tail, u[head:], dt, substeps, sensitivities=True)
+        J = arrival_jacobian(A, B)
+        u = u.copy()
+        u[-tail:] = np.clip(u[-tail:] + (J.T @ np.linalg.solve(J @ J.T, r)).reshape(tail, 2),
+                            lo, hi)
+    return u, err
 
 
 def smoothest_swing(
@@ -172,6 +201,7 @@ def smoothest_swing(
     dt: float,
     horizons: Sequence[float] = (0.5, 0.8),
     *,
+    longer: Sequence[float] = (),
     substeps: int = 4,
     hold: int = 4,
     tol: float = 1e-6,
@@ -186,6 +216,9 @@ def smoothest_swing(
         Control step, s.
     horizons : sequence of float
         Durations tried, s (rounded to whole steps).
+    longer : sequence of float
+        Durations tried, in order, only when none of ``horizons`` arrives (a swing that
+        needs more time to pump up its energy), s.
     substeps : int
         RK4 steps per control step.
     hold : int
@@ -203,18 +236,22 @@ def smoothest_swing(
     xg = np.asarray(goal, float)
     best: Swing | None = None
     closest = np.inf
-    for T in horizons:
+    tried = list(horizons)
+    for i, T in enumerate([*horizons, *longer]):
+        if i >= len(horizons):
+            if best is not None:
+                break
+            tried.append(T)
         K = max(2, int(round(T / (hold * dt))))
         uk, err = _collocation(arm, x0, xg, K, hold, dt, substeps)
         if err > 1e-2:
             closest = min(closest, err)
             continue
         u, err = _polish(arm, x0, xg, np.repeat(uk, hold, axis=0), dt, substeps)
-        closest = min(closest, err)
         if err > tol:
+            closest = min(closest, err)
             continue
-        sim = integrate.simulate(arm, x0, u, dt)
-        arr = float(np.max(np.abs(sim.states[-1] - xg)))
+        u, arr = _polish_adaptive(arm, x0, xg, u, dt, substeps, tol)
         if arr > tol:
             closest = min(closest, arr)
             continue
@@ -225,7 +262,7 @@ def smoothest_swing(
             best = Swing(start=x0, torque=u, states=X, dt=dt, cost=cost, arrival_error=arr)
     if best is None:
         raise UnreachableError(
-            "unreachable: no swing of " + ", ".join(f"{T:g}" for T in horizons)
+            "unreachable: no swing of " + ", ".join(f"{T:g}" for T in tried)
             + f" s from {x0.round(4).tolist()} reaches {xg.round(4).tolist()} under the torque "
             f"limits {list(arm.torque_limits)} (closest scaled arrival error {closest:.3g})"
         )
