@@ -408,6 +408,7 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
         if swings >= max_swings:
             break
         x0, u0 = _carry_init(arm, carry, dt, offset)
+        u0 = u0[:max_steps]  # no longer than the longest window
         try:
             res = non_convex_most_robust(
                 arm, (x0, u0), _carry_box(carry, rates), dt, ScpSettings(max_iter=15),
