@@ -22,17 +22,20 @@ GENERATED = [
              "torque_limits": [32.764, 15.089], "gravity": 3.71},
      "target": {"x": 2.097, "y": 0.374, "half_width": 0.044},
      "release": {"delay_max": 0.077},
-     "start": {"state": [-np.pi / 2, 0.0, 0.0, 0.0]}, "synthesis": {"dt": 0.01, "max_window": 0.15}},
+     "start": {"state": [-np.pi / 2, 0.0, 0.0, 0.0]},
+     "synthesis": {"dt": 0.01, "max_window": 0.15}},
     {"arm": {"link_lengths": [0.423, 0.616], "link_masses": [1.671, 0.775],
              "torque_limits": [34.92, 21.033], "gravity": 12.0},
      "target": {"x": 3.119, "y": 0.229, "half_width": 0.05},
      "release": {"delay_max": 0.045},
-     "start": {"state": [-np.pi / 2, 0.0, 0.0, 0.0]}, "synthesis": {"dt": 0.01, "max_window": 0.15}},
+     "start": {"state": [-np.pi / 2, 0.0, 0.0, 0.0]},
+     "synthesis": {"dt": 0.01, "max_window": 0.15}},
     {"arm": {"link_lengths": [0.528, 0.604], "link_masses": [1.575, 0.944],
              "torque_limits": [49.839, 14.517], "gravity": 3.71},
      "target": {"x": 2.331, "y": 0.579, "half_width": 0.031},
      "release": {"delay_max": 0.042},
-     "start": {"state": [-1.419, 0.918, -0.522, 0.21]}, "synthesis": {"dt": 0.01, "max_window": 0.15}},
+     "start": {"state": [-1.419, 0.918, -0.522, 0.21]},
+     "synthesis": {"dt": 0.01, "max_window": 0.15}},
 ]
 
 
