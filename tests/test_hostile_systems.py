@@ -112,6 +112,14 @@ def test_throw_refusals(tmp_path, case):
     assert not (tmp_path / "o").exists()
 
 
+@pytest.mark.parametrize("flag", [["--seed", "-1"], ["--seed", "3"], ["--resolution", "100000"],
+                                  ["--no-non-convex"], ["--no-global"], ["--planner-time", "1"],
+                                  ["--headroom", "0.1"], ["--margin", "0.01"]])
+def test_throw_refuses_the_climbing_options(tmp_path, flag):
+    res = run_inprocess(["reproduce", "--system", "throw", "--out", str(tmp_path / "o"), *flag])
+    assert_refused(res, 2, (flag[0], "throw"))
+
+
 def test_throw_refuses_an_unusable_out_before_any_work(tmp_path):
     (tmp_path / "f").write_text("mine")
     res = run_inprocess(["reproduce", "--system", "throw", "--out", str(tmp_path / "f")])
@@ -227,6 +235,10 @@ def test_route_many_listed_pegs_are_refused_by_size(tmp_path):
     (["--config", ""], "empty"),
     (["--workers", "0"], "--workers"),
     (["--config", "/dev/zero"], "not a regular file"),
+    (["--workers", "1000000"], "--workers"),
+    (["--scheduler", "xyz:::"], "--scheduler"),
+    (["--scheduler", "tcp://localhost:port"], "--scheduler"),
+    (["--dpi", "nan"], "--dpi"),
 ])
 def test_route_bad_arguments(tmp_path, argv, match):
     res = run_inprocess(["route", "--out", str(tmp_path / "o"), *argv])

@@ -11,6 +11,12 @@ from robustjump.config import read_toml
 from robustjump.core.io import staged_output
 from robustjump.errors import ConfigError
 
+#: Options of ``reproduce`` that only the climbing robot takes: (flag, attribute, default).
+_CLIMBING_ONLY = (("--seed", "seed", None), ("--resolution", "resolution", 600),
+                  ("--no-non-convex", "no_non_convex", False), ("--no-global", "no_global", False),
+                  ("--planner-time", "planner_time", None), ("--headroom", "headroom", None),
+                  ("--margin", "margin", None))
+
 
 def chosen_system(args: argparse.Namespace) -> str:
     """``--system``, else the ``system`` key of ``--config``, else ``"climbing"``.
@@ -37,6 +43,10 @@ def run(args: argparse.Namespace) -> int:
     from robustjump.throwing.scenario import ThrowScenario
     from robustjump.throwreport import write_throw_outputs
 
+    for flag, attr, default in _CLIMBING_ONLY:
+        if getattr(args, attr, default) != default:
+            raise ConfigError(f"{flag} is an option of the climbing robot; it does not apply "
+                              "to the throw (--system throw)")
     formats, dpi = figure_options(args)
     out = output_folder(args.out)
     scenario = (ThrowScenario.from_toml(args.config) if getattr(args, "config", None)

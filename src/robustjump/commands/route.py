@@ -9,8 +9,9 @@ from pathlib import Path
 
 from robustjump.commands.common import output_folder, show_progress
 from robustjump.commands.figopts import add_figure_args, figure_options
-from robustjump.core import checks
+from robustjump.core import checks, limits
 from robustjump.core.io import staged_output, write_json
+from robustjump.errors import ConfigError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -39,6 +40,23 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+#: Memory of one local Dask worker process, bytes.
+_WORKER_BYTES = 150 * 2**20
+
+
+def _check_address(address: str) -> None:
+    """Refuse a ``--scheduler`` that is not a Dask address (``[scheme://]host:port``)."""
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        scheme, loc = parse_address(address)
+        if scheme in ("tcp", "tls"):
+            parse_host_port(loc)
+    except (ValueError, TypeError) as err:
+        raise ConfigError(f"--scheduler {address!r:.80} is not a scheduler address "
+                          f"([tcp://]host:port): {err}") from None
+
+
 def run(args: argparse.Namespace) -> int:
     """Evaluate, search, write the files and print a summary."""
     from tqdm import tqdm
@@ -50,6 +68,11 @@ def run(args: argparse.Namespace) -> int:
 
     if args.workers is not None:
         checks.integer(args.workers, "--workers", 1)
+        # each worker is a process with its own interpreter and copy of the libraries
+        limits.require("--workers", count=float(args.workers),
+                       nbytes=float(args.workers) * _WORKER_BYTES)
+    if args.scheduler is not None:
+        _check_address(args.scheduler)
     formats, dpi = figure_options(args)
     out = output_folder(args.out)
     cfg = (RouteConfig.from_toml(args.config) if args.config is not None
