@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 import pytest
-from hostile.util import SRC, assert_refused, run_inprocess, run_subprocess, warm
+from hostile.util import SRC, assert_refused, run_batch, run_inprocess, run_subprocess, warm
 
 from robustjump import ClimbingRobot, Scenario
 from robustjump.core.plan import Plan
@@ -459,9 +459,13 @@ def test_subprocess_refusals_within_budget(tmp_path, plans_dir):
         (["reproduce", "--resolution", "20000", "--out", str(tmp_path / "o")], "--resolution"),
         (["validate", "--plans", str(plans_dir)], "window_start_index"),
     ]
-    for argv, match in cases:
-        res = run_subprocess(argv, timeout=60)
-        # a cold interpreter on a loaded machine: the budget is the target's 10 s
+    # one real process end to end (its exit status and stderr); the others share one
+    # interpreter under the same address-space limit, each through the real main()
+    argv, match = cases[0]
+    # a cold interpreter on a loaded machine: the budget is the target's 10 s
+    assert_refused(run_subprocess(argv, timeout=60), 2, match, seconds=20.0)
+    for (_argv, match), res in zip(cases[1:], run_batch([a for a, _ in cases[1:]]),
+                                  strict=True):
         assert_refused(res, 2, match, seconds=20.0)
     assert not (tmp_path / "o").exists()
 

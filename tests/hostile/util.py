@@ -101,6 +101,45 @@ def run_subprocess(argv: list[str], *, env: dict[str, str] | None = None,
                    usage.ru_maxrss * 1024)
 
 
+#: The child of :func:`run_batch`: each command line through the real ``main`` in turn, one
+#: JSON line per case on stdout (status, stderr, seconds, peak RSS so far).
+_BATCH_CHILD = """
+import contextlib, io, json, resource, sys, time
+from robustjump.cli import main
+for line in sys.stdin:
+    argv = json.loads(line)
+    err = io.StringIO()
+    t0 = time.perf_counter()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            status = main(argv)
+        except SystemExit as exc:
+            status = int(exc.code or 0)
+    seconds = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    print(json.dumps([status, err.getvalue(), seconds, peak]), flush=True)
+"""
+
+
+def run_batch(argvs: list[list[str]], *, timeout: float = 120.0) -> list[Outcome]:
+    """Several command lines through the real CLI in one child interpreter under the
+    address-space limit of :func:`run_subprocess` (one interpreter start for all).
+
+    The peak memory of each outcome is the child's peak RSS up to the end of that case, so
+    it bounds the case's own peak from above.
+    """
+    import json
+
+    full = {**os.environ, "PYTHONPATH": str(SRC), "PYTHONHASHSEED": "0"}
+    full.pop("ROBUSTJUMP_DEBUG", None)
+    proc = subprocess.run(
+        [sys.executable, "-c", _BATCH_CHILD], input="".join(json.dumps(a) + "\n" for a in argvs),
+        capture_output=True, text=True, env=full, timeout=timeout, preexec_fn=_limit_memory)
+    rows = [json.loads(ln) for ln in proc.stdout.splitlines() if ln.startswith("[")]
+    assert len(rows) == len(argvs), (proc.returncode, proc.stderr[-2000:])
+    return [Outcome(int(st), "", err, float(sec), int(peak)) for st, err, sec, peak in rows]
+
+
 def assert_refused(res: Outcome, status: int | tuple[int, ...], match: str | tuple[str, ...] = "",
                    *, seconds: float = MAX_SECONDS) -> None:
     """One stderr line naming ``match``, the exit status, no traceback, within the budgets."""
