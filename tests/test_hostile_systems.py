@@ -209,8 +209,9 @@ ROUTE_CASES = {
     "check-resolution-tiny": (TWO + "[route]\ncheck_resolution = 1e-12\n", 2,
                               "route.check_resolution"),
     "jitter-huge": (TWO + "[route]\njitter = 1e12\n", 2, "route.jitter"),
-    "scenario-max-window": (TWO + "[synthesis]\nmax_window = 1e6\n", 2,
-                            "synthesis.max_window"),
+    "scenario-dt-tiny": (TWO + "[synthesis]\ndt = 1e-6\n", 2, "synthesis.dt"),
+    "scenario-torque-segments": (TWO + "[global_mode]\ntorque_segments = 100000\n", 2,
+                                 "global_mode.torque_segments"),
     # a valid question without an answer, found by the reach screen before any jump
     "goal-unreachable": ("[field]\npegs = [[0.0, 0.0], [1.0, 0.0], [1.0, 100.0]]\ngoal = 2\n",
                          3, "goal peg 2"),

@@ -27,8 +27,9 @@ _PAIR_S = 3e-4
 _TRIES = 300
 _TRY_S = 3e-5
 _DISTANCE_S = 1e-8
-#: One jump: seconds per cell of its global grid and per Monte-Carlo sample (two plans).
-_CELL_S = 1e-5
+#: One jump: seconds per cell, step and torque segment of its global grid bound, and per
+#: Monte-Carlo sample (two plans).
+_CELL_STEP_S = 2e-7
 _SAMPLE_S = 2e-4
 _SAMPLE_BYTES = 1024
 #: Keys of the route table that replace the scenario's in every jump.
@@ -92,10 +93,14 @@ def check_jumps(cfg: RouteConfig, field: Field) -> int:
     limits.require("route.samples", count=samples, nbytes=samples * _SAMPLE_BYTES,
                    seconds=samples * _SAMPLE_S)
     cells = float(rp.resolution[0]) * float(rp.resolution[1])
-    per_jump = cells * _CELL_S + samples * _SAMPLE_S
+    gm = scenario.global_mode
+    # the grid bound of each jump iterates over the cells once per step of its window
+    steps = float(scenario.synthesis.max_window) / float(scenario.synthesis.dt)
+    per_jump = (cells * steps * float(gm.torque_segments) * (1.0 + float(gm.interior))
+                * _CELL_STEP_S + samples * _SAMPLE_S)
     jumps = 2 * len(offsets)
-    limits.require(f"the field's {jumps} jumps (route.resolution, route.samples)",
-                   seconds=jumps * per_jump)
+    limits.require(f"the field's {jumps} jumps (route.resolution, route.samples, route.jitter "
+                   "/ synthesis.dt)", seconds=jumps * per_jump)
     return jumps
 
 
