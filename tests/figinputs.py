@@ -281,3 +281,26 @@ def traverse_frames(k: int = 18) -> TraverseFrames:
     p2[half:] = p1[half:] + [0.9, -0.4]
     return TraverseFrames(t, p1, p2, np.array(["swing"] * half + ["flight"] * (k - half)),
                           np.zeros(k, dtype=int))
+
+
+# --------------------------------------------------------------------------- robustness
+def robustness() -> tuple[dict[str, Any], dict[str, Any]]:
+    """A made-up robustness.json (2 headrooms x 3 margins) and a validation recommendation."""
+    cands = []
+    for h in (0.0, 1.0):
+        for k, mu in enumerate((0.0, 0.01, 0.02)):
+            p = 0.9 + 0.03 * k + 0.02 * h
+            cands.append({"headroom": h, "margin": mu, "window_steps": 30 - 5 * k - 3 * int(h),
+                          "window_duration": 0.3 - 0.05 * k - 0.03 * h,
+                          "estimate": {"success_rate": p, "ci_low": p - 0.02,
+                                       "ci_high": min(1.0, p + 0.02)}})
+    choice = {"candidates": cands, "chosen_point": cands[-1], "jitter": 0.05,
+              "settings": {"controller": "tvlqr", "samples": 500}}
+    rows = [{"plan": plan, "controller": c, "success_rate": p, "ci_low": p - 0.03,
+             "ci_high": min(1.0, p + 0.02)}
+            for plan, base in (("most_robust", 0.8), ("non_convex", 0.9), ("robust", 0.95))
+            for c, p in (("open_loop", base - 0.2), ("tvlqr", base))]
+    validation = {"settings": {"objective_jitter": 0.05},
+                  "recommendation": {"candidates": rows, "jitter": 0.05, "plan": "robust",
+                                     "controller": "tvlqr"}}
+    return choice, validation

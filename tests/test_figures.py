@@ -19,6 +19,7 @@ from PIL import Image
 
 from robustjump.errors import ConfigError
 from robustjump.plots import globaljump, nonconvex, preimage, swing, synthesis, torque
+from robustjump.plots import robustness as prob
 from robustjump.plots import route as proute
 from robustjump.plots import throw as pthrow
 from robustjump.plots import validation as pval
@@ -82,6 +83,7 @@ def _figures():
         "fig_route": lambda: proute.figure_route_field(fx.FIELD, fx.route_results(),
                                                        fx.routes()),
         "fig_route_jumps": lambda: proute.figure_route_jumps(fx.routes(), fx.route_results()),
+        "fig14_robustness": lambda: prob.figure_robustness(*fx.robustness()),
     }
 
 

@@ -8,7 +8,7 @@ with matplotlib's object-oriented API, so no backend is selected here.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +25,7 @@ from robustjump.plots import swing as pswing
 from robustjump.plots import synthesis as psyn
 from robustjump.plots import torque as ptorque
 from robustjump.plots.animation import write_jump_animation
+from robustjump.plots.batch import Job, run_jobs
 from robustjump.plots.style import DPI, check_formats, save_figure
 
 __all__ = ["FIGURES", "PAPER_SECTIONS", "TORQUE_PLANS", "is_paper_scenario", "render_report",
@@ -238,6 +239,7 @@ def write_outputs(
     *,
     formats: Iterable[str] = ("png",),
     dpi: float = DPI,
+    workers: int = 2,
 ) -> list[Path]:
     """Write every figure, ``summary.json``, ``timings.json``, ``report.md`` and ``jump.gif``.
 
@@ -254,6 +256,9 @@ def write_outputs(
         The formats of each figure (:func:`robustjump.plots.style.save_figure`).
     dpi : float
         Resolution of PNG figures.
+    workers : int
+        Processes that draw the figures and the animation at once
+        (:func:`robustjump.plots.batch.run_jobs`; 1: in turn, in this process).
 
     Returns
     -------
@@ -272,16 +277,22 @@ def write_outputs(
     metrics, plans, curves = result.metrics, result.plan_objects, result.curves
     dt = scenario.synthesis.dt
     written: list[Path] = []
+    jobs: list[Job] = []
 
-    def save(fig: Figure, name: str) -> None:
-        written.extend(save_figure(fig, out / name, fmts, dpi))
+    def save(draw: Callable[[], Figure], name: str) -> None:
+        jobs.append(lambda: save_figure(draw(), out / name, fmts, dpi))
 
-    save(ppre.figure_preimage(result.preimage.grid, nominal=nominal,
-                              curves=list(views.centre_curve), peg=robot.peg_offset,
-                              catch_end=robot.catch_end), "fig3_preimage.png")
-    save(pswing.figure_arbitrary(views.swing,
-                                 duration=metrics["arbitrary"].time_in_preimage_nonlinear),
-         "fig4_arbitrary.png")
+    # the animation first: the longest job, drawn beside the figures
+    jobs.append(lambda: write_jump_animation(out / "jump.gif", views.jump,
+                                             result.preimage.grid,
+                                             curves=list(views.centre_curve),
+                                             title="most-robust plan"))
+    save(lambda: ppre.figure_preimage(result.preimage.grid, nominal=nominal,
+                                      curves=list(views.centre_curve), peg=robot.peg_offset,
+                                      catch_end=robot.catch_end), "fig3_preimage.png")
+    save(lambda: pswing.figure_arbitrary(
+        views.swing, duration=metrics["arbitrary"].time_in_preimage_nonlinear),
+        "fig4_arbitrary.png")
 
     mr = result.robust.most_robust
     entry = result.robust.entry_sets
@@ -289,57 +300,60 @@ def write_outputs(
     if entry is not None:
         ks = sorted({max(1, mr.steps * q // 4) for q in (1, 2, 3)} | {mr.steps})
         pairs = [(k, entry.sets[k]) for k in ks if k < len(entry.sets)]
-    save(psyn.figure_most_robust(views.zoom, poly, mr.states, entry_sets=pairs,
-                                 nominal=nominal, dt=dt), "fig5_most_robust.png")
+    save(lambda: psyn.figure_most_robust(views.zoom, poly, mr.states, entry_sets=pairs,
+                                         nominal=nominal, dt=dt), "fig5_most_robust.png")
 
     t_ctrl = np.arange(mr.steps + 1) * dt
     non = curves["most_robust"].nonlinear[: mr.steps + 1]
-    save(psyn.figure_linear_vs_nonlinear(t_ctrl, mr.states, t_ctrl, non, subset=poly),
+    save(lambda: psyn.figure_linear_vs_nonlinear(t_ctrl, mr.states, t_ctrl, non,
+                                                 subset=poly),
          "fig6_linear_vs_nonlinear.png")
 
     arb_states = curves["arbitrary"].nonlinear[: plans["arbitrary"].window_start_index + 1]
     full = curves["most_robust_full"].nonlinear
     rf = plans["most_robust_full"]
     ws, we = rf.window_start_index, rf.window_end_index
-    save(psyn.figure_full_trajectories(arb_states, full[: we + 1], nominal=nominal, x0=mr.x0,
-                                       window=full[ws : we + 1]),
+    save(lambda: psyn.figure_full_trajectories(arb_states, full[: we + 1], nominal=nominal,
+                                               x0=mr.x0, window=full[ws : we + 1]),
          "fig7_full_trajectories.png")
 
     mp = result.most_precise
-    if mp.gamma is None:
+    gamma = mp.gamma
+    if gamma is None:
         raise ValueError("the most-precise result has no gamma")
-    save(psyn.figure_most_precise(views.zoom, poly, views.scaled_subset, mp.states,
-                                  nominal=nominal, gamma=mp.gamma, dt=dt),
+    save(lambda: psyn.figure_most_precise(views.zoom, poly, views.scaled_subset, mp.states,
+                                          nominal=nominal, gamma=gamma, dt=dt),
          "fig8_most_precise.png")
 
     t = result.tradeoff
-    save(psyn.figure_tradeoff(t.window, t.min_input_norm, t.min_gamma), "fig9_tradeoff.png")
+    save(lambda: psyn.figure_tradeoff(t.window, t.min_input_norm, t.min_gamma),
+         "fig9_tradeoff.png")
 
-    if result.non_convex is not None and views.non_convex is not None:
-        save(pnc.figure_non_convex(
-            views.non_convex, result.non_convex.result,
+    nc, nc_view = result.non_convex, views.non_convex
+    if nc is not None and nc_view is not None:
+        save(lambda: pnc.figure_non_convex(
+            nc_view, nc.result,
             convex_states=curves["most_robust"].nonlinear[: mr.steps + 1],
-            polytope=poly, viability=result.non_convex.viability,
+            polytope=poly, viability=nc.viability,
         ), "fig11_non_convex.png")
 
     g = result.global_jump
     if g is not None:
         local = result.plans.get("non_convex", result.plans["most_robust"])
-        save(pglobal.figure_global(
+        save(lambda: pglobal.figure_global(
             result.preimage.grid, g.window.window.states,
             time_in_preimage=metrics["global"].time_in_preimage_nonlinear, dt=dt,
             zoom=views.global_zoom, bound=g.window.bound,
             local_states=local.curves.nonlinear[: local.plan.window_steps + 1],
-            local_box=None if result.non_convex is None else result.non_convex.result.box,
+            local_box=None if nc is None else nc.result.box,
             nominal=nominal,
         ), "fig12_global.png")
 
-    save(ptorque.figure_torques(torque_plans(plans), lower=-robot.torque_limit,
-                                upper=robot.torque_limit), "fig13_torque.png")
+    save(lambda: ptorque.figure_torques(torque_plans(plans), lower=-robot.torque_limit,
+                                        upper=robot.torque_limit), "fig13_torque.png")
 
-    # animation: the full most-robust plan, detach at the middle of its window
-    written += write_jump_animation(out / "jump.gif", views.jump, result.preimage.grid,
-                                    curves=list(views.centre_curve), title="most-robust plan")
+    # independent figures, drawn in ``workers`` processes at once
+    written += run_jobs(jobs, workers)
 
     result.save(out / "summary.json")
     write_json(out / "timings.json", result.timings)

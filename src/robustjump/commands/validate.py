@@ -135,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
         write_json(stage / "validation.json", data)
         figures = save_validation_figures(data, stage, formats, dpi)
         figures.append(save_robustness_figure(choice_data, data,
-                                              stage / "fig14_robustness.png"))
+                                              stage / "fig14_robustness.png", formats, dpi))
         if choice_data is not None:
             write_json(stage / "robustness.json", choice_data)
     elapsed = time.perf_counter() - t0

@@ -32,6 +32,7 @@ from robustjump.plots.style import (
     THETADOT,
     axis_label,
     labelled_artists,
+    settle_layout,
     style_context,
 )
 from robustjump.views import JumpFrames
@@ -168,7 +169,7 @@ def animate_jump(
 def _animate(frames: JumpFrames, background: PreimageGrid | None,
              curves: Sequence[np.ndarray] | None, title: str, size: tuple[float, float],
              dpi: float) -> tuple[Figure, animation.FuncAnimation]:
-    fig = new_figure(size, dpi=dpi, layout="constrained")
+    fig = new_figure(size, dpi=dpi)
     _FrameCanvas(fig)
     panel = background is not None and frames.states is not None
     if panel:
@@ -229,6 +230,7 @@ def _animate(frames: JumpFrames, background: PreimageGrid | None,
                ncols=4, handler_map=HANDLERS)
     fig.suptitle(f"{title + ': ' if title else ''}swing, detach at t = {t_detach:.2f} s, "
                  "free flight and catch")
+    settle_layout(fig)
     trail = max(1, int(round(0.5 / frames.frame_dt)))
     states = None if frames.states is None else np.asarray(frames.states, float).copy()
     if states is not None:

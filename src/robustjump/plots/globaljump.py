@@ -23,7 +23,14 @@ from matplotlib.patches import Rectangle
 from robustjump.climbing.preimage import PreimageGrid
 from robustjump.plots.base import axes_pair, new_figure
 from robustjump.plots.region import draw_preimage
-from robustjump.plots.style import PLAN_COLOURS, THETA0, THETADOT0, add_legend, styled
+from robustjump.plots.style import (
+    PLAN_COLOURS,
+    THETA0,
+    THETADOT0,
+    add_legend,
+    settle_layout,
+    styled,
+)
 
 if TYPE_CHECKING:  # pragma: no cover - types only
     from robustjump.core.viability import ViabilityResult
@@ -188,7 +195,8 @@ def figure_global(band: PreimageGrid, window_states: Any, **kwargs: Any) -> Figu
     -------
     Figure
     """
-    fig = new_figure((12.0, 6.2), layout="constrained")
+    fig = new_figure((12.0, 6.2))
     plot_global(band, window_states, axes=fig.subplots(1, 2), **kwargs)
     fig.suptitle("The most robust jump anywhere in the periodic goal preimage")
+    settle_layout(fig)
     return fig

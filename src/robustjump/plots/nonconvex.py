@@ -20,7 +20,14 @@ from matplotlib.patches import Rectangle
 from robustjump.climbing.preimage import PreimageGrid
 from robustjump.plots.base import axes_or_new, axes_pair, new_figure
 from robustjump.plots.region import draw_preimage
-from robustjump.plots.style import PLAN_COLOURS, THETA0, THETADOT0, add_legend, styled
+from robustjump.plots.style import (
+    PLAN_COLOURS,
+    THETA0,
+    THETADOT0,
+    add_legend,
+    settle_layout,
+    styled,
+)
 
 if TYPE_CHECKING:  # pragma: no cover - types only; drawing needs no solver
     from robustjump.core.scp import NonConvexResult
@@ -219,10 +226,11 @@ def figure_non_convex(
     -------
     Figure
     """
-    fig = new_figure((12.0, 6.0), layout="constrained")
+    fig = new_figure((12.0, 6.0))
     axes = fig.subplots(1, 2, sharex=True, sharey=True)
     plot_non_convex(grid, result, convex_states=convex_states, polytope=polytope,
                     viability=viability, axes=axes)
     fig.suptitle("Non-convex most-robust window on the true goal preimage, beside the convex "
                  "one")
+    settle_layout(fig)
     return fig

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike
 from robustjump.climbing.preimage import PreimageGrid
 from robustjump.errors import ConfigError, DimensionError
 from robustjump.plots.base import axes_or_new, new_figure
-from robustjump.plots.style import THETA0, THETADOT0, add_legend, styled
+from robustjump.plots.style import THETA0, THETADOT0, add_legend, settle_layout, styled
 
 __all__ = ["figure_preimage", "plot_preimage"]
 
@@ -136,7 +136,7 @@ def figure_preimage(
     -------
     Figure
     """
-    fig = new_figure((8.0, 5.0), layout="constrained")
+    fig = new_figure((8.0, 5.0))
     ax = fig.subplots()
     drawn = plot_preimage(grid, ax=ax, nominal=nominal, curves=curves)
     where = []
@@ -149,4 +149,5 @@ def figure_preimage(
     ax.set_title("Goal preimage: the detach states whose free flight catches peg B\n"
                  f"({', '.join(where)})")
     add_legend(ax, where="below", ncols=3, handles=drawn["legend_handles"])
+    settle_layout(fig)
     return fig

@@ -15,12 +15,24 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 
+from matplotlib.figure import Figure
+
 from robustjump.plots.base import axes_or_new, new_figure
+from robustjump.plots.style import (
+    DPI,
+    add_legend,
+    axis_label,
+    plan_name,
+    save_figure,
+    settle_layout,
+    styled,
+)
 
 __all__ = [
     "plot_window_tradeoff",
     "plot_catch_tradeoff",
     "plot_controllers",
+    "figure_robustness",
     "save_robustness_figure",
 ]
 
@@ -41,16 +53,16 @@ def plot_window_tradeoff(data: Mapping[str, Any], ax: Axes | None = None) -> dic
     for h, rows in _by_headroom(data).items():
         ok = [c for c in rows if c["window_steps"] > 0]
         (line,) = ax.plot([1000.0 * c["margin"] for c in ok], [c["window_duration"] for c in ok],
-                          "-o", ms=4, label=f"h = {h:g} N·m")
+                          "-o", ms=4, label=f"torque headroom h = {h:g} N m")
         drawn[f"h={h:g}"] = line
     best = data["chosen_point"]
     drawn["chosen"] = ax.scatter([1000.0 * best["margin"]], [best["window_duration"]], s=160,
                                  facecolors="none", edgecolors="k", linewidths=1.5, zorder=4,
-                                 label="chosen")
-    ax.set_xlabel("catch margin μ (mm): window where distance ≤ ε − μ")
-    ax.set_ylabel("window in the goal preimage (s)")
+                                 label="chosen (headroom, margin)")
+    ax.set_xlabel(axis_label("catch margin μ: window where distance ≤ ε − μ", "mm"))
+    ax.set_ylabel(axis_label("window in the goal preimage", "s"))
     ax.set_title("what margin and headroom cost in window", fontsize=9)
-    ax.legend(fontsize=7, loc="best")
+    add_legend(ax, where="below", ncols=2)
     return drawn
 
 
@@ -67,19 +79,19 @@ def plot_catch_tradeoff(data: Mapping[str, Any], ax: Axes | None = None) -> dict
         lo = np.array([100.0 * c["estimate"]["ci_low"] for c in ok])
         hi = np.array([100.0 * c["estimate"]["ci_high"] for c in ok])
         drawn[f"h={h:g}"] = ax.errorbar(x, y, yerr=[y - lo, hi - y], fmt="-o", ms=4, capsize=3,
-                                        label=f"h = {h:g} N·m")
+                                        label=f"torque headroom h = {h:g} N m")
     best = data["chosen_point"]
     if best["estimate"] is not None:
         drawn["chosen"] = ax.scatter([1000.0 * best["margin"]],
                                      [100.0 * best["estimate"]["success_rate"]], s=160,
                                      facecolors="none", edgecolors="k", linewidths=1.5,
-                                     zorder=4, label="chosen")
+                                     zorder=4, label="chosen (headroom, margin)")
     ctrl = _CONTROLLER_LABELS.get(data["settings"]["controller"], data["settings"]["controller"])
-    ax.set_xlabel("catch margin μ (mm)")
-    ax.set_ylabel("catch probability (%)")
+    ax.set_xlabel(axis_label("catch margin μ", "mm"))
+    ax.set_ylabel(axis_label("catch probability", "%"))
     ax.set_title(f"{ctrl}, all noise, J = {data['jitter']:g} s, "
                  f"{data['settings']['samples']} common samples", fontsize=9)
-    ax.legend(fontsize=7, loc="best")
+    add_legend(ax, where="below", ncols=2)
     return drawn
 
 
@@ -99,35 +111,53 @@ def plot_controllers(validation: Mapping[str, Any], ax: Axes | None = None) -> d
         r = [mine[p] for p in plans if p in mine]
         y = np.array([100.0 * e["success_rate"] for e in r])
         err = [y - [100.0 * e["ci_low"] for e in r], [100.0 * e["ci_high"] for e in r] - y]
-        drawn[c] = ax.bar(x, y, width, yerr=err, capsize=2,
-                          label=_CONTROLLER_LABELS.get(c, c))
-    ax.set_xticks(range(len(plans)), plans, rotation=30, ha="right", fontsize=7)
-    ax.set_ylabel("catch probability (%)")
+        drawn[c] = ax.barh(x, y, width, xerr=err, capsize=2,
+                           label=_CONTROLLER_LABELS.get(c, c))
+    ax.set_yticks(range(len(plans)), [plan_name(p) for p in plans])
+    ax.invert_yaxis()
+    ax.set_xlabel(axis_label("catch probability", "%"))
+    ax.set_ylabel(axis_label("plan", None))
     J = rec.get("jitter", validation["settings"].get("objective_jitter", 0.0))
     title = f"all noise, J = {J:g} s"
     if rec:
         title += f"; fly {rec['plan']} with {_CONTROLLER_LABELS.get(rec['controller'])}"
     ax.set_title(title, fontsize=9)
-    ax.set_ylim(0, 102)
-    ax.legend(fontsize=7, loc="lower left")
+    ax.set_xlim(0, 102)
+    add_legend(ax, where="below", ncols=3)
     return drawn
 
 
-def save_robustness_figure(choice: Mapping[str, Any] | None, validation: Mapping[str, Any],
-                           path: str | Path) -> Path:
-    """The trade-off (when ``choice`` is given) and the controllers, saved to ``path`` (PNG)."""
+@styled
+def figure_robustness(choice: Mapping[str, Any] | None,
+                      validation: Mapping[str, Any]) -> Figure:
+    """Fig. 14: the (headroom, margin) trade-off (when ``choice`` is given), the controllers.
+
+    Parameters
+    ----------
+    choice : mapping or None
+        The content of ``robustness.json``.
+    validation : mapping
+        The content of ``validation.json``.
+
+    Returns
+    -------
+    Figure
+    """
     panels = 3 if choice is not None else 1
-    fig = new_figure((5.2 * panels, 4.6))
+    fig = new_figure((5.2 * panels, 5.2))
     axes = np.atleast_1d(fig.subplots(1, panels))
     if choice is not None:
         plot_window_tradeoff(choice, axes[0])
         plot_catch_tradeoff(choice, axes[1])
     plot_controllers(validation, axes[-1])
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    fig.suptitle("robust to timing, torque and state errors together (Monte Carlo, 95 % intervals)",
-                 fontsize=10)
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=110, metadata={"Software": None})
-    return out
+    fig.suptitle("Robust to timing, torque and state errors together (Monte Carlo, 95 % "
+                 "intervals)")
+    settle_layout(fig)
+    return fig
+
+
+def save_robustness_figure(choice: Mapping[str, Any] | None, validation: Mapping[str, Any],
+                           path: str | Path, formats: Any = ("png",),
+                           dpi: float = DPI) -> Path:
+    """:func:`figure_robustness` saved as ``path`` in each of ``formats``; the first file."""
+    return save_figure(figure_robustness(choice, validation), path, formats, dpi)[0]

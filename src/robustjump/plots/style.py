@@ -19,8 +19,10 @@ from typing import Any, TypeVar
 import matplotlib
 import matplotlib.style
 from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.contour import ContourSet
 from matplotlib.figure import Figure, SubFigure
+from matplotlib.font_manager import FontProperties
 from matplotlib.legend import Legend
 from matplotlib.patches import Rectangle
 
@@ -45,6 +47,7 @@ __all__ = [
     "figure_legend",
     "fixed_layout",
     "legend_height",
+    "settle_layout",
     "labelled_artists",
     "legend_texts",
     "plan_colour",
@@ -234,6 +237,7 @@ def add_legend(
     else:
         raise ConfigError(f"where must be 'right', 'below' or 'inside', got {where!r}")
     legend: Legend = ax.legend(items, labels, **kw)
+    legend.placement = where  # type: ignore[attr-defined]
     return legend
 
 
@@ -281,6 +285,108 @@ def figure_legend(fig: Figure, handles: Sequence[Any], *, ncols: int = 1,
         raise ConfigError(f"where must be 'below' or 'right', got {where!r}")
     legend: Legend = fig.legend(items, [h.get_label() for h in items], **kw)
     return legend
+
+
+_GAP = 0.08  # inches between a text and what it labels
+
+
+def _extent(renderer: Any, artist: Any, dpi: float) -> tuple[float, float]:
+    """Width and height of a text or legend, inches (zero when it is empty or hidden)."""
+    if artist is None or not artist.get_visible():
+        return 0.0, 0.0
+    if hasattr(artist, "get_text") and not artist.get_text():
+        return 0.0, 0.0
+    bb = artist.get_window_extent(renderer)
+    return bb.width / dpi, bb.height / dpi
+
+
+def _ytick_width(renderer: Any, ax: Axes, dpi: float) -> float:
+    """Width of the widest y tick label of ``ax``, inches, from the formatter's strings."""
+    if not ax.yaxis.get_tick_params(which="major").get("labelleft", True):
+        return 0.0
+    lo, hi = sorted(ax.get_ylim())
+    locs = [v for v in ax.yaxis.get_majorticklocs() if lo <= v <= hi]
+    labels = ax.yaxis.get_major_formatter().format_ticks(locs) if locs else []
+    prop = FontProperties(size=matplotlib.rcParams["ytick.labelsize"])
+    widest = 0.0
+    for text in labels:
+        if text:
+            w, _, _ = renderer.get_text_width_height_descent(text, prop,
+                                                             ismath="$" in text)
+            widest = max(widest, w / dpi)
+    return widest
+
+
+def settle_layout(fig: Figure) -> None:
+    """Lay out ``fig`` once, from the sizes of its texts and legends (no layout engine).
+
+    The margins are measured on the few texts that set them (titles, the y tick labels of
+    the formatter, the legends) and fixed with :meth:`~matplotlib.figure.Figure.subplots_adjust`;
+    legends placed by :func:`add_legend` outside the axes (``"right"``, ``"below"``) and
+    figure legends at the bottom get the room they need.  Drawing or saving the figure
+    then runs no layout pass, which a layout engine repeats at every drawing.
+    """
+    if not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    canvas = fig.canvas
+    assert isinstance(canvas, FigureCanvasAgg)
+    renderer = canvas.get_renderer()
+    dpi = fig.dpi
+    width, height = fig.get_size_inches()
+    axes = [a for a in fig.get_axes() if a.get_visible() and a.get_label() != "<colorbar>"]
+    if not axes:
+        return
+    spec = axes[0].get_subplotspec()
+    nrows, ncols = spec.get_gridspec().get_geometry() if spec is not None else (1, 1)
+    tick_h = matplotlib.rcParams["xtick.labelsize"] * 1.25 / 72.0
+    label_h = matplotlib.rcParams["axes.labelsize"] * 1.25 / 72.0
+    below_axis = tick_h + label_h + 2 * _GAP  # x tick labels and the x label
+    left_need = [_ytick_width(renderer, a, dpi) + (label_h if a.get_ylabel() else 0.0)
+                 + 3 * _GAP for a in axes]
+    title_h = max(_extent(renderer, a.title, dpi)[1] for a in axes)
+    sup = fig.get_suptitle()
+    sup_h = _extent(renderer, getattr(fig, "_suptitle", None), dpi)[1] if sup else 0.0
+    right = 0.2
+    bottom_extra = 0.0
+    for a in axes:
+        leg = a.get_legend()
+        where = getattr(leg, "placement", None)
+        w, h = _extent(renderer, leg, dpi)
+        if where == "right":
+            right = max(right, w + 0.25)
+        elif where == "below":
+            bottom_extra = max(bottom_extra, h + _GAP)
+    fig_legend_h = sum(_extent(renderer, leg, dpi)[1] + _GAP for leg in fig.legends)
+    top = (sup_h + 2 * _GAP if sup_h else _GAP) + (title_h + _GAP if title_h else 0.0) + _GAP
+    bottom = below_axis + bottom_extra + fig_legend_h + _GAP
+    left = left_need[0]
+    gap_x = max(left_need) + 0.15
+    gap_y = below_axis + title_h + 2 * _GAP
+    aw = max(0.5, (width - left - right - (ncols - 1) * gap_x) / ncols)
+    ah = max(0.5, (height - top - bottom - (nrows - 1) * gap_y) / nrows)
+    fig.subplots_adjust(left=left / width, right=1.0 - right / width, top=1.0 - top / height,
+                        bottom=bottom / height, wspace=gap_x / aw, hspace=gap_y / ah)
+    for a in axes:
+        box = a.get_position()
+        tw = _extent(renderer, a.title, dpi)[0]
+        if tw > box.width * width and ncols == 1:  # a title wider than its axes: centred
+            centre = min(max(0.5 * width, 0.5 * tw + _GAP), width - 0.5 * tw - _GAP)
+            a.title.set_x((centre - box.x0 * width) / (box.width * width))
+        leg = a.get_legend()
+        where = getattr(leg, "placement", None)
+        if leg is None or where not in ("right", "below"):
+            continue
+        if where == "right":
+            leg.set_bbox_to_anchor((1.0 + 0.12 / (box.width * width), 1.0),
+                                   transform=a.transAxes)
+        else:
+            leg.set_bbox_to_anchor((0.5, -(below_axis + _GAP) / (box.height * height)),
+                                   transform=a.transAxes)
+    y = _GAP / height
+    for leg in fig.legends:
+        leg.set_loc("lower center")
+        leg.set_bbox_to_anchor((0.5, y), transform=fig.transFigure)
+        y += (_extent(renderer, leg, dpi)[1] + _GAP) / height
 
 
 def legend_texts(fig: Figure | SubFigure) -> set[str]:

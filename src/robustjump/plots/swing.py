@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 
 from robustjump.plots.base import axes_or_new, new_figure
 from robustjump.plots.region import draw_preimage
-from robustjump.plots.style import THETA0, THETADOT0, add_legend, styled
+from robustjump.plots.style import THETA0, THETADOT0, add_legend, settle_layout, styled
 from robustjump.views import SwingView
 
 __all__ = ["figure_arbitrary", "plot_arbitrary"]
@@ -103,6 +103,7 @@ def figure_arbitrary(view: SwingView, *, duration: float | None = None) -> Figur
     -------
     Figure
     """
-    fig = new_figure((9.0, 5.0), layout="constrained")
+    fig = new_figure((9.0, 5.0))
     plot_arbitrary(view, duration=duration, ax=fig.subplots())
+    settle_layout(fig)
     return fig

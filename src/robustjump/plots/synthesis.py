@@ -31,6 +31,7 @@ from robustjump.plots.style import (
     THETADOT0,
     add_legend,
     axis_label,
+    settle_layout,
     styled,
 )
 
@@ -152,7 +153,7 @@ def figure_most_robust(
     subset, states, entry_sets, nominal, dt
         See :func:`plot_most_robust`.
     """
-    fig = new_figure((9.0, 5.0), layout="constrained")
+    fig = new_figure((9.0, 5.0))
     ax = fig.subplots()
     draw_preimage(zoom, ax=ax)
     plot_most_robust(subset, states, entry_sets=entry_sets, nominal=nominal, dt=dt, ax=ax)
@@ -161,6 +162,7 @@ def figure_most_robust(
     ax.set_title(f"Most-robust window: {steps * dt:.2f} s in the convex subset "
                  "(linear model, control instants)")
     add_legend(ax, where="right")
+    settle_layout(fig)
     return fig
 
 
@@ -208,7 +210,7 @@ def figure_linear_vs_nonlinear(
     subset: Any = None,
 ) -> Figure:
     """Figure 6: :func:`plot_linear_vs_nonlinear` with its title and legends."""
-    fig = new_figure((11.0, 4.8), layout="constrained")
+    fig = new_figure((11.0, 4.8))
     axes = fig.subplots(1, 2)
     plot_linear_vs_nonlinear(t_linear, linear, t_nonlinear, nonlinear, subset=subset,
                              axes=axes)
@@ -216,6 +218,7 @@ def figure_linear_vs_nonlinear(
         add_legend(ax, where="below", ncols=3)
     fig.suptitle("The most-robust window's torque on the linearised and on the nonlinear "
                  "model")
+    settle_layout(fig)
     return fig
 
 
@@ -252,11 +255,12 @@ def figure_full_trajectories(
     x0: ArrayLike | None = None, window: ArrayLike | None = None,
 ) -> Figure:
     """Figure 7: :func:`plot_full_trajectories` with its title and legend."""
-    fig = new_figure((9.0, 5.0), layout="constrained")
+    fig = new_figure((9.0, 5.0))
     ax = fig.subplots()
     plot_full_trajectories(arbitrary, full, nominal=nominal, x0=x0, window=window, ax=ax)
     ax.set_title("Full swings from the start state: arbitrary and most robust")
     add_legend(ax, where="right")
+    settle_layout(fig)
     return fig
 
 
@@ -288,7 +292,7 @@ def figure_most_precise(
     nominal: ArrayLike | None = None, gamma: float, dt: float,
 ) -> Figure:
     """Figure 8: the most-precise window in the scaled subset, over the goal preimage."""
-    fig = new_figure((9.0, 5.0), layout="constrained")
+    fig = new_figure((9.0, 5.0))
     ax = fig.subplots()
     draw_preimage(zoom, ax=ax)
     plot_most_precise(subset, scaled, states, nominal=nominal, gamma=gamma, dt=dt, ax=ax)
@@ -296,6 +300,7 @@ def figure_most_precise(
     steps = np.asarray(states).shape[0] - 1
     ax.set_title(f"Most-precise window: T = {steps * dt:.2f} s in the smallest scaled subset")
     add_legend(ax, where="right")
+    settle_layout(fig)
     return fig
 
 
@@ -328,10 +333,11 @@ def plot_tradeoff(
 def figure_tradeoff(window: ArrayLike, min_input_norm: ArrayLike,
                     min_gamma: ArrayLike) -> Figure:
     """Figure 9: :func:`plot_tradeoff` with its title and legends."""
-    fig = new_figure((11.0, 4.5), layout="constrained")
+    fig = new_figure((11.0, 4.5))
     axes = fig.subplots(1, 2)
     plot_tradeoff(window, min_input_norm, min_gamma, axes=axes)
     for ax in axes:
         add_legend(ax, where="below", ncols=2)
     fig.suptitle("Trade-off between the required window and the achievable objectives")
+    settle_layout(fig)
     return fig

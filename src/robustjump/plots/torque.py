@@ -22,6 +22,7 @@ from robustjump.plots.style import (
     TORQUE,
     plan_colour,
     plan_name,
+    settle_layout,
     styled,
 )
 
@@ -102,7 +103,7 @@ def figure_torques(plans: Mapping[str, Plan], *, lower: float, upper: float) -> 
     n = max(1, len(names))
     ncols = 1 if n == 1 else 2
     nrows = math.ceil(n / ncols)
-    fig = new_figure((11.0 if ncols == 2 else 7.0, 1.2 + 2.2 * nrows), layout="constrained")
+    fig = new_figure((11.0 if ncols == 2 else 7.0, 1.2 + 2.2 * nrows))
     axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False)).ravel()
     seen: dict[str, Any] = {}
     for ax, name in zip(axes, names, strict=False):
@@ -123,4 +124,5 @@ def figure_torques(plans: Mapping[str, Plan], *, lower: float, upper: float) -> 
     fig.legend(handles, list(seen), loc="outside lower center",
                ncols=min(4, len(handles)), handler_map=HANDLERS)
     fig.suptitle("Torque against time of every plan (held over each control step)")
+    settle_layout(fig)
     return fig

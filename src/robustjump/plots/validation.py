@@ -39,6 +39,7 @@ from robustjump.plots.style import (
     plan_colour,
     plan_name,
     save_figure,
+    settle_layout,
     styled,
 )
 
@@ -265,7 +266,7 @@ def figure_jitter(data: Mapping[str, Any]) -> Figure:
     -------
     Figure
     """
-    fig = new_figure((13.0, 5.6), layout="constrained")
+    fig = new_figure((13.0, 5.6))
     left, right = fig.subplots(1, 2, sharey=True)
     add_legend(left, where="below", ncols=3, handles=_jitter_panel(left, data))
     handles, _ = _noisy_panel(right, data, "noisy_jitter", "jitter")
@@ -274,6 +275,7 @@ def figure_jitter(data: Mapping[str, Any]) -> Figure:
     add_legend(right, where="below", ncols=3, handles=handles)
     fig.suptitle(f"Probability of missing peg B against the detach jitter "
                  f"(Monte Carlo, {_samples(data)} samples per point)")
+    settle_layout(fig)
     return fig
 
 
@@ -285,7 +287,8 @@ def figure_controller_rate(data: Mapping[str, Any], ax: Axes | None = None) -> F
     -------
     Figure
     """
-    ax = axes_or_new(ax, (9.0, 5.0), layout="constrained")
+    own = ax is None
+    ax = axes_or_new(ax, (9.0, 5.0))
     n = _samples(data)
     names = shown_plans(data, "jitter")
     res = failure_axis(ax, n)
@@ -302,6 +305,8 @@ def figure_controller_rate(data: Mapping[str, Any], ax: Axes | None = None) -> F
     add_legend(ax, where="right", handles=[*_proxies(names, names), *_common_entries(res, n)])
     fig = ax.figure
     assert isinstance(fig, Figure)
+    if own:
+        settle_layout(fig)
     return fig
 
 
@@ -313,7 +318,8 @@ def figure_torque_noise(data: Mapping[str, Any], ax: Axes | None = None) -> Figu
     -------
     Figure
     """
-    ax = axes_or_new(ax, (9.0, 5.0), layout="constrained")
+    own = ax is None
+    ax = axes_or_new(ax, (9.0, 5.0))
     handles, _ = _noisy_panel(ax, data, "torque_noise", "sigma_tau")
     j = next((p["torque_noise"]["jitter"] for p in data["plans"].values()), 0.0)
     ax.set_xlabel(axis_label(r"torque noise $\sigma_\tau$ per control step", "N m"))
@@ -322,6 +328,8 @@ def figure_torque_noise(data: Mapping[str, Any], ax: Axes | None = None) -> Figu
     add_legend(ax, where="right", handles=handles)
     fig = ax.figure
     assert isinstance(fig, Figure)
+    if own:
+        settle_layout(fig)
     return fig
 
 
@@ -333,7 +341,8 @@ def figure_measurement_noise(data: Mapping[str, Any], ax: Axes | None = None) ->
     -------
     Figure
     """
-    ax = axes_or_new(ax, (9.0, 5.0), layout="constrained")
+    own = ax is None
+    ax = axes_or_new(ax, (9.0, 5.0))
     handles, _ = _noisy_panel(ax, data, "measurement_noise", "scale")
     sig = data["settings"]["noise"]["measurement_noise"]
     ax.set_xlabel(axis_label(f"measurement noise scale (1 = std {sig[0]:g} rad, "
@@ -343,6 +352,8 @@ def figure_measurement_noise(data: Mapping[str, Any], ax: Axes | None = None) ->
     add_legend(ax, where="right", handles=handles)
     fig = ax.figure
     assert isinstance(fig, Figure)
+    if own:
+        settle_layout(fig)
     return fig
 
 
