@@ -24,6 +24,7 @@ from robustjump.plots import route as proute
 from robustjump.plots import throw as pthrow
 from robustjump.plots import validation as pval
 from robustjump.plots.animation import BlitPillowWriter, animate_jump, write_jump_animation
+from robustjump.plots.clock import ClockImage, add_clock
 from robustjump.plots.style import (
     THETA0,
     check_formats,
@@ -369,7 +370,8 @@ def test_the_throw_animation_is_large_labelled_and_deterministic(tmp_path):
     assert a.read_bytes() == b.read_bytes()
     _animation_checks(fig, anim, a, len(frames.t), "throw_frame.png",
                       ["basket", "shoulder"], 25)
-    assert any(t.get_text().startswith("t = ") for t in fig.get_axes()[0].texts)  # a clock
+    clocks = [im for im in fig.findobj(ClockImage)]
+    assert len(clocks) == 1 and clocks[0].get_text().startswith("t = ")
 
 
 def test_the_route_animation_is_large_labelled_and_deterministic(tmp_path):
@@ -414,3 +416,51 @@ def test_throw_and_route_commands_take_format_and_dpi(monkeypatch, tmp_path, cap
     assert main(["reproduce", "--system", "throw", "--out", str(tmp_path / "u"),
                  "--format", "gif"]) == 2
     assert "format" in capsys.readouterr().err
+
+
+def test_the_clock_stamps_the_glyphs_matplotlib_renders():
+    """The clock's text has the ink of the same string drawn by matplotlib, in the same box."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure((4, 2), dpi=100)
+    FigureCanvasAgg(fig)
+    ax = fig.subplots()
+    clock = add_clock(ax, columns=12, lines=2)
+    blank = np.asarray(clock.get_array()).copy()
+    clock.set_text("t =  1.25 s\nfree flight")
+    stamped = 255 - np.asarray(clock.get_array())[2:-2, 2:-2, 0].astype(float)
+    assert clock.get_text() == "t =  1.25 s\nfree flight"
+    assert np.all(blank[2:-2, 2:-2] == 255)  # empty: white inside the frame
+    ref = Figure((4, 2), dpi=100, facecolor="white")
+    FigureCanvasAgg(ref)
+    ref.text(0.1, 0.9, "t =  1.25 s\nfree flight", family="DejaVu Sans Mono", fontsize=11,
+             va="top", linespacing=1.05)
+    ref.canvas.draw()
+    ink = 255 - np.asarray(ref.canvas.buffer_rgba())[..., 0].astype(float)
+    assert stamped.sum() == pytest.approx(ink.sum(), rel=0.1)
+    x0, y0, x1, y1 = clock.box
+    assert (x1 - x0) < 0.9 * 400 and y1 <= 200 and x0 >= 0
+
+
+def test_figures_drawn_in_worker_processes_are_the_same_files_in_job_order(tmp_path):
+    from robustjump.plots.batch import run_jobs
+
+    names = ["fig9_tradeoff", "throw_torques", "fig_route_jumps"]
+
+    def job(name, folder):
+        return lambda: save_figure(FIGURES[name](), folder / f"{name}.png", dpi=30)
+
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    one = run_jobs([job(n, tmp_path / "a") for n in names], workers=1)
+    two = run_jobs([job(n, tmp_path / "b") for n in names], workers=2)
+    assert [p.name for p in one] == [p.name for p in two] == [f"{n}.png" for n in names]
+    for p, q in zip(one, two, strict=True):
+        assert p.read_bytes() == q.read_bytes()
+
+    def bad():
+        raise ConfigError("no such figure")
+
+    with pytest.raises(ConfigError, match="no such figure"):
+        run_jobs([job(names[0], tmp_path / "b"), bad], workers=2)

@@ -25,6 +25,7 @@ from PIL import Image
 
 from robustjump.climbing.preimage import PreimageGrid
 from robustjump.plots.base import new_figure
+from robustjump.plots.clock import ClockImage, add_clock
 from robustjump.plots.preimage import plot_preimage
 from robustjump.plots.style import (
     HANDLERS,
@@ -56,12 +57,42 @@ def frame_canvas(fig: Figure) -> FigureCanvasAgg:
 
 
 class _Blitter:
-    """Renders the still artists of a figure once, then only the animated ones per frame."""
+    """Renders the still artists of a figure once, then only the animated ones per frame.
+
+    After each frame, :attr:`dirty` holds the pixel boxes ``(x0, y0, x1, y1)`` (origin at
+    the top left) that may differ from the previous frame: where the moving artists are
+    now and where they were.
+    """
 
     def __init__(self, fig: Figure) -> None:
         self.fig = fig
         self.moving: list[Artist] = [a for a in fig.findobj() if a.get_animated()]
         self.background: Any = None
+        self._last: list[tuple[int, int, int, int]] = []
+        self.dirty: list[tuple[int, int, int, int]] = []
+
+    def _boxes(self) -> list[tuple[int, int, int, int]]:
+        canvas = self.fig.canvas
+        assert isinstance(canvas, FigureCanvasAgg)
+        renderer = canvas.get_renderer()
+        w, h = canvas.get_width_height()
+        out = []
+        for a in self.moving:
+            if isinstance(a, ClockImage):
+                x0, y0, x1, y1 = (float(v) for v in a.box)
+            else:
+                bb = a.get_window_extent(renderer)
+                x0, y0, x1, y1 = bb.x0, bb.y0, bb.x1, bb.y1
+                if not np.all(np.isfinite([x0, y0, x1, y1])) or x1 < x0 or y1 < y0:
+                    continue
+                pad = 4.0 + self.fig.dpi / 72.0 * (getattr(a, "get_linewidth", lambda: 1.0)()
+                                                   + 4.0)
+                x0, y0, x1, y1 = x0 - pad, y0 - pad, x1 + pad, y1 + pad
+            box = (max(0, int(np.floor(x0))), max(0, int(np.floor(h - y1))),
+                   min(w, int(np.ceil(x1)) + 1), min(h, int(np.ceil(h - y0)) + 1))
+            if box[2] > box[0] and box[3] > box[1]:
+                out.append(box)
+        return out
 
     def render(self) -> memoryview:
         canvas = self.fig.canvas
@@ -78,6 +109,9 @@ class _Blitter:
             canvas.restore_region(self.background)
         for a in self.moving:
             self.fig.draw_artist(a)
+        now = self._boxes()
+        self.dirty = self._last + now
+        self._last = now
         return canvas.buffer_rgba()
 
 
@@ -96,14 +130,25 @@ class BlitPillowWriter(animation.PillowWriter):
         self._images: list[Image.Image] = []
 
     def grab_frame(self, **savefig_kwargs: Any) -> None:
-        """Render the moving artists over the still background and keep the frame."""
+        """Render the moving artists over the still background and keep the frame.
+
+        Only the pixels that may have changed (:attr:`_Blitter.dirty`) are mapped to the
+        palette again; the rest is the previous frame's.
+        """
         w, h = self.fig.canvas.get_width_height()
-        rgb = Image.frombuffer("RGBA", (w, h), np.asarray(self._blit.render()), "raw", "RGBA",
-                               0, 1).convert("RGB")
+        rgba = np.asarray(self._blit.render()).reshape(h, w, 4)
         if self._palette is None:
+            rgb = Image.fromarray(np.ascontiguousarray(rgba[..., :3]))
             self._palette = rgb.quantize(255, method=Image.Quantize.MEDIANCUT,
                                          dither=Image.Dither.NONE)
-        self._images.append(rgb.quantize(palette=self._palette, dither=Image.Dither.NONE))
+            self._images.append(rgb.quantize(palette=self._palette, dither=Image.Dither.NONE))
+            return
+        frame = self._images[-1].copy()
+        for x0, y0, x1, y1 in self._blit.dirty:
+            part = Image.fromarray(np.ascontiguousarray(rgba[y0:y1, x0:x1, :3]))
+            frame.paste(part.quantize(palette=self._palette, dither=Image.Dither.NONE),
+                        (x0, y0))
+        self._images.append(frame)
 
     def finish(self) -> None:
         """Write the GIF."""
@@ -201,11 +246,8 @@ def _animate(frames: JumpFrames, background: PreimageGrid | None,
                           label=f"catching end (end {frames.catch_end})")
     (end_o,) = scene.plot([], [], "o", color="tab:blue", ms=7, animated=True,
                           label="other end")
-    clock = scene.text(0.02, 0.98, "", transform=scene.transAxes, va="top", ha="left",
-                       family="DejaVu Sans Mono", fontsize=11, animated=True,
-                       bbox={"boxstyle": "round", "fc": "white", "alpha": 0.85})
     scene.set_title("the robot in the plane of the pegs")
-    moving: list[Artist] = [bar, trace, end_c, end_o, clock]
+    moving: list[Artist] = [bar, trace, end_c, end_o]
     k_detach = next((k for k, ph in enumerate(frames.phase) if ph != "swing"),
                     len(frames.t) - 1)
     t_detach = float(frames.t[k_detach])
@@ -231,6 +273,8 @@ def _animate(frames: JumpFrames, background: PreimageGrid | None,
     fig.suptitle(f"{title + ': ' if title else ''}swing, detach at t = {t_detach:.2f} s, "
                  "free flight and catch")
     settle_layout(fig)
+    clock = add_clock(scene, columns=16)
+    moving.append(clock)
     trail = max(1, int(round(0.5 / frames.frame_dt)))
     states = None if frames.states is None else np.asarray(frames.states, float).copy()
     if states is not None:

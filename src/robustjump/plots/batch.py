@@ -11,6 +11,7 @@ or with one worker, the jobs run in turn in the caller.
 from __future__ import annotations
 
 import multiprocessing
+import signal
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -20,6 +21,11 @@ __all__ = ["Job", "run_jobs"]
 Job = Callable[[], list[Path]]
 
 _JOBS: list[Job] = []
+
+
+def _quiet() -> None:
+    """A worker leaves Ctrl-C to the caller, which stops the workers."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _run(index: int) -> list[str]:
@@ -46,7 +52,8 @@ def run_jobs(jobs: Sequence[Job], workers: int = 2) -> list[Path]:
         return [p for job in todo for p in job()]
     _JOBS = todo
     try:
-        with multiprocessing.get_context("fork").Pool(min(workers, len(todo))) as pool:
+        with multiprocessing.get_context("fork").Pool(min(workers, len(todo)),
+                                                      initializer=_quiet) as pool:
             done = pool.map(_run, range(len(todo)), chunksize=1)
     finally:
         _JOBS = []

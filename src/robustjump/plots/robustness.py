@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
-
 from matplotlib.figure import Figure
 
 from robustjump.plots.base import axes_or_new, new_figure

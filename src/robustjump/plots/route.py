@@ -27,6 +27,7 @@ from matplotlib.lines import Line2D
 
 from robustjump.plots.animation import BlitFFMpegWriter, BlitPillowWriter, frame_canvas
 from robustjump.plots.base import axes_or_new, new_figure
+from robustjump.plots.clock import add_clock
 from robustjump.plots.style import (
     axis_label,
     figure_legend,
@@ -278,12 +279,10 @@ def _animate(field: Field, frames: TraverseFrames, route: Route, picks: Sequence
     (ends,) = ax.plot([], [], "o", color="tab:red", mec="k", ms=6, animated=True,
                       label="ends of the bar")
     handles += [bar, ends]
-    clock = ax.text(0.01, 0.98, "", transform=ax.transAxes, va="top", ha="left",
-                    family="DejaVu Sans Mono", fontsize=10, animated=True,
-                    bbox={"boxstyle": "round", "fc": "white", "alpha": 0.85})
     ax.set_title(f"Traverse of the {route_name(route)} route: {route.jumps} jumps, swing "
                  "and free flight (damping after each catch not drawn)")
     figure_legend(fig, handles, ncols=3)
+    clock = add_clock(ax, columns=24)
     moving: list[Artist] = [bar, ends, clock]
 
     def update(i: int) -> list[Artist]:

@@ -28,6 +28,7 @@ from matplotlib.lines import Line2D
 
 from robustjump.plots.animation import BlitFFMpegWriter, BlitPillowWriter, frame_canvas
 from robustjump.plots.base import new_figure
+from robustjump.plots.clock import add_clock
 from robustjump.plots.preimage import EDGE, FILL
 from robustjump.plots.style import (
     TIME,
@@ -343,13 +344,11 @@ def _animate(frames: ThrowFrames, size: tuple[float, float],
     (ball,) = ax.plot([], [], "o", color="tab:red", mec="k", ms=9, animated=True,
                       label="ball")
     handles += [links, trail, ball]
-    clock = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", ha="left",
-                    family="DejaVu Sans Mono", fontsize=11, animated=True,
-                    bbox={"boxstyle": "round", "fc": "white", "alpha": 0.85})
     outcome = "lands in the basket" if frames.caught else "misses the basket"
     ax.set_title(f"{plan_name(frames.name)} throw: released at t = {frames.t_release:.3f} s "
                  f"(the window's middle), the ball {outcome}")
     figure_legend(fig, handles, ncols=3)
+    clock = add_clock(ax, columns=24)
     moving: list[Artist] = [links, trail, ball, clock]
     first_flight = int(np.argmax(frames.released)) if np.any(frames.released) else len(
         frames.t)

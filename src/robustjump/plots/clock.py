@@ -1,0 +1,134 @@
+"""The clock of the animations: monospace text stamped from glyph images rendered once.
+
+Rendering a new string with FreeType at every frame is most of the cost of a blitted frame
+(the moving lines take a few milliseconds).  :class:`ClockImage` renders each character of
+a monospace font once, at the figure's resolution, and composes every frame's text from
+them with numpy; it is a :class:`~matplotlib.image.FigureImage`, drawn at a fixed pixel
+position in a white box, so the writers draw it like any other animated artist.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import RendererAgg
+from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties, findfont, get_font
+from matplotlib.image import FigureImage
+from numpy.typing import NDArray
+
+__all__ = ["ClockImage", "add_clock"]
+
+FONT = "DejaVu Sans Mono"
+
+
+class ClockImage(FigureImage):
+    """Lines of monospace text in a white box, composed from glyphs rendered once.
+
+    Parameters
+    ----------
+    fig : Figure
+    xo, yo : int
+        Pixel position of the box's lower left corner in the figure.
+    columns, lines : int
+        Size of the box, in characters.
+    fontsize : float
+        Points.
+    """
+
+    def __init__(self, fig: Figure, xo: int, yo: int, *, columns: int, lines: int,
+                 fontsize: float = 11.0, **kwargs: Any) -> None:
+        super().__init__(fig, offsetx=xo, offsety=yo, origin="upper", **kwargs)
+        self._dpi = float(fig.dpi)
+        self._prop = FontProperties(family=FONT, size=fontsize)
+        font = get_font(findfont(self._prop))
+        font.set_size(fontsize, self._dpi)
+        self._advance = font.load_char(ord("0")).linearHoriAdvance / 65536.0
+        font.set_text("gÉ")
+        self._descent = font.get_descent() / 64.0
+        self._line = fontsize * 1.25 * self._dpi / 72.0
+        self._pad = int(round(0.35 * fontsize * self._dpi / 72.0))
+        self._cell = (int(math.ceil(self._line)) + 3, int(math.ceil(self._advance)) + 2)
+        self._glyphs: dict[str, NDArray[np.uint8]] = {}
+        self._columns, self._lines = int(columns), int(lines)
+        self._text = ""
+        self.set_text("")
+
+    @property
+    def box(self) -> tuple[int, int, int, int]:
+        """``(x0, y0, x1, y1)``: the pixels the clock covers (origin lower left)."""
+        h, w = self.get_array().shape[:2]  # type: ignore[union-attr]
+        return (int(self.ox), int(self.oy), int(self.ox) + w, int(self.oy) + h)
+
+    def _glyph(self, ch: str) -> NDArray[np.uint8]:
+        if ch not in self._glyphs:
+            h, w = self._cell
+            r = RendererAgg(w, h, self._dpi)
+            gc = r.new_gc()
+            gc.set_foreground((0.0, 0.0, 0.0, 1.0))
+            if ch.strip():
+                # the baseline, from the top of the cell (Agg draws top-down)
+                r.draw_text(gc, 0.0, h - self._descent - 2.0, ch, self._prop, 0.0)
+            self._glyphs[ch] = np.asarray(r.buffer_rgba())[..., 3].copy()
+        return self._glyphs[ch]
+
+    def get_text(self) -> str:
+        """The text shown."""
+        return self._text
+
+    def set_text(self, text: str) -> None:
+        """Show ``text`` (lines beyond the box's size are cut)."""
+        self._text = text
+        h, w = self._cell
+        width = int(math.ceil(self._columns * self._advance)) + 2 * self._pad + 2
+        height = int(math.ceil(self._lines * self._line)) + 2 * self._pad
+        ink = np.zeros((height, width), np.uint16)
+        for row, line in enumerate(text.split("\n")[: self._lines]):
+            y = self._pad + int(round(row * self._line))
+            for col, ch in enumerate(line[: self._columns]):
+                x = self._pad + int(round(col * self._advance))
+                g = self._glyph(ch)
+                hh, ww = min(h, height - y), min(w, width - x)
+                np.maximum(ink[y:y + hh, x:x + ww], g[:hh, :ww], out=ink[y:y + hh, x:x + ww])
+        rgb = np.full((height, width, 3), 255, np.uint8)
+        rgb[...] = (255 - np.minimum(ink, 255)).astype(np.uint8)[..., None]
+        rgb[[0, -1], :, :] = 90  # a thin grey frame
+        rgb[:, [0, -1], :] = 90
+        self.set_data(rgb)
+
+
+def add_clock(ax: Axes, *, columns: int = 20, lines: int = 2, fontsize: float = 11.0,
+              inset: float = 0.1) -> ClockImage:
+    """An animated :class:`ClockImage` at the upper left corner of ``ax``.
+
+    Call it once the figure is laid out (the clock sits at fixed pixels).
+
+    Parameters
+    ----------
+    ax : Axes
+    columns, lines : int
+        Size of the box, in characters.
+    fontsize : float
+        Points.
+    inset : float
+        Distance from the axes' corner, inches.
+    """
+    fig = ax.figure
+    assert isinstance(fig, Figure)
+    ax.apply_aspect()
+    box = ax.get_position()
+    width, height = fig.get_size_inches() * fig.dpi
+    clock = ClockImage(fig, 0, 0, columns=columns, lines=lines, fontsize=fontsize,
+                       animated=True)
+    x0, y0, x1, y1 = clock.box
+    d = inset * fig.dpi
+    clock.ox = int(round(box.x0 * width + d))
+    clock.oy = int(round(box.y1 * height - d)) - (y1 - y0)
+    # a figure image, drawn at its pixels (``Figure.add_artist`` would give it a transform)
+    fig.images.append(clock)
+    clock.set_figure(fig)
+    setattr(clock, "_remove_method", fig.images.remove)  # noqa: B010 - as Figure.figimage
+    return clock
