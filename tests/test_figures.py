@@ -14,6 +14,7 @@ import figinputs as fx
 import matplotlib
 import numpy as np
 import pytest
+from matplotlib.image import FigureImage
 from matplotlib.testing.compare import compare_images
 from PIL import Image
 
@@ -24,7 +25,7 @@ from robustjump.plots import route as proute
 from robustjump.plots import throw as pthrow
 from robustjump.plots import validation as pval
 from robustjump.plots.animation import BlitPillowWriter, animate_jump, write_jump_animation
-from robustjump.plots.clock import ClockImage, add_clock
+from robustjump.plots.clock import add_clock
 from robustjump.plots.style import (
     THETA0,
     check_formats,
@@ -370,8 +371,8 @@ def test_the_throw_animation_is_large_labelled_and_deterministic(tmp_path):
     assert a.read_bytes() == b.read_bytes()
     _animation_checks(fig, anim, a, len(frames.t), "throw_frame.png",
                       ["basket", "shoulder"], 25)
-    clocks = [im for im in fig.findobj(ClockImage)]
-    assert len(clocks) == 1 and clocks[0].get_text().startswith("t = ")
+    clocks = fig.findobj(FigureImage)
+    assert len(clocks) == 1 and np.asarray(clocks[0].get_array()).shape[2] == 3
 
 
 def test_the_route_animation_is_large_labelled_and_deterministic(tmp_path):
@@ -427,9 +428,9 @@ def test_the_clock_stamps_the_glyphs_matplotlib_renders():
     FigureCanvasAgg(fig)
     ax = fig.subplots()
     clock = add_clock(ax, columns=12, lines=2)
-    blank = np.asarray(clock.get_array()).copy()
+    blank = np.asarray(clock.image.get_array()).copy()
     clock.set_text("t =  1.25 s\nfree flight")
-    stamped = 255 - np.asarray(clock.get_array())[2:-2, 2:-2, 0].astype(float)
+    stamped = 255 - np.asarray(clock.image.get_array())[2:-2, 2:-2, 0].astype(float)
     assert clock.get_text() == "t =  1.25 s\nfree flight"
     assert np.all(blank[2:-2, 2:-2] == 255)  # empty: white inside the frame
     ref = Figure((4, 2), dpi=100, facecolor="white")

@@ -9,6 +9,7 @@ from typing import Any
 
 from robustjump.core.io import write_json
 from robustjump.plots import throw as plots
+from robustjump.plots.batch import Job, run_jobs
 from robustjump.plots.style import DPI, check_formats, save_figure
 from robustjump.throwing.pipeline import ThrowRun
 from robustjump.throwing.views import throw_views
@@ -79,7 +80,8 @@ THROW_FIGURES: tuple[str, ...] = (
 
 
 def write_throw_outputs(run: ThrowRun, out: Path, gif: bool = True, *,
-                        formats: Iterable[str] = ("png",), dpi: float = DPI) -> dict[str, Any]:
+                        formats: Iterable[str] = ("png",), dpi: float = DPI,
+                        workers: int = 2) -> dict[str, Any]:
     """Write every file of the run into ``out``; returns the summary.
 
     Parameters
@@ -93,6 +95,9 @@ def write_throw_outputs(run: ThrowRun, out: Path, gif: bool = True, *,
         The formats of each figure.
     dpi : float
         Resolution of PNG figures.
+    workers : int
+        Processes drawing the figures and the animation at once
+        (:func:`robustjump.plots.batch.run_jobs`).
     """
     out = Path(out)
     fmts = check_formats(formats)
@@ -104,10 +109,15 @@ def write_throw_outputs(run: ThrowRun, out: Path, gif: bool = True, *,
         lambda: plots.figure_throw_strobe(views.strobes["arbitrary"]),
         lambda: plots.figure_throw_torques(views.curves),
         lambda: plots.figure_throw_failure(views.curves)), strict=True))
-    for name, draw in names.items():
-        save_figure(draw(), out / f"{name}.png", fmts, dpi)
-    if gif:
-        plots.write_throw_animation(out / "throw.gif", views.frames)
+    jobs: list[Job] = []
+    if gif:  # the longest first
+        jobs.append(lambda: plots.write_throw_animation(out / "throw.gif", views.frames))
+
+    def figure_job(name: str, draw: Any) -> Job:
+        return lambda: save_figure(draw(), out / f"{name}.png", fmts, dpi)
+
+    jobs += [figure_job(name, draw) for name, draw in names.items()]
+    run_jobs(jobs, workers)
     summary = run.summary()
     write_json(out / "summary.json", summary)
     (out / "report.md").write_text(throw_report(run), "utf-8")

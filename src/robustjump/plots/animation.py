@@ -20,12 +20,13 @@ from matplotlib import animation
 from matplotlib.artist import Artist
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.image import FigureImage
 from matplotlib.patches import Circle
 from PIL import Image
 
 from robustjump.climbing.preimage import PreimageGrid
 from robustjump.plots.base import new_figure
-from robustjump.plots.clock import ClockImage, add_clock
+from robustjump.plots.clock import add_clock
 from robustjump.plots.preimage import plot_preimage
 from robustjump.plots.style import (
     HANDLERS,
@@ -78,8 +79,9 @@ class _Blitter:
         w, h = canvas.get_width_height()
         out = []
         for a in self.moving:
-            if isinstance(a, ClockImage):
-                x0, y0, x1, y1 = (float(v) for v in a.box)
+            if isinstance(a, FigureImage):  # the clock: an image at fixed pixels
+                ih, iw = np.asarray(a.get_array()).shape[:2]
+                x0, y0, x1, y1 = float(a.ox), float(a.oy), float(a.ox + iw), float(a.oy + ih)
             else:
                 bb = a.get_window_extent(renderer)
                 x0, y0, x1, y1 = bb.x0, bb.y0, bb.x1, bb.y1
@@ -132,8 +134,8 @@ class BlitPillowWriter(animation.PillowWriter):
     def grab_frame(self, **savefig_kwargs: Any) -> None:
         """Render the moving artists over the still background and keep the frame.
 
-        Only the pixels that may have changed (:attr:`_Blitter.dirty`) are mapped to the
-        palette again; the rest is the previous frame's.
+        Only the pixels that may have changed (where the moving artists are and were) are
+        mapped to the palette again; the rest is the previous frame's.
         """
         w, h = self.fig.canvas.get_width_height()
         rgba = np.asarray(self._blit.render()).reshape(h, w, 4)
@@ -274,7 +276,7 @@ def _animate(frames: JumpFrames, background: PreimageGrid | None,
                  "free flight and catch")
     settle_layout(fig)
     clock = add_clock(scene, columns=16)
-    moving.append(clock)
+    moving.append(clock.image)
     trail = max(1, int(round(0.5 / frames.frame_dt)))
     states = None if frames.states is None else np.asarray(frames.states, float).copy()
     if states is not None:

@@ -1,16 +1,15 @@
 """The clock of the animations: monospace text stamped from glyph images rendered once.
 
 Rendering a new string with FreeType at every frame is most of the cost of a blitted frame
-(the moving lines take a few milliseconds).  :class:`ClockImage` renders each character of
+(the moving lines take a few milliseconds).  :func:`add_clock` renders each character of
 a monospace font once, at the figure's resolution, and composes every frame's text from
-them with numpy; it is a :class:`~matplotlib.image.FigureImage`, drawn at a fixed pixel
+them with numpy into a :class:`~matplotlib.image.FigureImage`, drawn at a fixed pixel
 position in a white box, so the writers draw it like any other animated artist.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -20,12 +19,12 @@ from matplotlib.font_manager import FontProperties, findfont, get_font
 from matplotlib.image import FigureImage
 from numpy.typing import NDArray
 
-__all__ = ["ClockImage", "add_clock"]
+__all__ = ["Clock", "add_clock"]
 
 FONT = "DejaVu Sans Mono"
 
 
-class ClockImage(FigureImage):
+class Clock:
     """Lines of monospace text in a white box, composed from glyphs rendered once.
 
     Parameters
@@ -37,11 +36,16 @@ class ClockImage(FigureImage):
         Size of the box, in characters.
     fontsize : float
         Points.
+
+    Attributes
+    ----------
+    image : matplotlib.image.FigureImage
+        The animated artist that shows the text (add it to the artists an animation moves).
     """
 
     def __init__(self, fig: Figure, xo: int, yo: int, *, columns: int, lines: int,
-                 fontsize: float = 11.0, **kwargs: Any) -> None:
-        super().__init__(fig, offsetx=xo, offsety=yo, origin="upper", **kwargs)
+                 fontsize: float = 11.0) -> None:
+        self.image = FigureImage(fig, offsetx=xo, offsety=yo, origin="upper", animated=True)
         self._dpi = float(fig.dpi)
         self._prop = FontProperties(family=FONT, size=fontsize)
         font = get_font(findfont(self._prop))
@@ -60,8 +64,9 @@ class ClockImage(FigureImage):
     @property
     def box(self) -> tuple[int, int, int, int]:
         """``(x0, y0, x1, y1)``: the pixels the clock covers (origin lower left)."""
-        h, w = self.get_array().shape[:2]  # type: ignore[union-attr]
-        return (int(self.ox), int(self.oy), int(self.ox) + w, int(self.oy) + h)
+        h, w = np.asarray(self.image.get_array()).shape[:2]
+        return (int(self.image.ox), int(self.image.oy), int(self.image.ox) + w,
+                int(self.image.oy) + h)
 
     def _glyph(self, ch: str) -> NDArray[np.uint8]:
         if ch not in self._glyphs:
@@ -80,7 +85,7 @@ class ClockImage(FigureImage):
         return self._text
 
     def set_text(self, text: str) -> None:
-        """Show ``text`` (lines beyond the box's size are cut)."""
+        """Show ``text`` (lines and columns beyond the box's size are cut)."""
         self._text = text
         h, w = self._cell
         width = int(math.ceil(self._columns * self._advance)) + 2 * self._pad + 2
@@ -93,16 +98,16 @@ class ClockImage(FigureImage):
                 g = self._glyph(ch)
                 hh, ww = min(h, height - y), min(w, width - x)
                 np.maximum(ink[y:y + hh, x:x + ww], g[:hh, :ww], out=ink[y:y + hh, x:x + ww])
-        rgb = np.full((height, width, 3), 255, np.uint8)
+        rgb = np.empty((height, width, 3), np.uint8)
         rgb[...] = (255 - np.minimum(ink, 255)).astype(np.uint8)[..., None]
         rgb[[0, -1], :, :] = 90  # a thin grey frame
         rgb[:, [0, -1], :] = 90
-        self.set_data(rgb)
+        self.image.set_data(rgb)
 
 
 def add_clock(ax: Axes, *, columns: int = 20, lines: int = 2, fontsize: float = 11.0,
-              inset: float = 0.1) -> ClockImage:
-    """An animated :class:`ClockImage` at the upper left corner of ``ax``.
+              inset: float = 0.1) -> Clock:
+    """An animated clock at the upper left corner of ``ax``: monospace text in a white box.
 
     Call it once the figure is laid out (the clock sits at fixed pixels).
 
@@ -121,14 +126,13 @@ def add_clock(ax: Axes, *, columns: int = 20, lines: int = 2, fontsize: float = 
     ax.apply_aspect()
     box = ax.get_position()
     width, height = fig.get_size_inches() * fig.dpi
-    clock = ClockImage(fig, 0, 0, columns=columns, lines=lines, fontsize=fontsize,
-                       animated=True)
+    clock = Clock(fig, 0, 0, columns=columns, lines=lines, fontsize=fontsize)
     x0, y0, x1, y1 = clock.box
     d = inset * fig.dpi
-    clock.ox = int(round(box.x0 * width + d))
-    clock.oy = int(round(box.y1 * height - d)) - (y1 - y0)
+    clock.image.ox = int(round(box.x0 * width + d))
+    clock.image.oy = int(round(box.y1 * height - d)) - (y1 - y0)
     # a figure image, drawn at its pixels (``Figure.add_artist`` would give it a transform)
-    fig.images.append(clock)
-    clock.set_figure(fig)
-    setattr(clock, "_remove_method", fig.images.remove)  # noqa: B010 - as Figure.figimage
+    fig.images.append(clock.image)
+    clock.image.set_figure(fig)
+    setattr(clock.image, "_remove_method", fig.images.remove)  # noqa: B010 - as figimage
     return clock

@@ -283,7 +283,7 @@ def _animate(field: Field, frames: TraverseFrames, route: Route, picks: Sequence
                  "and free flight (damping after each catch not drawn)")
     figure_legend(fig, handles, ncols=3)
     clock = add_clock(ax, columns=24)
-    moving: list[Artist] = [bar, ends, clock]
+    moving: list[Artist] = [bar, ends, clock.image]
 
     def update(i: int) -> list[Artist]:
         a, b = frames.p1[i], frames.p2[i]

@@ -349,7 +349,7 @@ def _animate(frames: ThrowFrames, size: tuple[float, float],
                  f"(the window's middle), the ball {outcome}")
     figure_legend(fig, handles, ncols=3)
     clock = add_clock(ax, columns=24)
-    moving: list[Artist] = [links, trail, ball, clock]
+    moving: list[Artist] = [links, trail, ball, clock.image]
     first_flight = int(np.argmax(frames.released)) if np.any(frames.released) else len(
         frames.t)
 
