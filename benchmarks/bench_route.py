@@ -5,11 +5,12 @@ in the same run:
 
 * one jump evaluation on one core (global window on the route's grid, two swings from rest,
   Monte-Carlo with ``route.samples`` = 2000 per plan): wall time per jump (mean, median,
-  largest), in this process, after one warm-up jump with a window (imports and compiled
-  kernels, paid once per process);
-* jumps per second on a LocalCluster of 1 worker and of 2 workers (one thread each), the
-  same jumps, no cache, measured from the first submission to the last result (the
-  clusters are started, and their workers warmed up on one jump, beforehand); the speed-up;
+  largest), in this process pinned to one CPU (the catch test's threads share it), after
+  one warm-up jump with a window (imports and compiled kernels, paid once per process);
+* jumps per second on a LocalCluster of 1 worker and of 2 workers (one thread each, worker
+  ``i`` pinned to CPU ``i``), the same jumps, no cache, measured from the first submission
+  to the last result (the clusters are started, and their workers warmed up on one jump,
+  beforehand); the speed-up;
 * window quality: the route's coarse grid against a finer one (``--fine`` cells, 16 starts,
   beam 64, 2000 shots, 30 SCP iterations): window steps, grid bound and catch probability
   on the same jumps.
@@ -22,13 +23,27 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import statistics
 import time
+from typing import Any
 
 from robustjump.config import section_to_dict
 from robustjump.routes.config import RouteConfig
 from robustjump.routes.distributed import candidates, evaluate_task, local_client
 from robustjump.routes.jump import evaluate_jump
+
+
+def _pin(cpu: int) -> None:
+    """Run this process on the ``cpu``-th allowed CPU only (where the OS allows it)."""
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[cpu]})
+
+
+def _pin_workers(client: Any) -> None:
+    """Pin worker ``i`` (in address order) to CPU ``i``."""
+    for i, address in enumerate(sorted(client.scheduler_info()["workers"])):
+        client.run(_pin, i, workers=[address])
 
 
 def _pick(jobs: list, n: int) -> list:
@@ -48,6 +63,9 @@ def main() -> None:
     sc, rp = cfg.scenario, cfg.route
     jobs = _pick(list(candidates(cfg.build_field(), sc).jumps), args.jumps)
 
+    cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+    if "core" in args.parts:
+        _pin(0)
     warm = jobs[0]
     for warm in jobs:  # warm-up: imports and compiled kernels, once per process
         if evaluate_jump(sc, warm[0], warm[1], rp).status == "ok":
@@ -65,12 +83,16 @@ def main() -> None:
         print(f"one core: {per:.3f} s per jump over {len(jobs)} jumps (median "
               f"{statistics.median(times):.3f} s, largest {max(times):.3f} s; {len(ok)} with a "
               f"window; {rp.samples} Monte-Carlo samples per plan)")
+    if cpus:
+        os.sched_setaffinity(0, set(cpus))
 
     rates = {}
     scd, rpd = sc.to_dict(), section_to_dict(rp)
     for workers in (1, 2) if "dask" in args.parts else ():
         with local_client(workers) as client:
             client.wait_for_workers(workers)
+            if cpus:
+                _pin_workers(client)
             client.gather([client.submit(evaluate_task, scd, list(warm[0]), warm[1], rpd, None,
                                          workers=[w], pure=False)  # one warm-up per worker
                            for w in client.scheduler_info()["workers"]])
