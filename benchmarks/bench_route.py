@@ -10,10 +10,11 @@ in the same run:
 * jumps per second on a LocalCluster of 1 worker and of 2 workers (one thread each, worker
   ``i`` pinned to CPU ``i``), the same jumps, no cache, measured from the first submission
   to the last result (the clusters are started, and their workers warmed up on one jump,
-  beforehand); the speed-up;
+  beforehand), with the workers' CPU time per jump and the cores they kept busy; the
+  speed-up;
 * window quality: the route's coarse grid against a finer one (``--fine`` cells, 16 starts,
   beam 64, 2000 shots, 30 SCP iterations): window steps, grid bound and catch probability
-  on the same jumps.
+  on the same jumps, those with the shortest coarse windows first.
 
 Run:  python benchmarks/bench_route.py [--jumps N] [--fine NX NY] [--quality M]
           [--parts core dask quality]
@@ -96,12 +97,18 @@ def main() -> None:
             client.gather([client.submit(evaluate_task, scd, list(warm[0]), warm[1], rpd, None,
                                          workers=[w], pure=False)  # one warm-up per worker
                            for w in client.scheduler_info()["workers"]])
+            cpu0 = client.run(time.process_time)
             t0 = time.perf_counter()
             futs = [client.submit(evaluate_task, scd, list(off), end, rpd, None, pure=False)
                     for off, end in jobs]
             client.gather(futs)
-            rates[workers] = len(jobs) / (time.perf_counter() - t0)
-        print(f"{workers} worker(s): {rates[workers]:.2f} jumps/s")
+            wall = time.perf_counter() - t0
+            cpu = sum(client.run(time.process_time)[w] - c for w, c in cpu0.items())
+            rates[workers] = len(jobs) / wall
+        # CPU time of the worker processes: on a shared machine the speed-up is bounded by
+        # the CPU the workers were given ("cores busy")
+        print(f"{workers} worker(s): {rates[workers]:.2f} jumps/s ({cpu / len(jobs):.3f} CPU-s "
+              f"per jump, {cpu / wall:.2f} cores busy)")
     if rates:
         print(f"speed-up with 2 workers: {rates[2] / rates[1]:.2f}")
     if "quality" not in args.parts:
@@ -110,7 +117,9 @@ def main() -> None:
     fine = dataclasses.replace(rp, resolution=tuple(args.fine), starts=16, beam_width=64,
                                shots=2000, scp_max_iter=30)
     print(f"window quality, route grid {list(rp.resolution)} vs {list(args.fine)}:")
-    for r in [r for r in ok][: args.quality]:
+    # the shortest coarse windows first: where the window search stops at the length the
+    # jitter needs, both grids reach it
+    for r in sorted(ok, key=lambda r: (r.window["steps"], r.offset, r.end))[: args.quality]:
         t0 = time.perf_counter()
         f = evaluate_jump(sc, r.offset, r.end, fine)
         tf = time.perf_counter() - t0
