@@ -132,7 +132,7 @@ def test_throw_collocation_is_held_to_the_blocking_limit():
     to the limit on an uninterruptible call, and that limit is settable."""
     sc = ThrowScenario.embedded()
     check_throw(sc)
-    check_throw(sc.replace(synthesis={"dt": 0.0025}))
+    check_throw(sc.replace(synthesis={"dt": 0.004}))
     small = sc.replace(synthesis={"dt": 0.0018})
     with limits.override(seconds=1e9), pytest.raises(ResourceLimitError) as info:
         check_throw(small)

@@ -16,13 +16,15 @@ import numpy as np
 from robustjump.core import limits
 from robustjump.errors import ConfigError
 from robustjump.throwing.arm import ThrowingArm
+from robustjump.throwing.release import LONGER_SWINGS
 from robustjump.throwing.scenario import ThrowScenario
 
 __all__ = ["check_throw", "collocation_size"]
 
-#: Longest swing horizon of the collocation, s, and control steps per collocation segment
+#: Longest swing horizon of the collocation, s (the longer swings the automatic release
+#: tries too), and control steps per collocation segment
 #: (:func:`robustjump.throwing.swing.smoothest_swing`'s defaults).
-_SWING_HORIZON = 0.8
+_SWING_HORIZON = max(0.8, *LONGER_SWINGS)
 _HOLD = 4
 #: SLSQP: seconds per cubed size of one iteration, iterations per solve, solves per run.
 _SLSQP_S = 1e-9
