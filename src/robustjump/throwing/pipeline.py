@@ -343,7 +343,8 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
     (:func:`robustjump.core.scp.non_convex_most_robust`) is started from the carry, and
     when its window is at least ``D`` the smoothest swing to its first state is planned
     (at most ``max_swings`` swings).  The first throw whose window, re-simulated from the
-    start, is at least ``D`` is taken; failing that, the longest.
+    start, is at least ``D`` and half the longest carry (or of ``max_steps``) is taken;
+    failing that, the longest.
 
     Parameters
     ----------
@@ -404,6 +405,7 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
             best = (carry, Throw("non_convex", start, un, dt, nn, int(res.window_steps), tn))
         return tn
 
+    enough = max(D, 0.5 * min(carries[0].duration, max_steps * dt))
     for carry, offset in window_candidates(carries, path, D):
         if swings >= max_swings:
             break
@@ -419,7 +421,7 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
         if res.time_in_preimage < D:  # kept in case no window reaches D
             short.append((-res.time_in_preimage, len(short), carry, res))
             continue
-        if attempt(carry, res) >= D:
+        if attempt(carry, res) >= enough:
             break
     if best is None or best[1].time_in_preimage_nonlinear < D:
         for neg_t, _, carry, res in sorted(short, key=lambda r: r[:2]):
