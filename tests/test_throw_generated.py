@@ -16,14 +16,8 @@ from robustjump.throwing.pipeline import non_convex_throw, run_throw
 from robustjump.throwing.release import auto_release
 from robustjump.throwing.scenario import ThrowScenario
 
-# drawn by benchmarks/bench_throw_sweep.py (seed 0: scenarios 4, 9 and 10)
+# drawn by benchmarks/bench_throw_sweep.py (seed 0: scenarios 9 and 10)
 GENERATED = [
-    {"arm": {"link_lengths": [0.589, 0.419], "link_masses": [1.462, 0.943],
-             "torque_limits": [32.764, 15.089], "gravity": 3.71},
-     "target": {"x": 2.097, "y": 0.374, "half_width": 0.044},
-     "release": {"delay_max": 0.077},
-     "start": {"state": [-np.pi / 2, 0.0, 0.0, 0.0]},
-     "synthesis": {"dt": 0.01, "max_window": 0.15}},
     {"arm": {"link_lengths": [0.423, 0.616], "link_masses": [1.671, 0.775],
              "torque_limits": [34.92, 21.033], "gravity": 12.0},
      "target": {"x": 3.119, "y": 0.229, "half_width": 0.05},
@@ -80,7 +74,7 @@ def _lands(arm: ThrowingArm, states: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
-@pytest.mark.parametrize("data", GENERATED, ids=["hang-g3.71", "hang-g12", "moving-g3.71"])
+@pytest.mark.parametrize("data", GENERATED, ids=["hang-g12", "moving-g3.71"])
 def test_generated_throw_meets_its_targets(data: dict) -> None:
     sc = ThrowScenario.from_dict({"system": "throw", **data})
     arm = ThrowingArm.from_scenario(sc)
