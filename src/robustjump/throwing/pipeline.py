@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from threadpoolctl import threadpool_limits
 
 from robustjump.core import integrate
 from robustjump.core.maneuver import input_bounds
@@ -463,6 +464,17 @@ def run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: int
     UnreachableError
         If no release state, carry or swing exists under the limits.
     """
+    # SLSQP's small dense QPs and the collocation's Jacobians lose time, and the same
+    # answer on every machine, to a multi-threaded BLAS: the whole run uses one BLAS thread
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _run_throw(scenario, samples=samples, samples_at_D=samples_at_D, delays=delays,
+                          seed=seed, scp_extra_steps=scp_extra_steps, progress=progress)
+
+
+def _run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: int = 100_000,
+               delays: Sequence[float] | None = None, seed: int = 0,
+               scp_extra_steps: int = 4, progress: Progress | None = None) -> ThrowRun:
+    """:func:`run_throw` in the caller's BLAS thread setting."""
     say = progress or (lambda _s: None)
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
