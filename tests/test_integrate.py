@@ -345,3 +345,27 @@ def test_shape_errors_name_the_argument():
         integrate.rollout(system, np.zeros(3), np.zeros((3, 2)), 0.1)
     # a one-input system takes (N,) inputs
     assert integrate.inputs_array(PointMassTarget(inputs=1), np.zeros(5)).shape == (5, 1)
+
+
+class FailingRobot(ClimbingRobot):
+    """The climber whose dynamics raise from their 50th evaluation on."""
+
+    calls = [0]
+    error: type[BaseException] = KeyboardInterrupt
+
+    def dynamics_scalar(self, x, u):
+        self.calls[0] += 1
+        if self.calls[0] >= 50:
+            raise self.error("raised in the right-hand side")
+        return super().dynamics_scalar(x, u)
+
+
+@pytest.mark.parametrize("error", [KeyboardInterrupt, ConfigError, ZeroDivisionError])
+def test_simulate_passes_on_what_the_dynamics_raise(error):
+    """DOP853 is Fortran: an exception in its callback would come back as a ValueError."""
+    robot = FailingRobot()
+    FailingRobot.calls[0] = 0
+    FailingRobot.error = error
+    with pytest.raises(error, match="right-hand side"):
+        integrate.simulate(robot, [-1.5, 0.0], np.full((20, 1), 2.0), 0.01)
+    assert FailingRobot.calls[0] == 50  # the first raise ends the integration

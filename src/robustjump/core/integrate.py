@@ -485,10 +485,34 @@ def simulate(
         held = list(uu)
     from scipy.integrate import ode  # see interval_solution
 
-    solver = ode(fun).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=100000)
+    # an exception in the right-hand side (Ctrl-C's KeyboardInterrupt above all) must not
+    # cross the Fortran integrator, which would turn it into a ValueError after seconds of
+    # stepping on: it is kept, the derivative returned as zero, the next accepted step ends
+    # the integration (solout -1) and the exception is raised here as it was
+    caught: list[BaseException] = []
+    zero = np.zeros(n)
+    held_now = [held[0] if held else None]  # the interval's input (f_params and solout clash)
+
+    def guarded(t: float, y: FloatArray) -> FloatArray:
+        if caught:
+            return zero
+        try:
+            return fun(t, y, held_now[0])
+        except BaseException as err:  # noqa: BLE001 - re-raised below, unchanged
+            caught.append(err)
+            return zero
+
+    def stop(_t: float, _y: FloatArray) -> int:
+        return -1 if caught else 0
+
+    solver = ode(guarded).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=100000)
+    solver.set_solout(stop)
     for k in range(N):
-        solver.set_initial_value(states[k], 0.0).set_f_params(held[k])
+        held_now[0] = held[k]
+        solver.set_initial_value(states[k], 0.0)
         states[k + 1] = solver.integrate(dt)
+        if caught:
+            raise caught[0]
         if not solver.successful():  # pragma: no cover - smooth bounded dynamics
             raise RobustJumpError(f"integration failed in control interval {k}")
     return Simulation(dt, uu, states, None)
