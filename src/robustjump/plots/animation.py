@@ -11,7 +11,7 @@ here computes the motion.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -170,6 +170,22 @@ class BlitFFMpegWriter(animation.FFMpegWriter):
         """Render the moving artists over the still background and pipe the frame."""
         proc: Any = getattr(self, "_proc")  # noqa: B009 - the ffmpeg process of the base class
         proc.stdin.write(bytes(self._blit.render()))
+
+
+def save_animation(make: Callable[[], animation.FuncAnimation], gif: Path, fps: int,
+                   dpi: float, mp4: bool) -> list[Path]:
+    """Save the animation that ``make()`` builds as ``gif`` (:class:`BlitPillowWriter`) and,
+    with ``mp4`` and ffmpeg installed, built afresh as an MP4 beside it
+    (:class:`BlitFFMpegWriter`), in the common style.  Returns the files written."""
+    written = []
+    with style_context():
+        make().save(gif, writer=BlitPillowWriter(fps=fps), dpi=dpi)
+        written.append(gif)
+        if mp4 and animation.writers.is_available("ffmpeg"):
+            out = gif.with_suffix(".mp4")
+            make().save(out, writer=BlitFFMpegWriter(fps=fps, codec="h264"), dpi=dpi)
+            written.append(out)
+    return written
 
 
 def _scene_limits(frames: JumpFrames, pad: float = 0.35) -> tuple[np.ndarray, np.ndarray]:
@@ -333,19 +349,10 @@ def write_jump_animation(
     list of Path
         The files written.
     """
-    gif = Path(path)
     fps = max(1, int(round(1.0 / frames.frame_dt)))
-    written = []
-    with style_context():
-        fig, anim = _animate(frames, background, curves, title, (10.0, 7.2), dpi)
-        anim.save(gif, writer=BlitPillowWriter(fps=fps), dpi=dpi)
-        written.append(gif)
-        if mp4 and animation.writers.is_available("ffmpeg"):
-            fig, anim = _animate(frames, background, curves, title, (10.0, 7.2), dpi)
-            mp4_path = gif.with_suffix(".mp4")
-            anim.save(mp4_path, writer=BlitFFMpegWriter(fps=fps, codec="h264"), dpi=dpi)
-            written.append(mp4_path)
-    return written
+    return save_animation(
+        lambda: _animate(frames, background, curves, title, (10.0, 7.2), dpi)[1],
+        Path(path), fps, dpi, mp4)
 
 
 def write_jump_gif(path: str | Path, frames: JumpFrames, *, title: str = "",

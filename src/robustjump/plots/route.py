@@ -25,7 +25,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from robustjump.plots.animation import BlitFFMpegWriter, BlitPillowWriter, frame_canvas
+from robustjump.plots.animation import frame_canvas, save_animation
 from robustjump.plots.base import axes_or_new, new_figure
 from robustjump.plots.clock import add_clock
 from robustjump.plots.style import (
@@ -327,18 +327,8 @@ def write_route_animation(path: str | Path, field: Field, frames: TraverseFrames
     size = int(frames.t.size)
     picks = [int(i) for i in np.unique(np.linspace(0, size - 1, min(size, max_frames))
                                        .round().astype(int))]
-    gif = Path(path)
-    written = []
-    with style_context():
-        _, anim = _animate(field, frames, route, picks, (12.0, 7.2), dpi)
-        anim.save(gif, writer=BlitPillowWriter(fps=fps), dpi=dpi)
-        written.append(gif)
-        if mp4 and animation.writers.is_available("ffmpeg"):
-            _, anim = _animate(field, frames, route, picks, (12.0, 7.2), dpi)
-            out = gif.with_suffix(".mp4")
-            anim.save(out, writer=BlitFFMpegWriter(fps=fps, codec="h264"), dpi=dpi)
-            written.append(out)
-    return written
+    return save_animation(lambda: _animate(field, frames, route, picks, (12.0, 7.2), dpi)[1],
+                          Path(path), fps, dpi, mp4)
 
 
 def write_traverse_gif(path: str | Path, field: Field, frames: TraverseFrames, route: Route,

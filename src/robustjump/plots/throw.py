@@ -26,7 +26,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from robustjump.plots.animation import BlitFFMpegWriter, BlitPillowWriter, frame_canvas
+from robustjump.plots.animation import frame_canvas, save_animation
 from robustjump.plots.base import new_figure
 from robustjump.plots.clock import add_clock
 from robustjump.plots.preimage import EDGE, FILL
@@ -387,16 +387,6 @@ def write_throw_animation(path: str | Path, frames: ThrowFrames, *, mp4: bool = 
     list of Path
         The files written.
     """
-    gif = Path(path)
     fps = max(1, int(round(1.0 / frames.frame_dt)))
-    written = []
-    with style_context():
-        fig, anim = _animate(frames, (10.0, 7.2), dpi)
-        anim.save(gif, writer=BlitPillowWriter(fps=fps), dpi=dpi)
-        written.append(gif)
-        if mp4 and animation.writers.is_available("ffmpeg"):
-            fig, anim = _animate(frames, (10.0, 7.2), dpi)
-            out = gif.with_suffix(".mp4")
-            anim.save(out, writer=BlitFFMpegWriter(fps=fps, codec="h264"), dpi=dpi)
-            written.append(out)
-    return written
+    return save_animation(lambda: _animate(frames, (10.0, 7.2), dpi)[1], Path(path), fps, dpi,
+                          mp4)
