@@ -17,7 +17,6 @@ from robustjump.commands.common import (
 from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks
 from robustjump.core.io import staged_output, write_json
-from robustjump.errors import ConfigError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -69,10 +68,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the pipeline and write its files."""
     from robustjump.commands import reproduce_throw
 
-    if reproduce_throw.chosen_system(args) == "throw":
-        for flag, value in (("--headroom", args.headroom), ("--margin", args.margin)):
-            if value is not None:
-                raise ConfigError(f"{flag} applies to the climbing robot, not to the throw")
+    if reproduce_throw.chosen_system(args) == "throw":  # it refuses the climber's options
         return reproduce_throw.run(args)
     checks.integer(args.resolution, "--resolution", 10)
     formats, dpi = figure_options(args)
