@@ -342,7 +342,7 @@ def write_jump_animation(
     mp4 : bool
         Also write the MP4 when ffmpeg is installed.
     dpi : float
-        Pixels per inch (the figure is 11.2 x 7.2 inches: 1120 x 720 pixels at 100).
+        Pixels per inch (the figure is 10 x 7.2 inches: 1000 x 720 pixels at 100).
 
     Returns
     -------
