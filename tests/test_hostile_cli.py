@@ -291,6 +291,20 @@ def test_read_only_out_is_refused_before_any_work(tmp_path, monkeypatch, cmd):
     assert_refused(res, 2, ("--out", "not writable"), seconds=3.0)
 
 
+@pytest.mark.parametrize("value", ["", "   "])
+@pytest.mark.parametrize("cmd", [["reproduce"], ["reproduce", "--system", "throw"], ["plan"],
+                                 ["validate"], ["preimage"], ["route"]])
+def test_empty_config_is_refused_naming_config(tmp_path, plans_dir, cmd, value):
+    """An empty --config never falls back to the embedded scenario, in every command."""
+    argv = [*cmd, "--config", value, "--out", str(tmp_path / "o")]
+    if cmd == ["validate"]:
+        argv += ["--plans", str(plans_dir), "--samples", "10"]
+    res = run_inprocess(argv)
+    assert_refused(res, 2, ("--config", "empty path"), seconds=3.0)
+    assert not (tmp_path / "o").exists()
+    assert sorted(p.name for p in plans_dir.iterdir()) == ["summary.json"]
+
+
 # --------------------------------------------------------------------------- validate inputs
 @pytest.fixture(scope="module")
 def plan_entry():

@@ -305,3 +305,28 @@ def test_paper_scenario_linearised_window():
     assert_trajectory_valid(res, system, region, np.array([-5.0]), np.array([5.0]))
     assert cvx_window(system, region, np.array([-5.0]), np.array([5.0]), res.steps + 1)[0] \
         == "infeasible"
+
+
+@pytest.mark.parametrize("call", ["feasible", "robust", "precise"])
+def test_an_undecided_solver_is_a_solver_error_with_exit_3(monkeypatch, call):
+    """HiGHS stopping without an answer is neither a proof of infeasibility nor a bug."""
+    from robustjump.core import synthesis
+    from robustjump.core.solvers import LPResult
+    from robustjump.errors import EXIT_NO_ANSWER, RobustJumpError, SolverError, exit_status
+
+    system, region, lo, hi = drift_line()
+    monkeypatch.setattr(synthesis, "_qp_daqp", lambda *a, **k: ("failed", None, None))
+    monkeypatch.setattr(synthesis, "_qp_highs", lambda *a, **k: ("Time limit reached", None))
+    monkeypatch.setattr(synthesis, "solve_lp",
+                        lambda *a, **k: LPResult("Time limit reached", None, np.nan))
+    with pytest.raises(SolverError, match="HiGHS") as err:
+        if call == "feasible":
+            feasible_trajectory(system, region, lo, hi, 3)
+        elif call == "robust":
+            most_robust(system, region, lo, hi, 20)
+        else:
+            most_precise(system, region, lo, hi, 3, [0.5])
+    assert err.value.solver == "highs" and err.value.status == "Time limit reached"
+    assert not isinstance(err.value, InfeasibleError)
+    assert isinstance(err.value, RobustJumpError) and isinstance(err.value, RuntimeError)
+    assert exit_status(err.value) == EXIT_NO_ANSWER

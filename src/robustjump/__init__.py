@@ -37,6 +37,7 @@ from robustjump.errors import (
     PlanningError,
     RegionError,
     RobustJumpError,
+    SolverError,
     UnreachableError,
 )
 
@@ -58,6 +59,7 @@ __all__ = [
     "UnreachableError",
     "CertificationError",
     "PlanningError",
+    "SolverError",
     "DependencyError",
     "AffineSystem",
     "ContinuousAffineSystem",

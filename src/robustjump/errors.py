@@ -20,6 +20,7 @@ __all__ = [
     "CertificationError",
     "PlanningError",
     "UnreachableStateError",
+    "SolverError",
     "DependencyError",
     "ResourceLimitError",
     "OutputError",
@@ -152,6 +153,29 @@ class UnreachableStateError(UnreachableError, PlanningError):
     """
 
 
+class SolverError(RobustJumpError, RuntimeError):
+    """A numerical solver (HiGHS, DAQP) could not decide a well-posed problem.
+
+    The question is valid but got no answer: the solver stopped on a limit or on numerical
+    trouble, without a solution and without a proof of infeasibility. It is not an
+    :class:`InfeasibleError`, so no caller takes it for a proof that no solution exists.
+
+    Parameters
+    ----------
+    message : str
+        Human-readable reason, naming the problem and the solver's status.
+    solver : str
+        The solver that failed (``"highs"``, ``"daqp"``).
+    status : str
+        The solver's own status text.
+    """
+
+    def __init__(self, message: str, solver: str = "", status: str = ""):
+        super().__init__(message)
+        self.solver = solver
+        self.status = status
+
+
 class DependencyError(RobustJumpError, ImportError):
     """An optional or required third-party package is missing or broken."""
 
@@ -192,7 +216,7 @@ def exit_status(err: BaseException) -> int:
     :class:`OutputError`, :class:`ResourceLimitError`); :data:`EXIT_NO_ANSWER` (3) for a
     valid question without an answer (:class:`UnreachableError`,
     :class:`InfeasibleError`, :class:`PlanningError`, :class:`CertificationError`,
-    :class:`RegionError`); :data:`EXIT_INTERRUPTED` (130) for :class:`KeyboardInterrupt`;
+    :class:`RegionError`, :class:`SolverError`); :data:`EXIT_INTERRUPTED` (130) for :class:`KeyboardInterrupt`;
     :data:`EXIT_INTERNAL` (1) for anything else.  An error that wraps a cause (a failed
     pipeline step) takes the status of its cause.
     """
@@ -202,7 +226,7 @@ def exit_status(err: BaseException) -> int:
     if isinstance(err, RobustJumpError) and isinstance(cause, BaseException) and cause is not err:
         return exit_status(cause)
     if isinstance(err, (UnreachableError, InfeasibleError, PlanningError, CertificationError,
-                        RegionError)):
+                        RegionError, SolverError)):
         return EXIT_NO_ANSWER
     if isinstance(err, (ConfigError, DimensionError)):
         return EXIT_BAD_INPUT

@@ -122,6 +122,31 @@ def output_folder(value: str | Path, name: str = "--out") -> Path:
     return check_output_dir(value, name)
 
 
+def config_path(args: argparse.Namespace, default: str = "the embedded paper scenario"
+                ) -> str | None:
+    """The path given with ``--config``, or ``None`` when it was omitted.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments (``args.config`` may be missing).
+    default : str
+        What the command uses without ``--config``, for the message.
+
+    Raises
+    ------
+    ConfigError
+        If ``--config`` is given but empty or blank.
+    """
+    path = getattr(args, "config", None)
+    if path is None:
+        return None
+    if not str(path).strip():
+        raise ConfigError(f"--config: empty path; name a TOML file or omit --config for "
+                          f"{default}")
+    return str(path)
+
+
 def load_scenario(args: argparse.Namespace) -> Scenario:
     """The scenario named by ``--config``, or the paper preset.
 
@@ -130,11 +155,8 @@ def load_scenario(args: argparse.Namespace) -> Scenario:
     ConfigError
         If ``--config`` is given but empty, or the file is unusable.
     """
-    path = getattr(args, "config", None)
+    path = config_path(args)
     if path is not None:
-        if not str(path).strip():
-            raise ConfigError("--config: empty path; name a scenario TOML file or omit "
-                              "--config for the embedded paper scenario")
         return Scenario.from_toml(path)
     return Scenario.paper()
 

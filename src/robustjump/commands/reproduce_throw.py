@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from robustjump.commands.common import output_folder, show_progress
+from robustjump.commands.common import config_path, output_folder, show_progress
 from robustjump.config import read_toml
 from robustjump.core.io import staged_output
 from robustjump.errors import ConfigError
@@ -28,10 +28,12 @@ def chosen_system(args: argparse.Namespace) -> str:
     """
     from robustjump.scenarios import system_of
 
-    declared = system_of(read_toml(args.config)) if getattr(args, "config", None) else None
+    path = config_path(args, "the embedded scenario")
+    table = read_toml(path) if path is not None else None
+    declared = system_of(table) if table is not None else None
     given = getattr(args, "system", None)
-    if given and declared and "system" in read_toml(args.config) and given != declared:
-        raise ConfigError(f"--system {given} contradicts system = {declared!r} in {args.config}")
+    if given and declared and table is not None and "system" in table and given != declared:
+        raise ConfigError(f"--system {given} contradicts system = {declared!r} in {path}")
     return given or declared or "climbing"
 
 
@@ -49,8 +51,8 @@ def run(args: argparse.Namespace) -> int:
                               "to the throw (--system throw)")
     formats, dpi = figure_options(args)
     out = output_folder(args.out)
-    scenario = (ThrowScenario.from_toml(args.config) if getattr(args, "config", None)
-                else ThrowScenario.embedded())
+    path = config_path(args, "the embedded throw")
+    scenario = ThrowScenario.from_toml(path) if path is not None else ThrowScenario.embedded()
     check_throw(scenario)
     t0 = time.perf_counter()
     shown = show_progress(args)

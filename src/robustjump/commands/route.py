@@ -7,7 +7,7 @@ import json
 import time
 from pathlib import Path
 
-from robustjump.commands.common import output_folder, show_progress
+from robustjump.commands.common import config_path, output_folder, show_progress
 from robustjump.commands.figopts import add_figure_args, figure_options
 from robustjump.core import checks, limits
 from robustjump.core.io import staged_output, write_json
@@ -75,8 +75,8 @@ def run(args: argparse.Namespace) -> int:
         _check_address(args.scheduler)
     formats, dpi = figure_options(args)
     out = output_folder(args.out)
-    cfg = (RouteConfig.from_toml(args.config) if args.config is not None
-           else RouteConfig.embedded())
+    path = config_path(args, "the embedded field")
+    cfg = RouteConfig.from_toml(path) if path is not None else RouteConfig.embedded()
     check_field(cfg)
     field = cfg.build_field()
     check_jumps(cfg, field)

@@ -10,6 +10,7 @@ from pathlib import Path
 from robustjump.climbing import budget
 from robustjump.commands.common import (
     add_config_arg,
+    config_path,
     load_scenario,
     note,
     output_folder,
@@ -81,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
         checks.integer(args.seed, "--seed", 0, 2**64 - 1)
     if args.out is not None:
         output_folder(args.out)
+    given = config_path(args, "the scenario stored with the plans")
     sources = [Path(p) for p in args.plans]
     for src in sources:
         if not src.exists():
@@ -90,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
                 f"--out {src}` or `robustjump plan` first"
             )
     plan_set = load_plans(sources)
-    if args.config:
+    if given is not None:
         scenario = load_scenario(args)
         if (scenario.robot, scenario.jump) != (plan_set.scenario.robot, plan_set.scenario.jump):
             note(args, "the robot or jump of --config differ from those the plans were made "

@@ -83,7 +83,7 @@ from robustjump.errors import (
     EmptyRegionError,
     InfeasibleError,
     RegionError,
-    RobustJumpError,
+    SolverError,
 )
 
 __all__ = [
@@ -461,7 +461,8 @@ def _lp_feasible(ws: _Workspace, n: int, u_lo: FloatArray, u_hi: FloatArray) -> 
         np.concatenate([np.full(nx, np.inf), np.tile(u_hi, n)]),
     )
     if res.status not in ("optimal", "infeasible"):
-        raise RobustJumpError(f"HiGHS could not decide feasibility of {n} steps ({res.status})")
+        raise SolverError(f"HiGHS could not decide feasibility of {n} steps ({res.status})",
+                          solver="highs", status=res.status)
     return res.status == "optimal"
 
 
@@ -671,9 +672,9 @@ def _min_norm(prob: Problem, ws: _Workspace, n: int, tol: float, known_feasible:
         status, z = _qp_highs(ws, n, prob.u_lo, prob.u_hi)
         solver = "highs"
         if status != "optimal":
-            raise RobustJumpError(
+            raise SolverError(
                 f"neither DAQP nor HiGHS solved the {n}-step minimum-norm problem "
-                f"(HiGHS: {status})"
+                f"(HiGHS: {status})", solver="highs", status=status,
             )
     assert z is not None
     traj, solver = _verified(prob, ws, n, z, solver, tol)
@@ -1045,7 +1046,8 @@ def most_precise(
         np.concatenate([np.full(nx, np.inf), np.tile(prob.u_hi, steps), [np.inf]]),
     )
     if res.status != "optimal":
-        raise RobustJumpError(f"the most-precise LP did not solve (HiGHS status {res.status!r})")
+        raise SolverError(f"the most-precise LP did not solve (HiGHS status {res.status!r})",
+                          solver="highs", status=res.status)
     assert res.x is not None
     gamma = float(res.x[-1])
     scaled = prob.region.scale(gamma, xc)
