@@ -216,9 +216,9 @@ def exit_status(err: BaseException) -> int:
     :class:`OutputError`, :class:`ResourceLimitError`); :data:`EXIT_NO_ANSWER` (3) for a
     valid question without an answer (:class:`UnreachableError`,
     :class:`InfeasibleError`, :class:`PlanningError`, :class:`CertificationError`,
-    :class:`RegionError`, :class:`SolverError`); :data:`EXIT_INTERRUPTED` (130) for :class:`KeyboardInterrupt`;
-    :data:`EXIT_INTERNAL` (1) for anything else.  An error that wraps a cause (a failed
-    pipeline step) takes the status of its cause.
+    :class:`RegionError`, :class:`SolverError`); :data:`EXIT_INTERRUPTED` (130) for
+    :class:`KeyboardInterrupt`; :data:`EXIT_INTERNAL` (1) for anything else.  An error
+    that wraps a cause (a failed pipeline step) takes the status of its cause.
     """
     if isinstance(err, KeyboardInterrupt):
         return EXIT_INTERRUPTED
