@@ -63,6 +63,7 @@ RC: dict[str, Any] = {
     "font.family": "DejaVu Sans",
     "font.size": 9.0,
     "axes.titlesize": 10.0,
+    "axes.titley": 1.0,  # titles placed by settle_layout, not moved at each drawing
     "axes.labelsize": 9.0,
     "figure.titlesize": 11.0,
     "legend.fontsize": 7.5,
@@ -344,6 +345,11 @@ def settle_layout(fig: Figure) -> None:
     left_need = [_ytick_width(renderer, a, dpi) + (label_h if a.get_ylabel() else 0.0)
                  + 3 * _GAP for a in axes]
     title_h = max(_extent(renderer, a.title, dpi)[1] for a in axes)
+    # the y offset texts ("1e-3", set by the formatter in _ytick_width): their titles go above
+    lifted = [bool(a.title.get_text()) and bool(a.yaxis.get_major_formatter().get_offset())
+              for a in axes]
+    if any(lifted):
+        title_h += tick_h
     sup = fig.get_suptitle()
     sup_h = _extent(renderer, getattr(fig, "_suptitle", None), dpi)[1] if sup else 0.0
     right = 0.2
@@ -366,8 +372,10 @@ def settle_layout(fig: Figure) -> None:
     ah = max(0.5, (height - top - bottom - (nrows - 1) * gap_y) / nrows)
     fig.subplots_adjust(left=left / width, right=1.0 - right / width, top=1.0 - top / height,
                         bottom=bottom / height, wspace=gap_x / aw, hspace=gap_y / ah)
-    for a in axes:
+    for a, lift in zip(axes, lifted, strict=True):
         box = a.get_position()
+        if lift:
+            a.title.set_y(1.0 + tick_h / (box.height * height))
         tw = _extent(renderer, a.title, dpi)[0]
         if tw > box.width * width and ncols == 1:  # a title wider than its axes: centred
             centre = min(max(0.5 * width, 0.5 * tw + _GAP), width - 0.5 * tw - _GAP)

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.patches import StepPatch
 
 from robustjump.core.plan import Plan
 from robustjump.plots.base import axes_or_new, new_figure
@@ -64,8 +65,10 @@ def plot_torque(
     edges = np.arange(u.size + 1) * plan.dt
     out: dict[str, Any] = {}
     c = colour or plan_colour(plan.label)
-    out["torque"] = ax.stairs(u, edges, color=c, lw=1.3,
-                              label=label or f"torque: {plan_name(plan.label)}")
+    # ``ax.stairs`` without its data-limit pass over every step (the limits are set below)
+    out["torque"] = ax.add_artist(StepPatch(u, edges, baseline=0, fill=False, edgecolor=c,
+                                            lw=1.3,
+                                            label=label or f"torque: {plan_name(plan.label)}"))
     out["limits"] = [
         ax.axhline(upper, color="k", ls="--", lw=0.9, label="torque limits"),
         ax.axhline(lower, color="k", ls="--", lw=0.9, label="_torque limits"),
@@ -104,7 +107,8 @@ def figure_torques(plans: Mapping[str, Plan], *, lower: float, upper: float) -> 
     ncols = 1 if n == 1 else 2
     nrows = math.ceil(n / ncols)
     fig = new_figure((11.0 if ncols == 2 else 7.0, 1.2 + 2.2 * nrows))
-    axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False)).ravel()
+    grid = fig.add_gridspec(nrows, ncols)
+    axes = [fig.add_subplot(grid[k // ncols, k % ncols]) for k in range(n)]
     seen: dict[str, Any] = {}
     for ax, name in zip(axes, names, strict=False):
         plan = plans[name]
@@ -118,7 +122,7 @@ def figure_torques(plans: Mapping[str, Plan], *, lower: float, upper: float) -> 
                        drawn.get("detach")):
             if artist is not None:
                 seen.setdefault(artist.get_label(), artist)
-    for ax in axes[len(names):]:
+    for ax in axes[len(names):]:  # no plan: one empty panel, hidden
         ax.set_visible(False)
     handles = list(seen.values())
     fig.legend(handles, list(seen), loc="outside lower center",
