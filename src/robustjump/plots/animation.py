@@ -117,6 +117,33 @@ class _Blitter:
         return canvas.buffer_rgba()
 
 
+class _PaletteMap:
+    """Each RGB colour to its index in a fixed palette, as Pillow maps it, remembered.
+
+    A colour met for the first time is mapped by Pillow (nearest palette colour, no
+    dithering: each pixel on its own); later it is looked up, so a frame costs a few array
+    operations.
+    """
+
+    def __init__(self, palette: Image.Image) -> None:
+        self.palette = palette
+        self._index = np.zeros(1 << 24, np.uint8)  # by 0xBBGGRR; pages filled as used
+        self._known = np.zeros(1 << 24, bool)
+
+    def __call__(self, pixels: np.ndarray) -> np.ndarray:
+        """The palette indices of RGBA pixels read as little-endian uint32 (alpha ignored)."""
+        key = pixels & 0xFFFFFF  # 0xBBGGRR
+        new = np.unique(key[~self._known[key]])
+        if new.size:
+            colours = np.stack([new & 255, (new >> 8) & 255, new >> 16], axis=-1)
+            strip = Image.fromarray(colours.astype(np.uint8)[None])
+            self._index[new] = np.asarray(strip.quantize(palette=self.palette,
+                                                         dither=Image.Dither.NONE))[0]
+            self._known[new] = True
+        out: np.ndarray = self._index[key]
+        return out
+
+
 class BlitPillowWriter(animation.PillowWriter):
     """:class:`~matplotlib.animation.PillowWriter` that blits, on one fixed palette.
 
@@ -128,8 +155,9 @@ class BlitPillowWriter(animation.PillowWriter):
         """Prepare the writer (see :meth:`matplotlib.animation.AbstractMovieWriter.setup`)."""
         super().setup(fig, outfile, dpi)
         self._blit = _Blitter(fig)
-        self._palette: Image.Image | None = None
-        self._images: list[Image.Image] = []
+        self._first: Image.Image | None = None
+        self._map: _PaletteMap | None = None
+        self._frames: list[np.ndarray] = []
 
     def grab_frame(self, **savefig_kwargs: Any) -> None:
         """Render the moving artists over the still background and keep the frame.
@@ -139,23 +167,31 @@ class BlitPillowWriter(animation.PillowWriter):
         """
         w, h = self.fig.canvas.get_width_height()
         rgba = np.asarray(self._blit.render()).reshape(h, w, 4)
-        if self._palette is None:
+        if self._map is None:
             rgb = Image.fromarray(np.ascontiguousarray(rgba[..., :3]))
-            self._palette = rgb.quantize(255, method=Image.Quantize.MEDIANCUT,
-                                         dither=Image.Dither.NONE)
-            self._images.append(rgb.quantize(palette=self._palette, dither=Image.Dither.NONE))
+            palette = rgb.quantize(255, method=Image.Quantize.MEDIANCUT,
+                                   dither=Image.Dither.NONE)
+            self._first = rgb.quantize(palette=palette, dither=Image.Dither.NONE)
+            self._map = _PaletteMap(palette)
+            self._frames.append(np.asarray(self._first))
             return
-        frame = self._images[-1].copy()
-        for x0, y0, x1, y1 in self._blit.dirty:
-            part = Image.fromarray(np.ascontiguousarray(rgba[y0:y1, x0:x1, :3]))
-            frame.paste(part.quantize(palette=self._palette, dither=Image.Dither.NONE),
-                        (x0, y0))
-        self._images.append(frame)
+        frame = self._frames[-1].copy()
+        pixels = rgba.view("<u4")[..., 0]
+        for x0, y0, x1, y1 in dict.fromkeys(self._blit.dirty):
+            frame[y0:y1, x0:x1] = self._map(pixels[y0:y1, x0:x1])
+        self._frames.append(frame)
 
     def finish(self) -> None:
         """Write the GIF."""
-        self._images[0].save(self.outfile, save_all=True, append_images=self._images[1:],
-                             duration=int(round(1000.0 / self.fps)), loop=0, optimize=False)
+        first = self._first
+        assert first is not None
+        images = [first]
+        for frame in self._frames[1:]:
+            image = first.copy()  # the first frame's palette, the frame's indices
+            image.frombytes(frame.tobytes())
+            images.append(image)
+        images[0].save(self.outfile, save_all=True, append_images=images[1:],
+                       duration=int(round(1000.0 / self.fps)), loop=0, optimize=False)
 
 
 class BlitFFMpegWriter(animation.FFMpegWriter):

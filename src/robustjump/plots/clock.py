@@ -10,6 +10,7 @@ position in a white box, so the writers draw it like any other animated artist.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -22,6 +23,41 @@ from numpy.typing import NDArray
 __all__ = ["Clock", "add_clock"]
 
 FONT = "DejaVu Sans Mono"
+
+
+class _Stamp(FigureImage):
+    """A :class:`~matplotlib.image.FigureImage` of opaque RGB pixels, copied as they are.
+
+    On a raster canvas at the figure's resolution the pixels are handed to the renderer
+    unchanged (what :meth:`~matplotlib.image.FigureImage.make_image` would compute, without
+    its resampling pass); elsewhere (vector output, another resolution) it draws as a
+    figure image.
+    """
+
+    _rgba: NDArray[np.uint8] | None = None
+
+    def set_data(self, A: Any) -> None:
+        """Set the pixels (an ``(h, w, 3)`` uint8 array)."""
+        super().set_data(A)
+        rgb = np.asarray(A)
+        rgba = np.dstack([rgb, np.full(rgb.shape[:2], 255, np.uint8)])
+        # the rows bottom up, as a figure image of origin "upper" hands them to the renderer
+        self._rgba = np.ascontiguousarray(rgba[::-1])
+
+    def draw(self, renderer: Any) -> None:
+        """Copy the pixels at their place, or draw as a figure image."""
+        fig = self.get_figure(root=True)
+        if (not isinstance(renderer, RendererAgg) or fig is None or renderer.dpi != fig.dpi
+                or self._rgba is None or self.origin != "upper" or not self.get_visible()
+                or self.get_alpha() is not None or self.get_clip_path() is not None):
+            super().draw(renderer)
+            return
+        gc = renderer.new_gc()
+        if self.get_clip_on() and self.get_clip_box() is not None:
+            gc.set_clip_rectangle(self.get_clip_box())
+        renderer.draw_image(gc, self.ox, self.oy, self._rgba)
+        gc.restore()
+        self.stale = False
 
 
 class Clock:
@@ -45,7 +81,8 @@ class Clock:
 
     def __init__(self, fig: Figure, xo: int, yo: int, *, columns: int, lines: int,
                  fontsize: float = 11.0) -> None:
-        self.image = FigureImage(fig, offsetx=xo, offsety=yo, origin="upper", animated=True)
+        self.image: FigureImage = _Stamp(fig, offsetx=xo, offsety=yo, origin="upper",
+                                         animated=True)
         self._dpi = float(fig.dpi)
         self._prop = FontProperties(family=FONT, size=fontsize)
         font = get_font(findfont(self._prop))
