@@ -189,6 +189,23 @@ def test_long_horizon_window_and_infeasible_diagnosis_match_dense():
     assert err.longest_feasible == dense.steps
 
 
+def test_long_probe_goes_to_max_steps_when_the_doubling_would_reach_it_next():
+    """After 64 feasible steps the doubling would probe 128, then 200: it probes 200 once."""
+    system, region, lo, hi = box_system(3, 2, seed=1)  # 3-D: no drift bound, plain doubling
+    tight = 0.2 * lo, 0.2 * hi  # 80 steps
+    dense = solve("dense", synthesis.most_robust, system, region, *tight, 200)
+    banded = solve("banded", synthesis.most_robust, system, region, *tight, 200)
+    lengths = [n for n, _ in banded.probes]
+    assert lengths[:8] == [1, 2, 4, 8, 16, 32, 64, 200] and 128 not in lengths
+    assert (200, False) in banded.probes
+    assert banded.steps == dense.steps == 80
+    assert banded.objective == pytest.approx(dense.objective, rel=1e-6)
+    free = solve("banded", synthesis.most_robust, system, region, lo, hi, 200)
+    assert [n for n, _ in free.probes] == [1, 2, 4, 8, 16, 32, 64, 200]
+    assert free.steps == 200 and free.reached_max_steps
+    check(free, system, region, lo, hi)
+
+
 # --------------------------------------------------------------------------- the solver
 def test_band_index_rebuilds_the_block_tridiagonal_matrix():
     rng = np.random.default_rng(0)
