@@ -115,6 +115,8 @@ INT_CASES = {
     "nominal-word": ("nominal", "theta0", '"middle"'),
     "margin-over-eps": ("nonconvex", "margin", "0.5"),
     "margin-at-eps": ("nonconvex", "margin", "0.1"),
+    "half_widths-below-tolerance": ("region", "half_widths", "[1e-9, 1e-9]"),
+    "half_widths-one-tiny": ("region", "half_widths", "[0.6, 1e-7]"),
 }
 
 

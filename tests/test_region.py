@@ -118,6 +118,17 @@ def test_iris_in_three_dimensions_excludes_every_obstacle():
     assert math.exp(res.log_dets[-1]) > 0.3
 
 
+def test_iris_in_a_domain_below_the_tolerances_is_a_region_error():
+    """A 1e-9 box about (1.3, -3): every row looks redundant; the error says so."""
+    c = np.array([1.3, -3.0])
+    domain = Polytope.from_box(c - 1e-9, c + 1e-9)
+    obstacles = c + np.array([[2e-9, 0.0], [0.0, 2e-9]])
+    with pytest.raises(RegionError, match="too few to be bounded"):
+        iris(obstacles, domain, c, max_iterations=3)
+    wide = Polytope.from_box(c - 1e-6, c + 1e-6)
+    assert iris(c + np.array([[2e-6, 0.0]]), wide, c, max_iterations=3).polytope.contains(c)
+
+
 def test_iris_keeps_required_point_and_separating_step_checks_input():
     obstacles = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
     domain = Polytope.from_box([-2.0, -2.0], [2.0, 2.0])

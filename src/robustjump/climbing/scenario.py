@@ -38,6 +38,11 @@ __all__ = [
 ]
 
 
+#: Smallest half-width of the convex subset's box (rad, rad/s): the geometric tolerances of
+#: IRIS and of the polytope operations are about 1e-9.
+MIN_HALF_WIDTH = 1e-6
+
+
 # --------------------------------------------------------------------------- checks
 def _bounded_vector(
     value: Any, name: str, size: int, *, lower: float, strict: bool
@@ -376,6 +381,10 @@ class RegionParams:
         put = functools.partial(set_field, self)
         put("half_widths", _bounded_vector(self.half_widths, "region.half_widths", 2,
                                            lower=0.0, strict=True))
+        if min(self.half_widths) < MIN_HALF_WIDTH:
+            raise ConfigError(
+                f"region.half_widths must be at least {MIN_HALF_WIDTH:g} (rad, rad/s): a "
+                f"narrower box is below the geometric tolerances, got {list(self.half_widths)}")
         F, g = self.F, self.g
         for key, val in (("F", F), ("g", g)):
             if isinstance(val, (str, bytes)) or not hasattr(val, "__len__"):

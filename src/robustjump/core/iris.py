@@ -385,6 +385,10 @@ def iris(
             termination = "containment"
             break
         best = _irredundant(Polytope(F, g))
+        if best.n_constraints <= n:
+            raise RegionError(
+                f"the IRIS polytope kept {best.n_constraints} rows in {n}-D, too few to be "
+                "bounded: the domain is too small for the geometric tolerances")
         iterations += 1
         mvie = max_volume_inscribed_ellipsoid(best.F, best.g, start=ell.scaled(0.99),
                                               gap_tol=gap_tol)
