@@ -96,7 +96,27 @@ THROW_CASES = {
     "max-window-long": ("[synthesis]\nmax_window = 100.0\n", 2, "synthesis.max_window"),
     # a valid question without an answer
     "basket-out-of-reach": ("[target]\nx = 900.0\n", 3, "unreachable"),
+    # ... refused by a proof, in seconds, not after minutes of failing swings
+    "torque-tiny": ("[arm]\ntorque_limits = [1e-6, 1e-6]\n", 3, "free-fall path"),
+    "basket-high": ("[target]\ny = 50.0\n", 3, "free-fall path"),
+    "rates-tiny": ("[arm]\njoint_rate_limits = [0.01, 0.01]\n", 3, "lands the ball"),
+    "ball-heavy": ("[arm]\nball_mass = 1000.0\n", 3, "J more than the start"),
+    "nominal-energy": ("[arm]\njoint_rate_limits = [2e4, 2e4]\n[nominal]\nrelease = "
+                       "{release}\n", 3, "J more than the start"),
 }
+
+
+def _energetic_release(y_speed: float) -> list[float]:
+    """A release state of the embedded arm landing at the basket centre with the tip rising
+    at ``y_speed`` m/s: far more energy than its torques give in any swing tried."""
+    arm = ThrowingArm()
+    q = np.array([0.3, 0.8])
+    (px, py), _ = arm.tip(np.r_[q, 0.0, 0.0])
+    t_cross = (y_speed + math.sqrt(y_speed**2 + 2 * arm.gravity * py)) / arm.gravity
+    qd = np.linalg.solve(arm.tip_jacobian(q), [(2.5 - px) / t_cross, y_speed])
+    x = np.r_[q, qd]
+    assert float(arm.goal_margin(x)) <= 0.0
+    return [float(v) for v in x]
 
 
 @pytest.mark.parametrize("case", sorted(THROW_CASES))
@@ -107,7 +127,7 @@ def test_throw_refusals(tmp_path, case):
         cfg.write_text('system = "rocket"\n')
         res = run_inprocess(["reproduce", "--config", str(cfg), "--out", str(tmp_path / "o")])
     else:
-        res = _throw(tmp_path, text)
+        res = _throw(tmp_path, text.format(release=_energetic_release(1000.0)))
     assert_refused(res, status, match)
     assert not (tmp_path / "o").exists()
 

@@ -24,8 +24,9 @@
    (:func:`robustjump.core.windowcheck.window_time_in_goal`), and estimates the success
    rate against the delay, uniform in ``[0, D']`` (:func:`success_vs_delay`).
 
-Past the end of its torques a throw holds the last torque (the convention of
-:mod:`robustjump.core.montecarlo`).
+The free-fall carries of step 3 are searched first: without one the run has no answer,
+and it is refused before any swing is planned.  Past the end of its torques a throw holds
+the last torque (the convention of :mod:`robustjump.core.montecarlo`).
 """
 
 from __future__ import annotations
@@ -61,6 +62,7 @@ from robustjump.throwing.release import (
     auto_release,
     carry_states,
     freefall_carries,
+    release_candidates,
 )
 from robustjump.throwing.scenario import ThrowScenario
 from robustjump.throwing.swing import smoothest_swing
@@ -333,10 +335,20 @@ def window_candidates(carries: Sequence[Carry], path: FloatArray, D: float,
     return [(first, 0)] + [pool[k] for k in order[:others]]
 
 
+def _no_carry(arm: ThrowingArm, rates: ArrayLike) -> UnreachableError:
+    def show(values: ArrayLike) -> str:
+        return "[" + ", ".join(f"{float(v):.4g}" for v in np.asarray(values, float)) + "]"
+
+    return UnreachableError(
+        "unreachable: the arm cannot follow any free-fall path through the basket at "
+        f"{show(arm.target)} within its joint-rate limits {show(rates)} rad/s and 90 % of "
+        f"its torque limits {show(arm.torque_limits)} N m, so no non-convex throw exists")
+
+
 def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
                      rates: ArrayLike, dt: float, D: float, *, max_steps: int,
-                     horizon: float, extra_steps: int = 4, max_swings: int = 5
-                     ) -> tuple[Carry, Throw]:
+                     horizon: float, extra_steps: int = 4, max_swings: int = 5,
+                     carries: Sequence[Carry] | None = None) -> tuple[Carry, Throw]:
     """The non-convex throw: the SCP window from a carry that a swing from ``start``
     reaches.
 
@@ -367,6 +379,9 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
         Steps the SCP may grow a carry's window by.
     max_swings : int
         Swings planned at most.
+    carries : sequence of Carry, optional
+        :func:`~robustjump.throwing.release.freefall_carries` of the arm at a sample of
+        half ``dt`` (computed when not given).
 
     Returns
     -------
@@ -381,11 +396,10 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
         If no carry exists, or no swing reaches the first state of any SCP window.
     """
     start = np.asarray(start, float)
-    carries = freefall_carries(arm, rates, sample=0.5 * dt)
+    if carries is None:
+        carries = freefall_carries(arm, rates, sample=0.5 * dt)
     if not carries:
-        raise UnreachableError(
-            "unreachable: the arm cannot follow any free-fall path through the basket "
-            f"at {list(arm.target)} within its rate and torque limits")
+        raise _no_carry(arm, rates)
     best: tuple[Carry, Throw] | None = None
     last: Exception | None = None
     swings = 0
@@ -487,6 +501,15 @@ def _run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: in
     D = scenario.release.delay_max
 
     say("arbitrary")
+    if scenario.nominal.automatic and not release_candidates(arm, rates)[0].shape[0]:
+        auto_release(arm, start, rates, dt)  # raises at once: no release lands in the basket
+    # the non-convex throw needs a free-fall carry: without one the run has no answer, so
+    # the carries are searched (about a second) before any swing (up to a minute)
+    t_carries = time.perf_counter()
+    carries = freefall_carries(arm, rates, sample=0.5 * dt)
+    if not carries:
+        raise _no_carry(arm, rates)
+    t_carries = time.perf_counter() - t_carries
     if scenario.nominal.automatic:
         nominal, swing = auto_release(arm, start, rates, dt)
     else:
@@ -496,7 +519,7 @@ def _run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: in
     t_arb = measure_throw(arm, start, swing.torque, dt, n_sw, horizon)
     throws = {"arbitrary": Throw("arbitrary", start, swing.torque, dt, n_sw,
                                  int(np.floor(t_arb / dt + 1e-9)), t_arb)}
-    timings["arbitrary"] = time.perf_counter() - t0
+    timings["arbitrary"] = time.perf_counter() - t0 - t_carries
 
     say("convex")
     t1 = time.perf_counter()
@@ -538,8 +561,8 @@ def _run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: in
     t2 = time.perf_counter()
     carry, throws["non_convex"] = non_convex_throw(
         arm, start, swing.states, rates, dt, D, max_steps=max_steps, horizon=horizon,
-        extra_steps=scp_extra_steps)
-    timings["non_convex"] = time.perf_counter() - t2
+        extra_steps=scp_extra_steps, carries=carries)
+    timings["non_convex"] = time.perf_counter() - t2 + t_carries
 
     say("monte_carlo")
     t3 = time.perf_counter()

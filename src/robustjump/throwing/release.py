@@ -104,10 +104,10 @@ def auto_release(
     """
     X, S = release_candidates(arm, rate_limits)
     if not X.shape[0]:
+        rates = [float(v) for v in np.asarray(rate_limits, float)]
         raise UnreachableError(
             f"unreachable: no release with the tip within 90 % of the reach and joint rates "
-            f"within {list(np.asarray(rate_limits, float))} rad/s lands the ball in the "
-            f"basket at {list(arm.target)}"
+            f"within {rates} rad/s lands the ball in the basket at {list(arm.target)}"
         )
     tried: list[FloatArray] = []
     last: UnreachableError | None = None
@@ -163,8 +163,8 @@ def carry_states(arm: ThrowingArm, launch: ArrayLike, t: ArrayLike, elbow: float
     pv = np.asarray(launch, float)
     tt = np.asarray(t, float)[..., None]
     gv = np.array([0.0, -arm.gravity])
-    p = pv[0] + pv[1] * tt + 0.5 * gv * tt**2
-    v = pv[1] + gv * tt
+    p = pv[..., 0, :] + pv[..., 1, :] * tt + 0.5 * gv * tt**2
+    v = pv[..., 1, :] + gv * tt
     x = _joint_state(arm, p, v, elbow)
     l1, l2 = arm.link_lengths
     q1, q12 = x[..., 0], x[..., 0] + x[..., 1]
@@ -176,16 +176,14 @@ def carry_states(arm: ThrowingArm, launch: ArrayLike, t: ArrayLike, elbow: float
 
 
 def _longest_run(ok: NDArray[np.bool_]) -> tuple[int, int]:
-    """``(start, stop)`` of the longest run of True (``stop`` exclusive); (0, 0) if none."""
-    best, cur = (0, 0), None
-    for i, v in enumerate(np.append(ok, False)):
-        if v and cur is None:
-            cur = i
-        elif not v and cur is not None:
-            if i - cur > best[1] - best[0]:
-                best = (cur, i)
-            cur = None
-    return best
+    """``(start, stop)`` of the longest run of True (``stop`` exclusive; the first of the
+    longest); (0, 0) if none."""
+    edges = np.diff(np.concatenate([[0], np.asarray(ok, np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    if not starts.size:
+        return 0, 0
+    k = int(np.argmax(stops - starts))
+    return int(starts[k]), int(stops[k])
 
 
 def freefall_carries(
@@ -225,6 +223,7 @@ def freefall_carries(
     xT, yT = arm.target
     r = reach_fraction * arm.reach
     t = np.arange(-horizon, horizon + 0.5 * sample, sample)
+    gv = np.array([0.0, -g])
     found: list[Carry] = []
     for phi in np.linspace(-np.pi, np.pi, angles, endpoint=False):
         p0 = r * np.array([np.cos(phi), np.sin(phi)])
@@ -234,29 +233,39 @@ def freefall_carries(
         # launch angles above the straight line to the basket, each with the speed that
         # lands the ball at its centre: dy = dx tan(th) - g dx^2 / (2 v^2 cos^2 th)
         base = np.arctan2(dy, dx)
+        launches = []
         for th in np.linspace(base + 0.05, 0.5 * np.pi - 0.05, launch_angles):
             den = dx * np.tan(th) - dy
             if den <= 0:
                 continue
             v = np.sqrt(g * dx**2 / (2 * np.cos(th) ** 2 * den))
-            launch = np.array([p0, v * np.array([np.cos(th), np.sin(th)])])
-            # the stretch must end before the ball reaches the basket
-            t_land = dx / launch[1, 0]
-            for elbow in (1.0, -1.0):
-                with np.errstate(invalid="ignore"):
-                    x, tq = carry_states(arm, launch, t, elbow)
-                pos = np.hypot(*(launch[0] + launch[1] * t[:, None]
-                                 + 0.5 * np.array([0.0, -g]) * t[:, None] ** 2).T)
-                ok = (np.all(np.isfinite(x), axis=1) & (pos <= r + 1e-9) & (t < t_land)
-                      & np.all(np.abs(x[:, 2:]) <= lim, axis=1)
-                      & np.all(np.abs(tq) <= tau, axis=1))
-                ok &= np.abs(x[:, 1]) >= 0.05  # away from the straight-arm singularity
-                a, b = _longest_run(ok)
+            launches.append(np.array([p0, v * np.array([np.cos(th), np.sin(th)])]))
+        if not launches:
+            continue
+        # every parabola of this launch point at once: (parabola, sample)
+        L = np.stack(launches)
+        # the stretch must end before the ball reaches the basket
+        t_land = dx / L[:, 1, 0]
+        pos = np.hypot(*np.moveaxis(L[:, None, 0] + L[:, None, 1] * t[:, None]
+                                    + 0.5 * gv * t[:, None] ** 2, -1, 0))
+        near = (pos <= r + 1e-9) & (t[None, :] < t_land[:, None])
+        runs = []
+        for elbow in (1.0, -1.0):
+            with np.errstate(invalid="ignore"):
+                x, tq = carry_states(arm, L[:, None], t, elbow)
+            ok = (np.all(np.isfinite(x), axis=-1) & near
+                  & np.all(np.abs(x[..., 2:]) <= lim, axis=-1)
+                  & np.all(np.abs(tq) <= tau, axis=-1))
+            ok &= np.abs(x[..., 1]) >= 0.05  # away from the straight-arm singularity
+            runs.append((elbow, x, tq, ok))
+        for k in range(L.shape[0]):  # in the order searched: parabola, then elbow
+            for elbow, x, tq, ok in runs:
+                a, b = _longest_run(ok[k])
                 if b - a >= 2 and t[b - 1] - t[a] >= min_duration:
-                    xs = x[a:b].copy()
+                    xs = x[k, a:b].copy()
                     xs[:, :2] = np.unwrap(xs[:, :2], axis=0)  # a continuous motion
-                    found.append(Carry(times=t[a:b], states=xs, torques=tq[a:b],
-                                       launch=launch, elbow=elbow))
+                    found.append(Carry(times=t[a:b], states=xs, torques=tq[k, a:b],
+                                       launch=L[k], elbow=elbow))
     order = sorted(range(len(found)), key=lambda k: -found[k].duration)
     return [found[k] for k in order]
 

@@ -12,6 +12,12 @@ adaptive re-simulation.  Several horizons are tried and the cheapest
 arrival is kept.  The answer is re-simulated by the adaptive integrator
 (:func:`robustjump.core.integrate.simulate`) and accepted only if it arrives within
 ``tol``.
+
+A horizon whose length cannot change the energy from the start's to the goal's under the
+torque limits (:func:`robustjump.throwing.energy.energy_reach`, with the arrival tolerance
+as slack) is not tried: no torques within the limits arrive there in that time, so the
+collocation could only fail.  A goal out of energy reach of every horizon is refused at
+once, with the energies in the message.
 """
 
 from __future__ import annotations
@@ -27,6 +33,13 @@ from robustjump.core import integrate
 from robustjump.core.maneuver import input_bounds
 from robustjump.errors import UnreachableError
 from robustjump.throwing.arm import ThrowingArm
+from robustjump.throwing.energy import (
+    ARRIVAL_ERROR,
+    EnergyReach,
+    energy_reach,
+    energy_slack,
+    mechanical_energy,
+)
 
 __all__ = ["Swing", "smoothest_swing", "arrival_jacobian"]
 
@@ -194,6 +207,20 @@ def _polish_adaptive(arm: ThrowingArm, start: FloatArray, goal: FloatArray, u: F
     return u, err
 
 
+def _energy_message(arm: ThrowingArm, x0: FloatArray, xg: FloatArray, goal_energy: float,
+                    excluded: Sequence[EnergyReach]) -> str:
+    """Why no swing of the lengths tried reaches ``xg``: the energies, J."""
+    far = max(excluded, key=lambda r: r.duration)
+    side = (f"at least {goal_energy - far.start:.4g} J more than the start, but the torque "
+            f"limits {list(arm.torque_limits)} N m add at most {far.high - far.start:.4g} J"
+            if goal_energy > far.high else
+            f"at least {far.start - goal_energy:.4g} J less than the start, but the torque "
+            f"limits {list(arm.torque_limits)} N m remove at most "
+            f"{far.start - far.low:.4g} J")
+    return (f"unreachable: the state {xg.round(4).tolist()} needs {side} in a swing of "
+            f"{far.duration:g} s from {x0.round(4).tolist()} (the longest tried)")
+
+
 def smoothest_swing(
     arm: ThrowingArm,
     start: ArrayLike,
@@ -230,19 +257,27 @@ def smoothest_swing(
     ------
     UnreachableError
         If no horizon arrives within ``tol`` under the torque limits; the message gives the
-        closest arrival.
+        closest arrival, or the energies when the goal is out of energy reach of every
+        horizon.
     """
     x0 = np.asarray(start, float)
     xg = np.asarray(goal, float)
     best: Swing | None = None
     closest = np.inf
     tried = list(horizons)
+    goal_energy = float(mechanical_energy(arm, xg))
+    slack = energy_slack(arm, xg, max(ARRIVAL_ERROR, 100.0 * tol))
+    excluded: list[EnergyReach] = []
     for i, T in enumerate([*horizons, *longer]):
         if i >= len(horizons):
             if best is not None:
                 break
             tried.append(T)
         K = max(2, int(round(T / (hold * dt))))
+        reach = energy_reach(arm, x0, K * hold * dt)
+        if reach.excludes(goal_energy, slack):  # no torques within the limits arrive
+            excluded.append(reach)
+            continue
         uk, err = _collocation(arm, x0, xg, K, hold, dt, substeps)
         if err > 1e-2:
             closest = min(closest, err)
@@ -260,6 +295,8 @@ def smoothest_swing(
         cost = float(np.sum(u**2) * dt)
         if best is None or cost < best.cost:
             best = Swing(start=x0, torque=u, states=X, dt=dt, cost=cost, arrival_error=arr)
+    if best is None and len(excluded) == len(tried):
+        raise UnreachableError(_energy_message(arm, x0, xg, goal_energy, excluded))
     if best is None:
         raise UnreachableError(
             "unreachable: no swing of " + ", ".join(f"{T:g}" for T in tried)
