@@ -91,6 +91,23 @@ def test_sst_plans_or_says_the_bindings_lack_it():
         assert res.verified
 
 
+@pytest.mark.parametrize("torque_limit", [1e4, 1e6])
+def test_a_huge_torque_limit_still_plans(torque_limit):
+    """Torques that leave the rate bounds in one hold are not sampled: with 1e6 N m almost
+    every sample used to, and the search ended without a path."""
+    strong = PAPER.replace(robot={"torque_limit": torque_limit})
+    res = plan_swing(strong, seed=0)
+    assert res.verified and res.arrival_error <= 1e-6
+    traj = res.trajectory
+    n = traj.detach_index
+    rk4 = rollout(ClimbingRobot.from_scenario(strong), traj.start[None], traj.torque[None, :n],
+                  traj.dt, substeps=20)[0]
+    gap = rk4[-1] - NOMINAL
+    gap[0] = math.remainder(gap[0], 2 * math.pi)  # the swing may arrive turns away
+    assert np.max(np.abs(gap)) <= 1e-6
+    assert np.max(np.abs(traj.torque)) <= torque_limit
+
+
 def test_unreachable_nominal_reports_closest_approach():
     weak = PAPER.replace(robot={"torque_limit": 0.05})
     with pytest.raises(PlanningError, match="closest approach") as info:

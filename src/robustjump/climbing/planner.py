@@ -527,7 +527,12 @@ def _search(
 ) -> tuple[FloatArray, NDArray[np.int_], str, bool, float]:
     """Run OMPL; returns torques and step counts of the path's controls, the status text,
     whether the solution is exact, and the search wall time."""
-    lim = float(robot.torque_limit)
+    # A torque above I (2 om_lim / t_min + g / L) moves the rate by more than the state
+    # space's width within the shortest hold t_min, whatever the angle: it always leaves
+    # the space, so controls are sampled up to that bound only (or the limit, if smaller).
+    t_min = float(dt) * int(control_steps[0])
+    useful = robot.inertia * (2.0 * float(om_lim) / t_min + robot.gravity / robot.length)
+    lim = min(float(robot.torque_limit), useful)
     th_lo, th_hi = float(theta_bounds[0]), float(theta_bounds[1])
     z_lim = float(om_lim * scale)
     scale = float(scale)
