@@ -427,6 +427,34 @@ def test_validate_plans_device(tmp_path):
     assert_refused(res, 2, "/dev/zero")
 
 
+REGION_CASES = {
+    "empty": ("F = [[1.0, 0.0], [-1.0, 0.0]]\ng = [0.0, -1.0]\n", "is empty"),
+    "unbounded-one-row": ("F = [[1.0, 0.0]]\ng = [1.3]\n", "is unbounded"),
+    "unbounded-strip": ("F = [[1.0, 0.0], [-1.0, 0.0]]\ng = [2.0, 0.0]\n", "is unbounded"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(REGION_CASES))
+def test_unusable_user_region_is_refused_at_once(tmp_path, case):
+    text, match = REGION_CASES[case]
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[region]\n" + text)
+    res = run_inprocess(_argv("preimage", str(cfg), str(tmp_path / "o")))
+    assert_refused(res, 2, "region.F")
+    assert match in res.stderr
+
+
+def test_user_region_without_the_nominal_state_is_refused_before_the_swing(tmp_path):
+    """Found right after the nominal state, not after the preimage and the planner."""
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[region]\nF = [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]\n"
+                   "g = [3.0, -2.0, -1.0, 5.0]\n")
+    res = run_inprocess(["reproduce", "--config", str(cfg), "--out", str(tmp_path / "o")])
+    assert_refused(res, 2, "region.F")
+    assert "nominal state" in res.stderr and "(1.3, -3.05582)" in res.stderr
+    assert not (tmp_path / "o").exists()
+
+
 # --------------------------------------------------------------------------- no answer: 3
 @pytest.mark.parametrize("text,match", [
     ("[jump]\npeg_offset = [0.0, 30.0]\n", "cannot be reached"),

@@ -259,6 +259,21 @@ def _gamma(result: SynthesisResult) -> float:
     return float(result.gamma)
 
 
+def _check_user_region(scenario: Scenario, nominal: FloatArray) -> None:
+    """A user's region (``region.F``, ``region.g``) must hold the nominal state inside it."""
+    F, g = scenario.region.F, scenario.region.g
+    if not F:
+        return
+    slack = np.asarray(g, float) - np.asarray(F, float) @ nominal
+    if np.all(slack > 0.0):
+        return
+    i = int(np.argmin(slack))
+    raise ConfigError(
+        f"region.F x <= region.g does not hold the nominal state ({nominal[0]:.6g}, "
+        f"{nominal[1]:.6g}) inside it: row {i} gives F x - g = {-slack[i]:.3e} >= 0"
+    )
+
+
 def run_pipeline(
     scenario: Scenario,
     *,
@@ -318,6 +333,7 @@ def run_pipeline(
             scenario = resolve_nominal(scenario, window)
             syn = synthesis_scenario(scenario)
         nominal = np.asarray(preimage.nominal_state(scenario), float)
+    _check_user_region(scenario, nominal)  # before the preimage and the swing are computed
 
     with steps.step(STEPS[1]):
         p = scenario.preimage

@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 
 from robustjump.config import SectionedConfig, parse_toml, set_field
 from robustjump.core import checks
+from robustjump.core.polytope import Polytope
 from robustjump.core.robustness import RobustnessSettings
 from robustjump.core.validation import ValidationSettings
 from robustjump.errors import ConfigError
@@ -396,6 +397,14 @@ class RegionParams:
                 f"region.F has {len(rows)} rows but region.g has {len(gv)} entries; give both "
                 "(one g entry per row of F) or neither"
             )
+        if rows:
+            poly = Polytope(rows, gv)
+            if poly.is_empty():
+                raise ConfigError(f"region.F x <= region.g is empty: no state satisfies all "
+                                  f"{len(rows)} rows")
+            if not poly.is_bounded():
+                raise ConfigError("region.F x <= region.g is unbounded: the subset must be a "
+                                  "bounded polygon")
         put("F", rows)
         put("g", gv)
         put("grid", _integer_pair(self.grid, "region.grid", 3))
