@@ -118,6 +118,26 @@ def test_strip_window_of_a_near_double_integrator_is_bounded_tightly():
     assert previous <= 115
 
 
+def test_images_over_too_many_columns_are_refused_before_they_are_stored():
+    """A long step spreads one cell's image over many columns: the row ranges would take
+    (cells x columns) integers; over the memory limit the key and the span are named."""
+    from robustjump.core import limits
+    from robustjump.errors import ResourceLimitError
+
+    robot = ClimbingRobot(gravity=1e-6, torque_limit=1.0)
+    box = np.array([[0.0, -1.5], [1.0, -0.5]])
+    args = (robot, box, 0.2, strip_cell_test((-1.1, -0.9)), swing_step_enclosure(robot, 0.2))
+    with limits.override(memory_mb=1.0):
+        with pytest.raises(ResourceLimitError, match=r"my\.key \(one step's images span \d+"):
+            viability_kernel(*args, resolution=(800, 100), input_segments=2, max_steps=5,
+                             size_key="my.key")
+        # the same grid with a short step spans a few columns and fits
+        short = viability_kernel(robot, box, DT, strip_cell_test((-1.1, -0.9)),
+                                 swing_step_enclosure(robot, DT), resolution=(100, 40),
+                                 input_segments=2, max_steps=5)
+    assert short.bound_steps >= 1
+
+
 def test_an_invariant_kernel_is_reported_as_capped():
     # theta in [0, 1] with thetadot near 0: the torque limit 5 > g/L * m L^2 holds the bar
     robot = ClimbingRobot()

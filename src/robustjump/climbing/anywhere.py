@@ -133,6 +133,9 @@ def global_bound(
         max_steps=scenario.synthesis.max_steps if max_steps is None else max_steps,
         periodic=(TWO_PI, None),
         interior=gm.interior,
+        size_key=(f"global_mode.resolution = {list(grid)}" if resolution is None else
+                  f"global_mode.refine = {gm.refine} (a grid of {list(grid)})")
+        + f" with synthesis.dt = {dt:g}",
     )
 
 

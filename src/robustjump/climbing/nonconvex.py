@@ -159,4 +159,5 @@ def grid_bound(
         resolution=grid if resolution is None else resolution,
         input_segments=nc.grid_torque_segments,
         max_steps=scenario.synthesis.max_steps if max_steps is None else max_steps,
+        size_key=f"nonconvex.grid_resolution = {list(grid)} with synthesis.dt = {dt:g}",
     )

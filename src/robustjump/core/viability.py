@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.core import checks, integrate
+from robustjump.core import checks, integrate, limits
 from robustjump.core.maneuver import Maneuver, input_bounds
 from robustjump.core.viability_result import ViabilityResult
 from robustjump.errors import ConfigError, DimensionError
@@ -328,6 +328,7 @@ def viability_kernel(
     tol: float = 1e-9,
     periodic: Any = None,
     interior: int = 0,
+    size_key: str = "viability grid",
 ) -> ViabilityResult:
     """Grid viability-kernel iteration in a box (an upper bound; module notes).
 
@@ -366,6 +367,9 @@ def viability_kernel(
         input sub-box must also meet ``V_0`` (module notes, continuous windows); 0: the
         end of the step only.
 
+    size_key : str
+        The input named when the one-step images need more memory than
+        :mod:`~robustjump.core.limits` allows (checked before they are stored).
     Returns
     -------
     ViabilityResult
@@ -474,6 +478,11 @@ def viability_kernel(
             i1 = np.where(meets, i1, i0 - 1)
     base = i0.min(axis=0)  # (M,)
     n_cols = int((i1.max(axis=0) - base).max()) + 1
+    # the row ranges below take (m, n_cols) integers several times over (row_lo, row_hi,
+    # f0 and f1 for up to two ranges a column, and the temporaries of _wrapped_rows): a
+    # long step or a fine grid makes one image span many columns
+    limits.require(f"{size_key} (one step's images span {n_cols} grid columns)",
+                   nbytes=float(m) * n_cols * 8 * 10)
     big = np.iinfo(np.int64).max
     row_lo = np.full((m, n_cols), big, dtype=np.int64)
     row_hi = np.full((m, n_cols), -1, dtype=np.int64)
@@ -565,6 +574,7 @@ def viability_bound(
     input_segments: int = 4,
     max_steps: int = 200,
     tol: float = 1e-9,
+    size_key: str = "viability grid",
 ) -> ViabilityResult:
     """Upper bound on the longest window in the true goal preimage within a box.
 
@@ -592,6 +602,8 @@ def viability_bound(
         Iteration limit.
     tol : float
         Integration padding of the image boxes.
+    size_key : str
+        As :func:`viability_kernel`.
 
     Returns
     -------
@@ -607,4 +619,5 @@ def viability_bound(
         input_segments=input_segments,
         max_steps=max_steps,
         tol=tol,
+        size_key=size_key,
     )
