@@ -117,6 +117,8 @@ INT_CASES = {
     "margin-at-eps": ("nonconvex", "margin", "0.1"),
     "half_widths-below-tolerance": ("region", "half_widths", "[1e-9, 1e-9]"),
     "half_widths-one-tiny": ("region", "half_widths", "[0.6, 1e-7]"),
+    "stretches-beyond-precision": ("region", "stretches", "[3.0, 1e9]"),
+    "obstacle_margin-over-eps": ("region", "obstacle_margin", "0.1"),
 }
 
 
@@ -442,6 +444,14 @@ def test_unusable_user_region_is_refused_at_once(tmp_path, case):
     res = run_inprocess(_argv("preimage", str(cfg), str(tmp_path / "o")))
     assert_refused(res, 2, "region.F")
     assert match in res.stderr
+
+
+def test_rate_limit_below_the_nominal_rate_is_refused_before_the_swing(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("[planner]\nthetadot_limit = 2.5\n")  # the nominal rate is -3.056 rad/s
+    res = run_inprocess(["reproduce", "--config", str(cfg), "--out", str(tmp_path / "o")])
+    assert_refused(res, 2, "planner.thetadot_limit = 2.5 rad/s must exceed")
+    assert not (tmp_path / "o").exists()
 
 
 def test_user_region_without_the_nominal_state_is_refused_before_the_swing(tmp_path):

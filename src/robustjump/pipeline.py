@@ -259,8 +259,14 @@ def _gamma(result: SynthesisResult) -> float:
     return float(result.gamma)
 
 
-def _check_user_region(scenario: Scenario, nominal: FloatArray) -> None:
-    """A user's region (``region.F``, ``region.g``) must hold the nominal state inside it."""
+def _check_nominal(scenario: Scenario, nominal: FloatArray) -> None:
+    """The settings that must hold the nominal state: the planner's rate bound, and a
+    user's region (``region.F``, ``region.g``)."""
+    limit = scenario.planner.thetadot_limit
+    if not abs(nominal[1]) < limit:
+        raise ConfigError(
+            f"planner.thetadot_limit = {limit:g} rad/s must exceed the nominal state's rate "
+            f"|{nominal[1]:.6g}| rad/s (the swing and the global grid keep within it)")
     F, g = scenario.region.F, scenario.region.g
     if not F:
         return
@@ -333,7 +339,7 @@ def run_pipeline(
             scenario = resolve_nominal(scenario, window)
             syn = synthesis_scenario(scenario)
         nominal = np.asarray(preimage.nominal_state(scenario), float)
-    _check_user_region(scenario, nominal)  # before the preimage and the swing are computed
+    _check_nominal(scenario, nominal)  # before the preimage and the swing are computed
 
     with steps.step(STEPS[1]):
         p = scenario.preimage

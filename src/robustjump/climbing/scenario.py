@@ -42,6 +42,8 @@ __all__ = [
 #: Smallest half-width of the convex subset's box (rad, rad/s): the geometric tolerances of
 #: IRIS and of the polytope operations are about 1e-9.
 MIN_HALF_WIDTH = 1e-6
+#: Largest aspect ratio of the seed ellipsoids (their squared axes must stay resolvable).
+MAX_STRETCH = 1e4
 
 
 # --------------------------------------------------------------------------- checks
@@ -413,6 +415,10 @@ class RegionParams:
         put("metric_axes", tuple(checks.choice(a, "region.metric_axes entries", REGION_AXES)
                                  for a in axes))
         put("stretches", checks.number_list(self.stretches, "region.stretches", lower=1.0))
+        if max(self.stretches) > MAX_STRETCH:
+            raise ConfigError(
+                f"region.stretches must hold numbers <= {MAX_STRETCH:g}: a longer seed "
+                f"ellipsoid is below double precision, got {max(self.stretches):g}")
         shifts = checks.number_list(self.seed_shifts, "region.seed_shifts")
         if max(abs(v) for v in shifts) >= 1:
             raise ConfigError(f"region.seed_shifts must lie in (-1, 1), got {list(shifts)}")
@@ -602,6 +608,12 @@ class Scenario(SectionedConfig):
                 f"synthesis.margin + nonconvex.margin = {syn.margin + self.nonconvex.margin:g} m "
                 f"must be smaller than jump.catch_radius = {eps:g} m (both are kept inside "
                 "the catch radius)"
+            )
+        if self.region.obstacle_margin >= eps:
+            raise ConfigError(
+                f"region.obstacle_margin = {self.region.obstacle_margin:g} m must be smaller "
+                f"than jump.catch_radius = {eps:g} m (no state has a catch margin above the "
+                "catch radius)"
             )
 
     @classmethod

@@ -275,7 +275,7 @@ def _seed_metric(axis_z: FloatArray, stretch: float, half: FloatArray) -> FloatA
     D = np.diag(half)
     Q = D @ S @ S @ D
     w, V = np.linalg.eigh(0.5 * (Q + Q.T))
-    return (V * np.sqrt(w)) @ V.T
+    return (V * np.sqrt(np.maximum(w, 0.0))) @ V.T  # rounding may leave -0 eigenvalues
 
 
 def _choose(candidates: list[dict[str, Any]]) -> int:
