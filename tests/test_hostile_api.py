@@ -31,7 +31,25 @@ R = ClimbingRobot.from_scenario(P)
 A = np.array([[1.0, 0.01], [0.0, 1.0]])
 B = np.array([[0.0], [0.01]])
 
+RAGGED = [[1.0, 2.0], [3.0]]
+
 CASES = {
+    "polytope-ragged": (lambda: Polytope(RAGGED, [1.0, 1.0]), "F"),
+    "affine-ragged": (lambda: AffineSystem(RAGGED, B), "A"),
+    "linearize-ragged": (lambda: linearize(R, RAGGED, 0.0), ""),
+    "record-load-int": (lambda: Polytope.load(123), "path"),
+    "record-load-none": (lambda: SynthesisResult.load(None), "path"),
+    "record-save-list": (lambda: Polytope.from_box([0.0], [1.0]).save(["a"]), "path"),
+    "result-json-garbage": (lambda: SynthesisResult.from_json("x"), "JSON"),
+    "result-json-none": (lambda: SynthesisResult.from_json(None), "JSON"),
+    "result-steps-str": (lambda: SynthesisResult("most_robust", "x", [0.0], [], [[0.0]], 0.0,
+                                                 "optimal", 0.0, 0.0), "steps"),
+    "result-x0-str": (lambda: SynthesisResult("most_robust", 0, "x", [], [[0.0]], 0.0,
+                                              "optimal", 0.0, 0.0), "x0"),
+    "result-u-ragged": (lambda: SynthesisResult("most_robust", 2, [0.0], RAGGED, [[0.0]], 0.0,
+                                                "optimal", 0.0, 0.0), "u"),
+    "result-u-rows": (lambda: SynthesisResult("most_robust", 2, [0.0], [1.0, 2.0, 3.0],
+                                              [[0.0]], 0.0, "optimal", 0.0, 0.0), "u"),
     "robot-length-str": (lambda: ClimbingRobot(length="x"), "length"),
     "robot-length-nan": (lambda: ClimbingRobot(length=float("nan")), "length"),
     "robot-length-complex": (lambda: ClimbingRobot(length=1j), "length"),

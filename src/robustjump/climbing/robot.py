@@ -226,7 +226,7 @@ class ClimbingRobot:
 
     def dynamics(self, x: ArrayLike, u: ArrayLike) -> FloatArray:
         r"""The swing :math:`\dot x = f(x, u)` with ``u`` of shape ``(..., 1)`` (contract form)."""
-        if np.iscomplexobj(x) or np.iscomplexobj(u):
+        if checks.is_complex(x) or checks.is_complex(u):
             raise DimensionError("x and u must be real arrays, got complex entries")
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)

@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.errors import ConfigError, DimensionError, shorten
 
 __all__ = [
+    "is_complex",
     "finite",
     "positive",
     "non_negative",
@@ -57,10 +58,19 @@ def seed(value: Any, name: str, maximum: int = 2**64 - 1) -> int:
     return integer(value, name, 0, maximum)
 
 
+def is_complex(value: Any) -> bool:
+    """Whether ``value`` holds complex numbers; False for what numpy cannot read as an
+    array (a ragged list, say), which the conversion that follows then refuses."""
+    try:
+        return bool(np.iscomplexobj(value))
+    except (TypeError, ValueError, OverflowError):
+        return False
+
+
 def real_arrays(name: str, *values: Any) -> None:
     """Refuse complex arrays (``name`` names them in the message)."""
     for v in values:
-        if np.iscomplexobj(v):
+        if is_complex(v):
             raise ConfigError(f"{name} must be real, got complex entries")
 
 
@@ -163,7 +173,7 @@ def array(
     """A finite float array, optionally of a given shape (``None`` entries match any size)."""
     if isinstance(value, (str, bytes)):
         raise ConfigError(f"{name} must be an array of numbers, got {_show(value)}")
-    if np.iscomplexobj(value):
+    if is_complex(value):
         raise ConfigError(f"{name} must be real, got complex entries")
     try:
         out = np.asarray(value, dtype=float)

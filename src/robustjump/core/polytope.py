@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core import checks
 from robustjump.core.record import Record
 from robustjump.core.solvers import solve_lp
 from robustjump.errors import DimensionError, RegionError
@@ -161,7 +162,7 @@ class Polytope(Record):
     g: FloatArray
 
     def __post_init__(self) -> None:
-        if np.iscomplexobj(self.F) or np.iscomplexobj(self.g):
+        if checks.is_complex(self.F) or checks.is_complex(self.g):
             raise DimensionError("F and g must be real arrays, got complex entries")
         try:
             F = np.asarray(self.F, dtype=float)

@@ -52,6 +52,15 @@ __all__ = ["Record", "atomic_write", "record_format"]
 R = TypeVar("R", bound="Record")
 
 
+def _path(path: Any) -> Path:
+    """``path`` as a Path; anything but a str or an os.PathLike is a ConfigError."""
+    if isinstance(path, bytes):
+        path = os.fsdecode(path)
+    if not isinstance(path, (str, os.PathLike)):
+        raise ConfigError(f"path must be a str or an os.PathLike, got {type(path).__name__}")
+    return Path(path)
+
+
 def record_format(cls: type) -> str:
     """The ``format`` tag of ``cls``'s JSON files (``"robustjump.<snake_case_name>"``)."""
     explicit = cls.__dict__.get("RECORD_FORMAT")
@@ -213,7 +222,7 @@ class Record:
 
     def save(self, path: str | Path) -> Path:
         """Write the record to ``path`` (format by suffix), atomically; returns the path."""
-        p = Path(path)
+        p = _path(path)
         suffix = self._suffix(p)
         if suffix == ".json":
             text = self.to_json_text()
@@ -230,7 +239,7 @@ class Record:
             The file cannot be read, is not valid JSON, carries another record's ``format``
             tag or does not describe a valid record; the message names the file.
         """
-        p = Path(path)
+        p = _path(path)
         suffix = cls._suffix(p)
         if suffix != ".json":
             return cast(R, getattr(cls, f"from_{suffix[1:]}")(p))

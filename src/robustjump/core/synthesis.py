@@ -66,6 +66,7 @@ import numpy as np
 import scipy.sparse
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core import checks
 from robustjump.core.lazyqp import solve_rows
 from robustjump.core.polytope import Polytope
 from robustjump.core.record import Record
@@ -172,13 +173,25 @@ class SynthesisResult(Record):
     probes: tuple[tuple[int, bool], ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "x0", _frozen(self.x0))
-        u = np.asarray(self.u, float)
+        steps = step_count(self.steps, "steps")
+        object.__setattr__(self, "steps", steps)
+        for name in ("x0", "u", "states"):
+            object.__setattr__(self, name, checks.array(getattr(self, name), name))
+        u = self.u
         if u.ndim != 2:
-            u = u.reshape(self.steps, -1) if self.steps else u.reshape(0, 0)
+            try:
+                u = u.reshape(steps, -1) if steps else u.reshape(0, 0)
+            except ValueError as err:
+                raise DimensionError(f"u must have {steps} rows (one per step), got shape "
+                                     f"{u.shape}") from err
+        object.__setattr__(self, "x0", _frozen(self.x0))
         object.__setattr__(self, "u", _frozen(u))
         object.__setattr__(self, "states", _frozen(self.states))
-        object.__setattr__(self, "probes", tuple((int(n), bool(f)) for n, f in self.probes))
+        try:
+            probes = tuple((int(n), bool(f)) for n, f in self.probes)
+        except (TypeError, ValueError) as err:
+            raise ConfigError(f"probes must be (length, feasible) pairs: {err}") from err
+        object.__setattr__(self, "probes", probes)
 
     @property
     def duration(self) -> float | None:
@@ -233,8 +246,14 @@ class SynthesisResult(Record):
 
     @classmethod
     def from_json(cls, text: str) -> SynthesisResult:
-        """Inverse of :meth:`to_json`."""
-        return cls.from_dict(json.loads(text))
+        """Inverse of :meth:`to_json`; text that is not such JSON is a ConfigError."""
+        if not isinstance(text, (str, bytes, bytearray)):
+            raise ConfigError(f"text must be a JSON string, got {type(text).__name__}")
+        try:
+            data = json.loads(text)
+        except (ValueError, RecursionError) as err:
+            raise ConfigError(f"text is not valid JSON: {err}") from err
+        return cls.from_dict(data)
 
 
 # --------------------------------------------------------------------------- validation

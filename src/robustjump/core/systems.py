@@ -58,7 +58,7 @@ def _frozen(a: np.ndarray) -> FloatArray:
 
 
 def _as_float(value: ArrayLike, name: str) -> np.ndarray:
-    if np.iscomplexobj(value):
+    if checks.is_complex(value):
         raise DimensionError(f"{name} must be a real array, got complex entries")
     try:
         arr = np.asarray(value, dtype=float)

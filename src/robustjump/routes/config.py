@@ -311,7 +311,7 @@ class Field(Record):
 
     def __post_init__(self) -> None:
         raw = self.pegs
-        if isinstance(raw, (str, bytes)) or np.iscomplexobj(raw):
+        if isinstance(raw, (str, bytes)) or checks.is_complex(raw):
             raise ConfigError("pegs must be a real array of [x, y] pairs")
         try:
             p = np.asarray(raw, float)

@@ -76,7 +76,7 @@ FloatArray = NDArray[np.float64]
 
 def _real(value: ArrayLike, width: int, name: str) -> FloatArray:
     """``value`` as a real float array of shape ``(..., width)``, or a DimensionError."""
-    if isinstance(value, (str, bytes)) or np.iscomplexobj(value):
+    if isinstance(value, (str, bytes)) or checks.is_complex(value):
         raise DimensionError(f"{name} must be a real array of shape (..., {width})")
     try:
         out = np.asarray(value, float)
