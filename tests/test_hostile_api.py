@@ -33,6 +33,24 @@ B = np.array([[0.0], [0.01]])
 
 RAGGED = [[1.0, 2.0], [3.0]]
 
+
+def _core(module: str, name: str):
+    """A core function, imported by name (the system is checked before anything else)."""
+    import importlib
+
+    return getattr(importlib.import_module(f"robustjump.core.{module}"), name)
+
+
+#: Core functions whose first argument is the system (a Maneuver).
+SYSTEM_FIRST = [("integrate", "step", 4), ("integrate", "simulate", 4),
+                ("integrate", "rollout", 4), ("integrate", "rollout_scalar", 4),
+                ("montecarlo", "simulate_batch", 4), ("montecarlo", "nominal_states", 3),
+                ("montecarlo", "transition_states", 4), ("subset", "convex_subset", 6),
+                ("subset", "user_subset", 6), ("subset", "robust_window", 5),
+                ("subset", "linearized_model", 3), ("certify", "certify_polytope", 2),
+                ("tvlqr", "design_tvlqr", 4), ("tvlqr", "closed_loop", 4),
+                ("tighten", "tightened", 3), ("viability", "viability_kernel", 5)]
+
 CASES = {
     "polytope-ragged": (lambda: Polytope(RAGGED, [1.0, 1.0]), "F"),
     "affine-ragged": (lambda: AffineSystem(RAGGED, B), "A"),
@@ -154,6 +172,13 @@ CASES = {
     "out-int": (lambda: check_output_dir(5), "path"),
     "json-devzero": (lambda: read_json_file("/dev/zero"), "regular"),
 }
+
+
+@pytest.mark.parametrize("module,name,nargs", SYSTEM_FIRST)
+@pytest.mark.parametrize("bad", [None, "arm", 1.5, {}, np.zeros(3)])
+def test_a_non_system_is_refused_by_name(module, name, nargs, bad):
+    with pytest.raises(RobustJumpError, match="system must be a Maneuver"):
+        _core(module, name)(bad, *[0.0] * (nargs - 1))
 
 
 @pytest.mark.parametrize("case", sorted(CASES))

@@ -42,6 +42,7 @@ from scipy.spatial import HalfspaceIntersection
 from scipy.special import ndtri
 from scipy.stats import qmc
 
+from robustjump.core import checks
 from robustjump.core.maneuver import Maneuver
 from robustjump.core.polytope import Polytope
 from robustjump.core.record import Record
@@ -278,6 +279,7 @@ def certify_polytope(
     RegionError
         If the polytope is empty or unbounded.
     """
+    checks.maneuver(system, 'system')
     n = int(system.state_dim)
     if polytope.dim != n:
         raise DimensionError(

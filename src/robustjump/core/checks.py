@@ -18,6 +18,7 @@ from robustjump.errors import ConfigError, DimensionError, shorten
 
 __all__ = [
     "is_complex",
+    "maneuver",
     "finite",
     "positive",
     "non_negative",
@@ -65,6 +66,20 @@ def is_complex(value: Any) -> bool:
         return bool(np.iscomplexobj(value))
     except (TypeError, ValueError, OverflowError):
         return False
+
+
+#: What :func:`maneuver` asks of a system (the start of the Maneuver protocol).
+_MANEUVER_ATTRS = ("state_dim", "input_dim", "dynamics")
+
+
+def maneuver(value: Any, name: str = "system") -> Any:
+    """``value`` if it looks like a :class:`~robustjump.core.maneuver.Maneuver`, else a
+    ConfigError naming ``name`` and what is missing."""
+    missing = [a for a in _MANEUVER_ATTRS if not hasattr(value, a)]
+    if missing:
+        raise ConfigError(f"{name} must be a Maneuver (robustjump.core.maneuver), got "
+                          f"{type(value).__name__} without {', '.join(missing)}")
+    return value
 
 
 def real_arrays(name: str, *values: Any) -> None:
