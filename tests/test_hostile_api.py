@@ -44,7 +44,7 @@ def _core(module: str, name: str):
 #: Core functions whose first argument is the system (a Maneuver).
 SYSTEM_FIRST = [("integrate", "step", 4), ("integrate", "simulate", 4),
                 ("integrate", "rollout", 4), ("integrate", "rollout_scalar", 4),
-                ("montecarlo", "simulate_batch", 4), ("montecarlo", "nominal_states", 3),
+                ("montecarlo", "simulate_batch", 6), ("montecarlo", "nominal_states", 3),
                 ("montecarlo", "transition_states", 4), ("subset", "convex_subset", 6),
                 ("subset", "user_subset", 6), ("subset", "robust_window", 5),
                 ("subset", "linearized_model", 3), ("certify", "certify_polytope", 2),

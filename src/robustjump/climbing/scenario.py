@@ -15,6 +15,8 @@ from dataclasses import dataclass, field, fields
 from importlib import resources
 from typing import Any, ClassVar
 
+import numpy as np
+
 from robustjump.config import SectionedConfig, parse_toml, set_field
 from robustjump.core import checks
 from robustjump.core.polytope import Polytope
@@ -400,7 +402,7 @@ class RegionParams:
                 "(one g entry per row of F) or neither"
             )
         if rows:
-            poly = Polytope(rows, gv)
+            poly = Polytope(np.array(rows, float), np.array(gv, float))
             if poly.is_empty():
                 raise ConfigError(f"region.F x <= region.g is empty: no state satisfies all "
                                   f"{len(rows)} rows")
