@@ -465,3 +465,29 @@ def test_figures_drawn_in_worker_processes_are_the_same_files_in_job_order(tmp_p
 
     with pytest.raises(ConfigError, match="no such figure"):
         run_jobs([job(names[0], tmp_path / "b"), bad], workers=2)
+
+
+def test_figures_share_one_mathtext_parser_and_draw_the_same_pixels():
+    """Every figure's renderer parses mathtext with one parser (its cache outlives a figure),
+    and a figure drawn so is pixel for pixel the figure drawn by a plain Agg canvas."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.mathtext import MathTextParser
+
+    from robustjump.plots.style import raster_canvas
+
+    first, second = FIGURES["fig3_preimage"](), FIGURES["fig5_most_robust"]()
+    parsers = [raster_canvas(f).get_renderer().mathtext_parser for f in (first, second)]
+    assert parsers[0] is parsers[1]
+    with matplotlib.rc_context({"mathtext.fontset": "stix"}):  # another style: another parser
+        assert raster_canvas(FIGURES["fig3_preimage"]()).get_renderer().mathtext_parser \
+            is not parsers[0]
+    MathTextParser._parse_cached.cache_clear()
+    second.canvas.draw()
+    hits = MathTextParser._parse_cached.cache_info().hits
+    again = FIGURES["fig5_most_robust"]()
+    raster_canvas(again).draw()
+    assert MathTextParser._parse_cached.cache_info().hits > hits  # parsed by the first drawing
+    plain = FIGURES["fig5_most_robust"]()
+    FigureCanvasAgg(plain).draw()
+    assert np.array_equal(np.asarray(again.canvas.buffer_rgba()),
+                          np.asarray(plain.canvas.buffer_rgba()))

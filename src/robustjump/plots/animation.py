@@ -32,6 +32,7 @@ from robustjump.plots.style import (
     HANDLERS,
     THETA,
     THETADOT,
+    Canvas,
     axis_label,
     labelled_artists,
     settle_layout,
@@ -45,7 +46,7 @@ __all__ = ["BlitFFMpegWriter", "BlitPillowWriter", "animate_jump", "frame_canvas
 _PHASES = {"swing": "swing on peg A", "flight": "free flight"}
 
 
-class _FrameCanvas(FigureCanvasAgg):
+class _FrameCanvas(Canvas):
     """An Agg canvas that renders only when a writer grabs a frame (no window to refresh)."""
 
     def draw_idle(self, *args: Any, **kwargs: Any) -> None:

@@ -19,11 +19,13 @@ from typing import Any, TypeVar
 import matplotlib
 import matplotlib.style
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.backend_bases import FigureCanvasBase
+from matplotlib.backends.backend_agg import FigureCanvasAgg, RendererAgg
 from matplotlib.contour import ContourSet
 from matplotlib.figure import Figure, SubFigure
 from matplotlib.font_manager import FontProperties
 from matplotlib.legend import Legend
+from matplotlib.mathtext import MathTextParser
 from matplotlib.patches import Rectangle
 
 from robustjump.core import checks
@@ -41,6 +43,7 @@ __all__ = [
     "THETADOT0",
     "TIME",
     "TORQUE",
+    "Canvas",
     "add_legend",
     "axis_label",
     "check_formats",
@@ -52,6 +55,7 @@ __all__ = [
     "legend_texts",
     "plan_colour",
     "plan_name",
+    "raster_canvas",
     "save_figure",
     "style_context",
     "styled",
@@ -169,6 +173,45 @@ def styled(func: F) -> F:
             return func(*args, **kwargs)
 
     return wrapper  # type: ignore[return-value]
+
+
+# --------------------------------------------------------------------------- canvas
+_PARSERS: dict[tuple[tuple[str, str], ...], MathTextParser] = {}
+
+
+def _mathtext_parser() -> MathTextParser:
+    """One mathtext parser for the current mathtext rcParams, shared by every figure."""
+    key = tuple(sorted((k, repr(v)) for k, v in matplotlib.rcParams.items()
+                       if k.startswith("mathtext.")))
+    if key not in _PARSERS:
+        _PARSERS[key] = MathTextParser("path")  # as RendererAgg makes its own
+    return _PARSERS[key]
+
+
+class Canvas(FigureCanvasAgg):
+    """An Agg canvas whose renderers share one mathtext parser across figures.
+
+    Each Agg renderer has its own :class:`~matplotlib.mathtext.MathTextParser`, whose cache
+    of parsed texts dies with it, so every figure parsed again the labels it shares with
+    the others (``θ₀ [rad]``, the preimage's legend entry, ...), at about 10 ms a text.
+    The parse of a text depends only on the text, its font, the resolution and the
+    mathtext rcParams, which key the cache; the pixels are the same.
+    """
+
+    def get_renderer(self) -> RendererAgg:
+        """The renderer of the figure's size and resolution, with the shared parser."""
+        renderer = super().get_renderer()
+        renderer.mathtext_parser = _mathtext_parser()
+        return renderer
+
+
+def raster_canvas(fig: Figure) -> FigureCanvasAgg:
+    """The Agg canvas of ``fig``: its own, or a new :class:`Canvas` when it has none."""
+    if not isinstance(fig.canvas, FigureCanvasAgg):
+        Canvas(fig)
+    canvas = fig.canvas
+    assert isinstance(canvas, FigureCanvasAgg)
+    return canvas
 
 
 # --------------------------------------------------------------------------- legends
@@ -327,11 +370,7 @@ def settle_layout(fig: Figure) -> None:
     figure legends at the bottom get the room they need.  Drawing or saving the figure
     then runs no layout pass, which a layout engine repeats at every drawing.
     """
-    if not isinstance(fig.canvas, FigureCanvasAgg):
-        FigureCanvasAgg(fig)
-    canvas = fig.canvas
-    assert isinstance(canvas, FigureCanvasAgg)
-    renderer = canvas.get_renderer()
+    renderer = raster_canvas(fig).get_renderer()
     dpi = fig.dpi
     width, height = fig.get_size_inches()
     axes = [a for a in fig.get_axes() if a.get_visible() and a.get_label() != "<colorbar>"]
@@ -459,6 +498,8 @@ def save_figure(
     res = checks.positive(dpi, "dpi")
     base = Path(path)
     written: list[Path] = []
+    if type(fig.canvas) is FigureCanvasBase:  # no canvas yet: the one with the shared parser
+        Canvas(fig)
     with style_context():
         for fmt in check_formats(formats):
             out = base.with_suffix(f".{fmt}")
