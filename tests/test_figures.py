@@ -471,6 +471,7 @@ def test_figures_share_one_mathtext_parser_and_draw_the_same_pixels():
     """Every figure's renderer parses mathtext with one parser (its cache outlives a figure),
     and a figure drawn so is pixel for pixel the figure drawn by a plain Agg canvas."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
     from matplotlib.mathtext import MathTextParser
 
     from robustjump.plots.style import raster_canvas
@@ -479,8 +480,8 @@ def test_figures_share_one_mathtext_parser_and_draw_the_same_pixels():
     parsers = [raster_canvas(f).get_renderer().mathtext_parser for f in (first, second)]
     assert parsers[0] is parsers[1]
     with matplotlib.rc_context({"mathtext.fontset": "stix"}):  # another style: another parser
-        assert raster_canvas(FIGURES["fig3_preimage"]()).get_renderer().mathtext_parser \
-            is not parsers[0]
+        other = Figure()
+        assert raster_canvas(other).get_renderer().mathtext_parser is not parsers[0]
     MathTextParser._parse_cached.cache_clear()
     second.canvas.draw()
     hits = MathTextParser._parse_cached.cache_info().hits

@@ -18,9 +18,11 @@ from typing import Any
 import numpy as np
 from matplotlib import animation
 from matplotlib.artist import Artist
+from matplotlib.axis import Axis
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.image import FigureImage
+from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 from PIL import Image
 
@@ -58,6 +60,18 @@ def frame_canvas(fig: Figure) -> FigureCanvasAgg:
     return _FrameCanvas(fig)
 
 
+def _animated(artist: Artist) -> list[Artist]:
+    """The animated artists under ``artist``, in drawing order (as ``findobj`` lists them),
+    without looking into the axes' axis objects (their ticks never move)."""
+    out: list[Artist] = []
+    for child in artist.get_children():
+        if not isinstance(child, Axis):
+            out += _animated(child)
+            if child.get_animated():
+                out.append(child)
+    return out
+
+
 class _Blitter:
     """Renders the still artists of a figure once, then only the animated ones per frame.
 
@@ -68,7 +82,7 @@ class _Blitter:
 
     def __init__(self, fig: Figure) -> None:
         self.fig = fig
-        self.moving: list[Artist] = [a for a in fig.findobj() if a.get_animated()]
+        self.moving: list[Artist] = _animated(fig)
         self.background: Any = None
         self._last: list[tuple[int, int, int, int]] = []
         self.dirty: list[tuple[int, int, int, int]] = []
@@ -84,8 +98,16 @@ class _Blitter:
                 ih, iw = np.asarray(a.get_array()).shape[:2]
                 x0, y0, x1, y1 = float(a.ox), float(a.oy), float(a.ox + iw), float(a.oy + ih)
             else:
-                bb = a.get_window_extent(renderer)
-                x0, y0, x1, y1 = bb.x0, bb.y0, bb.x1, bb.y1
+                if isinstance(a, Line2D):  # its points and markers (Line2D.get_window_extent)
+                    xy = a.get_transform().transform(a.get_xydata())
+                    xy = xy[np.isfinite(xy).all(axis=1)]
+                    if not len(xy):
+                        continue
+                    ms = 0.5 * a.get_markersize() / 72.0 * self.fig.dpi
+                    (x0, y0), (x1, y1) = xy.min(axis=0) - ms, xy.max(axis=0) + ms
+                else:
+                    bb = a.get_window_extent(renderer)
+                    x0, y0, x1, y1 = bb.x0, bb.y0, bb.x1, bb.y1
                 if not np.all(np.isfinite([x0, y0, x1, y1])) or x1 < x0 or y1 < y0:
                     continue
                 pad = 4.0 + self.fig.dpi / 72.0 * (getattr(a, "get_linewidth", lambda: 1.0)()

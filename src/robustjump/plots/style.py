@@ -176,13 +176,13 @@ def styled(func: F) -> F:
 
 
 # --------------------------------------------------------------------------- canvas
-_PARSERS: dict[tuple[tuple[str, str], ...], MathTextParser] = {}
+_PARSERS: dict[tuple[str, ...], MathTextParser] = {}
+_MATHTEXT_KEYS = tuple(sorted(k for k in matplotlib.rcParams if k.startswith("mathtext.")))
 
 
 def _mathtext_parser() -> MathTextParser:
     """One mathtext parser for the current mathtext rcParams, shared by every figure."""
-    key = tuple(sorted((k, repr(v)) for k, v in matplotlib.rcParams.items()
-                       if k.startswith("mathtext.")))
+    key = tuple(repr(matplotlib.rcParams[k]) for k in _MATHTEXT_KEYS)
     if key not in _PARSERS:
         _PARSERS[key] = MathTextParser("path")  # as RendererAgg makes its own
     return _PARSERS[key]
@@ -195,13 +195,18 @@ class Canvas(FigureCanvasAgg):
     of parsed texts dies with it, so every figure parsed again the labels it shares with
     the others (``θ₀ [rad]``, the preimage's legend entry, ...), at about 10 ms a text.
     The parse of a text depends only on the text, its font, the resolution and the
-    mathtext rcParams, which key the cache; the pixels are the same.
+    mathtext rcParams (when the renderer is made), which key the cache; the pixels are the
+    same.
     """
+
+    _shared: Any = None  # the renderer given the shared parser
 
     def get_renderer(self) -> RendererAgg:
         """The renderer of the figure's size and resolution, with the shared parser."""
         renderer = super().get_renderer()
-        renderer.mathtext_parser = _mathtext_parser()
+        if renderer is not self._shared:  # a new renderer (first use, size or dpi changed)
+            renderer.mathtext_parser = _mathtext_parser()
+            self._shared = renderer
         return renderer
 
 
