@@ -140,6 +140,34 @@ class _Blitter:
         return canvas.buffer_rgba()
 
 
+Box = tuple[int, int, int, int]
+
+
+def _merge(boxes: Sequence[Box]) -> list[Box]:
+    """Fewer boxes covering ``boxes``: two are joined while their union is no larger than
+    the two together (a moving artist's box now and a frame ago, mostly)."""
+    out = list(dict.fromkeys(boxes))
+    joined = True
+    while joined:
+        joined = False
+        for i in range(len(out)):
+            for j in range(i + 1, len(out)):
+                a, b = out[i], out[j]
+                u = (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
+                if _area(u) <= _area(a) + _area(b):
+                    out[i] = u
+                    del out[j]
+                    joined = True
+                    break
+            if joined:
+                break
+    return out
+
+
+def _area(box: Box) -> int:
+    return (box[2] - box[0]) * (box[3] - box[1])
+
+
 class _PaletteMap:
     """Each RGB colour to its index in a fixed palette, as Pillow maps it, remembered.
 
@@ -200,7 +228,7 @@ class BlitPillowWriter(animation.PillowWriter):
             return
         frame = self._frames[-1].copy()
         pixels = rgba.view("<u4")[..., 0]
-        for x0, y0, x1, y1 in dict.fromkeys(self._blit.dirty):
+        for x0, y0, x1, y1 in _merge(self._blit.dirty):
             frame[y0:y1, x0:x1] = self._map(pixels[y0:y1, x0:x1])
         self._frames.append(frame)
 
@@ -208,10 +236,12 @@ class BlitPillowWriter(animation.PillowWriter):
         """Write the GIF."""
         first = self._first
         assert first is not None
+        palette = first.getpalette()
+        assert palette is not None
         images = [first]
-        for frame in self._frames[1:]:
-            image = first.copy()  # the first frame's palette, the frame's indices
-            image.frombytes(frame.tobytes())
+        for frame in self._frames[1:]:  # the frame's indices (not copied), the first's palette
+            image = Image.frombuffer("P", first.size, frame, "raw", "P", 0, 1)
+            image.putpalette(palette)
             images.append(image)
         images[0].save(self.outfile, save_all=True, append_images=images[1:],
                        duration=int(round(1000.0 / self.fps)), loop=0, optimize=False)
