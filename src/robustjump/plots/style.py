@@ -36,6 +36,7 @@ __all__ = [
     "FORMATS",
     "PLAN_COLOURS",
     "PLAN_NAMES",
+    "PNG_COMPRESSION",
     "RC",
     "THETA",
     "THETA0",
@@ -90,6 +91,10 @@ RC: dict[str, Any] = {
 FORMATS: tuple[str, ...] = ("png", "pdf", "svg")
 #: Default resolution of PNG figures, dots per inch.
 DPI = 120.0
+
+#: zlib level of PNG figures: 1 compresses a figure in about 60 % of the time of Pillow's
+#: default 6, for files about 7 % larger (the pixels are the same).
+PNG_COMPRESSION = 1
 
 #: Metadata that would make two runs' files differ (dates, versions), cleared.
 _METADATA: dict[str, dict[str, Any]] = {
@@ -485,7 +490,8 @@ def save_figure(
 
     The suffix of ``path`` is replaced (``fig3_preimage.png`` with ``("png", "pdf")`` writes
     ``fig3_preimage.png`` and ``fig3_preimage.pdf``).  The files hold no date or version,
-    so the same figure gives the same bytes.
+    so the same figure gives the same bytes; PNG files are compressed at
+    :data:`PNG_COMPRESSION`.
 
     Parameters
     ----------
@@ -508,7 +514,8 @@ def save_figure(
     with style_context():
         for fmt in check_formats(formats):
             out = base.with_suffix(f".{fmt}")
-            fig.savefig(out, format=fmt, dpi=res, metadata=_METADATA[fmt])
+            extra = {"pil_kwargs": {"compress_level": PNG_COMPRESSION}} if fmt == "png" else {}
+            fig.savefig(out, format=fmt, dpi=res, metadata=_METADATA[fmt], **extra)
             written.append(out)
     return written
 
