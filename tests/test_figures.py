@@ -492,3 +492,31 @@ def test_figures_share_one_mathtext_parser_and_draw_the_same_pixels():
     FigureCanvasAgg(plain).draw()
     assert np.array_equal(np.asarray(again.canvas.buffer_rgba()),
                           np.asarray(plain.canvas.buffer_rgba()))
+
+
+_PARENT: list = []  # the parent's parser, inherited (not pickled) by a forked process
+
+
+def _parser_in_child(_):
+    from robustjump.plots.style import raster_canvas
+
+    fig = FIGURES["fig3_preimage"]()
+    return raster_canvas(fig).get_renderer().mathtext_parser is not _PARENT[0]
+
+
+def test_a_forked_process_parses_mathtext_with_its_own_parser():
+    """The parsed texts hold fonts; a forked process opens the fonts again, so it must not
+    draw texts parsed by its parent (two processes reading one font file garble glyphs)."""
+    import multiprocessing
+
+    from robustjump.plots.style import raster_canvas
+
+    fig = FIGURES["fig3_preimage"]()
+    _PARENT[:] = [raster_canvas(fig).get_renderer().mathtext_parser]
+    try:
+        with multiprocessing.get_context("fork").Pool(1) as pool:
+            assert pool.map(_parser_in_child, [0]) == [True]
+        assert raster_canvas(FIGURES["fig3_preimage"]()).get_renderer().mathtext_parser \
+            is _PARENT[0]
+    finally:
+        _PARENT.clear()

@@ -11,6 +11,7 @@ legend outside the axes.
 from __future__ import annotations
 
 import functools
+import os
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -181,13 +182,15 @@ def styled(func: F) -> F:
 
 
 # --------------------------------------------------------------------------- canvas
-_PARSERS: dict[tuple[str, ...], MathTextParser] = {}
+_PARSERS: dict[tuple[Any, ...], MathTextParser] = {}
 _MATHTEXT_KEYS = tuple(sorted(k for k in matplotlib.rcParams if k.startswith("mathtext.")))
 
 
 def _mathtext_parser() -> MathTextParser:
-    """One mathtext parser for the current mathtext rcParams, shared by every figure."""
-    key = tuple(repr(matplotlib.rcParams[k]) for k in _MATHTEXT_KEYS)
+    """One mathtext parser for the current mathtext rcParams, shared by every figure of
+    this process (a forked process makes its own: the parsed texts hold the fonts, which
+    matplotlib opens again in a forked process, as two processes cannot read one file)."""
+    key = (os.getpid(), *(repr(matplotlib.rcParams[k]) for k in _MATHTEXT_KEYS))
     if key not in _PARSERS:
         _PARSERS[key] = MathTextParser("path")  # as RendererAgg makes its own
     return _PARSERS[key]
