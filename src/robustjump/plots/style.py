@@ -517,7 +517,8 @@ def save_figure(
     with style_context():
         for fmt in check_formats(formats):
             out = base.with_suffix(f".{fmt}")
-            extra = {"pil_kwargs": {"compress_level": PNG_COMPRESSION}} if fmt == "png" else {}
+            extra: dict[str, Any] = ({"pil_kwargs": {"compress_level": PNG_COMPRESSION}}
+                                     if fmt == "png" else {})
             fig.savefig(out, format=fmt, dpi=res, metadata=_METADATA[fmt], **extra)
             written.append(out)
     return written
