@@ -444,9 +444,12 @@ def test_the_clock_stamps_the_glyphs_matplotlib_renders():
     assert (x1 - x0) < 0.9 * 400 and y1 <= 200 and x0 >= 0
 
 
-def test_figures_drawn_in_worker_processes_are_the_same_files_in_job_order(tmp_path):
+def test_figures_drawn_in_worker_processes_are_the_same_files_in_job_order(tmp_path,
+                                                                          monkeypatch):
+    from robustjump.plots import batch
     from robustjump.plots.batch import run_jobs
 
+    monkeypatch.setattr(batch, "free_cores", lambda: 2)  # fork whatever the load
     names = ["fig9_tradeoff", "throw_torques", "fig_route_jumps"]
 
     def job(name, folder):
@@ -465,6 +468,19 @@ def test_figures_drawn_in_worker_processes_are_the_same_files_in_job_order(tmp_p
 
     with pytest.raises(ConfigError, match="no such figure"):
         run_jobs([job(names[0], tmp_path / "b"), bad], workers=2)
+
+
+def test_drawing_processes_keep_to_the_free_cores(monkeypatch):
+    from robustjump.plots import batch
+
+    monkeypatch.setattr(batch.os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    for load, free in ((0.3, 2), (1.0, 2), (1.6, 1), (2.2, 1), (9.0, 1)):
+        monkeypatch.setattr(batch.os, "getloadavg", lambda load=load: (load, load, load))
+        assert batch.free_cores() == free
+    pids = []
+    monkeypatch.setattr(batch.os, "getloadavg", lambda: (5.0, 5.0, 5.0))
+    assert batch.run_jobs([lambda: pids.append(batch.os.getpid()) or []] * 2, workers=2) == []
+    assert pids == [batch.os.getpid()] * 2  # a busy machine: drawn here, in turn
 
 
 def test_figures_share_one_mathtext_parser_and_draw_the_same_pixels():
