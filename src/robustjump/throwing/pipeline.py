@@ -447,8 +447,8 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
                 break
     if best is None:
         raise UnreachableError(
-            f"unreachable: no swing from the start reaches a free-fall carry under the "
-            f"torque limits {list(arm.torque_limits)} ({swings} tried; {last})")
+            f"no swing found from the start to a free-fall carry under the torque limits "
+            f"{list(arm.torque_limits)} ({swings} tried; {last})")
     return best
 
 

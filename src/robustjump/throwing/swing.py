@@ -299,8 +299,9 @@ def smoothest_swing(
         raise UnreachableError(_energy_message(arm, x0, xg, goal_energy, excluded))
     if best is None:
         raise UnreachableError(
-            "unreachable: no swing of " + ", ".join(f"{T:g}" for T in tried)
-            + f" s from {x0.round(4).tolist()} reaches {xg.round(4).tolist()} under the torque "
-            f"limits {list(arm.torque_limits)} (closest scaled arrival error {closest:.3g})"
+            "no swing found: the collocation of swings of " + ", ".join(f"{T:g}" for T in tried)
+            + f" s from {x0.round(4).tolist()} to {xg.round(4).tolist()} under the torque "
+            f"limits {list(arm.torque_limits)} did not arrive (closest scaled arrival error "
+            f"{closest:.3g}); this is a failed search, not a proof that none exists"
         )
     return best
