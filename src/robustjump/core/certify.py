@@ -279,7 +279,7 @@ def certify_polytope(
     RegionError
         If the polytope is empty or unbounded.
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     n = int(system.state_dim)
     if polytope.dim != n:
         raise DimensionError(

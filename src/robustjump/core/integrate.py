@@ -177,7 +177,7 @@ def step(
     B : ndarray, shape (..., n, m)
         ``d next / d u`` (only with ``sensitivities=True``).
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     n, m = system.state_dim, system.input_dim
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
@@ -267,7 +267,7 @@ def rollout(
     B : ndarray, shape (N, n, m) or (k, N, n, m)
         ``d x_{j+1} / d u_j`` (only with ``sensitivities=True``).
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     n, m = system.state_dim, system.input_dim
     dt = checks.step_length(dt)
     x = np.asarray(x0, dtype=float)
@@ -456,7 +456,7 @@ def simulate(
     -------
     Simulation
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     n = system.state_dim
     x = checks.state(x0, n)
     uu = inputs_array(system, u)
@@ -604,7 +604,7 @@ def rollout_scalar(
     -------
     ndarray, shape (N + 1, n)
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     uu = inputs_array(system, u)
     if getattr(system, "dynamics_scalar", None) is None:
         out = rollout(system, x0, uu, dt, substeps)

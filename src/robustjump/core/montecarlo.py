@@ -200,7 +200,7 @@ def nominal_states(system: Maneuver, plan: Plan, steps: int, substeps: int = 1) 
     Integrated by :func:`robustjump.core.integrate.rollout` (the scheme of the noisy
     batches), the last input held past the plan's end.
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     out = integrate.rollout(system, plan.start, plan.torque_sequence(steps), plan.dt, substeps)
     assert isinstance(out, np.ndarray)
     return out
@@ -252,7 +252,7 @@ def simulate_batch(
     -------
     SampleBatch
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     if not 0 <= first_step <= last_step:
         raise DimensionError(f"need 0 <= first_step <= last_step, got {first_step}, {last_step}")
     if controller is not None and controller.steps < last_step:
@@ -362,7 +362,7 @@ def transition_states(system: Maneuver, batch: SampleBatch, times: ArrayLike,
     -------
     ndarray, shape (s, n)
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     t = np.asarray(times, float)
     k_batch = batch.states.shape[1]
     if t.ndim != 1 or (k_batch != 1 and t.shape[0] != k_batch):

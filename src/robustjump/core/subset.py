@@ -202,7 +202,7 @@ def _size(poly: Polytope) -> float:
 
 def linearized_model(system: Maneuver, nominal: ArrayLike, dt: float) -> AffineSystem:
     """The system linearised at ``nominal`` (input at the midpoint of its bounds), ZOH ``dt``."""
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     lo, hi = input_bounds(system)
     x = np.asarray(nominal, dtype=float)
     return linearize(system.dynamics, x, 0.5 * (lo + hi), jac=system.jacobians).discretize(dt)
@@ -243,7 +243,7 @@ def robust_window(
     result : SynthesisResult or None
         The most-robust solution (``None`` when ``steps`` is 0).
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     return _window(linearized_model(system, nominal, dt), system, polytope, max_steps)
 
 
@@ -381,7 +381,7 @@ def convex_subset(
         If no candidate can be certified, or the nominal state does not clear the
         obstacle margin.
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     if len(settings.F):
         return user_subset(system, settings.F, settings.g, nominal, dt, max_steps,
                            certify_options=certify_options)
@@ -582,7 +582,7 @@ def user_subset(
         unbounded, or leaves the goal preimage (the message gives the worst point found
         and its catch margin).
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     n = int(system.state_dim)
     F = np.atleast_2d(np.asarray(F, dtype=float))
     g = np.asarray(g, dtype=float).reshape(-1)

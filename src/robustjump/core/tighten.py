@@ -149,7 +149,7 @@ def tightened(system: Maneuver, headroom: float = 0.0, margin: float = 0.0) -> M
     Maneuver
         A :class:`TightenedManeuver`, or ``system`` unchanged when both are zero.
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     h, mu = check_tightening(system, headroom, margin)
     if h == 0.0 and mu == 0.0:
         return system

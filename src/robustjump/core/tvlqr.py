@@ -332,7 +332,7 @@ def design_tvlqr(
     ConfigError
         If ``dt`` is not > 0, a value is not finite, or the recursion fails.
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     weights = LQRWeights() if weights is None else weights
     n, m = system.state_dim, system.input_dim
     U = inputs_array(system, u, "u")
@@ -425,7 +425,7 @@ def closed_loop(
     commands : ndarray, shape (N, m) or (N, k, m)
         The saturated commands.
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     n = system.state_dim
     x = np.asarray(x0, dtype=float)
     if x.shape[-1:] != (n,) or x.ndim not in (1, 2):

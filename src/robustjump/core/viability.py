@@ -381,7 +381,7 @@ def viability_kernel(
     ConfigError
         If a periodic coordinate's box width is not its period (:func:`check_periods`).
     """
-    checks.maneuver(system, 'system')
+    checks.maneuver(system)
     t_start = time.perf_counter()
     n = int(system.state_dim)
     if n != 2:
