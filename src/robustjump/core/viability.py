@@ -366,10 +366,10 @@ def viability_kernel(
         Instants inside each step (evenly spaced) at which the image of a cell under an
         input sub-box must also meet ``V_0`` (module notes, continuous windows); 0: the
         end of the step only.
-
     size_key : str
         The input named when the one-step images need more memory than
         :mod:`~robustjump.core.limits` allows (checked before they are stored).
+
     Returns
     -------
     ViabilityResult
