@@ -46,8 +46,11 @@ autodoc_default_options = {
     "member-order": "bysource",
     "show-inheritance": True,
     # members a class inherits from the project's own bases (e.g. Scenario.from_toml from
-    # robustjump.config.SectionedConfig) are shown; those of builtins are not
-    "inherited-members": "object,BaseException,tuple,dict,list,Protocol,Generic",
+    # robustjump.config.SectionedConfig) are shown; those of builtins and of matplotlib's
+    # canvases are not
+    "inherited-members": (
+        "object,BaseException,tuple,dict,list,Protocol,Generic,FigureCanvasBase,FigureCanvasAgg"
+    ),
     "ignore-module-all": True,
 }
 autodoc_typehints = "none"
