@@ -243,7 +243,6 @@ def robust_window(
     result : SynthesisResult or None
         The most-robust solution (``None`` when ``steps`` is 0).
     """
-    checks.maneuver(system)
     return _window(linearized_model(system, nominal, dt), system, polytope, max_steps)
 
 

@@ -767,9 +767,9 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
     probe) starts the search at 85 % of its value and brackets it; without a hint, or when
     the hint proves wrong, the search doubles upwards; a long (banded) doubling that would
     reach ``max_steps`` at the next step goes there at once, where Problem 3 is tried first.
-    Then it bisects.  Every dense probe
-    starts from the answer of the longest feasible probe so far and the rows active there,
-    and Problem 3 is solved once, at the length found, from the last feasible probe.
+    Then it bisects.  Every dense probe starts from the answer of the longest feasible probe
+    so far and the rows active there, and Problem 3 is solved once, at the length found,
+    from the last feasible probe.
     """
     probes: list[tuple[int, bool]] = []
     lo, hi = 0, max_steps + 1  # lo feasible; hi infeasible, or max_steps + 1 (not needed)
