@@ -22,6 +22,7 @@ dt = 0.005 s, torque limits 40 and 20 N m, a 4-D polytope traversed in 40-80 ste
 Problem 4 there, against cvxpy (bisection over feasibility solves, then the QP).
 
 Run:  python benchmarks/bench_horizon.py [--runs 5] [--dense-limit 3.0] [--quick]
+      [--clock {wall,cpu}] [--engine {auto,numpy}]
 """
 
 from __future__ import annotations
@@ -38,10 +39,14 @@ import cvxpy as cp  # noqa: E402
 import numpy as np  # noqa: E402
 import scipy.linalg  # noqa: E402
 
+import robustjump.core.sparse as sparse  # noqa: E402
 import robustjump.core.synthesis as synthesis  # noqa: E402
 from robustjump import AffineSystem, Polytope, RobustJumpError  # noqa: E402
 
 HORIZONS = (50, 100, 200, 400)
+#: The clock of every timing: wall time, or with ``--clock cpu`` the process's CPU time
+#: (steadier on a machine shared with other jobs).
+CLOCK = time.perf_counter
 
 
 def box_system(n: int, m: int, seed: int, dt: float = 0.05):
@@ -97,9 +102,9 @@ def arm_system(seed: int = 0):
 def median_ms(fn, runs: int) -> tuple[float, object]:
     times, out = [], None
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         out = fn()
-        times.append(time.perf_counter() - t0)
+        times.append(CLOCK() - t0)
     return 1e3 * float(np.median(times)), out
 
 
@@ -111,9 +116,9 @@ def cvx_min_norm(system, region, lo, hi, N):
     cons = [x[1:] == x[:-1] @ system.A.T + u @ system.B.T + system.c[None, :],
             u <= hi[None, :], u >= lo[None, :], x @ region.F.T <= region.g[None, :]]
     prob = cp.Problem(cp.Minimize(cp.sum_squares(u)), cons)
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     prob.solve(solver=cp.CLARABEL)
-    dt = time.perf_counter() - t0
+    dt = CLOCK() - t0
     val = float(np.sqrt(max(prob.value, 0.0))) if prob.status == "optimal" else float("nan")
     return 1e3 * dt, val, prob.status
 
@@ -131,7 +136,7 @@ def cvx_most_robust(system, region, lo, hi, max_steps):
         prob.solve(solver=cp.CLARABEL)
         return prob.status == "optimal"
 
-    t0 = time.perf_counter()
+    t0 = CLOCK()
     lo_n, hi_n = 0, max_steps + 1
     while hi_n - lo_n > 1:
         mid = (lo_n + hi_n) // 2
@@ -140,7 +145,7 @@ def cvx_most_robust(system, region, lo, hi, max_steps):
         else:
             hi_n = mid
     _, val, _ = cvx_min_norm(system, region, lo, hi, lo_n)
-    return 1e3 * (time.perf_counter() - t0), lo_n, val
+    return 1e3 * (CLOCK() - t0), lo_n, val
 
 
 def with_threshold(value: int, fn):
@@ -222,12 +227,12 @@ def scaling(runs: int, dense_limit: float, horizons: tuple[int, ...],
 def arm(runs: int) -> None:
     system, region, lo, hi = arm_system()
     max_steps = 80
-    t, res = median_ms(lambda: synthesis.most_robust(system, region, lo, hi, max_steps), runs)
-    times = []
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        synthesis.most_robust(system, region, lo, hi, max_steps)
-        times.append(time.perf_counter() - t0)
+    times, res = [], None
+    for _ in range(max(runs, 10)):
+        t0 = CLOCK()
+        res = synthesis.most_robust(system, region, lo, hi, max_steps)
+        times.append(CLOCK() - t0)
+    t = 1e3 * float(np.median(times))
     p90 = 1e3 * float(np.quantile(times, 0.9))
     tc, nc, vc = cvx_most_robust(system, region, lo, hi, max_steps)
     print()
@@ -247,8 +252,19 @@ def main() -> None:
                     help="stop timing the dense formulation once one solve exceeds this (s)")
     ap.add_argument("--quick", action="store_true", help="N = 50 and 100 only")
     ap.add_argument("--n", type=int, nargs="+", default=[2, 4, 8], help="state dimensions")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="wall time, or the process's CPU time (steadier under load)")
+    ap.add_argument("--engine", choices=("auto", "numpy"), default="auto",
+                    help="engine of the banded interior-point method (auto: compiled)")
     args = ap.parse_args()
-    print(f"DENSE_MAX_VARIABLES = {synthesis.DENSE_MAX_VARIABLES}")
+    global CLOCK
+    CLOCK = time.process_time if args.clock == "cpu" else time.perf_counter
+    if args.engine != "auto":
+        synthesis.solve_stages = partial(sparse.solve_stages, engine=args.engine)
+    warm = banded(synthesis.min_norm_trajectory, *box_system(2, 1, 0), 5)  # compiles
+    assert warm.solver == "ipm"
+    print(f"DENSE_MAX_VARIABLES = {synthesis.DENSE_MAX_VARIABLES}, clock = {args.clock}, "
+          f"banded engine = {args.engine} ({sparse.available_engines()[0]} available)")
     scaling(args.runs, args.dense_limit, HORIZONS[:2] if args.quick else HORIZONS,
             tuple(args.n))
     arm(max(args.runs, 50))

@@ -53,6 +53,9 @@ LAZY_MODULES = {
     ("robustjump.climbing.catch", "robustjump.climbing.catch_kernel"): "the numba kernel "
     "is loaded on the first catch-distance call, and the numpy engine serves when numba "
     "cannot be imported",
+    ("robustjump.core.sparse", "robustjump.core.sparse_kernel"): "the compiled engine of "
+    "the banded interior-point method is loaded on its first solve (numba is slow to "
+    "import), and the numpy engine serves when numba cannot be imported",
 }
 #: Modules allowed above 600 lines, with the reason.
 LONG_OK = {

@@ -12,9 +12,12 @@ with the cost :math:`\sum_t (q_t^\top y_t + \tfrac12 y_t^\top Q_t y_t) + \tfrac{
 predictor-corrector, infeasible start).  Its Newton step eliminates the inequalities into a
 block-diagonal Hessian and the stage variables into the Schur complement
 :math:`E \Phi^{-1} E^\top` of the dynamics, which is block tridiagonal with ``r x r`` blocks;
-one banded Cholesky factorisation (LAPACK ``pbtrf``) serves the predictor and the corrector.
-Every operation is batched over the stages, so an iteration costs ``O(N r^3)`` flops and a
-fixed number of array calls, and the iteration count barely depends on ``N``.
+one factorisation serves the predictor and the corrector.  An iteration costs ``O(N r^3)``
+flops, and the iteration count barely depends on ``N``.  Two engines run the same
+iterations: a compiled one (:mod:`robustjump.core.sparse_kernel`, numba), which loops over
+the stages and factorises the Schur complement block by block, and a numpy one, which
+batches every operation over the stages (a fixed number of array calls per iteration) and
+calls LAPACK's banded Cholesky (``pbtrf``).
 
 The solver assumes the problem is feasible (callers make it so: an elastic variable for
 feasibility probes, or a length already proven feasible) and that ``Q_t + G^T D G`` is
@@ -25,12 +28,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from types import ModuleType
 
 import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
-__all__ = ["StageProblem", "StageSolution", "solve_stages"]
+from robustjump.errors import ConfigError, DependencyError
+
+__all__ = ["StageProblem", "StageSolution", "available_engines", "solve_stages"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -232,9 +238,25 @@ def _complementarity(z: list[FloatArray], lam: list[FloatArray]) -> float:
     return sum(float(np.vdot(a, b)) for a, b in zip(z, lam, strict=True))
 
 
+@lru_cache(maxsize=1)
+def _compiled() -> ModuleType | None:
+    """The numba engine (:mod:`robustjump.core.sparse_kernel`), or ``None`` without numba."""
+    try:  # imported here, on first use: numba is slow to import
+        from robustjump.core import sparse_kernel
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return None
+    return sparse_kernel
+
+
+def available_engines() -> tuple[str, ...]:
+    """Engines of :func:`solve_stages` usable here (``"numba"`` needs numba)."""
+    return ("numba", "numpy") if _compiled() is not None else ("numpy",)
+
+
 def solve_stages(
     P: StageProblem, tol: float = 1e-11, max_iter: int = 80,
     y_start: FloatArray | None = None, u_start: FloatArray | None = None,
+    engine: str = "auto",
 ) -> StageSolution:
     """Solve a stage-structured QP by a primal-dual interior-point method.
 
@@ -249,6 +271,10 @@ def solve_stages(
         Iteration limit.
     y_start, u_start : ndarray, optional
         Starting primal point (shapes (N + 1, p) and (N, m)); need not be feasible.
+    engine : {"auto", "numba", "numpy"}
+        ``"numba"``: the compiled engine (:mod:`robustjump.core.sparse_kernel`), whose
+        iterations are those of ``"numpy"`` up to rounding; ``"numpy"``: batched array
+        operations and LAPACK's banded Cholesky; ``"auto"``: numba when it can be imported.
 
     Returns
     -------
@@ -273,6 +299,13 @@ def solve_stages(
         u = np.array(u_start, float)
     z = [np.maximum(h - y @ G.T, 1.0), np.maximum(u[:, lo_i] - lo_v, 1.0),
          np.maximum(hi_v - u[:, hi_i], 1.0)]
+    if not isinstance(engine, str) or engine not in ("auto", "numba", "numpy"):
+        raise ConfigError(f'engine must be "auto", "numba" or "numpy", got {engine!r:.40}')
+    kernel = _compiled() if engine != "numpy" else None
+    if engine == "numba" and kernel is None:  # pragma: no cover - numba is a dependency
+        raise DependencyError('engine="numba" needs numba')
+    if kernel is not None:
+        return _solve_compiled(kernel, P, lo_i, hi_i, y, u, z, tol, max_iter)
     it = _Iterate(y, u, np.zeros((N, r)), z, [np.ones_like(v) for v in z])
     n_comp = max(sum(v.size for v in z), 1)
     band = _band_index(N, r) if N else None
@@ -320,12 +353,14 @@ def solve_stages(
         except np.linalg.LinAlgError:
             break
         # ---- predictor (affine scaling), then Mehrotra's corrector
-        # late iterations: the Newton matrix is ill-conditioned, refine the directions
-        refine = 1 if mu > 1e-8 else 2
+        # the Newton matrix grows ill-conditioned as mu falls: the late directions are
+        # refined against the unregularised matrix (once, then twice)
+        refine = 0 if mu > 1e-6 else (1 if mu > 1e-8 else 2)
         aff = newton.direction([zi * li for zi, li in zip(it.z, it.lam, strict=True)], refine)
         a_aff = _max_step(it, aff)
         trial = it.moved(a_aff, aff)
-        sigma = min(1.0, (_complementarity(trial.z, trial.lam) / n_comp / mu) ** 3)
+        mu_aff = _complementarity(trial.z, trial.lam) / n_comp
+        sigma = min(1.0, (mu_aff / mu) ** 3) if mu > 0 else 0.0
         rc = [zi * li + dz * dl - sigma * mu
               for zi, li, dz, dl in zip(it.z, it.lam, aff.z, aff.lam, strict=True)]
         d = newton.direction(rc, refine)
@@ -333,6 +368,77 @@ def solve_stages(
     if best is not None:  # the most accurate acceptable iterate
         return StageSolution(True, best[0], best[1], best[2], best[3])
     return StageSolution(converged, it.y, it.u, k, mu)
+
+
+def _solve_compiled(K: ModuleType, P: StageProblem, lo_i: IntArray, hi_i: IntArray,
+                    y: FloatArray, u: FloatArray, z: list[FloatArray], tol: float,
+                    max_iter: int) -> StageSolution:
+    """The iterations of :func:`solve_stages` on the compiled kernels (same rules)."""
+    N = P.steps
+    r, p = P.Y0.shape
+    m, k = P.U.shape[1], P.G.shape[0]
+    nlo, nhi = lo_i.size, hi_i.size
+    lo_v, hi_v = np.ascontiguousarray(P.u_lo[lo_i]), np.ascontiguousarray(P.u_hi[hi_i])
+    data = tuple(np.ascontiguousarray(a, dtype=float) for a in (P.Y0, P.Y1, P.U, P.e, P.G,
+                                                                  P.h, P.Q, P.q))
+    Y0, Y1, U, e, G, h, Q, q = data
+    rho = float(P.rho)
+    y, u = np.ascontiguousarray(y, dtype=float), np.ascontiguousarray(u, dtype=float)
+    nu = np.zeros((N, r))
+    z0, z1, z2 = (np.ascontiguousarray(v, dtype=float) for v in z)
+    l0, l1, l2 = np.ones_like(z0), np.ones_like(z1), np.ones_like(z2)
+    res = [np.empty((N + 1, p)), np.empty((N, m)), np.empty((N, r)), np.empty((N + 1, k)),
+           np.empty((N, nlo)), np.empty((N, nhi))]
+    Phi_y, Phi_u = np.empty((N + 1, p, p)), np.empty((N, m))
+    Py, Pu = np.empty((N + 1, p, p)), np.empty((N, m))
+    Ld, Ms = np.zeros((max(N, 1), r, r)), np.zeros((max(N, 1), r, r))
+    newton = (Phi_y, Phi_u, Py, Pu, Ld, Ms)
+
+    def buffers() -> list[FloatArray]:
+        return [np.empty((N + 1, p)), np.empty((N, m)), np.empty((N, r)),
+                np.empty((N + 1, k)), np.empty((N + 1, k)), np.empty((N, nlo)),
+                np.empty((N, nlo)), np.empty((N, nhi)), np.empty((N, nhi))]
+
+    aff, d = buffers(), buffers()
+    select = r <= p and bool(np.array_equal(Y1, np.eye(r, p)))
+    converged = False
+    mu = float("inf")
+    it = 0
+    best: tuple[FloatArray, FloatArray, int, float, float] | None = None
+    for it in range(1, max_iter + 1):  # noqa: B007 - the count is reported
+        K.residuals(Y0, Y1, U, e, G, h, Q, q, rho, lo_i, lo_v, hi_i, hi_v, y, u, nu,
+                    z0, l0, z1, l1, z2, l2, *res)
+        mu, res_p, res_d = K.measures(Y0, Y1, U, e, G, h, q, rho, u, nu, z0, l0, z1, l1, z2,
+                                      l2, *res)
+        if res_p <= 1e1 * tol and res_d <= 1e2 * tol and mu <= 1e1 * tol and (
+                best is None or res_p <= best[4]):
+            best = (y.copy(), u.copy(), it, mu, res_p)
+        if res_p <= tol and res_d <= 1e1 * tol and mu <= 1e-2 * tol:
+            converged = True
+            break
+        if best is not None and res_p > 1e3 * tol:
+            break
+        if not K.factor(Y0, Y1, U, G, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, _REG,
+                        select, *newton):
+            break
+        refine = 0 if mu > 1e-6 else (1 if mu > 1e-8 else 2)
+        point = (z0, l0, z1, l1, z2, l2)
+        K.direction(Y0, Y1, U, G, *newton, lo_i, hi_i, *res, *point, z0 * l0, z1 * l1,
+                    z2 * l2, refine, *aff)
+        a_aff = K.max_step(*point, *aff[3:])
+        mu_aff = K.trial_complementarity(*point, *aff[3:], a_aff)
+        sigma = min(1.0, (mu_aff / mu) ** 3) if mu > 0 else 0.0
+        rc = [zi * li + dz * dl - sigma * mu
+              for zi, li, dz, dl in ((z0, l0, aff[3], aff[4]), (z1, l1, aff[5], aff[6]),
+                                     (z2, l2, aff[7], aff[8]))]
+        K.direction(Y0, Y1, U, G, *newton, lo_i, hi_i, *res, *point, *rc, refine, *d)
+        a = 0.995 * K.max_step(*point, *d[3:])
+        for v, dv in zip((y, u, nu, z0, l0, z1, l1, z2, l2),
+                         d, strict=True):
+            v += a * dv
+    if best is not None:
+        return StageSolution(True, best[0], best[1], best[2], best[3])
+    return StageSolution(converged, y, u, it, mu)
 
 
 # --------------------------------------------------------------------------- problems

@@ -530,7 +530,7 @@ def _qp_highs(
 #: Largest number of decision variables (nx + N nu) solved by the condensed dense
 #: formulation; longer horizons go to the banded interior-point method (measured crossover,
 #: benchmarks/bench_horizon.py).
-DENSE_MAX_VARIABLES = 300
+DENSE_MAX_VARIABLES = 200
 #: Iteration limit of the banded Problem 3 tried first at ``max_steps`` (it fails quickly
 #: when that length is infeasible; a converged, verified answer settles the search).
 _IPM_FIRST_ITERATIONS = 40
@@ -765,8 +765,9 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
     Feasibility is monotone in the length, so the search keeps a feasible ``lo`` and an
     infeasible ``hi``.  A hint (an upper bound that is not trusted: it is confirmed by a
     probe) starts the search at 85 % of its value and brackets it; without a hint, or when
-    the hint proves wrong, the search doubles upwards; a long (banded) doubling that would
-    reach ``max_steps`` at the next step goes there at once, where Problem 3 is tried first.
+    the hint proves wrong, the search doubles upwards; a doubling that would reach a long
+    (banded) ``max_steps`` at the next step goes there at once, where Problem 3 is tried
+    first.
     Then it bisects.  Every dense probe starts from the answer of the longest feasible probe
     so far and the rows active there, and Problem 3 is solved once, at the length found,
     from the last feasible probe.
@@ -792,9 +793,10 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
             n = top  # confirm the hinted bound
         else:
             n = min(2 * lo, hi - 1) if lo else 1
-            if hi > max_steps and not _dense(prob, n) and 2 * n >= max_steps:
-                # the doubling would reach max_steps next: one long solve instead of two
-                # (Problem 3 is tried first there, and a verified answer ends the search)
+            if hi > max_steps and not _dense(prob, max_steps) and 2 * n >= max_steps:
+                # the doubling would reach a long (banded) max_steps next: one long solve
+                # instead of two (Problem 3 is tried first there, and a verified answer
+                # ends the search)
                 n = max_steps
         out: _Warm | None = None
         solved = None  # Problem 3's verified answer at n, when the probe gave it
