@@ -9,12 +9,14 @@ checked against its own optimality conditions too, and against an independent so
 
 from __future__ import annotations
 
+import dataclasses
+
 import cvxpy as cp
 import numpy as np
 import pytest
 from test_sparse import box_system, random_instance
 
-from robustjump import ConfigError
+from robustjump import ConfigError, RobustJumpError
 from robustjump.core import sparse
 from robustjump.core import synthesis as synthesis_mod
 
@@ -139,3 +141,28 @@ def test_the_engine_name_is_checked():
     P, _ = stage_problem("min_norm", system, region, lo, hi, 5)
     with pytest.raises(ConfigError, match="engine"):
         sparse.solve_stages(P, engine="fortran")
+
+
+BAD = [None, "x", np.nan, np.array([1 + 1j]), np.zeros((0,)), np.full((3, 3, 3), np.nan), {},
+       [[1, 2], [3]]]
+
+
+@pytest.mark.parametrize("field", [f.name for f in dataclasses.fields(sparse.StageProblem)])
+def test_a_bad_stage_problem_is_refused_by_name(field):
+    system, region, lo, hi = box_system(2, 1, seed=0)
+    good, _ = stage_problem("min_norm", system, region, lo, hi, 5)
+    for bad in BAD:
+        with pytest.raises(RobustJumpError, match=field if field != "Q" else "Q|stage"):
+            sparse.solve_stages(dataclasses.replace(good, **{field: bad}))
+
+
+@pytest.mark.parametrize("kwargs", [dict(tol=-1.0), dict(tol="x"), dict(max_iter=0),
+                                    dict(y_start=np.zeros(3)), dict(u_start="a"),
+                                    dict(engine=3)])
+def test_bad_solver_arguments_are_refused(kwargs):
+    system, region, lo, hi = box_system(2, 1, seed=0)
+    good, _ = stage_problem("min_norm", system, region, lo, hi, 5)
+    with pytest.raises(RobustJumpError):
+        sparse.solve_stages(good, **kwargs)
+    with pytest.raises(ConfigError, match="StageProblem"):
+        sparse.solve_stages("not a problem")

@@ -34,7 +34,8 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
-from robustjump.errors import ConfigError, DependencyError
+from robustjump.core import checks
+from robustjump.errors import ConfigError, DependencyError, DimensionError
 
 __all__ = ["StageProblem", "StageSolution", "available_engines", "solve_stages"]
 
@@ -82,6 +83,34 @@ class StageProblem:
     rho: float
     u_lo: FloatArray
     u_hi: FloatArray
+
+    def __post_init__(self) -> None:
+        r, p = checks.array(self.Y0, "Y0", (None, None)).shape
+        m = checks.array(self.U, "U", (r, None)).shape[1]
+        k = checks.array(self.G, "G", (None, p)).shape[0]
+        n1 = checks.array(self.Q, "Q", (None, p, p)).shape[0]
+        if n1 < 1:
+            raise DimensionError("Q must hold at least one stage (N + 1 >= 1)")
+        shapes = {"Y0": (r, p), "Y1": (r, p), "U": (r, m), "e": (r,), "G": (k, p), "h": (k,),
+                  "Q": (n1, p, p), "q": (n1, p)}
+        for name, shape in shapes.items():
+            object.__setattr__(self, name, np.ascontiguousarray(
+                checks.array(getattr(self, name), name, shape)))
+        object.__setattr__(self, "rho", checks.non_negative(self.rho, "rho"))
+        for name in ("u_lo", "u_hi"):
+            value = getattr(self, name)
+            if checks.is_complex(value):
+                raise ConfigError(f"{name} must be real, got complex entries")
+            try:
+                bound = np.asarray(value, dtype=float)
+            except (TypeError, ValueError) as err:
+                raise ConfigError(f"{name} must be an array of numbers") from err
+            if bound.shape != (m,) or np.any(np.isnan(bound)):
+                raise DimensionError(f"{name} must be {m} numbers (infinite allowed), got "
+                                     f"shape {bound.shape}")
+            object.__setattr__(self, name, bound)
+        if np.any(self.u_lo > self.u_hi):
+            raise ConfigError("u_lo must not exceed u_hi")
 
     @property
     def steps(self) -> int:
@@ -281,22 +310,34 @@ def solve_stages(
     StageSolution
         The last iterate (or the last acceptable one, when rounding makes later iterates
         worse), with ``converged`` telling whether the tolerances were met.
+
+    Raises
+    ------
+    ConfigError
+        ``P`` is not a :class:`StageProblem`, or a bad ``tol``, ``max_iter`` or ``engine``.
+    DimensionError
+        A starting point of the wrong shape.
     """
+    if not isinstance(P, StageProblem):
+        raise ConfigError(f"P must be a StageProblem, got {type(P).__name__}")
     N = P.steps
     r, p = P.Y0.shape
+    tol = checks.positive(tol, "tol")
+    max_iter = checks.integer(max_iter, "max_iter", 1)
     lo_i = np.flatnonzero(np.isfinite(P.u_lo))
     hi_i = np.flatnonzero(np.isfinite(P.u_hi))
     lo_v, hi_v = P.u_lo[lo_i], P.u_hi[hi_i]
     G, h = P.G, P.h
     # ---- start
-    y = np.zeros((N + 1, p)) if y_start is None else np.array(y_start, float)
+    y = np.zeros((N + 1, p)) if y_start is None else checks.array(y_start, "y_start",
+                                                                   (N + 1, p)).copy()
     if u_start is None:
         both = np.isfinite(P.u_lo) & np.isfinite(P.u_hi)
         mid = np.clip(0.0, P.u_lo, P.u_hi)
         mid[both] = 0.5 * (P.u_lo[both] + P.u_hi[both])
         u = np.tile(mid, (N, 1))
     else:
-        u = np.array(u_start, float)
+        u = checks.array(u_start, "u_start", (N, P.U.shape[1])).copy()
     z = [np.maximum(h - y @ G.T, 1.0), np.maximum(u[:, lo_i] - lo_v, 1.0),
          np.maximum(hi_v - u[:, hi_i], 1.0)]
     if not isinstance(engine, str) or engine not in ("auto", "numba", "numpy"):
