@@ -4,20 +4,22 @@ Draws ``--scenarios`` throw scenarios from a seeded generator of hostile classes
 torque limits, baskets far too high or too far, tiny joint-rate limits, a delay bound ``D``
 longer than the window searched, short links, a heavy ball, heavy links, a fixed
 ``nominal.release`` far beyond the energy the torques can give, and mixtures of these --
-and runs each through
-``robustjump reproduce --config FILE`` in this interpreter.  For each it prints the class,
-the exit status, the number of stderr lines, the wall time and the error line.
+and runs each as its own ``python -m robustjump reproduce --config FILE`` process
+(interpreter start included, as a user sees it).  For each it prints the class, the exit
+status, the number of stderr lines, the wall time and the peak memory (the child's
+maximum resident set) against the hardening targets of ``--budget`` s (10 by default) and
+``--memory`` MB (1024), and the error line.
 
-A hostile case passes when it exits 2 (bad input) or 3 (no answer) with one stderr line
-within ``--budget`` seconds (10 by default, the hardening target); a case that completes
+A hostile case passes (``refused``) when it exits 2 (bad input) or 3 (no answer) with one
+stderr line within both budgets (``over`` when it exceeds one); a case that completes
 (exit 0) is reported as ``thrown`` (the generator drew a throwable scenario: not a
-failure, but it took the whole run).  The summary counts each outcome and the slowest
-refusal.
+failure, but it took the whole run).  The summary counts each outcome and gives the
+slowest refusal and the largest peak memory.
 
 Usage::
 
     python benchmarks/bench_throw_refusals.py [--scenarios 40] [--seed 0] [--budget 10]
-        [--only 3,7] [--out refusals.json]
+        [--memory 1024] [--only 3,7] [--out refusals.json]
 """
 
 from __future__ import annotations
@@ -27,10 +29,9 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
-import contextlib  # noqa: E402
-import io  # noqa: E402
 import json  # noqa: E402
 import math  # noqa: E402
+import subprocess  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
@@ -113,63 +114,70 @@ def generate(count: int, seed: int) -> list[tuple[str, dict[str, Any]]]:
 
 
 def run_one(kind: str, data: dict[str, Any], folder: Path) -> dict[str, Any]:
-    """``robustjump reproduce`` on one scenario, in this interpreter; never raises."""
-    from robustjump.cli import main
+    """``python -m robustjump reproduce`` on one scenario in a child process; never raises.
 
+    The wall time includes the interpreter start; the peak memory is the child's maximum
+    resident set (``wait4``).
+    """
     cfg = folder / "throw.toml"
     cfg.write_text(to_toml(data))
-    out, err = io.StringIO(), io.StringIO()
+    src = str(Path(__file__).resolve().parents[1] / "src")
+    env = {**os.environ, "PYTHONPATH": src + os.pathsep + os.environ.get("PYTHONPATH", ""),
+           "PYTHONHASHSEED": "0"}
     t0 = time.perf_counter()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            status = main(["reproduce", "--config", str(cfg), "--out", str(folder / "o"),
-                           "--quiet"])
-        except SystemExit as exc:
-            status = int(exc.code or 0)
-    lines = [ln for ln in err.getvalue().splitlines() if ln.strip()]
-    return {"kind": kind, "scenario": data, "status": status, "lines": len(lines),
-            "error": lines[-1] if lines else "", "seconds": time.perf_counter() - t0}
+    proc = subprocess.Popen([sys.executable, "-m", "robustjump", "reproduce", "--config",
+                             str(cfg), "--out", str(folder / "o"), "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    assert proc.stderr is not None
+    err = proc.stderr.read().decode("utf-8", "replace")
+    _, status, usage = os.wait4(proc.pid, 0)
+    seconds = time.perf_counter() - t0
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    proc.stderr.close()
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    return {"kind": kind, "scenario": data, "status": proc.returncode, "lines": len(lines),
+            "error": lines[-1] if lines else "", "seconds": seconds,
+            "peak_mb": usage.ru_maxrss / 1024.0}
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenarios", type=int, default=40)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--budget", type=float, default=10.0)
+    ap.add_argument("--budget", type=float, default=10.0, help="s per refusal (target 10)")
+    ap.add_argument("--memory", type=float, default=1024.0,
+                    help="MB of peak memory per refusal (target 1024)")
     ap.add_argument("--only", default=None, help="comma-separated scenario indices to run")
     ap.add_argument("--out", default=None, help="write every row as JSON here")
     args = ap.parse_args()
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import robustjump.commands.reproduce_throw  # noqa: F401 - imports outside the timings
-    import robustjump.throwing.pipeline  # noqa: F401
-    import robustjump.throwreport  # noqa: F401
-
     todo = list(enumerate(generate(args.scenarios, args.seed)))
     if args.only:
         keep = {int(k) for k in args.only.split(",")}
         todo = [(i, d) for i, d in todo if i in keep]
     rows = []
-    print(f"load: {os.getloadavg()[0]:.2f}")
+    print(f"load: {os.getloadavg()[0]:.2f}; targets {args.budget:g} s and {args.memory:g} MB "
+          "per refusal (interpreter start included)")
     for i, (kind, data) in todo:
         with tempfile.TemporaryDirectory() as tmp:
             row = run_one(kind, data, Path(tmp))
         ok = row["status"] in (2, 3) and row["lines"] == 1
+        within = row["seconds"] <= args.budget and row["peak_mb"] <= args.memory
         row["outcome"] = ("thrown" if row["status"] == 0 else
-                          "refused" if ok and row["seconds"] <= args.budget else
-                          "slow" if ok else "bad")
+                          "refused" if ok and within else
+                          "over" if ok else "bad")
         rows.append(row)
         print(f"{i:3d} {kind:14s} exit {row['status']} lines {row['lines']} "
-              f"{row['seconds']:6.2f} s {row['outcome']:7s} {row['error'][:150]}", flush=True)
-    counts = {k: sum(r["outcome"] == k for r in rows) for k in ("refused", "slow", "bad",
+              f"{row['seconds']:6.2f} s / {args.budget:g} {row['peak_mb']:6.0f} MB / "
+              f"{args.memory:g} {row['outcome']:7s} {row['error'][:150]}", flush=True)
+    counts = {k: sum(r["outcome"] == k for r in rows) for k in ("refused", "over", "bad",
                                                                    "thrown")}
-    refusals = [r["seconds"] for r in rows if r["outcome"] in ("refused", "slow")]
-    print(f"{counts}; slowest refusal {max(refusals, default=0.0):.2f} s; "
+    refusals = [r for r in rows if r["outcome"] in ("refused", "over")]
+    print(f"{counts}; slowest refusal {max((r['seconds'] for r in refusals), default=0.0):.2f} s"
+          f"; largest peak {max((r['peak_mb'] for r in refusals), default=0.0):.0f} MB; "
           f"load: {os.getloadavg()[0]:.2f}")
     if args.out:
         Path(args.out).write_text(json.dumps(rows, indent=1))
-    return 0 if counts["slow"] == 0 and counts["bad"] == 0 else 1
+    return 0 if counts["over"] == 0 and counts["bad"] == 0 else 1
 
 
 if __name__ == "__main__":

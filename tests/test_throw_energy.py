@@ -121,9 +121,9 @@ def test_slack_bounds_the_energy_change_within_the_arrival_error():
 def _count_collocations(monkeypatch):
     calls = []
 
-    def fake(arm, start, goal, K, hold, dt, substeps):
+    def fake(arm, start, goal, K, hold, dt, substeps, patience=0):
         calls.append(K)
-        return np.zeros((K, 2)), math.inf  # never arrives: only the calls are counted
+        return np.zeros((K, 2)), math.inf, False  # never arrives: only the calls are counted
 
     monkeypatch.setattr(swing_module, "_collocation", fake)
     return calls

@@ -20,7 +20,7 @@ KEYS = {
     "target": {"x", "y", "half_width"},
     "release": {"delay_max"},
     "start": {"state"},
-    "synthesis": {"dt", "max_window"},
+    "synthesis": {"dt", "max_window", "swing_patience"},
     "nominal": {"release"},
 }
 

@@ -65,7 +65,7 @@ from robustjump.throwing.release import (
     release_candidates,
 )
 from robustjump.throwing.scenario import ThrowScenario
-from robustjump.throwing.swing import smoothest_swing
+from robustjump.throwing.swing import SWING_PATIENCE, smoothest_swing
 
 __all__ = ["Throw", "ThrowRun", "measure_throw", "non_convex_throw", "release_states",
            "success_vs_delay",
@@ -348,7 +348,8 @@ def _no_carry(arm: ThrowingArm, rates: ArrayLike) -> UnreachableError:
 def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
                      rates: ArrayLike, dt: float, D: float, *, max_steps: int,
                      horizon: float, extra_steps: int = 4, max_swings: int = 5,
-                     carries: Sequence[Carry] | None = None) -> tuple[Carry, Throw]:
+                     carries: Sequence[Carry] | None = None,
+                     patience: int = SWING_PATIENCE) -> tuple[Carry, Throw]:
     """The non-convex throw: the SCP window from a carry that a swing from ``start``
     reaches.
 
@@ -382,6 +383,8 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
     carries : sequence of Carry, optional
         :func:`~robustjump.throwing.release.freefall_carries` of the arm at a sample of
         half ``dt`` (computed when not given).
+    patience : int
+        That of :func:`~robustjump.throwing.swing.smoothest_swing`.
 
     Returns
     -------
@@ -409,7 +412,8 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
         nonlocal best, last, swings
         swings += 1
         try:
-            swn = smoothest_swing(arm, start, res.x0, dt, longer=LONGER_SWINGS)
+            swn = smoothest_swing(arm, start, res.x0, dt, longer=LONGER_SWINGS,
+                                  patience=patience)
         except UnreachableError as err:
             last = err
             return -1.0
@@ -447,8 +451,8 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
                 break
     if best is None:
         raise UnreachableError(
-            f"no swing found from the start to a free-fall carry under the torque limits "
-            f"{list(arm.torque_limits)} ({swings} tried; {last})")
+            f"no swing found from the start to a free-fall carry within arm.torque_limits = "
+            f"{list(arm.torque_limits)} N m ({swings} tried; {last})")
     return best
 
 
@@ -499,6 +503,7 @@ def _run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: in
     horizon = scenario.synthesis.max_window
     max_steps = scenario.synthesis.max_steps
     D = scenario.release.delay_max
+    patience = scenario.synthesis.swing_patience
 
     say("arbitrary")
     if scenario.nominal.automatic and not release_candidates(arm, rates)[0].shape[0]:
@@ -511,10 +516,11 @@ def _run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: in
         raise _no_carry(arm, rates)
     t_carries = time.perf_counter() - t_carries
     if scenario.nominal.automatic:
-        nominal, swing = auto_release(arm, start, rates, dt)
+        nominal, swing = auto_release(arm, start, rates, dt, patience=patience)
     else:
         nominal = np.asarray(scenario.nominal.release, float)
-        swing = smoothest_swing(arm, start, nominal, dt, longer=LONGER_SWINGS)
+        swing = smoothest_swing(arm, start, nominal, dt, longer=LONGER_SWINGS,
+                                patience=patience)
     n_sw = swing.torque.shape[0]
     t_arb = measure_throw(arm, start, swing.torque, dt, n_sw, horizon)
     throws = {"arbitrary": Throw("arbitrary", start, swing.torque, dt, n_sw,
@@ -545,7 +551,8 @@ def _run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: in
                      for name, r in (("feasible", p2), ("min_norm", p3), ("most_robust", p4),
                                      ("most_precise", p5))}
         try:
-            sw4 = smoothest_swing(arm, start, p4.x0, dt, longer=LONGER_SWINGS)
+            sw4 = smoothest_swing(arm, start, p4.x0, dt, longer=LONGER_SWINGS,
+                                  patience=patience)
         except UnreachableError as err:  # the window's first state is out of reach
             synthesis["most_robust"].update(swing="unreachable", message=str(err))
             sw4, u4, window4 = swing, swing.torque, 0
@@ -561,7 +568,7 @@ def _run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: in
     t2 = time.perf_counter()
     carry, throws["non_convex"] = non_convex_throw(
         arm, start, swing.states, rates, dt, D, max_steps=max_steps, horizon=horizon,
-        extra_steps=scp_extra_steps, carries=carries)
+        extra_steps=scp_extra_steps, carries=carries, patience=patience)
     timings["non_convex"] = time.perf_counter() - t2 + t_carries
 
     say("monte_carlo")

@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from robustjump.errors import UnreachableError
 from robustjump.throwing.arm import ThrowingArm
-from robustjump.throwing.swing import Swing, smoothest_swing
+from robustjump.throwing.swing import SWING_PATIENCE, Swing, SwingNotFound, smoothest_swing
 
 __all__ = ["LONGER_SWINGS", "release_candidates", "auto_release", "Carry", "carry_states",
            "freefall_carries", "freefall_carry"]
@@ -92,15 +92,20 @@ def release_candidates(
 
 def auto_release(
     arm: ThrowingArm, start: ArrayLike, rate_limits: ArrayLike, dt: float,
-    tries: int = 4,
+    tries: int = 4, *, patience: int = SWING_PATIENCE,
 ) -> tuple[FloatArray, Swing]:
     """The slowest release candidate a swing from ``start`` reaches, and that swing.
+
+    ``patience`` is that of :func:`~robustjump.throwing.swing.smoothest_swing`.
 
     Raises
     ------
     UnreachableError
-        If no candidate exists (the basket is too far for the rate limits) or no swing
-        reaches the ``tries`` slowest distinct ones.
+        If no candidate exists (the basket is too far for the rate limits), or every one
+        of the ``tries`` slowest distinct ones is out of energy reach of the start (proofs).
+    SwingNotFound
+        If no swing is found to any of them and at least one is not excluded by a proof
+        (a failed search).
     """
     X, S = release_candidates(arm, rate_limits)
     if not X.shape[0]:
@@ -110,21 +115,37 @@ def auto_release(
             f"within {rates} rad/s lands the ball in the basket at {list(arm.target)}"
         )
     tried: list[FloatArray] = []
-    last: UnreachableError | None = None
+    failed: list[UnreachableError] = []
     for x in X:
         if any(np.max(np.abs(x - y)) < 0.2 for y in tried):
             continue
         tried.append(x)
         try:
-            return x, smoothest_swing(arm, start, x, dt, longer=LONGER_SWINGS)
+            return x, smoothest_swing(arm, start, x, dt, longer=LONGER_SWINGS,
+                                      patience=patience)
         except UnreachableError as err:
-            last = err
+            failed.append(err)
         if len(tried) >= tries:
             break
-    raise UnreachableError(
-        f"unreachable: none of the {len(tried)} slowest release states is reached from the "
-        f"start under the torque limits ({last})"
-    )
+    searches = [e for e in failed if isinstance(e, SwingNotFound)]
+    if not searches:  # every candidate is out of energy reach: a proof
+        raise UnreachableError(
+            f"unreachable: none of the {len(tried)} slowest release states is reached from "
+            f"the start under the torque limits ({failed[-1]})")
+    stalled = sum(e.stalled for e in searches)
+    closest = min(e.closest for e in searches)
+    durations = ", ".join(f"{T:g}" for T in searches[-1].tried)
+    near = (f"closest scaled arrival error {closest:.3g}" if np.isfinite(closest) else "")
+    stop = (f"{stalled} collocations stopped by synthesis.swing_patience = {patience} "
+            "iterations without satisfying the dynamics: raise it, or 0 for no limit, to "
+            "search longer" if stalled else "")
+    torques = ", ".join(f"{v:.4g}" for v in arm.torque_limits)
+    raise SwingNotFound(
+        f"no swing found to any of the {len(tried)} slowest release states within "
+        f"arm.torque_limits = [{torques}] N m, a failed search and not a proof "
+        f"that none exists (swings of {durations} s; "
+        f"{'; '.join(t for t in (near, stop) if t)})",
+        tried=searches[-1].tried, stalled=stalled, patience=patience, closest=closest)
 
 
 @dataclass(frozen=True, eq=False)

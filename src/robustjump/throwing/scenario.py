@@ -118,14 +118,21 @@ class ThrowStartParams:
 
 @dataclass(frozen=True)
 class ThrowSynthesisParams:
-    """Discretisation: control step ``dt`` and longest window ``max_window``, s."""
+    """Discretisation: control step ``dt`` and longest window ``max_window``, s; and
+    ``swing_patience``, the SLSQP iterations a swing's collocation is given to satisfy the
+    arm's dynamics before it is abandoned (0: never;
+    :func:`robustjump.throwing.swing.smoothest_swing`)."""
 
     dt: float = 0.005
     max_window: float = 0.5
+    swing_patience: int = 10
 
     def __post_init__(self) -> None:
         set_field(self, "dt", checks.positive(self.dt, "synthesis.dt"))
         set_field(self, "max_window", checks.positive(self.max_window, "synthesis.max_window"))
+        set_field(self, "swing_patience", checks.integer(self.swing_patience,
+                                                         "synthesis.swing_patience",
+                                                         maximum=300))
         if self.max_window < self.dt:
             raise ConfigError(f"synthesis.max_window must be at least synthesis.dt = "
                               f"{self.dt}, got {self.max_window}")

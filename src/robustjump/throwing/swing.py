@@ -13,6 +13,16 @@ arrival is kept.  The answer is re-simulated by the adaptive integrator
 (:func:`robustjump.core.integrate.simulate`) and accepted only if it arrives within
 ``tol``.
 
+A collocation that does not satisfy the arm's dynamics at all within its first
+``patience`` SLSQP iterations (its largest scaled defect never below
+:data:`FEASIBLE_DEFECT`) is abandoned there, and its horizon counts as not arriving.  Of
+the 219 collocations of the embedded throw and of 30 generated ones
+(``benchmarks/bench_throw_sweep.py``), every one that came within the polish's reach of
+its goal had its defects below that bound by its 5th iteration; those that never did
+(weak torques, a heavy ball) stayed at defects of 0.1 to 1 through all 300 iterations,
+at up to 30 s each.  Abandoning them is a failed search, not a proof: ``patience = 0``
+runs every collocation to its end.
+
 A horizon whose length cannot change the energy from the start's to the goal's under the
 torque limits (:func:`robustjump.throwing.energy.energy_reach`, with the arrival tolerance
 as slack) is not tried: no torques within the limits arrive there in that time, so the
@@ -29,7 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
-from robustjump.core import integrate
+from robustjump.core import checks, integrate
 from robustjump.core.maneuver import input_bounds
 from robustjump.errors import UnreachableError
 from robustjump.throwing.arm import ThrowingArm
@@ -41,9 +51,17 @@ from robustjump.throwing.energy import (
     mechanical_energy,
 )
 
-__all__ = ["Swing", "smoothest_swing", "arrival_jacobian"]
+__all__ = ["Swing", "SwingNotFound", "smoothest_swing", "arrival_jacobian", "FEASIBLE_DEFECT",
+           "SWING_PATIENCE"]
 
 FloatArray = NDArray[np.float64]
+
+#: Largest scaled defect (rad and 0.1 s times rad/s) of a collocation iterate that counts
+#: as satisfying the dynamics, for ``patience``.
+FEASIBLE_DEFECT = 1e-2
+#: SLSQP iterations a collocation is given to satisfy the dynamics (the default of
+#: ``synthesis.swing_patience``).
+SWING_PATIENCE = 10
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +94,30 @@ class Swing:
         return self.torque.shape[0] * self.dt
 
 
+class SwingNotFound(UnreachableError):
+    """The collocation found no swing: a failed search, not a proof that none exists.
+
+    Attributes
+    ----------
+    tried : tuple of float
+        Swing durations tried, s.
+    stalled : int
+        Collocations abandoned by ``patience`` (their dynamics never satisfied).
+    patience : int
+        The ``patience`` in force (0: none).
+    closest : float
+        Closest scaled arrival error of the horizons tried.
+    """
+
+    def __init__(self, message: str, *, tried: Sequence[float] = (), stalled: int = 0,
+                 patience: int = 0, closest: float = float("inf")) -> None:
+        super().__init__(message)
+        self.tried = tuple(float(t) for t in tried)
+        self.stalled = int(stalled)
+        self.patience = int(patience)
+        self.closest = float(closest)
+
+
 def arrival_jacobian(A: FloatArray, B: FloatArray) -> FloatArray:
     """:math:`\\partial x_N/\\partial u` ``(n, N m)`` from per-step derivatives ``A`` (N, n, n),
     ``B`` (N, n, m)."""
@@ -89,8 +131,10 @@ def arrival_jacobian(A: FloatArray, B: FloatArray) -> FloatArray:
 
 
 def _collocation(arm: ThrowingArm, start: FloatArray, goal: FloatArray, K: int,
-                       hold: int, dt: float, substeps: int) -> tuple[FloatArray, float]:
-    """Torques (K, 2), each held ``hold`` steps, of the cheapest arrival, and its defect."""
+                 hold: int, dt: float, substeps: int, patience: int = 0
+                 ) -> tuple[FloatArray, float, bool]:
+    """Torques (K, 2), each held ``hold`` steps, of the cheapest arrival, its scaled arrival
+    error, and whether it was abandoned by ``patience`` (module notes)."""
     lo, hi = input_bounds(arm)
     n, m = 4, 2
     h = hold * dt
@@ -143,19 +187,34 @@ def _collocation(arm: ThrowingArm, start: FloatArray, goal: FloatArray, K: int,
     z0 = np.concatenate([np.zeros(nu), (start + s * (goal - start)).ravel()])
     w = np.concatenate([np.full(nu, h / 1e3), np.zeros(ns)])
     bounds = list(zip(np.tile(lo, K), np.tile(hi, K), strict=True)) + [(None, None)] * ns
+    # patience: the smallest largest defect of the iterates, watched over the first ones
+    seen, smallest, stalled = 0, np.inf, False
+
+    def watch(xk: FloatArray) -> None:
+        nonlocal seen, smallest, stalled
+        seen += 1
+        if seen > patience or smallest <= FEASIBLE_DEFECT:
+            return
+        smallest = min(smallest, float(np.max(np.abs(defects(xk)[0]))))
+        if seen == patience and smallest > FEASIBLE_DEFECT:
+            stalled = True
+            raise StopIteration
+
     res = minimize(
         lambda z: float(np.sum(w * z * z)), z0, jac=lambda z: 2 * w * z, method="SLSQP",
         bounds=bounds,
         constraints=[{"type": "eq", "fun": lambda z: defects(z)[0],
                       "jac": lambda z: defects(z)[1]}],
-        options={"maxiter": 300, "ftol": 1e-14},
+        options={"maxiter": 300, "ftol": 1e-14}, callback=watch if patience > 0 else None,
     )
     z = res.x.copy()
     z[:nu] = np.clip(z[:nu], np.tile(lo, K), np.tile(hi, K))
     u, _ = split(z)
+    if stalled:  # nowhere near an arrival: not rolled out
+        return u, np.inf, True
     X = integrate.rollout(arm, start, np.repeat(u, hold, axis=0), dt, substeps)
     assert isinstance(X, np.ndarray)
-    return u, float(np.max(np.abs((X[-1] - goal) / scale)))
+    return u, float(np.max(np.abs((X[-1] - goal) / scale))), stalled
 
 
 def _polish(arm: ThrowingArm, start: FloatArray, goal: FloatArray, u: FloatArray, dt: float,
@@ -232,6 +291,7 @@ def smoothest_swing(
     substeps: int = 4,
     hold: int = 4,
     tol: float = 1e-6,
+    patience: int = SWING_PATIENCE,
 ) -> Swing:
     """The cheapest swing (least :math:`\\int\\tau^2`) from ``start`` to ``goal`` (module notes).
 
@@ -252,18 +312,25 @@ def smoothest_swing(
         Control steps each optimised torque is held (the multiple-shooting segments).
     tol : float
         Largest arrival error accepted (rad, rad/s), after the adaptive re-simulation.
+    patience : int
+        SLSQP iterations a collocation is given to satisfy the dynamics before it is
+        abandoned (module notes); 0 runs every collocation to its end.
 
     Raises
     ------
     UnreachableError
-        If no horizon arrives within ``tol`` under the torque limits; the message gives the
-        closest arrival, or the energies when the goal is out of energy reach of every
-        horizon.
+        If every horizon is out of energy reach of the start (a proof; the message gives
+        the energies).
+    SwingNotFound
+        If no horizon arrives within ``tol`` under the torque limits (a failed search; the
+        message gives the closest arrival and the collocations abandoned by ``patience``).
     """
     x0 = np.asarray(start, float)
     xg = np.asarray(goal, float)
+    patience = checks.integer(patience, "patience")
     best: Swing | None = None
     closest = np.inf
+    stalled = 0
     tried = list(horizons)
     goal_energy = float(mechanical_energy(arm, xg))
     slack = energy_slack(arm, xg, max(ARRIVAL_ERROR, 100.0 * tol))
@@ -278,7 +345,10 @@ def smoothest_swing(
         if reach.excludes(goal_energy, slack):  # no torques within the limits arrive
             excluded.append(reach)
             continue
-        uk, err = _collocation(arm, x0, xg, K, hold, dt, substeps)
+        uk, err, stall = _collocation(arm, x0, xg, K, hold, dt, substeps, patience)
+        if stall:  # the dynamics were never satisfied: abandoned
+            stalled += 1
+            continue
         if err > 1e-2:
             closest = min(closest, err)
             continue
@@ -298,10 +368,17 @@ def smoothest_swing(
     if best is None and len(excluded) == len(tried):
         raise UnreachableError(_energy_message(arm, x0, xg, goal_energy, excluded))
     if best is None:
-        raise UnreachableError(
-            "no swing found: the collocation of swings of " + ", ".join(f"{T:g}" for T in tried)
-            + f" s from {x0.round(4).tolist()} to {xg.round(4).tolist()} under the torque "
-            f"limits {list(arm.torque_limits)} did not arrive (closest scaled arrival error "
-            f"{closest:.3g}); this is a failed search, not a proof that none exists"
-        )
+        shown = ", ".join(f"{T:g}" for T in tried)
+        near = (f"closest scaled arrival error {closest:.3g}"
+                if stalled < len(tried) - len(excluded) else "")
+        stop = (f"{stalled} stopped by synthesis.swing_patience = {patience} iterations "
+                "without satisfying the dynamics: raise it, or 0 for no limit, to search "
+                "longer" if stalled else "")
+        torques = ", ".join(f"{v:.4g}" for v in arm.torque_limits)
+        raise SwingNotFound(
+            f"no swing found from {x0.round(4).tolist()} to {xg.round(4).tolist()} within "
+            f"arm.torque_limits = [{torques}] N m, a failed search and not a "
+            f"proof that none exists: the collocation of swings of {shown} s did not arrive "
+            f"({'; '.join(t for t in (near, stop) if t)})",
+            tried=tried, stalled=stalled, patience=patience, closest=closest)
     return best
