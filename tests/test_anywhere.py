@@ -19,7 +19,9 @@ from robustjump.climbing.anywhere import (
 from robustjump.climbing.preimage import catch_distance
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import GlobalParams, Scenario
+from robustjump.core import limits
 from robustjump.core.directwindow import direct_window, sampled_states
+from robustjump.core.viability import IMAGE_RANGE_BYTES
 from robustjump.core.windowcheck import window_time_in_goal
 from robustjump.errors import (
     ConfigError,
@@ -160,6 +162,19 @@ def test_a_loose_bound_is_refined(paper):
     # refine = 0 keeps the coarse bound
     g0 = global_window(sc.replace(global_mode={"refine": 0}), bound=coarse)
     assert g0.bound.bound_steps == coarse.bound_steps and "refined_bound" not in g0.closing
+    # a refinement whose image ranges (about 8x the coarse grid's) exceed the memory limit
+    # is skipped and recorded; the coarse bound stands and nothing else changes
+    coarse_mb = coarse.kernel_sizes[0] * coarse.image_columns * IMAGE_RANGE_BYTES / 2**20
+    assert coarse.image_columns >= 1
+    with limits.override(memory_mb=4 * coarse_mb):
+        gs = global_window(sc, bound=coarse)
+    skipped = gs.closing["refined_bound"]
+    assert skipped == [{"resolution": [1258, 1000], "steps": None,
+                        "skipped": skipped[0]["skipped"]}]
+    assert "global_mode.refine" in skipped[0]["skipped"] and "MB" in skipped[0]["skipped"]
+    assert gs.skipped_refinement == skipped[0]["skipped"] and g.skipped_refinement is None
+    assert gs.bound.bound_steps == coarse.bound_steps and gs.steps == g0.steps
+    assert GlobalWindow.from_dict(gs.to_dict()).closing == gs.closing
 
 
 def test_direct_window_finds_a_verified_window(paper):

@@ -161,7 +161,9 @@ def render_report(result: PipelineResult) -> str:
                 "band", "—", f"{gb['steps']} steps = {_fmt(gb['seconds'])} s (grid "
                 f"{gb['resolution']}, deepest cells near (θ0, θ̇0) = ({where[0]:.3f}, "
                 f"{where[1]:.3f})); achieved / bound = "
-                f"{_fmt(s['global']['achieved_over_bound'], 3)}"),
+                f"{_fmt(s['global']['achieved_over_bound'], 3)}"
+                + (f"; not refined: {gb['refinement_skipped']}"
+                   if gb.get("refinement_skipped") else "")),
         ]
     lines += ["", "## Nonlinear validation", ""]
     lin, non = mrf["time_in_subset_linear"], mrf["time_in_subset_nonlinear"]

@@ -252,8 +252,12 @@ class GlobalStep(Record):
     def bound_entry(self) -> dict[str, Any]:
         """The ``global_bound`` entry of ``summary.json``."""
         b = self.window.bound_summary()
-        return dict(b, steps=int(b["steps"]), seconds=rounded(b["seconds"], 10),
-                    where=[rounded(float(v), 6) for v in b["where"]])
+        out = dict(b, steps=int(b["steps"]), seconds=rounded(b["seconds"], 10),
+                   where=[rounded(float(v), 6) for v in b["where"]])
+        skipped = self.window.skipped_refinement
+        if skipped is not None:  # a refinement over the memory limit was not computed
+            out["refinement_skipped"] = skipped
+        return out
 
     def summary_entry(self) -> dict[str, Any]:
         """The ``global`` entry of ``summary.json``."""

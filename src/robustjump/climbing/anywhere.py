@@ -50,15 +50,20 @@ from robustjump.climbing.cells import swing_step_enclosure
 from robustjump.climbing.nonconvex import scp_settings
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
-from robustjump.core import checks
+from robustjump.core import checks, limits
 from robustjump.core.directwindow import direct_window
 from robustjump.core.io import to_jsonable
 from robustjump.core.kernelpath import KernelPath, kernel_path, shooting_path
 from robustjump.core.maneuver import input_bounds, wrap_angles
 from robustjump.core.record import Record
 from robustjump.core.scp import NonConvexResult, ScpSettings, non_convex_most_robust
-from robustjump.core.viability import ViabilityResult, margin_cell_test, viability_kernel
-from robustjump.errors import EmptyBandError, InfeasibleError
+from robustjump.core.viability import (
+    IMAGE_RANGE_BYTES,
+    ViabilityResult,
+    margin_cell_test,
+    viability_kernel,
+)
+from robustjump.errors import EmptyBandError, InfeasibleError, ResourceLimitError
 
 __all__ = [
     "GlobalWindow",
@@ -177,7 +182,9 @@ class GlobalWindow(Record):
     closing : dict
         What the stages that close a gap to the bound gave (module notes, step 4): the
         window's steps before them (``from_steps``), and per stage run its result
-        (``thin_margin``, ``direct``, ``refined_bound``); empty when none ran.
+        (``thin_margin``, ``direct``, ``refined_bound``); empty when none ran.  A
+        refinement whose grid would exceed the memory limit is not computed: its entry has
+        ``steps = None`` and the reason under ``skipped``, and the bound before it stands.
     """
 
     bound: ViabilityResult
@@ -197,6 +204,14 @@ class GlobalWindow(Record):
         """``steps / bound.bound_steps`` (1 when the bound is 0)."""
         b = self.bound.bound_steps
         return 1.0 if b <= 0 else self.steps / b
+
+    @property
+    def skipped_refinement(self) -> str | None:
+        """Why a refinement of the bound was not computed (``None``: none was skipped)."""
+        for entry in self.closing.get("refined_bound", []):
+            if entry.get("skipped"):
+                return str(entry["skipped"])
+        return None
 
     def bound_summary(self) -> dict[str, Any]:
         """The bound as ``{"steps", "seconds", "resolution", "where", "capped"}`` (JSON-ready).
@@ -408,10 +423,20 @@ def _close_gap(
                 window, found = res, True
                 break
         closing["direct"] = {"tried": tried, "steps": window.window_steps if found else None}
-    # (c) the bound on a grid with cells halved
+    # (c) the bound on a grid with cells halved: four times the cells, each image spanning
+    # twice the columns, so about eight times the image ranges of the grid before; a
+    # refinement over the memory limit is skipped (the bound before it stands) and recorded
     for _ in range(gm.refine if short() and bound.bound_steps <= CLOSE_MAX_STEPS else 0):
-        finer = global_bound(scenario, resolution=(2 * bound.resolution[0],
-                                                   2 * bound.resolution[1]))
+        resolution = (2 * bound.resolution[0], 2 * bound.resolution[1])
+        key = f"global_mode.refine = {gm.refine} (a grid of {list(resolution)})"
+        try:
+            limits.require(f"{key} with synthesis.dt = {dt:g}", nbytes=8.0 * IMAGE_RANGE_BYTES
+                           * bound.kernel_sizes[0] * max(bound.image_columns, 1))
+            finer = global_bound(scenario, resolution=resolution)
+        except ResourceLimitError as err:
+            closing.setdefault("refined_bound", []).append(
+                {"resolution": list(resolution), "steps": None, "skipped": str(err)})
+            break
         closing.setdefault("refined_bound", []).append(
             {"resolution": list(finer.resolution), "steps": finer.bound_steps}
         )

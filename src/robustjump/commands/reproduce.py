@@ -129,6 +129,10 @@ def run(args: argparse.Namespace) -> int:
               f"with the full swing from the start state; grid bound {b['steps']} steps "
               f"anywhere in the band (achieved/bound "
               f"{'n/a' if ratio is None else format(ratio, '.3f')})")
+        skipped = result.global_jump.window.skipped_refinement
+        if skipped is not None:
+            print(f"  NOTE: the global bound was not refined ({skipped}); the coarser bound "
+                  "stands")
     for failure in result.failures:
         print(f"  NOTE: {failure}; the run went on without it")
     return 0

@@ -67,6 +67,11 @@ __all__ = [
     "viability_bound",
 ]
 
+#: Bytes of image ranges per cell of ``V_0`` and per grid column its one-step image spans:
+#: the row ranges take ``(cells, columns)`` integers several times over (row_lo, row_hi,
+#: f0 and f1 for up to two ranges a column, and temporaries), ten 8-byte integers in all.
+IMAGE_RANGE_BYTES = 80.0
+
 FloatArray = NDArray[np.float64]
 #: ``test(centres, half) -> bool array``: may the closed cells with these centres (shape
 #: (k, 2)) and half sizes (shape (2,)) meet the target set?  Must never answer ``False``
@@ -483,7 +488,7 @@ def viability_kernel(
     # f0 and f1 for up to two ranges a column, and the temporaries of _wrapped_rows): a
     # long step or a fine grid makes one image span many columns
     limits.require(f"{size_key} (one step's images span {n_cols} grid columns)",
-                   nbytes=float(m) * n_cols * 8 * 10)
+                   nbytes=float(m) * n_cols * IMAGE_RANGE_BYTES)
     big = np.iinfo(np.int64).max
     row_lo = np.full((m, n_cols), big, dtype=np.int64)
     row_hi = np.full((m, n_cols), -1, dtype=np.int64)
@@ -561,6 +566,7 @@ def viability_kernel(
         },
         cell_index=cells,
         depth=depth,
+        image_columns=n_cols,
         **base_result,
     )
 

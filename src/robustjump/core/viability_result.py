@@ -62,6 +62,9 @@ class ViabilityResult(Record):
         Grid indices of the cells of ``V_0`` (not serialised).
     depth : ndarray, shape (M,), int
         For each cell of ``V_0``, the largest ``k`` with the cell in ``V_k`` (not serialised).
+    image_columns : int
+        Most grid columns one cell's one-step image spans (it sets the memory of the image
+        ranges, ``M x image_columns``); 0 when ``V_0`` is empty (not serialised).
     """
 
     bound_steps: int
@@ -80,6 +83,7 @@ class ViabilityResult(Record):
     periodic: tuple[float | None, float | None] = (None, None)
     cell_index: NDArray[np.int64] | None = None
     depth: NDArray[np.int64] | None = None
+    image_columns: int = 0
 
     @property
     def continuous_bound_s(self) -> float:
