@@ -7,13 +7,13 @@ against the unregularised matrix once the duality measure is small, the same tol
 the same choice of the returned iterate); the loop over the iterations stays in Python, and
 every loop over the stages runs here:
 
-* :func:`residuals` and :func:`measures`: the rows of the optimality conditions and their
+* ``residuals`` and ``measures``: the rows of the optimality conditions and their
   scaled norms;
-* :func:`factor`: the stage Hessians, their inverses, and the block Cholesky factor of the
+* ``factor``: the stage Hessians, their inverses, and the block Cholesky factor of the
   Schur complement (``L_t L_t^T = S_tt - M_t M_t^T`` with ``M_t = S_{t,t-1} L_{t-1}^{-T}``,
   the banded Cholesky factor of the numpy engine in another order of the same operations);
-* :func:`direction`: one Newton direction through that factor;
-* :func:`max_step` and :func:`trial_complementarity`: the step to the boundary and
+* ``direction``: one Newton direction through that factor;
+* ``max_step`` and ``trial_complementarity``: the step to the boundary and
   Mehrotra's centring measure.
 
 So an iteration costs ``O(N r^3)`` flops and a few calls from Python, whatever ``N``.  Every
