@@ -125,7 +125,7 @@ class ThrowSynthesisParams:
 
     dt: float = 0.005
     max_window: float = 0.5
-    swing_patience: int = 10
+    swing_patience: int = 15
 
     def __post_init__(self) -> None:
         set_field(self, "dt", checks.positive(self.dt, "synthesis.dt"))

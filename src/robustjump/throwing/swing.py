@@ -16,12 +16,13 @@ arrival is kept.  The answer is re-simulated by the adaptive integrator
 A collocation that does not satisfy the arm's dynamics at all within its first
 ``patience`` SLSQP iterations (its largest scaled defect never below
 :data:`FEASIBLE_DEFECT`) is abandoned there, and its horizon counts as not arriving.  Of
-the 219 collocations of the embedded throw and of 30 generated ones
-(``benchmarks/bench_throw_sweep.py``), every one that came within the polish's reach of
-its goal had its defects below that bound by its 5th iteration; those that never did
-(weak torques, a heavy ball) stayed at defects of 0.1 to 1 through all 300 iterations,
-at up to 30 s each.  Abandoning them is a failed search, not a proof: ``patience = 0``
-runs every collocation to its end.
+310 collocations (the embedded throw, 40 generated ones of
+``benchmarks/bench_throw_sweep.py`` and three torque variants), every one that came
+within the polish's reach of its goal had its defects below that bound by its 5th
+iteration, except two (by the 7th and the 12th); those that never did (weak torques, a
+heavy ball) stayed at defects of 0.1 to 1 through all 300 iterations, at up to 30 s each.
+Abandoning them is a failed search, not a proof: ``patience = 0`` runs every collocation
+to its end.
 
 A horizon whose length cannot change the energy from the start's to the goal's under the
 torque limits (:func:`robustjump.throwing.energy.energy_reach`, with the arrival tolerance
@@ -61,7 +62,7 @@ FloatArray = NDArray[np.float64]
 FEASIBLE_DEFECT = 1e-2
 #: SLSQP iterations a collocation is given to satisfy the dynamics (the default of
 #: ``synthesis.swing_patience``).
-SWING_PATIENCE = 10
+SWING_PATIENCE = 15
 
 
 @dataclass(frozen=True, eq=False)
