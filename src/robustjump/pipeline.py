@@ -255,7 +255,8 @@ def tradeoff_windows(steps: int, points: int = TRADEOFF_POINTS) -> list[int]:
 def _gamma(result: SynthesisResult) -> float:
     """The gamma of a most-precise solution."""
     if result.gamma is None:  # pragma: no cover - most_precise always sets it
-        raise RobustJumpError("the most-precise synthesis returned no gamma")
+        # a broken invariant of core.synthesis.most_precise, not bad input: a bug (exit 1)
+        raise RuntimeError("internal: the most-precise synthesis returned no gamma")
     return float(result.gamma)
 
 

@@ -66,7 +66,7 @@ from robustjump.climbing.catch_numpy import COARSE_CELLS, PATH_STEP, PHASE_STEP,
 from robustjump.climbing.flight import JumpModel
 from robustjump.core import checks, limits
 from robustjump.core.parallel import interruptible_map
-from robustjump.errors import ConfigError, DependencyError, DimensionError, ResourceLimitError
+from robustjump.errors import ConfigError, DependencyError, ResourceLimitError
 
 __all__ = [
     "CatchDistance",
@@ -111,6 +111,14 @@ class CatchDistance(NamedTuple):
     time: FloatArray
 
 
+
+
+def _states(theta0: ArrayLike, thetadot0: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Finite detach states as float arrays broadcast together."""
+    th0 = checks.array(theta0, "theta0")
+    w0 = checks.array(thetadot0, "thetadot0")
+    th, w = checks.broadcast("theta0 and thetadot0", th0, w0)
+    return th, w
 
 
 def _workers(workers: int | None) -> int:
@@ -180,18 +188,11 @@ def catch_distance(
     """
     if not isinstance(engine, str) or engine not in ("auto", "numba", "numpy"):
         raise ConfigError(f'engine must be "auto", "numba" or "numpy", got {engine!r:.40}')
-    th0 = checks.array(theta0, "theta0")
-    w0 = checks.array(thetadot0, "thetadot0")
-    try:
-        th, w = np.broadcast_arrays(th0, w0)
-    except ValueError:
-        raise DimensionError(f"theta0 and thetadot0 must broadcast together, got shapes "
-                             f"{th0.shape} and {w0.shape}") from None
+    th, w = _states(theta0, thetadot0)
     shape = th.shape
     th = np.ascontiguousarray(th).ravel()
     w = np.ascontiguousarray(w).ravel()
-    if not (np.all(np.isfinite(th)) and np.all(np.isfinite(w))):
-        raise ConfigError("theta0 and thetadot0 must be finite")
+    checks.callback(progress)
     flight = NumpyEngine(model, end)
     kernel = None if engine == "numpy" else _compiled_kernel()
     if engine == "numba" and kernel is None:
@@ -253,7 +254,7 @@ def catch_work(model: JumpModel, theta0: ArrayLike, thetadot0: ArrayLike,
     whose total estimate, at about :data:`EVAL_SECONDS` each, exceeds the time limit of
     :mod:`robustjump.core.limits`.
     """
-    th, w = np.broadcast_arrays(np.asarray(theta0, float), np.asarray(thetadot0, float))
+    th, w = _states(theta0, thetadot0)
     out = _state_work(NumpyEngine(model, end), np.ascontiguousarray(th).ravel(),
                       np.ascontiguousarray(w).ravel())
     return out.reshape(th.shape)
@@ -292,16 +293,18 @@ def _chunks(work: FloatArray, most: int) -> list[tuple[int, int]]:
 
 def flight_end_time(model: JumpModel, theta0: ArrayLike, thetadot0: ArrayLike) -> FloatArray:
     """End of the flight: after it the centre of mass stays farther than L/2 + eps from peg B."""
-    th, w = np.broadcast_arrays(np.asarray(theta0, float), np.asarray(thetadot0, float))
+    th, w = _states(theta0, thetadot0)
     par = NumpyEngine(model, None).state_constants(th.ravel(), w.ravel())
     return par[6].reshape(th.shape)
 
 
 def catch_margin(model: JumpModel, theta0: ArrayLike, thetadot0: ArrayLike) -> FloatArray:
     """``catch_radius - distance``: positive inside the goal preimage, m."""
-    return model.catch_radius - catch_distance(model, theta0, thetadot0).distance
+    distance = catch_distance(model, theta0, thetadot0).distance
+    return model.catch_radius - distance
 
 
 def in_preimage(model: JumpModel, theta0: ArrayLike, thetadot0: ArrayLike) -> NDArray[np.bool_]:
     """Whether each detach state lies in the goal preimage (distance <= catch radius)."""
-    return catch_distance(model, theta0, thetadot0).distance <= model.catch_radius
+    distance = catch_distance(model, theta0, thetadot0).distance
+    return distance <= model.catch_radius

@@ -37,6 +37,7 @@ All comparisons carry a margin for the rounding of the recurrence (bounded by
 
 from __future__ import annotations
 
+import inspect
 import math
 
 import numpy as np
@@ -45,11 +46,11 @@ from numba import njit
 from robustjump.climbing import flight
 
 _inline = njit(cache=True, nogil=True, inline="always", fastmath={"contract"})
-_end_terms = _inline(flight.end_terms)
-_end_higher = _inline(flight.end_higher_derivatives)
-_half_second = _inline(flight.half_second_derivative)
-_detach_motion = _inline(flight.detach_motion)
-_discriminant = _inline(flight.flight_end_discriminant)
+_end_terms = _inline(inspect.unwrap(flight.end_terms))
+_end_higher = _inline(inspect.unwrap(flight.end_higher_derivatives))
+_half_second = _inline(inspect.unwrap(flight.half_second_derivative))
+_detach_motion = _inline(inspect.unwrap(flight.detach_motion))
+_discriminant = _inline(inspect.unwrap(flight.flight_end_discriminant))
 
 _REC_TOL = 1e-13
 _NEWTON_TOL = 1e-12

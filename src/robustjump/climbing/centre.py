@@ -21,6 +21,7 @@ from scipy.optimize import minimize_scalar
 from robustjump.climbing.catch import catch_distance
 from robustjump.climbing.flight import end_jacobian, end_position, end_sign
 from robustjump.climbing.robot import ClimbingRobot
+from robustjump.core import checks
 from robustjump.core.checks import interval
 from robustjump.errors import ConfigError, UnreachableError
 
@@ -202,9 +203,7 @@ def auto_thetadot0(
         If no rate in ``thetadot0_range`` puts ``theta0`` in the preimage.
     """
     lo, hi = interval(thetadot0_range, "thetadot0_range")
-    theta0, hint = float(theta0), float(hint)
-    if not (math.isfinite(theta0) and math.isfinite(hint)):
-        raise ConfigError(f"theta0 and hint must be finite, got {theta0}, {hint}")
+    theta0, hint = checks.finite(theta0, "theta0"), checks.finite(hint, "hint")
     found, om, dist, _ = crossings_on_line(robot, theta0, (lo, hi), end, samples)
     if found:
         return min(found, key=lambda cp: abs(cp.thetadot0 - hint)).thetadot0

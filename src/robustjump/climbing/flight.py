@@ -26,14 +26,19 @@ be near the peg over a box of states.
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+import functools
+import inspect
+from collections.abc import Callable
+from typing import Any, Protocol, TypeVar, cast
 
 import numpy as np
 
+from robustjump.core import checks
 from robustjump.errors import ConfigError
 
 __all__ = [
     "JumpModel",
+    "jump_model",
     "end_sign",
     "detach_motion",
     "end_terms",
@@ -48,6 +53,10 @@ __all__ = [
 # The functions take and return floats or arrays alike; ``Any`` keeps mypy out of the way
 # of that duality.
 Num = Any
+F = TypeVar("F", bound=Callable[..., Any])
+
+#: What :func:`jump_model` asks of a model (the attributes of :class:`JumpModel`).
+JUMP_MODEL_ATTRS = ("length", "gravity", "catch_radius", "peg_offset", "catch_end")
 
 
 class JumpModel(Protocol):
@@ -72,20 +81,44 @@ class JumpModel(Protocol):
     def catch_end(self) -> int: ...
 
 
+def jump_model(value: Any, name: str = "model") -> JumpModel:
+    """``value`` if it has the attributes of a :class:`JumpModel`, else a ConfigError naming
+    ``name``."""
+    return cast(JumpModel, checks.protocol(
+        value, name, "a JumpModel (e.g. a ClimbingRobot)", JUMP_MODEL_ATTRS))
+
+
+def _closed_form(fn: F) -> F:
+    """``fn`` with its arguments checked to be real numbers or numeric arrays.
+
+    ``inspect.unwrap`` gives back the unchecked ``fn`` (which the compiled kernel inlines).
+    """
+    names = tuple(inspect.signature(fn).parameters)
+
+    @functools.wraps(fn)
+    def checked(*args: Any) -> Any:
+        for value, name in zip(args, names, strict=False):
+            checks.real(value, name)
+        return fn(*args)
+
+    return cast(F, checked)
+
+
 def end_sign(model: JumpModel, end: int | None = None) -> float:
     """:math:`s`: ``+1.0`` for end 2, ``-1.0`` for end 1 (``end`` defaults to the catching end).
 
     Raises
     ------
     ConfigError
-        If ``end`` is not 1 or 2.
+        If ``model`` is not a :class:`JumpModel` or ``end`` is not 1 or 2.
     """
-    e = model.catch_end if end is None else end
+    e = jump_model(model).catch_end if end is None else end
     if e not in (1, 2):
         raise ConfigError(f"end must be 1 or 2, got {e!r}")
     return 1.0 if e == 2 else -1.0
 
 
+@_closed_form
 def detach_motion(ct: Num, st: Num, w: Num, h: Num) -> tuple[Num, Num, Num, Num]:
     r"""Centre of mass at detach and its velocity: :math:`h u(\theta_0)`, :math:`h\dot\theta_0
     u^\perp(\theta_0)`.
@@ -106,6 +139,7 @@ def detach_motion(ct: Num, st: Num, w: Num, h: Num) -> tuple[Num, Num, Num, Num]
     return h * ct, h * st, -h * w * st, h * w * ct
 
 
+@_closed_form
 def end_terms(
     r0x: Num, r0y: Num, v0x: Num, v0y: Num, w: Num, g: Num, ux: Num, uy: Num, t: Num
 ) -> tuple[Num, Num, Num, Num, Num, Num]:
@@ -141,6 +175,7 @@ def end_terms(
     return rx, ry, qx, qy, dqx, dqy
 
 
+@_closed_form
 def end_higher_derivatives(
     w: Num, g: Num, ux: Num, uy: Num
 ) -> tuple[Num, Num, Num, Num]:
@@ -155,6 +190,7 @@ def end_higher_derivatives(
     return -w2 * ux, -g - w2 * uy, w3 * uy, -w3 * ux
 
 
+@_closed_form
 def half_second_derivative(
     qx: Num, qy: Num, dqx: Num, dqy: Num, w: Num, g: Num, ux: Num, uy: Num
 ) -> tuple[Num, Num]:
@@ -168,6 +204,7 @@ def half_second_derivative(
     return v2, v2 - w * w * (qx * ux + qy * uy) - g * qy
 
 
+@_closed_form
 def end_position(
     ct: Num, st: Num, cp: Num, sp: Num, h: Num, sh: Num, w: Num, g: Num, t: Num
 ) -> tuple[Num, Num]:
@@ -195,6 +232,7 @@ def end_position(
     return x, y
 
 
+@_closed_form
 def end_jacobian(
     ct: Num, st: Num, cp: Num, sp: Num, h: Num, sh: Num, w: Num, g: Num, t: Num
 ) -> tuple[Num, Num, Num, Num, Num, Num]:
@@ -215,6 +253,7 @@ def end_jacobian(
     return dx_th, dy_th, dx_w, dy_w, dx_t, dy_t
 
 
+@_closed_form
 def flight_end_discriminant(r0y: Num, v0y: Num, h: Num, g: Num, eps: Num) -> Num:
     r"""Discriminant of :math:`r_y(t) = -(h + \varepsilon)`; the flight ends at its root.
 
@@ -271,11 +310,15 @@ def catch_time_bound(
         The bound, s; ``-inf`` where no state of the box comes that close at any
         time ``t >= 0``.
     """
-    tl, th = np.asarray(theta_lo, float), np.asarray(theta_hi, float)
-    ol, oh = np.asarray(thetadot_lo, float), np.asarray(thetadot_hi, float)
+    jump_model(model)
+    tl, th, ol, oh = checks.broadcast(
+        "theta_lo, theta_hi, thetadot_lo and thetadot_hi",
+        *(checks.array(v, n, finite=False) for v, n in (
+            (theta_lo, "theta_lo"), (theta_hi, "theta_hi"), (thetadot_lo, "thetadot_lo"),
+            (thetadot_hi, "thetadot_hi"))))
     half = 0.5 * model.length
     g = model.gravity
-    eps = model.catch_radius if radius is None else float(radius)
+    eps = model.catch_radius if radius is None else checks.finite(radius, "radius")
     a = half * _interval_sin_max(tl, th)
     cmin, cmax = _interval_cos(tl, th)
     b = half * np.maximum.reduce([ol * cmin, ol * cmax, oh * cmin, oh * cmax])

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import math
+import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -102,21 +103,20 @@ class PreimageGrid(Record):
     catch_radius: float
 
     def __post_init__(self) -> None:
-        th = np.asarray(self.theta0, float)
-        om = np.asarray(self.thetadot0, float)
+        th = checks.array(self.theta0, "theta0")
+        om = checks.array(self.thetadot0, "thetadot0")
         if th.ndim != 1 or om.ndim != 1:
             raise DimensionError("theta0 and thetadot0 must be 1-D arrays")
         shape = (th.size, om.size)
-        for name in ("distance", "catch_time", "inside"):
-            arr = np.asarray(getattr(self, name))
-            if arr.shape != shape:
-                raise DimensionError(f"{name} must have shape {shape}, got {arr.shape}")
+        arrays = {name: checks.array(getattr(self, name), name, shape, finite=False)
+                  for name in ("distance", "catch_time", "inside")}
         object.__setattr__(self, "theta0", th)
         object.__setattr__(self, "thetadot0", om)
-        object.__setattr__(self, "distance", np.asarray(self.distance, float))
-        object.__setattr__(self, "catch_time", np.asarray(self.catch_time, float))
-        object.__setattr__(self, "inside", np.asarray(self.inside, bool))
-        object.__setattr__(self, "catch_radius", float(self.catch_radius))
+        object.__setattr__(self, "distance", arrays["distance"])
+        object.__setattr__(self, "catch_time", arrays["catch_time"])
+        object.__setattr__(self, "inside", arrays["inside"].astype(bool))
+        object.__setattr__(self, "catch_radius",
+                           checks.non_negative(self.catch_radius, "catch_radius"))
 
     @property
     def fraction_inside(self) -> float:
@@ -144,8 +144,9 @@ class PreimageGrid(Record):
     @classmethod
     def from_npz(cls, path: str | Path) -> PreimageGrid:
         """Read a grid written by :meth:`to_npz` (:meth:`load` of a ``.npz`` path)."""
+        path = checks.path(path)
         try:
-            with np.load(Path(path)) as data:
+            with np.load(path) as data:
                 return cls(
                     theta0=data["theta0"],
                     thetadot0=data["thetadot0"],
@@ -154,7 +155,7 @@ class PreimageGrid(Record):
                     inside=data["inside"],
                     catch_radius=float(data["catch_radius"]),
                 )
-        except (OSError, KeyError, ValueError) as err:
+        except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile) as err:
             raise ConfigError(f"cannot read preimage grid {str(path)!r}: {err}") from err
 
     def to_dict(self) -> dict[str, Any]:
@@ -266,14 +267,17 @@ def nearest_preimage_state(
     UnreachableError
         If the window holds no preimage state at all.
     """
-    x = np.asarray(x, float).reshape(-1)
+    checks.instance(robot, "robot", ClimbingRobot)
+    x = checks.array(x, "x").reshape(-1)
     if x.shape != (2,):
         raise DimensionError(f"x must have shape (2,), got {x.shape}")
     lo_t, hi_t = interval(theta0_range, "theta0_range")
     lo_w, hi_w = interval(thetadot0_range, "thetadot0_range")
-    sc = np.asarray(scale, float).reshape(-1)
-    if sc.shape != (2,) or not np.all(sc > 0) or not np.all(np.isfinite(sc)):
-        raise ConfigError(f"scale must be two finite numbers > 0, got {scale!r}")
+    sc = checks.array(scale, "scale").reshape(-1)
+    if sc.shape != (2,) or not np.all(sc > 0):
+        raise ConfigError(f"scale must be two finite numbers > 0, got {shorten(repr(scale))}")
+    checks.integer(resolution, "resolution", 2)
+    checks.positive(tol, "tol")
     eps = robot.catch_radius
     if catch_distance(robot, x[0], x[1], end=end).distance <= eps:
         return x.copy()

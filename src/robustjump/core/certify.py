@@ -152,6 +152,7 @@ def bounding_box(poly: Polytope) -> tuple[FloatArray, FloatArray]:
 
     From the vertices in two dimensions, else from ``2 n`` linear programs.
     """
+    checks.instance(poly, "poly", Polytope)
     if poly.dim == 2:
         V = np.asarray(poly.vertices(), dtype=float)
         return V.min(axis=0), V.max(axis=0)
@@ -192,6 +193,9 @@ def boundary_samples(poly: Polytope, spacing: float = 2e-3, count: int = 256) ->
     -------
     ndarray, shape (k, n)
     """
+    checks.instance(poly, "poly", Polytope)
+    spacing = checks.positive(spacing, "spacing")
+    count = checks.integer(count, "count", 1, 10**7)
     if poly.dim == 2:
         V = np.asarray(poly.vertices(), dtype=float)
         pts = [V]

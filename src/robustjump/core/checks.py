@@ -9,6 +9,8 @@ failure raises :class:`~robustjump.errors.ConfigError` (bad value) or
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -19,6 +21,12 @@ from robustjump.errors import ConfigError, DimensionError, shorten
 __all__ = [
     "is_complex",
     "maneuver",
+    "protocol",
+    "instance",
+    "instances",
+    "real",
+    "callback",
+    "path",
     "finite",
     "positive",
     "non_negative",
@@ -33,6 +41,7 @@ __all__ = [
     "step_length",
     "seed",
     "real_arrays",
+    "broadcast",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -72,14 +81,85 @@ def is_complex(value: Any) -> bool:
 _MANEUVER_ATTRS = ("state_dim", "input_dim", "dynamics")
 
 
+def protocol(value: Any, name: str, what: str, attrs: tuple[str, ...]) -> Any:
+    """``value`` if it has every attribute of ``attrs``, else a ConfigError naming ``name``,
+    ``what`` it must be and the attributes it lacks."""
+    missing = [a for a in attrs if not hasattr(value, a)]
+    if missing:
+        raise ConfigError(f"{name} must be {what}, got {type(value).__name__} without "
+                          f"{', '.join(missing)}")
+    return value
+
+
 def maneuver(value: Any, name: str = "system") -> Any:
     """``value`` if it looks like a :class:`~robustjump.core.maneuver.Maneuver`, else a
     ConfigError naming ``name`` and what is missing."""
-    missing = [a for a in _MANEUVER_ATTRS if not hasattr(value, a)]
-    if missing:
-        raise ConfigError(f"{name} must be a Maneuver (robustjump.core.maneuver), got "
-                          f"{type(value).__name__} without {', '.join(missing)}")
+    return protocol(value, name, "a Maneuver (robustjump.core.maneuver)", _MANEUVER_ATTRS)
+
+
+def instance(value: Any, name: str, cls: type | tuple[type, ...], what: str = "") -> Any:
+    """``value`` if it is an instance of ``cls``, else a ConfigError naming ``name``."""
+    if not isinstance(value, cls):
+        if not what:
+            kinds = cls if isinstance(cls, tuple) else (cls,)
+            what = " or ".join(f"a {k.__name__}" for k in kinds)
+        raise ConfigError(f"{name} must be {what}, got {type(value).__name__} {_show(value)}")
     return value
+
+
+def instances(value: Any, name: str, cls: type | tuple[type, ...]) -> list[Any]:
+    """``value`` (a list or tuple of instances of ``cls``) as a list, else a ConfigError
+    naming ``name`` (and the index of the first wrong entry)."""
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__iter__") \
+            or not hasattr(value, "__len__"):
+        raise ConfigError(f"{name} must be a list, got {type(value).__name__} {_show(value)}")
+    out = list(value)
+    for i, v in enumerate(out):
+        instance(v, f"{name}[{i}]", cls)
+    return out
+
+
+def real(value: Any, name: str) -> Any:
+    """``value`` unchanged if it is a real number or a real numeric ndarray, else a
+    ConfigError naming ``name``.
+
+    For closed forms that run on floats and arrays alike: nothing is copied or converted,
+    and non-finite entries pass (they propagate as numbers do).
+    """
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind in "fiub":
+            return value
+    elif isinstance(value, _NUMBER) or isinstance(value, np.bool_):
+        return value
+    if is_complex(value):
+        raise ConfigError(f"{name} must be real, got complex entries")
+    raise ConfigError(f"{name} must be a real number or a numeric array, got "
+                      f"{type(value).__name__} {_show(value)}")
+
+
+def callback(value: Any, name: str = "progress") -> Any:
+    """``value`` if it is ``None`` or callable, else a ConfigError naming ``name``."""
+    if value is not None and not callable(value):
+        raise ConfigError(f"{name} must be callable or None, got {type(value).__name__} "
+                          f"{_show(value)}")
+    return value
+
+
+def path(value: Any, name: str = "path") -> Path:
+    """``value`` (a str, bytes or os.PathLike naming something) as a Path, else a
+    ConfigError naming ``name``."""
+    if isinstance(value, bytes):
+        try:
+            value = os.fsdecode(value)
+        except (UnicodeDecodeError, ValueError) as err:
+            raise ConfigError(f"{name}: not a decodable path: {_cut(err)}") from err
+    if not isinstance(value, (str, os.PathLike)):
+        raise ConfigError(f"{name} must be a str or an os.PathLike, got "
+                          f"{type(value).__name__}")
+    text = os.fspath(value)
+    if not isinstance(text, str) or not text.strip() or "\0" in text:
+        raise ConfigError(f"{name}: empty or unusable path {_show(text)}")
+    return Path(text)
 
 
 def real_arrays(name: str, *values: Any) -> None:
@@ -184,8 +264,10 @@ def choice(value: Any, name: str, options: tuple[str, ...]) -> str:
 
 def array(
     value: ArrayLike, name: str, shape: tuple[int | None, ...] | None = None,
+    *, finite: bool = True,
 ) -> FloatArray:
-    """A finite float array, optionally of a given shape (``None`` entries match any size)."""
+    """A float array, optionally of a given shape (``None`` entries match any size), and
+    finite unless ``finite`` is False."""
     if isinstance(value, (str, bytes)):
         raise ConfigError(f"{name} must be an array of numbers, got {_show(value)}")
     if is_complex(value):
@@ -201,9 +283,18 @@ def array(
         if not ok:
             want_s = "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
             raise DimensionError(f"{name} must have shape {want_s}, got {out.shape}")
-    if not np.all(np.isfinite(out)):
+    if finite and not np.all(np.isfinite(out)):
         raise ConfigError(f"{name} must be finite")
     return out
+
+
+def broadcast(names: str, *values: FloatArray) -> list[FloatArray]:
+    """``values`` broadcast together, else a DimensionError naming ``names`` and the shapes."""
+    try:
+        return list(np.broadcast_arrays(*values))
+    except ValueError:
+        shapes = ", ".join(str(np.shape(v)) for v in values)
+        raise DimensionError(f"{names} must broadcast together, got shapes {shapes}") from None
 
 
 def state(value: ArrayLike, n: int, name: str = "x0") -> FloatArray:

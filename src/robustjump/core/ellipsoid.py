@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 
+from robustjump.core import checks
 from robustjump.core.record import Record
 from robustjump.errors import DimensionError, RegionError
 
@@ -54,8 +55,8 @@ class Ellipsoid(Record):
     d: FloatArray
 
     def __post_init__(self) -> None:
-        C = np.array(self.C, dtype=float)
-        d = np.array(self.d, dtype=float).reshape(-1)
+        C = np.array(checks.array(self.C, "C", finite=False))
+        d = np.array(checks.array(self.d, "d", finite=False)).reshape(-1)
         n = d.size
         if C.shape != (n, n):
             raise DimensionError(f"C must have shape ({n}, {n}) to match d, got {C.shape}")
@@ -236,8 +237,8 @@ def max_volume_inscribed_ellipsoid(
         If the polytope is unbounded, has an empty interior, or ``start`` is not strictly
         inside it.
     """
-    F = np.atleast_2d(np.asarray(F, dtype=float))
-    g = np.asarray(g, dtype=float).reshape(-1)
+    F = np.atleast_2d(checks.array(F, "F", finite=False))
+    g = checks.array(g, "g", finite=False).reshape(-1)
     if F.ndim != 2 or F.shape[0] != g.size:
         raise DimensionError(f"F must have shape (m, n) with m = len(g) = {g.size}, got {F.shape}")
     if not (np.all(np.isfinite(F)) and np.all(np.isfinite(g))):

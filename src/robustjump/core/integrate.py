@@ -36,7 +36,7 @@ from robustjump.core.codegen import (
     vectorised_rk4_stepper,
 )
 from robustjump.core.maneuver import Maneuver
-from robustjump.errors import ConfigError, DimensionError, RobustJumpError
+from robustjump.errors import ConfigError, DimensionError, SolverError
 
 __all__ = [
     "Simulation",
@@ -58,7 +58,8 @@ FloatArray = NDArray[np.float64]
 
 def inputs_array(system: Maneuver, u: ArrayLike, name: str = "u") -> FloatArray:
     """Inputs as a finite ``(N, m)`` array (a 1-D array is taken as ``m = 1`` inputs)."""
-    arr = np.asarray(u, dtype=float)
+    checks.maneuver(system)
+    arr = checks.array(u, name)
     m = system.input_dim
     if arr.ndim == 1 and m == 1:
         arr = arr[:, None]
@@ -323,8 +324,9 @@ def advance(
     duration : array_like, broadcastable to (k,)
         Durations, s (>= 0).
     """
-    d = np.asarray(duration, dtype=float)
-    if np.any(d < 0) or not np.all(np.isfinite(d)):
+    checks.maneuver(system)
+    d = checks.array(duration, "duration")
+    if np.any(d < 0):
         raise ConfigError("duration must be finite and >= 0")
     out = step(system, x, u, d, substeps)
     assert isinstance(out, np.ndarray)
@@ -393,7 +395,11 @@ def ode_rhs(system: Maneuver, u: ArrayLike) -> Callable[[float, FloatArray], Flo
     Uses the system's optional ``dynamics_scalar`` (Python floats: much cheaper per call
     for a small system) and falls back to :meth:`~robustjump.core.maneuver.Maneuver.dynamics`.
     """
-    uu = np.asarray(u, dtype=float).reshape(system.input_dim)
+    checks.maneuver(system)
+    uu = checks.array(u, "u")
+    if uu.size != system.input_dim:
+        raise DimensionError(f"u must hold {system.input_dim} input(s), got shape {uu.shape}")
+    uu = uu.reshape(system.input_dim)
     fs = getattr(system, "dynamics_scalar", None)
     if fs is not None:
         ut = tuple(uu.tolist())
@@ -420,10 +426,16 @@ def interval_solution(
     # scipy.integrate takes most of a second to import: loaded by the reference path only
     from scipy.integrate import solve_ivp
 
+    checks.maneuver(system)
+    x = checks.state(x, system.state_dim, "x")
+    dt = checks.step_length(dt)
+    rtol = checks.positive(rtol, "rtol")
+    atol = checks.positive(atol, "atol")
     sol = solve_ivp(ode_rhs(system, u), (0.0, dt), x, method="DOP853", rtol=rtol, atol=atol,
                     dense_output=True)
     if not sol.success:  # pragma: no cover - smooth bounded dynamics
-        raise RobustJumpError(f"integration failed: {sol.message}")
+        raise SolverError(f"integration failed: DOP853 stopped on [0, {dt:g}] s: "
+                          f"{sol.message}", solver="dop853", status=str(sol.message))
     return sol
 
 
@@ -517,7 +529,9 @@ def simulate(
         if caught:
             raise caught[0]
         if not solver.successful():  # pragma: no cover - smooth bounded dynamics
-            raise RobustJumpError(f"integration failed in control interval {k}")
+            raise SolverError(f"integration failed in control interval {k}: DOP853 "
+                              f"stopped (status {solver.get_return_code()})",
+                              solver="dop853", status=str(solver.get_return_code()))
     return Simulation(dt, uu, states, None)
 
 

@@ -24,10 +24,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core import checks
 from robustjump.core.ellipsoid import Ellipsoid, max_volume_inscribed_ellipsoid
 from robustjump.core.polytope import Polytope
 from robustjump.core.record import Record
-from robustjump.errors import DimensionError, RegionError
+from robustjump.errors import ConfigError, DimensionError, RegionError
 
 __all__ = [
     "MarginFn",
@@ -76,6 +77,14 @@ class ObstacleSample:
     evaluations: int
 
 
+def _points(value: ArrayLike, name: str, n: int) -> FloatArray:
+    """Finite points as a ``(k, n)`` array (a flat array of ``k n`` numbers is reshaped)."""
+    arr = checks.array(value, name)
+    if arr.size % max(n, 1) or (arr.ndim == 2 and arr.shape[1] != n) or arr.ndim > 2:
+        raise DimensionError(f"{name} must be points of dimension {n}, got shape {arr.shape}")
+    return arr.reshape(-1, n)
+
+
 def sample_obstacles(
     margin: MarginFn,
     lo: ArrayLike,
@@ -112,10 +121,17 @@ def sample_obstacles(
     -------
     ObstacleSample
     """
-    lo = np.asarray(lo, dtype=float).reshape(-1)
-    hi = np.asarray(hi, dtype=float).reshape(-1)
+    if not callable(margin):
+        raise ConfigError(f"margin must be callable, got {type(margin).__name__}")
+    lo = checks.array(lo, "lo").reshape(-1)
+    hi = checks.array(hi, "hi").reshape(-1)
     n = lo.size
-    shape = tuple(int(s) for s in shape)
+    if isinstance(shape, (str, bytes)) or not hasattr(shape, "__len__"):
+        raise ConfigError(f"shape must be a list of integers, got {type(shape).__name__}")
+    shape = tuple(checks.integer(s, f"shape[{i}]", 0, 10**7) for i, s in enumerate(shape))
+    level = checks.finite(level, "level")
+    refine_steps = checks.integer(refine_steps, "refine_steps", 0, 200)
+    interior_stride = checks.integer(interior_stride, "interior_stride", 1)
     if hi.size != n or len(shape) != n:
         raise DimensionError(f"lo, hi and shape must have the same length, got {n}, {hi.size}, "
                              f"{len(shape)}")
@@ -249,7 +265,8 @@ def separating_hyperplanes(
         Unit-normal rows: the ellipsoid lies in ``A x <= b``, every obstacle violates or
         meets at least one row.
     """
-    P = np.asarray(obstacles, dtype=float).reshape(-1, ellipsoid.dim)
+    checks.instance(ellipsoid, "ellipsoid", Ellipsoid)
+    P = _points(obstacles, "obstacles", ellipsoid.dim)
     Cinv = np.linalg.inv(ellipsoid.C)
     Y = (P - ellipsoid.d) @ Cinv.T
     dist = np.linalg.norm(Y, axis=1)
@@ -350,17 +367,17 @@ def iris(
         If the seed is not strictly inside the domain, is an obstacle, or the first
         polytope does not contain the points of ``contain``.
     """
-    d = np.asarray(seed, dtype=float).reshape(-1)
+    checks.instance(domain, "domain", Polytope)
+    d = checks.array(seed, "seed").reshape(-1)
     n = d.size
     if domain.dim != n:
         raise DimensionError(f"domain has dimension {domain.dim}, seed has {n}")
-    P = np.asarray(obstacles, dtype=float).reshape(-1, n)
-    if max_iterations < 1:
-        raise RegionError(f"max_iterations must be >= 1, got {max_iterations}")
-    C = np.eye(n) if metric is None else np.asarray(metric, dtype=float)
-    if C.shape != (n, n):
-        raise DimensionError(f"metric must have shape ({n}, {n}), got {C.shape}")
-    keep_in = d[None, :] if contain is None else np.asarray(contain, float).reshape(-1, n)
+    P = _points(obstacles, "obstacles", n)
+    max_iterations = checks.integer(max_iterations, "max_iterations", 1, 10**4)
+    rel_tol = checks.positive(rel_tol, "rel_tol")
+    gap_tol = checks.positive(gap_tol, "gap_tol")
+    C = np.eye(n) if metric is None else checks.array(metric, "metric", (n, n))
+    keep_in = d[None, :] if contain is None else _points(contain, "contain", n)
     Fd = np.asarray(domain.F, float)
     gd = np.asarray(domain.g, float)
     Fd_norm = Fd / np.linalg.norm(Fd, axis=1)[:, None]

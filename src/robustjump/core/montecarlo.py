@@ -399,6 +399,10 @@ def estimate_success(system: Maneuver, states: ArrayLike, confidence: float = 0.
     check : callable, optional
         ``check(x) -> bool array``; by default ``system.goal_margin(x) <= 0``.
     """
-    x = np.asarray(states, float)
+    checks.maneuver(system)
+    x = checks.array(states, "states")
+    if x.ndim != 2 or x.shape[1] != system.state_dim:
+        raise DimensionError(f"states must have shape (k, {system.state_dim}), got {x.shape}")
+    checks.callback(check, "check")
     ok = np.asarray(system.goal_margin(x) <= 0.0) if check is None else check(x)
     return SuccessEstimate.from_outcomes(ok, confidence, method)

@@ -340,7 +340,10 @@ def design_mpc(system: Maneuver, lqr: TimeVaryingLQR, window_start: int, window_
     -------
     RecedingHorizon
     """
-    s = MPCSettings() if settings is None else settings
+    checks.maneuver(system)
+    checks.instance(lqr, "lqr", TimeVaryingLQR)
+    s = checks.instance(MPCSettings() if settings is None else settings, "settings",
+                        MPCSettings)
     w0 = checks.integer(window_start, "window_start", 0)
     W = checks.integer(window_steps, "window_steps", 0)
     end = w0 + W

@@ -36,6 +36,14 @@ def _cross(o: FloatArray, a: FloatArray, b: FloatArray) -> float:
     return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
 
 
+def _planar(value: ArrayLike, name: str) -> FloatArray:
+    """Finite planar points as a ``(k, 2)`` array (a flat array of ``2 k`` numbers too)."""
+    arr = checks.array(value, name)
+    if arr.size % 2 or arr.ndim > 2 or (arr.ndim == 2 and arr.shape[1] != 2):
+        raise DimensionError(f"{name} must be planar points, shape (k, 2), got {arr.shape}")
+    return arr.reshape(-1, 2)
+
+
 def convex_hull_2d(points: ArrayLike, tol: float) -> FloatArray:
     """Counter-clockwise hull vertices of planar points (Andrew's monotone chain).
 
@@ -43,7 +51,8 @@ def convex_hull_2d(points: ArrayLike, tol: float) -> FloatArray:
     duplicates.  Returns shape (k, 2) with k = 0 (no points), 1 (a point), 2 (a segment) or
     more.
     """
-    P = np.asarray(points, float).reshape(-1, 2)
+    P = _planar(points, "points")
+    tol = checks.non_negative(tol, "tol")
     if P.shape[0] == 0:
         return np.zeros((0, 2))
     P = P[np.lexsort((P[:, 1], P[:, 0]))]
@@ -76,6 +85,7 @@ def convex_hull_2d(points: ArrayLike, tol: float) -> FloatArray:
 
 def hrep_from_hull(V: FloatArray) -> tuple[FloatArray, FloatArray]:
     """H-representation (unit rows) of the convex hull of CCW vertices ``V`` (k >= 1)."""
+    V = _planar(V, "V")
     k = V.shape[0]
     if k >= 3:
         E = np.roll(V, -1, axis=0) - V
@@ -102,6 +112,10 @@ def clip_polygon(V: FloatArray, a: FloatArray, b: float, tol: float) -> FloatArr
     Vertices within ``tol`` (in units of ``a @ x``) of the line count as inside.  Works for
     degenerate polygons (segments, points); returns shape (0, 2) when nothing is left.
     """
+    V = _planar(V, "V")
+    a = checks.array(a, "a", (2,))
+    b = checks.finite(b, "b")
+    tol = checks.non_negative(tol, "tol")
     k = V.shape[0]
     if k == 0:
         return V

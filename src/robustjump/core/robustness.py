@@ -224,8 +224,11 @@ def crn_batch(system: Maneuver, plan: Plan, validation: ValidationSettings, samp
     times : ndarray, shape (samples,)
         Transition instants (the window's middle plus the jitter).
     """
-    v = validation
+    checks.maneuver(system)
+    checks.instance(plan, "plan", Plan)
+    v = checks.instance(validation, "validation", ValidationSettings)
     n = checks.integer(samples, "samples", 1)
+    checks.choice(controller, "controller", SCORE_CONTROLLERS)
     root = np.random.SeedSequence(checks.integer(seed, "seed", 0))
     t_c = plan.detach_time
     J = min(v.objective_jitter, t_c)
@@ -267,6 +270,10 @@ def score_plans(system: Maneuver, plans: Sequence[Plan], validation: ValidationS
     -------
     list of SuccessEstimate
     """
+    checks.maneuver(system)
+    plans = checks.instances(plans, "plans", Plan)
+    checks.instance(validation, "validation", ValidationSettings)
+    checks.callback(progress)
     s = validation.seed if seed is None else seed
     out = []
     for p in plans:
@@ -284,6 +291,7 @@ def choose(candidates: Sequence[Candidate]) -> int:
 
     Candidates without an estimate never win; raises ConfigError if none has one.
     """
+    candidates = checks.instances(candidates, "candidates", Candidate)
     scored = [(c.estimate.ci_low, c.estimate.rate, c.window_steps, -i)
               for i, c in enumerate(candidates) if c.estimate is not None]
     if not scored:

@@ -492,7 +492,10 @@ def non_convex_most_robust(
         If neither the initial plan nor any SCP iterate has a verified state.
     """
     t_start = time.perf_counter()
-    settings = ScpSettings() if settings is None else settings
+    checks.maneuver(system)
+    settings = checks.instance(ScpSettings() if settings is None else settings, "settings",
+                               ScpSettings)
+    checks.callback(progress)
     dt = checks.step_length(dt)
     max_steps = checks.integer(max_steps, "max_steps", minimum=1)
     max_window = max_steps * dt if max_window is None else checks.positive(

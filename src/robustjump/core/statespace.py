@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core import checks
 from robustjump.errors import ConfigError, DependencyError, DimensionError
 
 __all__ = ["matrices", "offset", "is_continuous", "control_module", "to_statespace"]
@@ -51,8 +52,16 @@ def offset(c: ArrayLike | None) -> FloatArray | None:
 
 
 def is_continuous(dt: Any) -> bool:
-    """python-control's convention: ``dt`` 0 (or ``None``) is continuous time."""
-    return dt is None or (not isinstance(dt, bool) and float(dt) == 0.0)
+    """python-control's convention: ``dt`` 0 (or ``None``) is continuous time.
+
+    ``True`` (an unspecified sampling time) is discrete; anything but ``None``, a bool or a
+    real number is a ConfigError.
+    """
+    if dt is None:
+        return True
+    if isinstance(dt, (bool, np.bool_)):
+        return False
+    return checks.finite(dt, "dt") == 0.0
 
 
 def control_module() -> Any:
@@ -74,6 +83,13 @@ def to_statespace(
 
     A nonzero ``c`` is appended as a last input column when ``affine_input`` (else refused).
     """
+    A = checks.array(A, "A")
+    if A.ndim != 2 or A.shape[0] != A.shape[1]:
+        raise DimensionError(f"A must be a square matrix, got shape {A.shape}")
+    nx = A.shape[0]
+    B = checks.array(B, "B", (nx, None))
+    c = checks.array(c, "c", (nx,))
+    is_continuous(dt)
     control = control_module()
     if np.any(c != 0.0):
         if not affine_input:
@@ -82,5 +98,4 @@ def to_statespace(
                 "affine_input=True to append c as a last input column (held at 1)"
             )
         B = np.column_stack([B, c])
-    nx = A.shape[0]
     return control.ss(A, B, np.eye(nx), np.zeros((nx, B.shape[1])), dt)

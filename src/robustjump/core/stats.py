@@ -52,7 +52,8 @@ def binomial_ci(
     ConfigError
         If the counts, the confidence or the method are invalid.
     """
-    k, n = int(successes), int(samples)
+    k = checks.integer(successes, "successes", 0, 2**53)
+    n = checks.integer(samples, "samples", 0, 2**53)
     if n < 1 or not 0 <= k <= n:
         raise ConfigError(f"need 0 <= successes <= samples and samples >= 1, got {k} of {n}")
     level = checks.in_open_interval(confidence, "confidence", 0.0, 1.0)
@@ -118,6 +119,7 @@ class SuccessEstimate(Record):
 def curve(estimates: Sequence[SuccessEstimate]) -> dict[str, list[Any]]:
     """Several estimates as parallel lists: ``success_rate``, ``ci_low``, ``ci_high``,
     ``successes``."""
+    estimates = checks.instances(estimates, "estimates", SuccessEstimate)
     return {
         "success_rate": [e.rate for e in estimates],
         "ci_low": [e.ci_low for e in estimates],

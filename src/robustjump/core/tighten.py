@@ -48,6 +48,7 @@ def check_tightening(system: Maneuver, headroom: float, margin: float) -> tuple[
         If a value is negative or not finite, or ``2 * headroom`` is not below the width
         of every input range.
     """
+    checks.maneuver(system)
     h = checks.non_negative(headroom, "headroom")
     mu = checks.non_negative(margin, "margin")
     lo, hi = input_bounds(system)

@@ -166,10 +166,11 @@ def discretise_step(
     Phi : ndarray, shape (..., n, n)
     Gamma : ndarray, shape (..., n, m)
     """
+    checks.maneuver(system)
     n, m = system.state_dim, system.input_dim
     dt = checks.step_length(dt)
-    x = np.asarray(x, dtype=float)
-    u = np.asarray(u, dtype=float)
+    x = checks.array(x, "x")
+    u = checks.array(u, "u")
     if x.shape[-1:] != (n,) or u.shape[-1:] != (m,):
         raise DimensionError(
             f"x and u must have last dimensions {n} and {m}, got {x.shape} and {u.shape}"

@@ -104,7 +104,8 @@ class StepEnclosure:
 
 def check_box(box: ArrayLike, n: int = 2, name: str = "box") -> FloatArray:
     """A state box as a float array of shape (2, n): rows lower and upper corner."""
-    b = np.asarray(box, dtype=float)
+    n = checks.integer(n, "n", 1)
+    b = checks.array(box, name, finite=False)
     if b.shape != (2, n):
         raise DimensionError(
             f"{name} must have shape (2, {n}) (rows: lower and upper corner), got {b.shape}"
@@ -128,6 +129,9 @@ def check_periods(periodic: Any, box: FloatArray) -> tuple[float | None, ...]:
         If ``periodic`` does not have one entry per coordinate, a period is not a positive
         finite number or the box width along a periodic coordinate is not its period.
     """
+    box = checks.array(box, "box")
+    if box.ndim != 2 or box.shape[0] != 2:
+        raise DimensionError(f"box must have shape (2, n), got {box.shape}")
     n = box.shape[1]
     if periodic is None:
         return (None,) * n
@@ -174,8 +178,11 @@ def box_cell_test(lower: ArrayLike, upper: ArrayLike) -> CellTest:
 
     A target set with a closed-form longest window, for checking :func:`viability_kernel`.
     """
-    lo = np.asarray(lower, dtype=float)
-    hi = np.asarray(upper, dtype=float)
+    lo = checks.array(lower, "lower", finite=False)
+    hi = checks.array(upper, "upper", finite=False)
+    if np.isnan(lo).any() or np.isnan(hi).any():
+        raise ConfigError("lower and upper must not hold NaN")
+    checks.broadcast("lower and upper", lo, hi)
 
     def test(centres: FloatArray, half: FloatArray) -> NDArray[np.bool_]:
         c = np.asarray(centres, dtype=float)
@@ -185,17 +192,21 @@ def box_cell_test(lower: ArrayLike, upper: ArrayLike) -> CellTest:
     return test
 
 
+def _pair(value: ArrayLike, name: str) -> tuple[float, float]:
+    """``[lo, hi]``: two numbers, not NaN (infinite bounds are allowed)."""
+    arr = checks.array(value, name, finite=False)
+    if arr.shape != (2,) or np.isnan(arr).any():
+        raise ConfigError(f"{name} must be two numbers [lo, hi], got shape {arr.shape}")
+    return float(arr[0]), float(arr[1])
+
+
 def strip_cell_test(second_range: ArrayLike, first_range: ArrayLike | None = None) -> CellTest:
     """Exact cell test for the strip ``{lo <= x_2 <= hi}`` (optionally also ``x_1`` bounded).
 
     :func:`box_cell_test` with infinite bounds on the first coordinate unless given.
     """
-    wlo, whi = (float(v) for v in np.asarray(second_range, dtype=float))
-    tlo, thi = (
-        (-np.inf, np.inf)
-        if first_range is None
-        else (float(v) for v in np.asarray(first_range, dtype=float))
-    )
+    wlo, whi = _pair(second_range, "second_range")
+    tlo, thi = (-np.inf, np.inf) if first_range is None else _pair(first_range, "first_range")
     return box_cell_test([tlo, wlo], [thi, whi])
 
 

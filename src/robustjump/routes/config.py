@@ -271,6 +271,7 @@ def generate_pegs(g: GenerateParams) -> FloatArray:
     ConfigError
         If that many pegs do not fit (after ``300 n`` draws).
     """
+    checks.instance(g, "g", GenerateParams)
     rng = np.random.default_rng(g.seed)
     pts: list[FloatArray] = []
     tries = 0

@@ -24,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.errors import UnreachableError
+from robustjump.core import checks, limits
+from robustjump.errors import ConfigError, DimensionError, UnreachableError
 from robustjump.throwing.arm import ThrowingArm
 from robustjump.throwing.swing import SWING_PATIENCE, Swing, SwingNotFound, smoothest_swing
 
@@ -42,6 +43,19 @@ def _joint_state(arm: ThrowingArm, p: FloatArray, v: FloatArray, elbow: float) -
     q = arm.inverse_kinematics(p, elbow)
     qd = np.linalg.solve(arm.tip_jacobian(q), v[..., None])[..., 0]
     return np.concatenate([q, qd], axis=-1)
+
+
+def _rates(arm: ThrowingArm, rate_limits: ArrayLike) -> FloatArray:
+    """The checked arm and joint-rate limits: two finite numbers > 0."""
+    checks.instance(arm, "arm", ThrowingArm)
+    lim = checks.array(rate_limits, "rate_limits", (2,))
+    if not np.all(lim > 0):
+        raise ConfigError(f"rate_limits must be > 0, got {lim.tolist()}")
+    return lim
+
+
+def _fraction(value: float, name: str) -> float:
+    return checks.in_open_interval(value, name, 0.0, 1.0 + 1e-12)
 
 
 def release_candidates(
@@ -67,7 +81,10 @@ def release_candidates(
     speeds : ndarray, shape (k,)
         Tip speeds, m/s, ascending.
     """
-    lim = np.asarray(rate_limits, float)
+    lim = _rates(arm, rate_limits)
+    reach_fraction = _fraction(reach_fraction, "reach_fraction")
+    angles = checks.integer(angles, "angles", 1, 10**6)
+    radii = checks.integer(radii, "radii", 1, 10**3)
     g = arm.gravity
     xT, yT = arm.target
     phi = np.linspace(-np.pi, np.pi, angles, endpoint=False)
@@ -108,6 +125,8 @@ def auto_release(
         (a failed search).
     """
     X, S = release_candidates(arm, rate_limits)
+    dt = checks.step_length(dt)
+    tries = checks.integer(tries, "tries", 1, 10**3)
     if not X.shape[0]:
         rates = [float(v) for v in np.asarray(rate_limits, float)]
         raise UnreachableError(
@@ -181,8 +200,13 @@ class Carry:
 def carry_states(arm: ThrowingArm, launch: ArrayLike, t: ArrayLike, elbow: float
                  ) -> tuple[FloatArray, FloatArray]:
     """Arm states and inverse-dynamics torques with the tip on the ball's path at ``t``."""
-    pv = np.asarray(launch, float)
-    tt = np.asarray(t, float)[..., None]
+    checks.instance(arm, "arm", ThrowingArm)
+    pv = checks.array(launch, "launch")
+    if pv.shape[-2:] != (2, 2):
+        raise DimensionError(f"launch must have shape (..., 2, 2) (rows: position and "
+                             f"velocity), got {pv.shape}")
+    tt = checks.array(t, "t")[..., None]
+    elbow = checks.finite(elbow, "elbow")
     gv = np.array([0.0, -arm.gravity])
     p = pv[..., 0, :] + pv[..., 1, :] * tt + 0.5 * gv * tt**2
     v = pv[..., 1, :] + gv * tt
@@ -238,7 +262,16 @@ def freefall_carries(
         One per parabola and elbow sign that can be carried for at least two samples and
         ``min_duration``, by decreasing duration (ties in the order searched).
     """
-    lim = np.asarray(rate_limits, float)
+    lim = _rates(arm, rate_limits)
+    torque_fraction = _fraction(torque_fraction, "torque_fraction")
+    reach_fraction = _fraction(reach_fraction, "reach_fraction")
+    angles = checks.integer(angles, "angles", 1, 10**4)
+    launch_angles = checks.integer(launch_angles, "launch_angles", 1, 10**4)
+    sample = checks.positive(sample, "sample")
+    horizon = checks.positive(horizon, "horizon")
+    min_duration = checks.non_negative(min_duration, "min_duration")
+    limits.require("sample (carry samples)", count=2.0 * horizon / sample,
+                   nbytes=2.0 * horizon / sample * 64.0 * launch_angles)
     tau = torque_fraction * np.asarray(arm.torque_limits, float)
     g = arm.gravity
     xT, yT = arm.target
