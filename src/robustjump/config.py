@@ -142,6 +142,8 @@ def toml_value(value: Any) -> str:
 
 def dump_toml(data: Mapping[str, Mapping[str, Any]]) -> str:
     """Tables of plain values as TOML text (one ``[name]`` table per entry)."""
+    if not isinstance(data, Mapping) or not all(isinstance(v, Mapping) for v in data.values()):
+        raise ConfigError(f"data must be a mapping of tables, got {type(data).__name__}")
     lines: list[str] = []
     for name, values in data.items():
         lines.append(f"[{name}]")
@@ -152,8 +154,17 @@ def dump_toml(data: Mapping[str, Mapping[str, Any]]) -> str:
 
 
 # --------------------------------------------------------------------------- sections
+def _dataclass(value: Any, name: str) -> None:
+    if not dataclasses.is_dataclass(value):
+        raise ConfigError(f"{name} must be a dataclass, got {type(value).__name__}")
+
+
 def set_field(obj: Any, name: str, value: Any) -> None:
     """Set a field of a frozen dataclass (for ``__post_init__`` normalisation)."""
+    _dataclass(obj, "obj")
+    if not isinstance(name, str) or name not in {f.name for f in fields(obj)}:
+        raise ConfigError(f"name must be a field of {type(obj).__name__}, got "
+                          f"{shorten(repr(name))}")
     object.__setattr__(obj, name, value)
 
 
@@ -168,6 +179,9 @@ def section_from_dict(name: str, cls: type, raw: Any) -> Any:
         If ``raw`` is not a table, holds a key ``cls`` does not have (the message names it
         ``name.key``), or a value is invalid.
     """
+    if not isinstance(cls, type):
+        raise ConfigError(f"cls must be a dataclass type, got {type(cls).__name__}")
+    _dataclass(cls, "cls")
     if not isinstance(raw, Mapping):
         raise ConfigError(f"[{name}] must be a table, got {type(raw).__name__}")
     known = {f.name for f in fields(cls)}
@@ -186,6 +200,7 @@ def section_from_dict(name: str, cls: type, raw: Any) -> Any:
 
 def section_to_dict(section: Any) -> dict[str, Any]:
     """A section's fields as a plain dict (tuples become lists)."""
+    _dataclass(section, "section")
     return {f.name: to_plain(getattr(section, f.name)) for f in fields(section)}
 
 

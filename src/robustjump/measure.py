@@ -21,12 +21,14 @@ from scipy.linalg import expm
 
 from robustjump.climbing.preimage import in_preimage
 from robustjump.climbing.robot import ClimbingRobot
+from robustjump.core import checks
 from robustjump.core.integrate import simulate
 from robustjump.core.plan import Plan
 from robustjump.core.polytope import Polytope
 from robustjump.core.record import Record
 from robustjump.core.systems import ContinuousAffineSystem
 from robustjump.core.timing import time_in_set
+from robustjump.errors import ConfigError
 
 __all__ = [
     "EvaluatedPlan",
@@ -42,7 +44,10 @@ FloatArray = NDArray[np.float64]
 
 def rounded(x: float, nd: int = 10) -> float:
     """``x`` as a float rounded to ``nd`` decimals (the precision ``summary.json`` keeps)."""
-    return float(round(float(x), nd))
+    value = checks.real(x, "x")
+    if np.ndim(value) != 0:
+        raise ConfigError(f"x must be a number, got an array of shape {np.shape(value)}")
+    return float(round(float(value), checks.integer(nd, "nd", -400, 400)))
 
 
 # --------------------------------------------------------------------------- linear model
@@ -88,6 +93,10 @@ def linear_time_in_set(
     states : ndarray, shape (len(t), n)
         The linear model's states on that grid.
     """
+    checks.callback(member, "member", optional=False)
+    checks.protocol(csys, "csys", "an affine system (arrays A, B, c)", ("A", "B", "c"))
+    dt = checks.step_length(dt)
+    resolution = checks.positive(resolution, "resolution")
     n_sub = max(1, math.ceil(dt / resolution - 1e-9))
     h = dt / n_sub
     A, B, c = np.asarray(csys.A), np.asarray(csys.B), np.asarray(csys.c)
@@ -293,6 +302,9 @@ def evaluate_plan(
         The plan as measured (the held torque included, its nonlinear states), its metrics
         and the curves.
     """
+    checks.instance(robot, "robot", ClimbingRobot)
+    checks.instance(subset, "subset", Polytope)
+    checks.instance(csys, "csys", ContinuousAffineSystem)
     u = np.asarray(torque, float)
     if u.ndim == 2 and u.shape[1] == 1:
         u = u[:, 0]

@@ -38,7 +38,7 @@ from robustjump.climbing.autonominal import resolve_nominal
 from robustjump.climbing.noiserobust import synthesis_scenario
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
-from robustjump.core import planar, synthesis
+from robustjump.core import checks, planar, synthesis
 from robustjump.core import subset as subsets
 from robustjump.core.plan import Plan
 from robustjump.core.planar import RobustEntrySets
@@ -247,6 +247,8 @@ class _Steps:
 def tradeoff_windows(steps: int, points: int = TRADEOFF_POINTS) -> list[int]:
     """Window lengths of Fig. 9: every one up to ``steps`` when they are few, else ``points``
     lengths spread evenly from 1 to ``steps`` (both included)."""
+    steps = checks.integer(steps, "steps", 0, 10**9)
+    points = checks.integer(points, "points", 1, 10**6)
     if steps <= points:
         return list(range(1, steps + 1))
     return sorted({int(round(v)) for v in np.linspace(1, steps, points)})

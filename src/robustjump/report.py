@@ -15,8 +15,10 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from robustjump.climbing.scenario import Scenario
+from robustjump.core import checks
 from robustjump.core.io import write_json
 from robustjump.core.plan import Plan
+from robustjump.errors import ConfigError
 from robustjump.pipeline import PipelineResult
 from robustjump.plots import globaljump as pglobal
 from robustjump.plots import nonconvex as pnc
@@ -62,6 +64,7 @@ def is_paper_scenario(scenario: Scenario) -> bool:
     remarks about its nominal state; the numerical settings (grids, planner, seeds) may
     differ.
     """
+    checks.instance(scenario, "scenario", Scenario)
     paper = Scenario.paper()
     return all(getattr(scenario, k) == getattr(paper, k) for k in PAPER_SECTIONS)
 
@@ -84,6 +87,7 @@ def render_report(result: PipelineResult) -> str:
     scenario the text describes that scenario only.  Optional parts of the run that failed
     are listed under their own heading.
     """
+    checks.instance(result, "result", PipelineResult)
     s = result.to_dict()
     paper = is_paper_scenario(result.scenario)
     tr = s["trajectories"]
@@ -267,6 +271,8 @@ def write_outputs(
     list of Path
         The paths written.
     """
+    checks.instance(result, "result", PipelineResult)
+    checks.path(out_dir, "out_dir")
     views = result.views
     if views is None:
         raise ValueError("the result has no figure views; run the pipeline's last step")
@@ -371,6 +377,10 @@ TORQUE_PLANS: tuple[str, ...] = ("arbitrary", "most_robust", "most_robust_full",
 
 def torque_plans(plans: Mapping[str, Plan]) -> dict[str, Plan]:
     """The plans of Fig. 13, in the order of :data:`TORQUE_PLANS` (then any others)."""
+    if not isinstance(plans, Mapping):
+        raise ConfigError(f"plans must be a mapping of names to plans, got "
+                          f"{type(plans).__name__}")
+    checks.instances(list(plans.values()), "plans", Plan)
     names = [n for n in TORQUE_PLANS if n in plans] + [n for n in plans
                                                        if n not in TORQUE_PLANS]
     return {n: plans[n] for n in names}

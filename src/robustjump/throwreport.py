@@ -7,6 +7,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from robustjump.core import checks
 from robustjump.core.io import write_json
 from robustjump.plots import throw as plots
 from robustjump.plots.batch import Job, run_jobs
@@ -24,6 +25,7 @@ TUBE_ACCELERATION_WHAT = ("planar throws of real objects, robust to gripper-open
 
 def throw_report(run: ThrowRun) -> str:
     """``report.md``: the three throws, the windows and the success rates."""
+    checks.instance(run, "run", ThrowRun)
     s = run.summary()
     D = run.scenario.release.delay_max
     tr = s["trajectories"]
@@ -99,6 +101,8 @@ def write_throw_outputs(run: ThrowRun, out: Path, gif: bool = True, *,
         Processes drawing the figures and the animation at once
         (:func:`robustjump.plots.batch.run_jobs`).
     """
+    checks.instance(run, "run", ThrowRun)
+    checks.path(out, "out")
     out = Path(out)
     fmts = check_formats(formats)
     views = throw_views(run)

@@ -55,8 +55,8 @@ def centred_box(center: ArrayLike, half_widths: ArrayLike) -> FloatArray:
     ConfigError
         Unless both are finite and the half-widths > 0.
     """
-    c = checks.array(np.asarray(center, float).reshape(-1), "center", (2,))
-    h = checks.array(np.asarray(half_widths, float).reshape(-1), "half_widths", (2,))
+    c = checks.array(checks.array(center, "center").reshape(-1), "center", (2,))
+    h = checks.array(checks.array(half_widths, "half_widths").reshape(-1), "half_widths", (2,))
     checks.number_list(h, "half_widths", lower=0.0, strict=True)
     return np.stack([c - h, c + h])
 
@@ -96,6 +96,7 @@ def subset_grid(
     :class:`~robustjump.core.subset.ConvexSubsetResult`, or 1.5 times the bounding box of a
     bare polytope about its centre.
     """
+    checks.instance(robot, "robot", ClimbingRobot)
     if isinstance(subset, ConvexSubsetResult):
         lo, hi = np.asarray(subset.box[0], float), np.asarray(subset.box[1], float)
         c0, h0 = np.asarray(subset.nominal, float), 0.5 * (hi - lo)
@@ -193,6 +194,10 @@ def swing_view(
     resolution : int
         Grid size of the preimage background.
     """
+    checks.instance(robot, "robot", ClimbingRobot)
+    checks.instance(traj, "traj", Plan)
+    if stay is not None:
+        checks.instance(stay, "stay", TimeInSet)
     xd = np.asarray(traj.detach_state, float)
     c = xd if center is None else np.asarray(center, float)
     box = centred_box(c, half_widths)
@@ -311,6 +316,7 @@ def jump_frames(
     hold : int
         Frames the last position is held.
     """
+    checks.instance(robot, "robot", ClimbingRobot)
     x = np.asarray(swing_states, float)
     th0, om0 = x[detach_index]
     cd = catch_distance(robot, th0, om0)

@@ -93,6 +93,7 @@ def global_box(scenario: Scenario, centre: float = 0.0) -> FloatArray:
     ndarray, shape (2, 2)
         Rows: lower corner, upper corner.
     """
+    checks.instance(scenario, "scenario", Scenario)
     c = checks.finite(centre, "centre")
     lim = scenario.planner.thetadot_limit
     return np.array([[c - math.pi, -lim], [c + math.pi, lim]])
@@ -151,6 +152,7 @@ def deepest_state(bound: ViabilityResult) -> tuple[float, float]:
     rates; the cell of ``final_cells`` nearest it (angle distance modulo ``2 pi``) is
     returned, its angle wrapped to ``[-pi, pi)``.  ``(nan, nan)`` for an empty kernel.
     """
+    checks.instance(bound, "bound", ViabilityResult)
     cells = np.asarray(bound.final_cells, dtype=float).reshape(-1, 2)
     if cells.shape[0] == 0:
         return (math.nan, math.nan)

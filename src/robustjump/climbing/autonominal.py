@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from robustjump.climbing.anywhere import GlobalWindow, global_window
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
+from robustjump.core import checks
 from robustjump.core.maneuver import Maneuver, wrap_angles
 
 __all__ = ["window_middle", "resolve_nominal"]
@@ -43,6 +44,8 @@ def window_middle(
         How far inside the preimage the state must lie, in units of the goal margin (for
         the climber, metres of catch distance below the catch radius).
     """
+    checks.instance(window, "window", GlobalWindow)
+    checks.maneuver(system, "system")
     res = window.window
     n = int(res.window_steps)
     states = np.asarray(res.states, float)[: n + 1]
@@ -74,6 +77,9 @@ def resolve_nominal(scenario: Scenario, window: GlobalWindow | None = None) -> S
     Scenario
         ``nominal.theta0`` and ``nominal.thetadot0`` set to that state.
     """
+    checks.instance(scenario, "scenario", Scenario)
+    if window is not None:
+        checks.instance(window, "window", GlobalWindow)
     if not scenario.nominal.automatic:
         return scenario
     w = global_window(scenario) if window is None else window

@@ -26,7 +26,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.climbing.catch import catch_distance
-from robustjump.climbing.flight import end_jacobian, end_position, end_sign
+from robustjump.climbing.flight import end_jacobian, end_position, end_sign, jump_model
+from robustjump.core import checks
+from robustjump.errors import DimensionError
 
 if TYPE_CHECKING:  # pragma: no cover
     from robustjump.climbing.robot import ClimbingRobot
@@ -39,6 +41,15 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+
+
+def _states(x: ArrayLike, name: str) -> FloatArray:
+    """Finite detach states, shape (..., 2)."""
+    arr = checks.array(x, name)
+    if arr.ndim == 0 or arr.shape[-1] != 2:
+        raise DimensionError(f"{name} must have shape (..., 2) (theta0, thetadot0), got "
+                             f"{arr.shape}")
+    return arr
 
 
 def flight_jet(
@@ -60,6 +71,9 @@ def flight_jet(
         Position of the catching end, its derivatives with respect to the detach angle and
         rate, and its velocity, at flight time ``t``.
     """
+    jump_model(robot, "robot")
+    th, om, t = checks.broadcast("th, om and t", *(checks.array(v, n, finite=False) for v, n in (
+        (th, "th"), (om, "om"), (t, "t"))))
     h = 0.5 * robot.length
     sh = h * end_sign(robot)
     phi = th + om * t
@@ -95,7 +109,7 @@ def signed_offset(robot: ClimbingRobot, x: ArrayLike) -> tuple[FloatArray, Float
     grad : ndarray, shape (k, 2)
         ``ds/dx = n . dp/dx`` at the catch time.
     """
-    x = np.asarray(x, dtype=float).reshape(-1, 2)
+    x = _states(x, "x").reshape(-1, 2)
     cd = catch_distance(robot, x[:, 0], x[:, 1])
     d = np.asarray(cd.distance, float)
     t = np.asarray(cd.time, float)
@@ -132,8 +146,14 @@ def boundary_points(
     b_up, n_up, b_lo, n_lo : ndarray, shape (k, 2)
         Boundary points and the gradients of ``s`` there.
     """
-    eps = robot.catch_radius
+    eps = jump_model(robot, "robot").catch_radius
+    x = _states(x, "x")
     n = x.shape[0]
+    if x.ndim != 2:
+        raise DimensionError(f"x must have shape (n, 2), got {x.shape}")
+    s = checks.array(s, "s", (n,))
+    grad = checks.array(grad, "grad", (n, 2))
+    iters = checks.integer(iters, "iters", 1, 100)
     xx = np.concatenate([x, x])
     gg = np.concatenate([grad, grad])
     target = np.concatenate([np.full(n, eps), np.full(n, -eps)])
@@ -182,7 +202,7 @@ def goal_constraints(robot: ClimbingRobot, x: ArrayLike) -> tuple[FloatArray, Fl
     gradients : ndarray, shape (..., 2, 2)
         Their gradients ``n_up`` and ``-n_lo`` (rows).
     """
-    x = np.asarray(x, dtype=float)
+    x = _states(x, "x")
     lead = x.shape[:-1]
     flat = x.reshape(-1, 2)
     _, s, grad = signed_offset(robot, flat)

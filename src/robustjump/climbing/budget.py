@@ -16,7 +16,8 @@ import numpy as np
 
 from robustjump.climbing.catch import EVAL_SECONDS, STATE_EVALS, catch_work
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.core import limits
+from robustjump.climbing.scenario import Scenario
+from robustjump.core import checks, limits
 from robustjump.errors import ResourceLimitError
 
 __all__ = ["check_scenario", "check_preimage"]
@@ -41,7 +42,8 @@ def check_preimage(scenario: Any, resolution: int, key: str = "--resolution") ->
     """Refuse a preimage grid of ``resolution`` x ``resolution`` states over the window that
     needs more memory or time than the limits (or a window whose fastest flights the catch
     test cannot afford, e.g. a vanishing gravity)."""
-    states = float(resolution) ** 2
+    checks.instance(scenario, "scenario", Scenario)
+    states = float(checks.integer(resolution, key, 2)) ** 2
     limits.require(key, count=states, nbytes=states * _GRID_BYTES)
     p = scenario.preimage
     th = np.linspace(float(p.theta0_range[0]), float(p.theta0_range[1]), 17)
@@ -79,6 +81,7 @@ def check_scenario(
     ResourceLimitError
         Naming the key, the estimate and the limit.
     """
+    checks.instance(scenario, "scenario", Scenario)
     dt = float(scenario.synthesis.dt)
     if preimage_resolution is not None:
         check_preimage(scenario, preimage_resolution)

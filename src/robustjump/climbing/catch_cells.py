@@ -11,6 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from robustjump.core import checks
+from robustjump.errors import DimensionError
+
 __all__ = ["Cells", "bin_cap", "update_best", "annulus_lower_bound", "integrated_lower_bound"]
 
 FloatArray = NDArray[np.float64]
@@ -51,6 +54,7 @@ class Cells:
 
 def bin_cap(m: int) -> int:
     """Padded cell count of the group holding states with ``m`` fine cells."""
+    m = checks.integer(m, "m", 0, 2**62)
     cap = 4
     while cap < m:
         cap = cap * 3 // 2
@@ -59,6 +63,16 @@ def bin_cap(m: int) -> int:
 
 def update_best(best_d, best_t, state, d, t) -> None:
     """best_d[s] = min(best_d[s], d[i] for state[i] == s), with the matching time."""
+    for value, name in ((best_d, "best_d"), (best_t, "best_t"), (state, "state"), (d, "d"),
+                        (t, "t")):
+        if not isinstance(value, np.ndarray) or value.ndim != 1:
+            raise DimensionError(f"{name} must be a 1-D array, got {type(value).__name__}")
+    if best_d.shape != best_t.shape or not state.shape == d.shape == t.shape:
+        raise DimensionError(f"best_d, best_t ({best_d.shape}) and state, d, t ({state.shape}) "
+                             f"must have matching shapes")
+    if state.dtype.kind not in "iu" or (state.size and not 0 <= state.min() <= state.max()
+                                        < best_d.size):
+        raise DimensionError(f"state must hold indices into best_d (0 to {best_d.size - 1})")
     if state.size == 0:
         return
     imp = np.flatnonzero(d < best_d[state])
@@ -70,6 +84,7 @@ def update_best(best_d, best_t, state, d, t) -> None:
     best_t[s[hit]] = tv[hit]
 
 
+@checks.real_arguments
 def annulus_lower_bound(Qa, Qb, qpp_max, qpp_min, width, h):
     """Lower bound of ``||c - peg| - h|`` over a cell from ``Q = |c - peg|^2`` at its ends.
 
@@ -84,12 +99,14 @@ def annulus_lower_bound(Qa, Qb, qpp_max, qpp_min, width, h):
     return np.maximum(np.maximum(r_lo - h, h - r_hi), 0.0)
 
 
+@checks.real_arguments
 def integrated_lower_bound(fa, ga, gb, e, width):
     """Lower bound of f over [0, width] given f(0) = fa and f'/2 >= ga + (gb - ga) s/width - e.
 
     The bound is the minimum over the cell of fa + 2 (integral of the right-hand side).
     """
-    slope = (gb - ga) / width
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = np.true_divide(gb - ga, width)
     c1 = ga - e
     # phi(s) = fa + 2 (c1 s + slope s^2 / 2)
     with np.errstate(divide="ignore", invalid="ignore"):

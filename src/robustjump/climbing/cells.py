@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robustjump.climbing.flight import jump_model
 from robustjump.core import checks
 from robustjump.core.viability import StepEnclosure
 from robustjump.errors import ConfigError
@@ -37,6 +38,7 @@ def swing_step_enclosure(robot: ClimbingRobot, dt: float) -> StepEnclosure:
         If ``sqrt(g/L) * dt >= 2`` (then the torque-monotonicity argument fails).
     """
     dt = checks.step_length(dt)
+    jump_model(robot, "robot")
     rk = math.sqrt(robot.gravity / robot.length)
     if rk * dt >= 2.0:
         raise ConfigError(

@@ -67,6 +67,7 @@ def end_offset(robot: ClimbingRobot, s: float, th: float, w: float, t: float):
     fx, fy : float
     jac_theta0, jac_thetadot0, jac_t : (float, float)
     """
+    checks.instance(robot, "robot", ClimbingRobot)
     h, g = 0.5 * robot.length, robot.gravity
     ct, st = math.cos(th), math.sin(th)
     phi = th + w * t
@@ -148,6 +149,8 @@ def solve_centre_point(
 
 def line_minima(values: FloatArray, limit: float) -> NDArray[np.int64]:
     """Indices of the local minima (plateaus included once) of a 1-D array below ``limit``."""
+    values = checks.array(values, "values", (None,), finite=False)
+    limit = checks.finite(limit, "limit")
     v = values
     left = np.empty(v.size, bool)
     right = np.empty(v.size, bool)
@@ -166,12 +169,16 @@ def crossings_on_line(
     samples: int,
 ) -> tuple[list[CentrePoint], FloatArray, FloatArray, FloatArray]:
     """All points of the epsilon = 0 curve on the line ``theta0 = const`` of the window."""
-    om = np.linspace(thetadot0_range[0], thetadot0_range[1], samples)
+    checks.instance(robot, "robot", ClimbingRobot)
+    theta0 = checks.finite(theta0, "theta0")
+    lo, hi = interval(thetadot0_range, "thetadot0_range")
+    samples = checks.integer(samples, "samples", 2, 10**7)
+    om = np.linspace(lo, hi, samples)
     cd = catch_distance(robot, np.full_like(om, theta0), om, end=end, workers=1)
     found: list[CentrePoint] = []
     for i in line_minima(cd.distance, robot.catch_radius):
         cp = solve_centre_point(robot, theta0, om[i], cd.time[i], end=end)
-        if cp is None or not thetadot0_range[0] <= cp.thetadot0 <= thetadot0_range[1]:
+        if cp is None or not lo <= cp.thetadot0 <= hi:
             continue
         if any(abs(cp.thetadot0 - q.thetadot0) < 1e-9 for q in found):
             continue

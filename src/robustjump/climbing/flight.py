@@ -26,10 +26,7 @@ be near the peg over a box of states.
 
 from __future__ import annotations
 
-import functools
-import inspect
-from collections.abc import Callable
-from typing import Any, Protocol, TypeVar, cast
+from typing import Any, Protocol, cast
 
 import numpy as np
 
@@ -53,7 +50,6 @@ __all__ = [
 # The functions take and return floats or arrays alike; ``Any`` keeps mypy out of the way
 # of that duality.
 Num = Any
-F = TypeVar("F", bound=Callable[..., Any])
 
 #: What :func:`jump_model` asks of a model (the attributes of :class:`JumpModel`).
 JUMP_MODEL_ATTRS = ("length", "gravity", "catch_radius", "peg_offset", "catch_end")
@@ -88,22 +84,6 @@ def jump_model(value: Any, name: str = "model") -> JumpModel:
         value, name, "a JumpModel (e.g. a ClimbingRobot)", JUMP_MODEL_ATTRS))
 
 
-def _closed_form(fn: F) -> F:
-    """``fn`` with its arguments checked to be real numbers or numeric arrays.
-
-    ``inspect.unwrap`` gives back the unchecked ``fn`` (which the compiled kernel inlines).
-    """
-    names = tuple(inspect.signature(fn).parameters)
-
-    @functools.wraps(fn)
-    def checked(*args: Any) -> Any:
-        for value, name in zip(args, names, strict=False):
-            checks.real(value, name)
-        return fn(*args)
-
-    return cast(F, checked)
-
-
 def end_sign(model: JumpModel, end: int | None = None) -> float:
     """:math:`s`: ``+1.0`` for end 2, ``-1.0`` for end 1 (``end`` defaults to the catching end).
 
@@ -118,7 +98,7 @@ def end_sign(model: JumpModel, end: int | None = None) -> float:
     return 1.0 if e == 2 else -1.0
 
 
-@_closed_form
+@checks.real_arguments
 def detach_motion(ct: Num, st: Num, w: Num, h: Num) -> tuple[Num, Num, Num, Num]:
     r"""Centre of mass at detach and its velocity: :math:`h u(\theta_0)`, :math:`h\dot\theta_0
     u^\perp(\theta_0)`.
@@ -139,7 +119,7 @@ def detach_motion(ct: Num, st: Num, w: Num, h: Num) -> tuple[Num, Num, Num, Num]
     return h * ct, h * st, -h * w * st, h * w * ct
 
 
-@_closed_form
+@checks.real_arguments
 def end_terms(
     r0x: Num, r0y: Num, v0x: Num, v0y: Num, w: Num, g: Num, ux: Num, uy: Num, t: Num
 ) -> tuple[Num, Num, Num, Num, Num, Num]:
@@ -175,7 +155,7 @@ def end_terms(
     return rx, ry, qx, qy, dqx, dqy
 
 
-@_closed_form
+@checks.real_arguments
 def end_higher_derivatives(
     w: Num, g: Num, ux: Num, uy: Num
 ) -> tuple[Num, Num, Num, Num]:
@@ -190,7 +170,7 @@ def end_higher_derivatives(
     return -w2 * ux, -g - w2 * uy, w3 * uy, -w3 * ux
 
 
-@_closed_form
+@checks.real_arguments
 def half_second_derivative(
     qx: Num, qy: Num, dqx: Num, dqy: Num, w: Num, g: Num, ux: Num, uy: Num
 ) -> tuple[Num, Num]:
@@ -204,7 +184,7 @@ def half_second_derivative(
     return v2, v2 - w * w * (qx * ux + qy * uy) - g * qy
 
 
-@_closed_form
+@checks.real_arguments
 def end_position(
     ct: Num, st: Num, cp: Num, sp: Num, h: Num, sh: Num, w: Num, g: Num, t: Num
 ) -> tuple[Num, Num]:
@@ -232,7 +212,7 @@ def end_position(
     return x, y
 
 
-@_closed_form
+@checks.real_arguments
 def end_jacobian(
     ct: Num, st: Num, cp: Num, sp: Num, h: Num, sh: Num, w: Num, g: Num, t: Num
 ) -> tuple[Num, Num, Num, Num, Num, Num]:
@@ -253,7 +233,7 @@ def end_jacobian(
     return dx_th, dy_th, dx_w, dy_w, dx_t, dy_t
 
 
-@_closed_form
+@checks.real_arguments
 def flight_end_discriminant(r0y: Num, v0y: Num, h: Num, g: Num, eps: Num) -> Num:
     r"""Discriminant of :math:`r_y(t) = -(h + \varepsilon)`; the flight ends at its root.
 

@@ -56,6 +56,7 @@ def tightened_scenario(scenario: Scenario, headroom: float = 0.0,
     ConfigError
         If a value is negative or leaves no torque range or no catch radius.
     """
+    checks.instance(scenario, "scenario", Scenario)
     h = checks.non_negative(headroom, "headroom")
     mu = checks.non_negative(margin, "margin")
     tau, eps = scenario.robot.torque_limit, scenario.jump.catch_radius
@@ -75,6 +76,7 @@ def synthesis_scenario(scenario: Scenario) -> Scenario:
     ``synthesis.margin`` (which the returned scenario holds as zero, the tightening being in
     its robot and catch radius); the scenario itself when both are zero.
     """
+    checks.instance(scenario, "scenario", Scenario)
     h, mu = scenario.synthesis.headroom, scenario.synthesis.margin
     if h == 0.0 and mu == 0.0:
         return scenario
@@ -97,6 +99,8 @@ def robust_plan(scenario: Scenario, headroom: float, margin: float, label: str =
         model, so the true margin is ``<= -margin`` along it).
     window : GlobalWindow
     """
+    checks.instance(scenario, "scenario", Scenario)
+    checks.callback(progress, "progress")
     tight = tightened_scenario(scenario, headroom, margin)
     robot = ClimbingRobot.from_scenario(tight)
     if progress is not None:
@@ -144,6 +148,10 @@ def choose_robust_plan(
     plans : dict
         The candidates' plans by label (the chosen one is ``choice.best.label``).
     """
+    checks.instance(scenario, "scenario", Scenario)
+    if settings is not None:
+        checks.instance(settings, "settings", RobustnessSettings)
+    checks.callback(progress, "progress")
     s = scenario.robustness if settings is None else settings
     v = scenario.validate
     robot = ClimbingRobot.from_scenario(scenario)

@@ -22,6 +22,7 @@ from robustjump.climbing.cells import swing_step_enclosure
 from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import NonConvexParams, Scenario
+from robustjump.core import checks
 from robustjump.core.kernelpath import kernel_path
 from robustjump.core.scp import NonConvexResult, ScpSettings, non_convex_most_robust
 from robustjump.core.viability import ViabilityResult, check_box, viability_bound
@@ -45,6 +46,7 @@ def neighbourhood_box(scenario: Scenario) -> NDArray[np.float64]:
 
 def scp_settings(params: NonConvexParams, **changes: Any) -> ScpSettings:
     """The SCP settings of a ``[nonconvex]`` section, with optional overrides."""
+    checks.instance(params, "params", NonConvexParams)
     values: dict[str, Any] = {
         "max_iter": params.scp_max_iter,
         "margin": params.margin,
@@ -89,6 +91,12 @@ def non_convex_window(
     progress : callable, optional
         See :func:`~robustjump.core.scp.non_convex_most_robust`.
     """
+    checks.instance(scenario, "scenario", Scenario)
+    if settings is not None:
+        checks.instance(settings, "settings", ScpSettings)
+    if kernel is not None:
+        checks.instance(kernel, "kernel", ViabilityResult)
+    checks.callback(progress, "progress")
     syn = scenario.synthesis
     robot = ClimbingRobot.from_scenario(scenario)
     b = neighbourhood_box(scenario) if box is None else check_box(box)

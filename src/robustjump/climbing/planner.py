@@ -298,6 +298,8 @@ def plan_swing(
     -------
     PlanResult
     """
+    checks.instance(scenario, "scenario", Scenario)
+    checks.callback(progress, "progress")
     settings = scenario.planner
     if seed is not None:
         settings = dataclasses.replace(settings, seed=seed)
@@ -364,6 +366,9 @@ def plan_swing_between(
     ConfigError
         If the start state lies outside the planner's rate limit.
     """
+    checks.instance(robot, "robot", ClimbingRobot)
+    checks.instance(settings, "settings", PlannerParams)
+    checks.callback(progress, "progress")
     t_begin = time.perf_counter()
     cfg = settings
     seed, algorithm, time_limit = cfg.seed, cfg.algorithm, cfg.time_limit

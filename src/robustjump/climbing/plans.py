@@ -10,13 +10,14 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
 from robustjump.config import check_shape
-from robustjump.core import limits
+from robustjump.core import checks, limits
 from robustjump.core.io import read_json_file
 from robustjump.core.plan import Plan
 from robustjump.errors import ConfigError, shorten
@@ -56,6 +57,7 @@ def load_summary_plans(summary_path: str | Path) -> PlanSet:
     ConfigError
         If the file is missing, is not JSON, or an entry is malformed.
     """
+    checks.path(summary_path, "summary_path")
     path = Path(summary_path)
     if path.is_dir():
         path = path / "summary.json"
@@ -113,6 +115,8 @@ def load_plan_files(paths: Sequence[str | Path]) -> PlanSet:
     ConfigError
         If a file cannot be read, two plans share a label, or the stored scenarios differ.
     """
+    if not isinstance(paths, (list, tuple)):
+        raise ConfigError(f"paths must be a list of paths, got {type(paths).__name__}")
     if not paths:
         raise ConfigError("no plan files given")
     plans: list[Plan] = []
@@ -153,8 +157,14 @@ def load_plans(source: str | Path | Sequence[str | Path]) -> PlanSet:
         A folder (its ``summary.json``), a ``summary.json``, or one or more ``.json`` /
         ``.csv`` plan files.
     """
-    paths = [source] if isinstance(source, (str, Path)) else list(source)
-    if len(paths) == 1:
+    if isinstance(source, (str, Path)):
+        paths: list[Any] = [source]
+    elif isinstance(source, (list, tuple)):
+        paths = list(source)
+    else:
+        raise ConfigError(f"source must be a path or a list of paths, got "
+                          f"{type(source).__name__}")
+    if len(paths) == 1 and isinstance(paths[0], (str, Path)):
         one = Path(paths[0])
         if one.is_dir() or one.name == "summary.json":
             return load_summary_plans(one)

@@ -113,6 +113,7 @@ def energy_proof(
         A sentence with the numbers of the violated necessary condition (see the module
         notes), or ``None`` when none is violated (which proves nothing).
     """
+    checks.instance(robot, "robot", ClimbingRobot)
     xs = checks.state(start, 2, "start")
     xt = checks.state(target, 2, "target")
     horizon = checks.positive(horizon, "horizon")
@@ -414,7 +415,8 @@ def direct_window(start: ArrayLike, target: ArrayLike) -> tuple[float, float]:
     -------
     tuple of float
     """
-    ts, tt = float(np.asarray(start, float)[0]), float(np.asarray(target, float)[0])
+    ts = float(checks.state(start, 2, "start")[0])
+    tt = float(checks.state(target, 2, "target")[0])
     return min(ts, tt) - math.pi, max(ts, tt) + math.pi
 
 

@@ -14,8 +14,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import lsq_linear
 
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.core import integrate
-from robustjump.errors import ConfigError, DimensionError
+from robustjump.core import checks, integrate
+from robustjump.errors import ConfigError
 
 __all__ = ["SteeringResult", "steer_arrival"]
 
@@ -113,12 +113,15 @@ def steer_arrival(
     rtol, atol : float
         Tolerances of the adaptive integrator that measures the residual.
     """
-    start = np.asarray(start, float)
-    target = np.asarray(target, float)
-    if target.shape != (2,):
-        raise DimensionError(f"target must have shape (2,), got {target.shape}")
+    checks.instance(robot, "robot", ClimbingRobot)
+    start = checks.state(start, 2, "start")
+    target = checks.state(target, 2, "target")
+    dt = checks.step_length(dt)
+    steer_steps = checks.integer(steer_steps, "steer_steps", 1)
+    tol = checks.positive(tol, "tol")
+    max_iterations = checks.integer(max_iterations, "max_iterations", 0, 10**6)
     lim = float(robot.torque_limit)
-    u = np.clip(np.asarray(torque, float).copy(), -lim, lim)
+    u = np.clip(checks.array(torque, "torque").reshape(-1), -lim, lim)
     n = u.size
     if n == 0:
         raise ConfigError("torque must have at least one step to steer")

@@ -8,10 +8,13 @@ failure raises :class:`~robustjump.errors.ConfigError` (bad value) or
 
 from __future__ import annotations
 
+import functools
+import inspect
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -25,6 +28,7 @@ __all__ = [
     "instance",
     "instances",
     "real",
+    "real_arguments",
     "callback",
     "path",
     "finite",
@@ -45,6 +49,7 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+F = TypeVar("F", bound=Callable[..., Any])
 _NUMBER = (int, float, np.floating, np.integer)
 #: Longest quotation of a value in a message, characters.
 _QUOTE = 80
@@ -84,6 +89,8 @@ _MANEUVER_ATTRS = ("state_dim", "input_dim", "dynamics")
 def protocol(value: Any, name: str, what: str, attrs: tuple[str, ...]) -> Any:
     """``value`` if it has every attribute of ``attrs``, else a ConfigError naming ``name``,
     ``what`` it must be and the attributes it lacks."""
+    if not isinstance(attrs, (tuple, list)) or not all(isinstance(a, str) for a in attrs):
+        raise ConfigError(f"attrs must be a tuple of attribute names, got {_show(attrs)}")
     missing = [a for a in attrs if not hasattr(value, a)]
     if missing:
         raise ConfigError(f"{name} must be {what}, got {type(value).__name__} without "
@@ -99,7 +106,11 @@ def maneuver(value: Any, name: str = "system") -> Any:
 
 def instance(value: Any, name: str, cls: type | tuple[type, ...], what: str = "") -> Any:
     """``value`` if it is an instance of ``cls``, else a ConfigError naming ``name``."""
-    if not isinstance(value, cls):
+    try:
+        ok = isinstance(value, cls)
+    except TypeError:
+        raise ConfigError(f"cls must be a class or a tuple of classes, got {_show(cls)}") from None
+    if not ok:
         if not what:
             kinds = cls if isinstance(cls, tuple) else (cls,)
             what = " or ".join(f"a {k.__name__}" for k in kinds)
@@ -129,19 +140,41 @@ def real(value: Any, name: str) -> Any:
     if isinstance(value, np.ndarray):
         if value.dtype.kind in "fiub":
             return value
-    elif isinstance(value, _NUMBER) or isinstance(value, np.bool_):
+    elif isinstance(value, (float, np.floating, np.integer, np.bool_)):
         return value
+    elif isinstance(value, int):
+        if abs(value) < 2**63:
+            return value
+        raise ConfigError(f"{name} must be a real number of float range, got {_show(value)}")
     if is_complex(value):
         raise ConfigError(f"{name} must be real, got complex entries")
     raise ConfigError(f"{name} must be a real number or a numeric array, got "
                       f"{type(value).__name__} {_show(value)}")
 
 
-def callback(value: Any, name: str = "progress") -> Any:
-    """``value`` if it is ``None`` or callable, else a ConfigError naming ``name``."""
-    if value is not None and not callable(value):
-        raise ConfigError(f"{name} must be callable or None, got {type(value).__name__} "
-                          f"{_show(value)}")
+def real_arguments(fn: F) -> F:
+    """``fn`` with each positional argument checked by :func:`real` (named after its
+    parameter): for closed forms on floats and arrays, whose compiled copies take the
+    unchecked function back with ``inspect.unwrap``."""
+    if not callable(fn):
+        raise ConfigError(f"fn must be callable, got {type(fn).__name__}")
+    names = tuple(inspect.signature(fn).parameters)
+
+    @functools.wraps(fn)
+    def checked(*args: Any) -> Any:
+        for value, name in zip(args, names, strict=False):
+            real(value, name)
+        return fn(*args)
+
+    return cast(F, checked)
+
+
+def callback(value: Any, name: str = "progress", *, optional: bool = True) -> Any:
+    """``value`` if it is callable (or ``None`` when ``optional``), else a ConfigError naming
+    ``name``."""
+    if (value is not None or not optional) and not callable(value):
+        what = "callable or None" if optional else "callable"
+        raise ConfigError(f"{name} must be {what}, got {type(value).__name__} {_show(value)}")
     return value
 
 
@@ -223,6 +256,7 @@ def _sequence(value: Any, name: str, what: str) -> Any:
 
 def vector(value: Any, name: str, size: int) -> tuple[float, ...]:
     """A list of exactly ``size`` finite numbers, as a tuple of floats."""
+    size = integer(size, "size")
     seq = _sequence(value, name, f"{size} numbers")
     if len(seq) != size:
         raise ConfigError(f"{name} must have {size} entries, got {len(seq)}")
@@ -256,6 +290,8 @@ def number_list(
 
 def choice(value: Any, name: str, options: tuple[str, ...]) -> str:
     """One of the strings ``options``."""
+    if not isinstance(options, (tuple, list)) or not all(isinstance(o, str) for o in options):
+        raise ConfigError(f"options must be a tuple of strings, got {_show(options)}")
     if not isinstance(value, str) or value not in options:
         listed = ", ".join(repr(o) for o in options)
         raise ConfigError(f"{name} must be one of {listed}, got {_show(value)}")
@@ -277,6 +313,10 @@ def array(
     except (TypeError, ValueError, OverflowError) as err:
         raise ConfigError(f"{name} must be an array of numbers: {_cut(err)}") from err
     if shape is not None:
+        if not isinstance(shape, tuple) or not all(
+                s is None or (isinstance(s, (int, np.integer)) and not isinstance(s, bool))
+                for s in shape):
+            raise ConfigError(f"shape must be a tuple of sizes or None, got {_show(shape)}")
         ok = out.ndim == len(shape) and all(
             want is None or have == want for have, want in zip(out.shape, shape, strict=True)
         )

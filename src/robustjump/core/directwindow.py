@@ -84,6 +84,7 @@ def sampled_states(
     -------
     ndarray, shape (B, N * (samples + 1) + 1, n)
     """
+    checks.maneuver(system, "system")
     X = np.asarray(x0, dtype=float)
     U = np.asarray(u, dtype=float)
     fracs = np.arange(1, samples + 2) / (samples + 1)
@@ -134,6 +135,7 @@ def direct_window(
         ``headroom > 0`` when every sampled state is inside the preimage (a candidate
         window, to be verified on the continuous model).
     """
+    checks.maneuver(system, "system")
     dt = checks.step_length(dt)
     n = system.state_dim
     x_init = checks.state(x0, n, "x0")

@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from robustjump.core import checks
 from robustjump.errors import ConfigError, OutputError, shorten
 
 __all__ = [
@@ -330,7 +331,11 @@ def recover_output(out_dir: str | Path) -> None:
     put back and the previous manifest restored.  Staging folders of runs that no longer
     run and backup folders of finished commits are removed.
     """
-    out = Path(out_dir)
+    out = checks.path(out_dir, "out_dir")
+    if not out.exists():
+        return  # nothing was ever written there
+    if not out.is_dir():
+        raise OutputError(f"out_dir {shorten(str(out))!r} is not a folder")
     journal = out / JOURNAL
     if journal.exists():
         try:
@@ -501,4 +506,5 @@ def to_jsonable(obj: Any, strict: bool = True) -> Any:
 
 def write_json(path: str | Path, obj: Any) -> None:
     """Write ``obj`` as indented, key-sorted JSON (deterministic bytes)."""
+    checks.path(path, "path")
     Path(path).write_text(json.dumps(to_jsonable(obj), indent=2, sort_keys=True) + "\n", "utf-8")

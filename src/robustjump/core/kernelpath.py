@@ -147,6 +147,7 @@ def candidate_inputs(system: Maneuver, levels: int) -> FloatArray:
     ndarray, shape (levels ** m, m)
         The bounds themselves are included.
     """
+    checks.maneuver(system, "system")
     levels = checks.integer(levels, "levels", minimum=2)
     lo, hi = input_bounds(system)
     axes = [np.linspace(lo[i], hi[i], levels) for i in range(lo.size)]
@@ -160,6 +161,7 @@ def cell_depth(kernel: ViabilityResult, depth_grid: NDArray[np.int64], x: FloatA
     ``-1`` outside ``V_0`` and outside the box along a non-periodic coordinate; along a
     periodic one the cell is found modulo the period.
     """
+    checks.instance(kernel, "kernel", ViabilityResult)
     out = np.full(x.shape[:-1], -1, dtype=np.int64)
     idx = []
     inside = np.ones(x.shape[:-1], dtype=bool)
@@ -185,6 +187,7 @@ def smooth_depth(kernel: ViabilityResult, depth_grid: NDArray[np.int64], x: Floa
     periodic coordinate the neighbours wrap.  Used to rank states of the same cell depth:
     nearer deeper cells, farther from the set's edge.
     """
+    checks.instance(kernel, "kernel", ViabilityResult)
     frac = []
     lo_idx = []
     for a in range(2):
@@ -215,6 +218,7 @@ def smooth_depth(kernel: ViabilityResult, depth_grid: NDArray[np.int64], x: Floa
 def path_box(kernel: ViabilityResult, states: ArrayLike) -> FloatArray:
     """The box of a path through ``states`` (shape (k, 2)): the kernel's box, along a
     periodic coordinate the states' range widened by one period on either side."""
+    checks.instance(kernel, "kernel", ViabilityResult)
     x = np.asarray(states, dtype=float).reshape(-1, 2)
     box = np.array(kernel.box, dtype=float, copy=True)
     for a, p in enumerate(kernel.periodic):
@@ -346,6 +350,8 @@ def kernel_path(
     InfeasibleError
         If the kernel is empty or no start state is verified inside the preimage.
     """
+    checks.maneuver(system, "system")
+    checks.instance(kernel, "kernel", ViabilityResult)
     t0 = time.perf_counter()
     if int(system.state_dim) != 2:
         raise DimensionError(f"kernel_path needs a system with 2 states, got {system.state_dim}")
@@ -475,6 +481,8 @@ def shooting_path(
         ``starts_tried`` is ``count``; ``search_steps`` the longest stay the shooting
         counted.
     """
+    checks.maneuver(system, "system")
+    checks.instance(kernel, "kernel", ViabilityResult)
     t0 = time.perf_counter()
     count = checks.integer(count, "count", minimum=1)
     shallower = checks.integer(shallower, "shallower", minimum=0)

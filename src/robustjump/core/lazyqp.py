@@ -23,6 +23,9 @@ import daqp
 import numpy as np
 from numpy.typing import NDArray
 
+from robustjump.core import checks
+from robustjump.errors import ConfigError, DimensionError
+
 __all__ = ["solve_rows"]
 
 FloatArray = NDArray[np.float64]
@@ -69,7 +72,22 @@ def solve_rows(
         values failed), the answer (None unless optimal) and the indices of the rows with a
         non-zero multiplier at it.
     """
+    f = checks.array(f, "f", (None,))
     nz = f.size
+    H = checks.array(H, "H", (nz, nz))
+    M = checks.array(M, "M", (None, nz))
+    upper = checks.array(upper, "upper", (nz + M.shape[0],), finite=False)
+    lower = checks.array(lower, "lower", (nz + M.shape[0],), finite=False)
+    tol = checks.positive(tol, "tol")
+    if not isinstance(settings, dict):
+        raise ConfigError(f"settings must be a dict, got {type(settings).__name__}")
+    if rows is not None:
+        rows = np.asarray(rows)
+        if rows.ndim != 1 or rows.dtype.kind not in "iu" or (
+                rows.size and not 0 <= rows.min() <= rows.max() < M.shape[0]):
+            raise DimensionError(f"rows must be indices of rows of M (0 to {M.shape[0] - 1})")
+    if start is not None:
+        start = checks.array(start, "start", (nz,))
     if rows is None or M.shape[0] <= MIN_ROWS:
         return _solve(H, f, M, upper, lower, tol, settings, None, start)
     up, low = upper[nz:], lower[nz:]

@@ -131,6 +131,10 @@ def _how() -> str:
 
 def require_count(key: str, count: float) -> None:
     """Refuse a count (states, samples, steps, cells) above the count limit."""
+    if isinstance(count, bool) or not isinstance(count, (int, float)) and not (
+            hasattr(count, "dtype") and getattr(count, "ndim", 1) == 0
+            and count.dtype.kind in "iuf"):
+        raise ConfigError(f"{key}: the count must be a number, got {type(count).__name__}")
     lim = current()
     if not count <= lim.count:
         raise ResourceLimitError(

@@ -28,6 +28,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core import checks
 from robustjump.errors import ConfigError, DimensionError
 
 __all__ = ["Maneuver", "input_bounds", "check_maneuver", "wrap_angles"]
@@ -163,6 +164,7 @@ class Maneuver(Protocol):
 
 def input_bounds(system: Maneuver) -> tuple[FloatArray, FloatArray]:
     """``(input_lower, input_upper)`` as float arrays of shape (m,)."""
+    checks.maneuver(system, "system")
     lo = np.asarray(system.input_lower, dtype=float).reshape(system.input_dim)
     hi = np.asarray(system.input_upper, dtype=float).reshape(system.input_dim)
     return lo, hi
@@ -173,6 +175,7 @@ def wrap_angles(system: Maneuver, x: ArrayLike, centre: ArrayLike | None = None)
 
     ``centre`` (shape (n,)) defaults to zero.
     """
+    checks.maneuver(system, "system")
     out = np.array(x, dtype=float, copy=True)
     idx = list(system.angle_coordinates)
     if not idx:

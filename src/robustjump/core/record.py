@@ -44,6 +44,7 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar, TypeVar, cast
 
+from robustjump.core import checks
 from robustjump.core.io import read_json_file, to_jsonable
 from robustjump.errors import ConfigError, RobustJumpError, shorten
 
@@ -63,6 +64,8 @@ def _path(path: Any) -> Path:
 
 def record_format(cls: type) -> str:
     """The ``format`` tag of ``cls``'s JSON files (``"robustjump.<snake_case_name>"``)."""
+    if not isinstance(cls, type):
+        raise ConfigError(f"cls must be a class, got {type(cls).__name__}")
     explicit = cls.__dict__.get("RECORD_FORMAT")
     if explicit:
         return str(explicit)
@@ -85,6 +88,8 @@ def atomic_write(path: str | Path, write: Callable[[Path], object]) -> Path:
         ``path``.  If ``write`` raises, the temporary file is removed and ``path`` is left
         as it was.
     """
+    checks.path(path, "path")
+    checks.callback(write, "write", optional=False)
     target = Path(path)
     fd, name = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".partial",
                                 dir=target.parent)

@@ -14,6 +14,9 @@ import numpy as np
 import scipy.sparse
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core import checks
+from robustjump.errors import DimensionError
+
 __all__ = ["LP_TOL", "LPResult", "new_highs", "solve_lp"]
 
 FloatArray = NDArray[np.float64]
@@ -71,8 +74,19 @@ def solve_lp(
     Infinite bounds are ``+-inf``.  An "unbounded or infeasible" answer of the presolver is
     resolved by a second run without presolve.
     """
-    cost = np.asarray(cost, float)
+    cost = checks.array(cost, "cost", (None,))
     n = cost.size
+    col_lower = checks.array(col_lower, "col_lower", (n,), finite=False)
+    col_upper = checks.array(col_upper, "col_upper", (n,), finite=False)
+    if A is not None:
+        if not scipy.sparse.issparse(A):
+            A = checks.array(A, "A", (None, n))
+        elif A.shape[1] != n:
+            raise DimensionError(f"A must have {n} columns, got shape {A.shape}")
+        m = A.shape[0]
+        row_lower = checks.array(row_lower, "row_lower", (m,), finite=False)
+        row_upper = checks.array(row_upper, "row_upper", (m,), finite=False)
+    tol = checks.positive(tol, "tol")
     h = new_highs()
     h.setOptionValue("primal_feasibility_tolerance", tol)
     h.setOptionValue("dual_feasibility_tolerance", tol)

@@ -123,9 +123,13 @@ def bisect_boundary(member: Member, sol: Any, s_in: float, s_out: float, tol: fl
     ``sol(s)`` is the continuous state at local time ``s``; the bracket is halved until it
     is at most ``tol`` wide, and its middle returned.
     """
+    checks.callback(member, "member", optional=False)
+    checks.callback(sol, "sol", optional=False)
+    s_in, s_out = checks.finite(s_in, "s_in"), checks.finite(s_out, "s_out")
+    tol = checks.positive(tol, "tol")
     while abs(s_out - s_in) > tol:
         mid = 0.5 * (s_in + s_out)
-        if _members(member, sol(mid).reshape(1, -1))[0]:
+        if _members(member, np.asarray(sol(mid), float).reshape(1, -1))[0]:
             s_in = mid
         else:
             s_out = mid
@@ -209,6 +213,7 @@ def time_in_set(
     -------
     TimeInSet
     """
+    checks.maneuver(system, "system")
     n_x = system.state_dim
     x0 = checks.state(x0, n_x)
     uu = inputs_array(system, u)
@@ -315,6 +320,7 @@ def time_in_goal(
     resolution : float
         See :func:`time_in_set`.
     """
+    checks.maneuver(system, "system")
     if max_window is not None:
         plan = plan.extended(system, max_window)
     index = plan.detach_index if index is None else index

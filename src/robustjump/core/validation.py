@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from robustjump.core import checks
 from robustjump.core.maneuver import Maneuver, input_bounds
 from robustjump.core.montecarlo import (
     TIME_SLACK,
@@ -96,6 +97,7 @@ def _plan_points(plan: Plan, s: ValidationSettings) -> tuple[tuple[float, ...],
 
 def count_points(plans: Sequence[Plan], settings: ValidationSettings) -> int:
     """Number of Monte-Carlo points :func:`validate_plans` evaluates (for a progress bar)."""
+    checks.instance(settings, "settings", ValidationSettings)
     total = 0
     for p in plans:
         jit, rates = _plan_points(p, settings)
@@ -136,6 +138,11 @@ def validate_plan(
     -------
     PlanValidation
     """
+    checks.maneuver(system, "system")
+    checks.instance(plan, "plan", Plan)
+    checks.instance(settings, "settings", ValidationSettings)
+    checks.callback(check, "check")
+    checks.callback(progress, "progress")
     s = settings
     s.check_system(system)
     n = s.samples
@@ -318,6 +325,10 @@ def validate_plans(
     check : callable, optional
         See :func:`validate_plan`.
     """
+    checks.maneuver(system, "system")
+    checks.instance(settings, "settings", ValidationSettings)
+    checks.callback(progress, "progress")
+    checks.callback(check, "check")
     if not plans:
         raise ConfigError("plans must hold at least one plan")
     labels = [p.label for p in plans]

@@ -127,6 +127,7 @@ def dense_states(
     t : ndarray, shape (T,)
     states : ndarray, shape (T, n)
     """
+    checks.maneuver(system, "system")
     N = u.shape[0]
     m = max(1, math.ceil(dt / resolution - 1e-9))
     s = np.arange(1, m) * (dt / m)  # interior offsets within one interval
@@ -183,6 +184,7 @@ def check_window(
     -------
     WindowCheck
     """
+    checks.maneuver(system, "system")
     x0 = checks.state(x0, system.state_dim)
     uu = integrate.inputs_array(system, u)
     X = integrate.rollout_scalar(system, x0, uu, dt, substeps) if states is None else states
@@ -260,6 +262,7 @@ def stays_in_goal(
     states : ndarray, shape (K + 1, n)
         The states at the control instants integrated on the way.
     """
+    checks.maneuver(system, "system")
     x = checks.state(x0, system.state_dim)
     uu = integrate.inputs_array(system, u)
     dt = checks.step_length(dt)
@@ -345,5 +348,6 @@ def window_time_in_goal(
 
     :func:`stays_in_goal` for one set: the stay is measured up to ``max_window`` seconds.
     """
+    checks.maneuver(system, "system")
     stays, _ = stays_in_goal(system, x0, u, dt, [(max_window, box)], resolution, rtol, atol)
     return stays[0]

@@ -12,7 +12,7 @@ them reaches, before any jump is evaluated.  Sizes over a limit raise
 from __future__ import annotations
 
 from robustjump.climbing import budget
-from robustjump.core import limits
+from robustjump.core import checks, limits
 from robustjump.errors import ResourceLimitError, UnreachableError
 from robustjump.routes.config import Field, RouteConfig
 from robustjump.routes.screen import out_of_reach, reach_bound
@@ -46,6 +46,7 @@ def check_field(cfg: RouteConfig) -> None:
     ResourceLimitError
         Naming ``field.pegs`` or ``field.generate.n``.
     """
+    checks.instance(cfg, "cfg", RouteConfig)
     fp = cfg.field_params
     gen = fp.generate
     n = float(gen.n if gen is not None else len(fp.pegs))
@@ -73,6 +74,8 @@ def check_jumps(cfg: RouteConfig, field: Field) -> int:
     UnreachableError
         If no chain of jumps the screen leaves leads from the start peg to the goal.
     """
+    checks.instance(cfg, "cfg", RouteConfig)
+    checks.instance(field, "field", Field)
     check_field(cfg)
     rp = cfg.route
     offsets = _reachable_offsets(field, cfg)

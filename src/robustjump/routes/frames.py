@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
-from robustjump.core import integrate
+from robustjump.core import checks, integrate
 from robustjump.routes.config import Field
 from robustjump.routes.jump import JumpResult
 from robustjump.routes.search import Route
@@ -58,6 +58,9 @@ def traverse_frames(field: Field, route: Route, results: dict[str, JumpResult],
     frame_dt : float
         Time between frames, s.
     """
+    checks.instance(field, "field", Field)
+    checks.instance(route, "route", Route)
+    checks.instance(scenario, "scenario", Scenario)
     t_all: list[float] = []
     p1s: list[FloatArray] = []
     p2s: list[FloatArray] = []

@@ -51,12 +51,12 @@ from robustjump.climbing.autonominal import window_middle
 from robustjump.climbing.catch import catch_distance
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.scenario import Scenario
-from robustjump.core import integrate
+from robustjump.core import checks, integrate
 from robustjump.core.montecarlo import SampleBatch, estimate_success, transition_states
 from robustjump.core.plan import Plan
 from robustjump.core.record import Record
 from robustjump.core.stats import binomial_ci
-from robustjump.errors import EmptyBandError, RobustJumpError
+from robustjump.errors import ConfigError, EmptyBandError, RobustJumpError, shorten
 from robustjump.routes.config import RouteParams
 from robustjump.routes.swing import pump_swing
 
@@ -214,6 +214,8 @@ class JumpResult(Record):
 def jump_inputs(scenario: Scenario, offset: tuple[float, float], end: int,
                 route: RouteParams) -> dict[str, Any]:
     """Everything an evaluation depends on, as plain data (hashed by :func:`inputs_key`)."""
+    checks.instance(scenario, "scenario", Scenario)
+    checks.instance(route, "route", RouteParams)
     s = route.jump_scenario(scenario, offset, end).to_dict()
     v = scenario.validate
     return {"version": EVALUATION_VERSION, "sections": {k: s[k] for k in SECTIONS},
@@ -225,7 +227,12 @@ def jump_inputs(scenario: Scenario, offset: tuple[float, float], end: int,
 
 def inputs_key(inputs: dict[str, Any]) -> str:
     """SHA-256 of the canonical JSON of ``inputs`` (the cache key)."""
-    text = json.dumps(inputs, sort_keys=True, separators=(",", ":"))
+    if not isinstance(inputs, dict):
+        raise ConfigError(f"inputs must be a dict, got {type(inputs).__name__}")
+    try:
+        text = json.dumps(inputs, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"inputs must hold plain JSON values: {shorten(str(err))}") from None
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
@@ -316,8 +323,11 @@ def evaluate_jump(scenario: Scenario, offset: tuple[float, float], end: int,
         ``status = "ok"`` with both plans, or the reason there is none.
     """
     t0 = time.perf_counter()
-    rp = RouteParams() if route is None else route
-    off = (float(offset[0]), float(offset[1]))
+    checks.instance(scenario, "scenario", Scenario)
+    rp = checks.instance(RouteParams() if route is None else route, "route", RouteParams)
+    off = checks.vector(offset, "offset", 2)
+    if end not in (1, 2) or isinstance(end, bool):
+        raise ConfigError(f"end must be 1 or 2, got {shorten(repr(end))}")
     key = inputs_key(jump_inputs(scenario, off, end, rp))
     s = rp.jump_scenario(scenario, off, end)
     robot = ClimbingRobot.from_scenario(s)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from robustjump.core import checks
 from robustjump.core.io import to_jsonable
 from robustjump.errors import UnreachableError
 from robustjump.routes.config import Field, RouteConfig
@@ -34,6 +35,9 @@ def three_routes(field: Field, ev: FieldEvaluation, cfg: RouteConfig) -> list[Ro
         If the goal cannot be reached with the robust plans (the arbitrary-plan route,
         when it has none, is reported as such by :func:`route_document`).
     """
+    checks.instance(field, "field", Field)
+    checks.instance(ev, "ev", FieldEvaluation)
+    checks.instance(cfg, "cfg", RouteConfig)
     v = cfg.scenario.validate
     out = []
     for name, kind, objective in ROUTE_NAMES:
@@ -50,6 +54,9 @@ def three_routes(field: Field, ev: FieldEvaluation, cfg: RouteConfig) -> list[Ro
 def route_document(cfg: RouteConfig, field: Field, ev: FieldEvaluation,
                    routes: list[Route]) -> dict[str, Any]:
     """The content of ``route.json`` (JSON-ready, deterministic)."""
+    checks.instance(cfg, "cfg", RouteConfig)
+    checks.instance(field, "field", Field)
+    checks.instance(ev, "ev", FieldEvaluation)
     pairs: dict[tuple[float, float], list[list[int]]] = {}
     for i in range(field.size):
         for j in range(field.size):
@@ -73,6 +80,9 @@ def route_document(cfg: RouteConfig, field: Field, ev: FieldEvaluation,
 def route_report(cfg: RouteConfig, field: Field, ev: FieldEvaluation,
                  routes: list[Route]) -> str:
     """``report.md``: the field, the screening, the three routes and their jumps."""
+    checks.instance(cfg, "cfg", RouteConfig)
+    checks.instance(field, "field", Field)
+    checks.instance(ev, "ev", FieldEvaluation)
     by_key = {r.key: r for r in ev.results}
     ok = sum(r.status == "ok" for r in ev.results)
     exact = sum(r.robust is not None and r.robust.method == "window" for r in ev.results)

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from robustjump.climbing.scenario import Scenario
+from robustjump.core import checks
 from robustjump.core.record import Record
 
 __all__ = ["ReachBound", "reach_bound", "out_of_reach"]
@@ -106,6 +107,7 @@ class ReachBound(Record):
 
 def reach_bound(scenario: Scenario) -> ReachBound:
     """The flight bound of ``scenario`` (module notes)."""
+    checks.instance(scenario, "scenario", Scenario)
     r, p = scenario.robot, scenario.planner
     inertia = r.mass * r.length**2
     th0, w0 = scenario.start.state
@@ -118,5 +120,6 @@ def reach_bound(scenario: Scenario) -> ReachBound:
 
 def out_of_reach(bound: ReachBound, offset: tuple[float, float]) -> bool:
     """Is a peg at ``offset`` (m, from the pivot peg) proven out of reach?"""
+    checks.instance(bound, "bound", ReachBound)
     c = bound.clearance(offset)
     return bool(c > MARGIN * (1.0 + float(np.hypot(*offset))))

@@ -22,8 +22,9 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
+from robustjump.core import checks
 from robustjump.core.record import Record
-from robustjump.errors import UnreachableError
+from robustjump.errors import ConfigError, UnreachableError
 from robustjump.routes.config import Field
 from robustjump.routes.jump import JumpResult
 
@@ -94,7 +95,11 @@ class Route(Record):
 
 def index_results(results: Iterable[JumpResult]) -> dict[tuple[float, float, int], JumpResult]:
     """Results by ``(dx, dy, end)``."""
-    return {(r.offset[0], r.offset[1], r.end): r for r in results}
+    if isinstance(results, (str, bytes)) or not hasattr(results, "__iter__"):
+        raise ConfigError(f"results must be an iterable of JumpResult, got "
+                          f"{type(results).__name__}")
+    rs = checks.instances(list(results), "results", JumpResult)
+    return {(r.offset[0], r.offset[1], r.end): r for r in rs}
 
 
 def _weight(p: float) -> float:
@@ -136,8 +141,10 @@ def plan_route(
     UnreachableError
         If no route joins the start to the goal.
     """
-    if kind not in ("robust", "arbitrary") or objective not in OBJECTIVES:
-        raise ValueError(f"kind must be robust or arbitrary and objective one of {OBJECTIVES}")
+    checks.instance(field, "field", Field)
+    checks.choice(kind, "kind", ("robust", "arbitrary"))
+    checks.choice(objective, "objective", tuple(OBJECTIVES))
+    checks.in_open_interval(confidence, "confidence", 0.0, 1.0)
     table = index_results(results)
     n = field.size
     edges: list[list[tuple[int, int, JumpResult, float, float]]] = [[] for _ in range(n)]

@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.steering import steer_arrival
-from robustjump.core import integrate
+from robustjump.core import checks, integrate
 from robustjump.errors import PlanningError
 
 __all__ = ["pump_swing", "swing_energy"]
@@ -45,6 +45,7 @@ SUBSTEPS = 4
 
 def swing_energy(robot: ClimbingRobot, x: ArrayLike) -> FloatArray:
     """``E = I thetadot^2 / 2 + m g L sin(theta)`` of states ``x`` (..., 2), J."""
+    checks.instance(robot, "robot", ClimbingRobot)
     s = np.asarray(x, float)
     return np.asarray(0.5 * robot.inertia * s[..., 1] ** 2
                       + robot.mass * robot.gravity * robot.length * np.sin(s[..., 0]))
@@ -145,6 +146,7 @@ def pump_swing(
     PlanningError
         If no such swing of at most ``max_duration`` is found.
     """
+    checks.instance(robot, "robot", ClimbingRobot)
     x0 = np.asarray(start, float).reshape(2)
     xt = np.asarray(target, float).reshape(2)
     a = pump * robot.torque_limit

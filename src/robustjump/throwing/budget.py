@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robustjump.core import limits
+from robustjump.core import checks, limits
 from robustjump.errors import ConfigError
 from robustjump.throwing.arm import ThrowingArm
 from robustjump.throwing.release import LONGER_SWINGS
@@ -48,7 +48,7 @@ _SAMPLE_S = 2e-5
 
 def collocation_size(dt: float) -> tuple[int, int]:
     """Unknowns and equality constraints of the longest swing's collocation at step ``dt``."""
-    segments = max(2, int(round(_SWING_HORIZON / (_HOLD * float(dt)))))
+    segments = max(2, int(round(_SWING_HORIZON / (_HOLD * checks.step_length(dt)))))
     return 2 * segments + 4 * (segments - 1), 4 * segments
 
 

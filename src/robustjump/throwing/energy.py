@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core import checks
 from robustjump.throwing.arm import ThrowingArm
 
 __all__ = ["mechanical_energy", "lowest_potential", "power_constant", "EnergyReach",
@@ -52,6 +53,7 @@ ARRIVAL_ERROR = 1e-4
 
 def mechanical_energy(arm: ThrowingArm, x: ArrayLike) -> FloatArray:
     """Kinetic plus potential energy of arm and ball at states ``x`` (..., 4), J."""
+    checks.instance(arm, "arm", ThrowingArm)
     x = np.asarray(x, float)
     q1, q2, w1, w2 = (x[..., i] for i in range(4))
     m11, m12, m22 = arm.mass_matrix(q2)
@@ -62,6 +64,7 @@ def mechanical_energy(arm: ThrowingArm, x: ArrayLike) -> FloatArray:
 
 def lowest_potential(arm: ThrowingArm) -> float:
     """:math:`V_{min} = -(k_1 + k_2)`, J: both links hanging straight down."""
+    checks.instance(arm, "arm", ThrowingArm)
     p = arm.parameters
     return -(p["k1"] + p["k2"])
 
@@ -69,6 +72,7 @@ def lowest_potential(arm: ThrowingArm) -> float:
 def power_constant(arm: ThrowingArm) -> float:
     r""":math:`c = \max \sqrt{\tau^\top M(q)^{-1}\tau}` over all :math:`q` and the torque box
     (module notes), in :math:`\sqrt{\mathrm{J}}/\mathrm{s}`; rounded up by 1e-9 relative."""
+    checks.instance(arm, "arm", ThrowingArm)
     p = arm.parameters
     t1, t2 = (float(v) for v in arm.torque_limits)
     l1 = arm.link_lengths[0]
@@ -135,6 +139,7 @@ def energy_reach(arm: ThrowingArm, start: ArrayLike, duration: float) -> EnergyR
     -------
     EnergyReach
     """
+    checks.instance(arm, "arm", ThrowingArm)
     e0 = float(mechanical_energy(arm, start))
     floor = lowest_potential(arm)
     root = math.sqrt(max(e0 - floor, 0.0))
@@ -151,6 +156,7 @@ def energy_slack(arm: ThrowingArm, x: ArrayLike, error: float = ARRIVAL_ERROR) -
     gradient :math:`(G + \tfrac12\dot q^\top\partial_q M\dot q,\ M\dot q)`, each entry
     bounded over the box, doubled.
     """
+    checks.instance(arm, "arm", ThrowingArm)
     x = np.asarray(x, float)
     w1, w2 = np.abs(x[2:]) + error
     p = arm.parameters

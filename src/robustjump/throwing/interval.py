@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robustjump.core import checks
+
 __all__ = ["Interval", "icos", "isin", "isqrt", "isquare", "ipos", "widen"]
 
 FloatArray = NDArray[np.float64]
@@ -75,6 +77,7 @@ class Interval:
 
 def icos(x: Interval) -> Interval:
     """Interval of ``cos`` over ``x``."""
+    checks.instance(x, "x", Interval)
     a, b = x.lo, x.hi
     ca, cb = np.cos(a), np.cos(b)
     lo, hi = np.minimum(ca, cb), np.maximum(ca, cb)
@@ -88,11 +91,13 @@ def icos(x: Interval) -> Interval:
 
 def isin(x: Interval) -> Interval:
     """Interval of ``sin`` over ``x``."""
+    checks.instance(x, "x", Interval)
     return icos(x - 0.5 * np.pi)
 
 
 def isquare(x: Interval) -> Interval:
     """Interval of ``x**2`` (tighter than ``x * x``)."""
+    checks.instance(x, "x", Interval)
     lo2, hi2 = x.lo**2, x.hi**2
     straddle = (x.lo < 0) & (x.hi > 0)
     return Interval(np.where(straddle, 0.0, np.minimum(lo2, hi2)), np.maximum(lo2, hi2))
@@ -100,17 +105,22 @@ def isquare(x: Interval) -> Interval:
 
 def isqrt(x: Interval) -> Interval:
     """Interval of ``sqrt`` over ``x`` clipped at 0."""
+    checks.instance(x, "x", Interval)
     return Interval(np.sqrt(np.maximum(x.lo, 0.0)), np.sqrt(np.maximum(x.hi, 0.0)))
 
 
 def ipos(x: Interval) -> Interval:
     """Interval of ``max(x, 0)``."""
+    checks.instance(x, "x", Interval)
     return Interval(np.maximum(x.lo, 0.0), np.maximum(x.hi, 0.0))
 
 
 def widen(lower: ArrayLike, upper: ArrayLike, scale: ArrayLike = 1.0,
           rel: float = 1e-12) -> tuple[FloatArray, FloatArray]:
     """``(lower, upper)`` pushed apart by ``rel * (|bound| + scale)`` against rounding."""
-    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
-    s = np.asarray(scale, float)
+    lo = checks.array(lower, "lower", finite=False)
+    hi = checks.array(upper, "upper", finite=False)
+    s = checks.array(scale, "scale", finite=False)
+    rel = checks.non_negative(rel, "rel")
+    checks.broadcast("lower, upper and scale", lo, hi, s)
     return lo - rel * (np.abs(lo) + s), hi + rel * (np.abs(hi) + s)

@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from threadpoolctl import threadpool_limits
 
-from robustjump.core import integrate
+from robustjump.core import checks, integrate
 from robustjump.core.maneuver import input_bounds
 from robustjump.core.montecarlo import estimate_success
 from robustjump.core.polytope import Polytope
@@ -54,7 +54,7 @@ from robustjump.core.synthesis import (
     most_robust,
 )
 from robustjump.core.windowcheck import window_time_in_goal
-from robustjump.errors import CertificationError, InfeasibleError, UnreachableError
+from robustjump.errors import CertificationError, ConfigError, InfeasibleError, UnreachableError
 from robustjump.throwing.arm import ThrowingArm
 from robustjump.throwing.release import (
     LONGER_SWINGS,
@@ -117,6 +117,7 @@ class Throw:
 def measure_throw(arm: ThrowingArm, start: ArrayLike, torque: ArrayLike, dt: float,
                   window_start_index: int, horizon: float) -> float:
     """Continuous time in the release preimage from the release command (DOP853), s."""
+    checks.instance(arm, "arm", ThrowingArm)
     u = np.asarray(torque, float)
     k = int(window_start_index)
     sim = integrate.simulate(arm, start, u[:k], dt) if k else None
@@ -138,6 +139,8 @@ def _grid(arm: ThrowingArm, throw: Throw, until: float) -> tuple[FloatArray, Flo
 
 def throw_states(arm: ThrowingArm, throw: Throw) -> FloatArray:
     """RK4 states of a throw on its control grid, ``(N + 1, 4)``."""
+    checks.instance(arm, "arm", ThrowingArm)
+    checks.instance(throw, "throw", Throw)
     X = integrate.rollout(arm, throw.start, throw.torque, throw.dt, 4)
     assert isinstance(X, np.ndarray)
     return X
@@ -149,6 +152,8 @@ def release_states(arm: ThrowingArm, throw: Throw, delays: ArrayLike,
 
     ``grid`` (states and torques on the control grid, long enough) saves the rollout.
     """
+    checks.instance(arm, "arm", ThrowingArm)
+    checks.instance(throw, "throw", Throw)
     d = np.asarray(delays, float)
     t = throw.window_start_index * throw.dt + d
     X, u = _grid(arm, throw, float(t.max()) if d.size else 0.0) if grid is None else grid
@@ -161,6 +166,8 @@ def release_states(arm: ThrowingArm, throw: Throw, delays: ArrayLike,
 def success_vs_delay(arm: ThrowingArm, throw: Throw, delay_max: Sequence[float],
                      samples: int, seed: int = 0) -> list[SuccessEstimate]:
     """Success rate (Wilson 95 % interval) with the delay uniform in ``[0, D']`` per ``D'``."""
+    checks.instance(arm, "arm", ThrowingArm)
+    checks.instance(throw, "throw", Throw)
     rng = np.random.default_rng(seed)
     grid = _grid(arm, throw, throw.window_start_index * throw.dt + max(delay_max, default=0.0))
     out = []
@@ -245,6 +252,7 @@ def slab_subset(arm: ThrowingArm, nominal: FloatArray, dt: float, max_steps: int
     two planes parallel to the tangent plane of :math:`x_{cross} = x_T`, long along the
     free-fall direction of motion (in which :math:`x_{cross}` does not change) and short
     across it; shrunk by 0.6 until :func:`robustjump.core.subset.user_subset` certifies it."""
+    checks.instance(arm, "arm", ThrowingArm)
     grad = arm.goal_constraints(nominal[None])[1][0, 0]  # gradient of x_cross
     g_norm = float(np.linalg.norm(grad))
     n = grad / g_norm
@@ -318,6 +326,13 @@ def window_candidates(carries: Sequence[Carry], path: FloatArray, D: float,
     those whose start lies nearest to ``path`` (the states of the arbitrary swing, known to
     be reachable) first.
     """
+    carries = checks.instances(carries, "carries", Carry)
+    checks.array(path, "path", finite=False)
+    D = checks.non_negative(D, "D")
+    others = checks.integer(others, "others", 0)
+    if isinstance(offsets, (str, bytes)) or not hasattr(offsets, "__iter__"):
+        raise ConfigError(f"offsets must be a list of integers, got {type(offsets).__name__}")
+    offsets = [checks.integer(o, f"offsets[{i}]", 0) for i, o in enumerate(offsets)]
     if not carries:
         return []
     first = carries[0]
@@ -398,6 +413,7 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
     UnreachableError
         If no carry exists, or no swing reaches the first state of any SCP window.
     """
+    checks.instance(arm, "arm", ThrowingArm)
     start = np.asarray(start, float)
     if carries is None:
         carries = freefall_carries(arm, rates, sample=0.5 * dt)

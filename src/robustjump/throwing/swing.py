@@ -42,7 +42,7 @@ from scipy.optimize import minimize
 
 from robustjump.core import checks, integrate
 from robustjump.core.maneuver import input_bounds
-from robustjump.errors import UnreachableError
+from robustjump.errors import DimensionError, UnreachableError
 from robustjump.throwing.arm import ThrowingArm
 from robustjump.throwing.energy import (
     ARRIVAL_ERROR,
@@ -122,6 +122,11 @@ class SwingNotFound(UnreachableError):
 def arrival_jacobian(A: FloatArray, B: FloatArray) -> FloatArray:
     """:math:`\\partial x_N/\\partial u` ``(n, N m)`` from per-step derivatives ``A`` (N, n, n),
     ``B`` (N, n, m)."""
+    A = checks.array(A, "A", finite=False)
+    B = checks.array(B, "B", finite=False)
+    if B.ndim != 3 or A.shape != (B.shape[0], B.shape[1], B.shape[1]):
+        raise DimensionError(f"A and B must have shapes (N, n, n) and (N, n, m), got "
+                             f"{A.shape} and {B.shape}")
     N, n, m = B.shape
     out = np.empty((n, N * m))
     P = np.eye(n)
@@ -326,6 +331,7 @@ def smoothest_swing(
         If no horizon arrives within ``tol`` under the torque limits (a failed search; the
         message gives the closest arrival and the collocations abandoned by ``patience``).
     """
+    checks.instance(arm, "arm", ThrowingArm)
     x0 = np.asarray(start, float)
     xg = np.asarray(goal, float)
     patience = checks.integer(patience, "patience")

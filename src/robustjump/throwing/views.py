@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from robustjump.core import checks
 from robustjump.throwing.arm import ThrowingArm
 from robustjump.throwing.pipeline import Throw, ThrowRun, release_states, throw_states
 
@@ -199,6 +200,7 @@ class ThrowViews:
 
 def arm_points(arm: ThrowingArm, X: FloatArray) -> FloatArray:
     """Shoulder, elbow and tip of each state of ``X`` ``(k, 4)``, shape ``(k, 3, 2)``."""
+    checks.instance(arm, "arm", ThrowingArm)
     X = np.atleast_2d(np.asarray(X, float))
     l1 = arm.link_lengths[0]
     elbow = l1 * np.column_stack([np.cos(X[:, 0]), np.sin(X[:, 0])])
@@ -283,6 +285,8 @@ def throw_frames(arm: ThrowingArm, throw: Throw, states: FloatArray | None = Non
     after : float
         Time drawn after the ball reaches the basket's height, s.
     """
+    checks.instance(arm, "arm", ThrowingArm)
+    checks.instance(throw, "throw", Throw)
     X = throw_states(arm, throw) if states is None else states
     dt = throw.dt
     delay = 0.5 * max(throw.window_steps, 0) * dt
@@ -319,6 +323,7 @@ def throw_views(run: ThrowRun, *, resolution: int = 160,
     fps : float
         Frames per second of the animation.
     """
+    checks.instance(run, "run", ThrowRun)
     states = {name: throw_states(run.arm, t) for name, t in run.throws.items()}
     sections = [_section(run, states, (0, 1), (1.2, 1.2), resolution),
                 _section(run, states, (2, 3), (10.0, 10.0), resolution)]
