@@ -79,13 +79,14 @@ def solve_lp(
     col_lower = checks.array(col_lower, "col_lower", (n,), finite=False)
     col_upper = checks.array(col_upper, "col_upper", (n,), finite=False)
     if A is not None:
-        if not scipy.sparse.issparse(A):
-            A = checks.array(A, "A", (None, n))
-        elif A.shape[1] != n:
-            raise DimensionError(f"A must have {n} columns, got shape {A.shape}")
-        m = A.shape[0]
-        row_lower = checks.array(row_lower, "row_lower", (m,), finite=False)
-        row_upper = checks.array(row_upper, "row_upper", (m,), finite=False)
+        given: Any = A
+        shape: tuple[int, ...] = given.shape if scipy.sparse.issparse(given) else checks.array(
+            given, "A", (None, n)).shape
+        if len(shape) != 2 or shape[1] != n:
+            raise DimensionError(f"A must have {n} columns, got shape {shape}")
+        bounds: tuple[Any, Any] = (row_lower, row_upper)
+        row_lower = checks.array(bounds[0], "row_lower", (shape[0],), finite=False)
+        row_upper = checks.array(bounds[1], "row_upper", (shape[0],), finite=False)
     tol = checks.positive(tol, "tol")
     h = new_highs()
     h.setOptionValue("primal_feasibility_tolerance", tol)

@@ -27,6 +27,7 @@ from matplotlib.patches import Circle
 from PIL import Image
 
 from robustjump.climbing.preimage import PreimageGrid
+from robustjump.core import checks
 from robustjump.plots.base import new_figure
 from robustjump.plots.clock import add_clock
 from robustjump.plots.preimage import plot_preimage
@@ -57,6 +58,7 @@ class _FrameCanvas(Canvas):
 
 def frame_canvas(fig: Figure) -> FigureCanvasAgg:
     """Attach to ``fig`` an Agg canvas that renders only when a writer grabs a frame."""
+    checks.instance(fig, "fig", Figure)
     return _FrameCanvas(fig)
 
 
@@ -314,6 +316,9 @@ def animate_jump(
     -------
     (Figure, FuncAnimation)
     """
+    checks.instance(frames, "frames", JumpFrames)
+    if background is not None:
+        checks.instance(background, "background", PreimageGrid)
     with style_context():
         return _animate(frames, background, curves, title, size, dpi)
 
@@ -438,6 +443,10 @@ def write_jump_animation(
     list of Path
         The files written.
     """
+    checks.path(path, "path")
+    checks.instance(frames, "frames", JumpFrames)
+    if background is not None:
+        checks.instance(background, "background", PreimageGrid)
     fps = max(1, int(round(1.0 / frames.frame_dt)))
     return save_animation(
         lambda: _animate(frames, background, curves, title, (10.0, 7.2), dpi)[1],
@@ -453,5 +462,9 @@ def write_jump_gif(path: str | Path, frames: JumpFrames, *, title: str = "",
     int
         The number of frames.
     """
+    checks.path(path, "path")
+    checks.instance(frames, "frames", JumpFrames)
+    if background is not None:
+        checks.instance(background, "background", PreimageGrid)
     write_jump_animation(path, frames, background, title=title, mp4=False)
     return len(frames.t)

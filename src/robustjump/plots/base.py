@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -10,9 +10,11 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure, SubFigure
 from numpy.typing import ArrayLike
 
-from robustjump.errors import DimensionError
+from robustjump.core import checks
+from robustjump.errors import ConfigError, DimensionError
 
-__all__ = ["axes_or_new", "axes_pair", "new_figure", "point"]
+__all__ = ["axes_or_new", "axes_pair", "new_figure", "point", "planar_states", "polygon",
+           "data_keys"]
 
 
 def new_figure(figsize: tuple[float, float] = (6.4, 4.8), **kwargs: Any) -> Figure:
@@ -27,7 +29,7 @@ def axes_or_new(ax: Axes | None, figsize: tuple[float, float] = (6.4, 4.8),
                 **kwargs: Any) -> Axes:
     """``ax``, or the axes of a new figure (see :func:`new_figure`) when it is ``None``."""
     if ax is not None:
-        return ax
+        return checks.instance(ax, "ax", Axes)
     out: Axes = new_figure(figsize, **kwargs).subplots()
     return out
 
@@ -47,9 +49,9 @@ def axes_pair(
     if axes is None:
         left, right = new_figure(figsize).subplots(1, 2, **kwargs)
     else:
-        pair = list(axes)
+        pair = checks.instances(axes, "axes", Axes)
         if len(pair) != 2:
-            raise ValueError(f"axes must hold 2 Axes, got {len(pair)}")
+            raise DimensionError(f"axes must hold 2 Axes, got {len(pair)}")
         left, right = pair
     fig = left.figure
     assert fig is not None
@@ -58,7 +60,44 @@ def axes_pair(
 
 def point(p: ArrayLike, name: str = "point") -> tuple[float, float]:
     """A 2-D point as two floats (for ``ax.plot(*point(p), ...)``)."""
-    x = np.asarray(p, float).reshape(-1)
+    x = checks.array(p, name, finite=False).reshape(-1)
     if x.shape != (2,):
         raise DimensionError(f"{name} must have shape (2,), got {x.shape}")
     return float(x[0]), float(x[1])
+
+
+def planar_states(value: ArrayLike, name: str = "states", *, flat: bool = False) -> np.ndarray:
+    """States of a phase plane as a float array of shape (k, 2) (NaN allowed: a gap); with
+    ``flat``, any array of ``2 k`` numbers is taken row by row."""
+    arr = checks.array(value, name, finite=False)
+    if flat and arr.size % 2 == 0:
+        arr = arr.reshape(-1, 2)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise DimensionError(f"{name} must have shape (k, 2), got {arr.shape}")
+    return arr
+
+
+def polygon(value: Any, name: str = "poly") -> np.ndarray:
+    """The vertices, shape (k, 2), of a 2-D polytope (anything with ``vertices()``)."""
+    checks.protocol(value, name, "a 2-D polytope (with vertices())", ("vertices",))
+    V = np.asarray(value.vertices(), dtype=float)
+    if V.ndim != 2 or V.shape[1] != 2:
+        raise DimensionError(f"{name} must be a 2-D polytope, got vertices of shape {V.shape}")
+    return V
+
+
+def data_keys(data: Any, name: str, *paths: str) -> Any:
+    """``data`` if it is a mapping holding every dotted key of ``paths`` (``"settings.noise"``
+    needs ``data["settings"]["noise"]``), else a ConfigError naming the first missing one."""
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"{name} must be a mapping, got {type(data).__name__}")
+    for path in paths:
+        node: Any = data
+        done: list[str] = []
+        for key in path.split("."):
+            if not isinstance(node, Mapping) or key not in node:
+                where = ".".join(done) or "the top level"
+                raise ConfigError(f"{name}: missing key {key!r} at {where}")
+            node = node[key]
+            done.append(key)
+    return data

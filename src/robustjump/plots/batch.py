@@ -18,6 +18,9 @@ import signal
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
+from robustjump.core import checks
+from robustjump.errors import ConfigError
+
 __all__ = ["Job", "free_cores", "run_jobs"]
 
 #: A job: draws and saves, returns the paths written.
@@ -65,7 +68,12 @@ def run_jobs(jobs: Sequence[Job], workers: int = 2) -> list[Path]:
     list of Path
     """
     global _JOBS
+    if isinstance(jobs, (str, bytes)) or not hasattr(jobs, "__iter__"):
+        raise ConfigError(f"jobs must be a list of callables, got {type(jobs).__name__}")
     todo = list(jobs)
+    for i, job in enumerate(todo):
+        checks.callback(job, f"jobs[{i}]", optional=False)
+    workers = checks.integer(workers, "workers", 1, 1024)
     if workers > 1:
         workers = min(workers, free_cores())
     if workers <= 1 or len(todo) < 2 or "fork" not in multiprocessing.get_all_start_methods():

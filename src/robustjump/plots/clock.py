@@ -20,6 +20,8 @@ from matplotlib.font_manager import FontProperties, findfont, get_font
 from matplotlib.image import FigureImage
 from numpy.typing import NDArray
 
+from robustjump.core import checks
+
 __all__ = ["Clock", "add_clock"]
 
 FONT = "DejaVu Sans Mono"
@@ -81,6 +83,11 @@ class Clock:
 
     def __init__(self, fig: Figure, xo: int, yo: int, *, columns: int, lines: int,
                  fontsize: float = 11.0) -> None:
+        checks.instance(fig, "fig", Figure)
+        xo, yo = checks.integer(xo, "xo", -10**6, 10**6), checks.integer(yo, "yo", -10**6, 10**6)
+        columns = checks.integer(columns, "columns", 1, 10**4)
+        lines = checks.integer(lines, "lines", 1, 10**4)
+        fontsize = checks.positive(fontsize, "fontsize")
         self.image: FigureImage = _Stamp(fig, offsetx=xo, offsety=yo, origin="upper",
                                          animated=True)
         self._dpi = float(fig.dpi)
@@ -158,6 +165,7 @@ def add_clock(ax: Axes, *, columns: int = 20, lines: int = 2, fontsize: float = 
     inset : float
         Distance from the axes' corner, inches.
     """
+    checks.instance(ax, "ax", Axes)
     fig = ax.figure
     assert isinstance(fig, Figure)
     ax.apply_aspect()

@@ -21,7 +21,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from robustjump.climbing.preimage import PreimageGrid
-from robustjump.plots.base import axes_pair, new_figure
+from robustjump.core import checks
+from robustjump.plots.base import axes_pair, new_figure, planar_states
 from robustjump.plots.region import draw_preimage
 from robustjump.plots.style import (
     PLAN_COLOURS,
@@ -61,7 +62,8 @@ def wrapped_path(states: Any, lower: float, period: float = 2.0 * math.pi) -> np
     ndarray, shape (K + j, 2)
         The wrapped states, with a row of NaN between two states on either side of a seam.
     """
-    s = np.asarray(states, float).reshape(-1, 2).copy()
+    s = planar_states(states, flat=True).copy()
+    lower, period = checks.finite(lower, "lower"), checks.positive(period, "period")
     s[:, 0] = lower + np.mod(s[:, 0] - lower, period)
     if s.shape[0] < 2:
         return s
@@ -121,6 +123,9 @@ def plot_global(
     dict
         ``"figure"``, ``"left"`` and ``"right"`` (dicts of the artists of each panel).
     """
+    checks.instance(band, "band", PreimageGrid)
+    if zoom is not None:
+        checks.instance(zoom, "zoom", PreimageGrid)
     if axes is None:
         axes = new_figure((12.0, 6.2), layout="constrained").subplots(1, 2)
     fig, left_ax, right_ax = axes_pair(axes)
@@ -195,6 +200,7 @@ def figure_global(band: PreimageGrid, window_states: Any, **kwargs: Any) -> Figu
     -------
     Figure
     """
+    checks.instance(band, "band", PreimageGrid)
     fig = new_figure((12.0, 6.2))
     plot_global(band, window_states, axes=fig.subplots(1, 2), **kwargs)
     fig.suptitle("The most robust jump anywhere in the periodic goal preimage")

@@ -18,7 +18,9 @@ from matplotlib.patches import Polygon as MplPolygon
 from matplotlib.patches import Rectangle
 
 from robustjump.climbing.preimage import PreimageGrid
-from robustjump.plots.base import axes_or_new, axes_pair, new_figure
+from robustjump.core import checks
+from robustjump.errors import DimensionError
+from robustjump.plots.base import axes_or_new, axes_pair, new_figure, planar_states
 from robustjump.plots.region import draw_preimage
 from robustjump.plots.style import (
     PLAN_COLOURS,
@@ -60,8 +62,12 @@ def draw_window(
     label: str | None = None, **kw: Any,
 ) -> dict[str, Any]:
     """Draw a window's states (line, markers, first state circled)."""
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
+    s = planar_states(states, flat=True)
+    if not s.shape[0]:
+        raise DimensionError("states must hold at least one state")
     ax = axes_or_new(ax)
-    s = np.asarray(states, float).reshape(-1, 2)
     style: dict[str, Any] = {"lw": 1.6, "marker": ".", "ms": 4}
     style.update(kw)
     (line,) = ax.plot(s[:, 0], s[:, 1], color=color, label=label, **style)
@@ -104,6 +110,9 @@ def draw_non_convex(
         ``"preimage"``, ``"box"``, ``"non_convex"``, and ``"convex"``, ``"subset"``,
         ``"bound_cells"``, ``"legend"`` when drawn.
     """
+    checks.instance(grid, "grid", PreimageGrid)
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     ax = axes_or_new(ax)
     box = np.asarray(result.box, float)
     out = box_background(grid, box, ax)
@@ -166,6 +175,7 @@ def plot_non_convex(
     dict
         ``"figure"``, ``"left"`` and ``"right"`` (the dicts of the two panels).
     """
+    checks.instance(grid, "grid", PreimageGrid)
     if axes is None:
         axes = new_figure((12.0, 6.0), layout="constrained").subplots(1, 2, sharex=True,
                                                                        sharey=True)
@@ -226,6 +236,7 @@ def figure_non_convex(
     -------
     Figure
     """
+    checks.instance(grid, "grid", PreimageGrid)
     fig = new_figure((12.0, 6.0))
     axes = fig.subplots(1, 2, sharex=True, sharey=True)
     plot_non_convex(grid, result, convex_states=convex_states, polytope=polytope,

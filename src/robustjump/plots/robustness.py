@@ -16,7 +16,9 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from robustjump.plots.base import axes_or_new, new_figure
+from robustjump.core import checks
+from robustjump.errors import ConfigError
+from robustjump.plots.base import axes_or_new, data_keys, new_figure
 from robustjump.plots.style import (
     DPI,
     add_legend,
@@ -38,6 +40,15 @@ __all__ = [
 _CONTROLLER_LABELS = {"open_loop": "open loop", "tvlqr": "TVLQR", "mpc": "MPC"}
 
 
+def _choice(data: Any) -> None:
+    """Refuse ``data`` unless it is a robustness file's content (candidates, chosen point)."""
+    data_keys(data, "data", "candidates", "chosen_point", "settings.controller")
+    cands = data["candidates"]
+    if not isinstance(cands, (list, tuple)) or not all(
+            isinstance(c, Mapping) and "headroom" in c and "margin" in c for c in cands):
+        raise ConfigError("data: candidates must be a list of tables with headroom and margin")
+
+
 def _by_headroom(data: Mapping[str, Any]) -> dict[float, list[dict[str, Any]]]:
     out: dict[float, list[dict[str, Any]]] = {}
     for c in data["candidates"]:
@@ -47,6 +58,9 @@ def _by_headroom(data: Mapping[str, Any]) -> dict[float, list[dict[str, Any]]]:
 
 def plot_window_tradeoff(data: Mapping[str, Any], ax: Axes | None = None) -> dict[str, Any]:
     """Window length against the margin mu, one line per headroom h; the chosen point ringed."""
+    _choice(data)
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     ax = axes_or_new(ax)
     drawn: dict[str, Any] = {}
     for h, rows in _by_headroom(data).items():
@@ -67,6 +81,9 @@ def plot_window_tradeoff(data: Mapping[str, Any], ax: Axes | None = None) -> dic
 
 def plot_catch_tradeoff(data: Mapping[str, Any], ax: Axes | None = None) -> dict[str, Any]:
     """Closed-loop catch probability against mu, one line per h, 95 % intervals as bars."""
+    _choice(data)
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     ax = axes_or_new(ax)
     drawn: dict[str, Any] = {}
     for h, rows in _by_headroom(data).items():
@@ -96,6 +113,9 @@ def plot_catch_tradeoff(data: Mapping[str, Any], ax: Axes | None = None) -> dict
 
 def plot_controllers(validation: Mapping[str, Any], ax: Axes | None = None) -> dict[str, Any]:
     """Noisy catch probability at the objective jitter, per plan and controller (95 % bars)."""
+    data_keys(validation, "validation", "settings")
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     ax = axes_or_new(ax)
     drawn: dict[str, Any] = {}
     rec = validation.get("recommendation") or {}
@@ -142,6 +162,9 @@ def figure_robustness(choice: Mapping[str, Any] | None,
     -------
     Figure
     """
+    if choice is not None:
+        _choice(choice)
+    data_keys(validation, "validation", "settings")
     panels = 3 if choice is not None else 1
     fig = new_figure((5.2 * panels, 5.2))
     axes = np.atleast_1d(fig.subplots(1, panels))
@@ -159,4 +182,5 @@ def save_robustness_figure(choice: Mapping[str, Any] | None, validation: Mapping
                            path: str | Path, formats: Any = ("png",),
                            dpi: float = DPI) -> Path:
     """:func:`figure_robustness` saved as ``path`` in each of ``formats``; the first file."""
+    checks.path(path, "path")
     return save_figure(figure_robustness(choice, validation), path, formats, dpi)[0]

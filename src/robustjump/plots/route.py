@@ -25,6 +25,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from robustjump.core import checks
 from robustjump.plots.animation import frame_canvas, save_animation
 from robustjump.plots.base import axes_or_new, new_figure
 from robustjump.plots.clock import add_clock
@@ -93,6 +94,11 @@ def plot_route_field(field: Field, results: Sequence[JumpResult], routes: Sequen
         ``"jumps"`` (the LineCollection, ``None`` when no jump can be caught),
         ``"routes"`` and ``"pegs"`` (lists of Line2D), ``"handles"`` (the legend entries).
     """
+    routes = checks.instances(routes, "routes", Route)
+    results = checks.instances(results, "results", JumpResult)
+    checks.instance(field, "field", Field)
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     ax = axes_or_new(ax, figsize=(10.0, 5.0))
     table = {(r.offset[0], r.offset[1], r.end): r for r in results}
     segs, probs = [], []
@@ -151,6 +157,9 @@ def figure_route_field(field: Field, results: Sequence[JumpResult],
     -------
     Figure
     """
+    routes = checks.instances(routes, "routes", Route)
+    results = checks.instances(results, "results", JumpResult)
+    checks.instance(field, "field", Field)
     span = field.pegs.max(axis=0) - field.pegs.min(axis=0) + 1.2
     width = 10.0
     height = float(np.clip(width * span[1] / span[0], 2.5, 7.0))
@@ -185,6 +194,8 @@ def figure_route_jumps(routes: Sequence[Route], results: Sequence[JumpResult]) -
     -------
     Figure
     """
+    routes = checks.instances(routes, "routes", Route)
+    results = checks.instances(results, "results", JumpResult)
     by_key = {r.key: r for r in results}
     fig = new_figure((11.0, 4.8))
     fixed_layout(fig, left=0.95, right=4.3, top=0.55, bottom=0.6)
@@ -244,6 +255,9 @@ def animate_traverse(field: Field, frames: TraverseFrames, route: Route, *,
     -------
     (Figure, FuncAnimation)
     """
+    checks.instance(field, "field", Field)
+    checks.instance(frames, "frames", TraverseFrames)
+    checks.instance(route, "route", Route)
     with style_context():
         return _animate(field, frames, route, picks, size, dpi)
 
@@ -324,6 +338,10 @@ def write_route_animation(path: str | Path, field: Field, frames: TraverseFrames
     list of Path
         The files written.
     """
+    checks.path(path, "path")
+    checks.instance(field, "field", Field)
+    checks.instance(frames, "frames", TraverseFrames)
+    checks.instance(route, "route", Route)
     size = int(frames.t.size)
     picks = [int(i) for i in np.unique(np.linspace(0, size - 1, min(size, max_frames))
                                        .round().astype(int))]
@@ -340,6 +358,10 @@ def write_traverse_gif(path: str | Path, field: Field, frames: TraverseFrames, r
     int
         The number of frames.
     """
+    checks.path(path, "path")
+    checks.instance(field, "field", Field)
+    checks.instance(frames, "frames", TraverseFrames)
+    checks.instance(route, "route", Route)
     write_route_animation(path, field, frames, route, fps=fps, max_frames=max_frames,
                           mp4=False)
     size = int(frames.t.size)

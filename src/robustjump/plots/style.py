@@ -30,7 +30,7 @@ from matplotlib.mathtext import MathTextParser
 from matplotlib.patches import Rectangle
 
 from robustjump.core import checks
-from robustjump.errors import ConfigError
+from robustjump.errors import ConfigError, shorten
 
 __all__ = [
     "DPI",
@@ -129,12 +129,20 @@ PLAN_NAMES: dict[str, str] = {
 _EXTRA = ("tab:brown", "tab:pink", "tab:orange", "k")
 
 
+def _name(name: Any) -> None:
+    if not isinstance(name, str):
+        raise ConfigError(f"name must be a plan name (a str), got {type(name).__name__}")
+
+
 def plan_colour(name: str, others: Sequence[str] = ()) -> str:
     """The colour of plan ``name``; a plan not in :data:`PLAN_COLOURS` gets a spare one.
 
     ``others`` are the unknown plans of the same figure, in order (so that each gets its
     own spare colour).
     """
+    _name(name)
+    if isinstance(others, (str, bytes)) or not all(isinstance(n, str) for n in others):
+        raise ConfigError(f"others must be a list of plan names, got {type(others).__name__}")
     if name in PLAN_COLOURS:
         return PLAN_COLOURS[name]
     unknown = [n for n in others if n not in PLAN_COLOURS]
@@ -144,6 +152,7 @@ def plan_colour(name: str, others: Sequence[str] = ()) -> str:
 
 def plan_name(name: str) -> str:
     """How the figures name plan ``name`` (its label when it is not a known plan)."""
+    _name(name)
     return PLAN_NAMES.get(name, name.replace("_", " "))
 
 
@@ -209,6 +218,12 @@ class Canvas(FigureCanvasAgg):
 
     _shared: Any = None  # the renderer given the shared parser
 
+    def __init__(self, figure: Figure | None = None) -> None:
+        if figure is not None and not isinstance(figure, Figure):
+            raise ConfigError(f"figure must be a matplotlib Figure or None, got "
+                              f"{type(figure).__name__}")
+        super().__init__(figure)
+
     def get_renderer(self) -> RendererAgg:
         """The renderer of the figure's size and resolution, with the shared parser."""
         renderer = super().get_renderer()
@@ -220,6 +235,7 @@ class Canvas(FigureCanvasAgg):
 
 def raster_canvas(fig: Figure) -> FigureCanvasAgg:
     """The Agg canvas of ``fig``: its own, or a new :class:`Canvas` when it has none."""
+    checks.instance(fig, "fig", Figure)
     if not isinstance(fig.canvas, FigureCanvasAgg):
         Canvas(fig)
     canvas = fig.canvas
@@ -249,6 +265,7 @@ HANDLERS: dict[type, Any] = {ContourSet: _BandHandler()}
 
 def labelled_artists(ax: Axes) -> list[Any]:
     """The artists of ``ax`` with a label meant for a legend (not starting with ``_``)."""
+    checks.instance(ax, "ax", Axes)
     handles, _ = ax.get_legend_handles_labels(legend_handler_map=HANDLERS)
     return list(handles)
 
@@ -280,6 +297,7 @@ def add_legend(
     Legend or None
         ``None`` when there is nothing to show.
     """
+    checks.instance(ax, "ax", Axes)
     items = labelled_artists(ax) if handles is None else list(handles)
     if not items:
         return None
@@ -300,6 +318,8 @@ def add_legend(
 
 def legend_height(entries: int, ncols: int = 1) -> float:
     """Height in inches of a legend of ``entries`` one-line entries in ``ncols`` columns."""
+    entries = checks.integer(entries, "entries", 0, 10**6)
+    ncols = checks.integer(ncols, "ncols", 1, 10**3)
     rows = -(-max(entries, 0) // max(ncols, 1))
     return 0.12 + 0.18 * rows
 
@@ -319,6 +339,7 @@ def fixed_layout(
     Laying a figure out once, by its margins, costs nothing at drawing time, where a layout
     engine measures every text of the figure each time it is drawn.
     """
+    checks.instance(fig, "fig", Figure)
     w, h = fig.get_size_inches()
     fig.subplots_adjust(left=left / w, right=1.0 - right / w, top=1.0 - top / h,
                         bottom=bottom / h, wspace=wspace, hspace=hspace)
@@ -331,6 +352,7 @@ def figure_legend(fig: Figure, handles: Sequence[Any], *, ncols: int = 1,
     With :func:`fixed_layout`, reserve :func:`legend_height` inches (plus the axis labels)
     below the axes for ``where="below"``.
     """
+    checks.instance(fig, "fig", Figure)
     items = list(handles)
     kw: dict[str, Any] = {"handler_map": HANDLERS, "ncols": ncols, "borderaxespad": 0.0}
     if where == "below":
@@ -383,6 +405,7 @@ def settle_layout(fig: Figure) -> None:
     figure legends at the bottom get the room they need.  Drawing or saving the figure
     then runs no layout pass, which a layout engine repeats at every drawing.
     """
+    checks.instance(fig, "fig", Figure)
     renderer = raster_canvas(fig).get_renderer()
     dpi = fig.dpi
     width, height = fig.get_size_inches()
@@ -451,6 +474,7 @@ def settle_layout(fig: Figure) -> None:
 
 def legend_texts(fig: Figure | SubFigure) -> set[str]:
     """The texts of every legend of ``fig`` (axes legends and figure legends)."""
+    checks.instance(fig, "fig", (Figure, SubFigure))
     out: set[str] = set()
     legends = list(fig.legends)
     for ax in fig.get_axes():
@@ -471,9 +495,15 @@ def check_formats(formats: Iterable[str]) -> tuple[str, ...]:
     ConfigError
         If one is not a known format, or none is given.
     """
+    if isinstance(formats, (str, bytes)) or not hasattr(formats, "__iter__"):
+        raise ConfigError(f"formats must be a list of figure formats, got "
+                          f"{shorten(repr(formats))}")
     out: list[str] = []
     for f in formats:
-        name = str(f).lower().lstrip(".")
+        if not isinstance(f, str):
+            raise ConfigError(f"figure format must be one of {', '.join(FORMATS)}, got "
+                              f"{shorten(repr(f))}")
+        name = f.lower().lstrip(".")
         if name not in FORMATS:
             raise ConfigError(f"figure format must be one of {', '.join(FORMATS)}, got {f!r}")
         if name not in out:
@@ -509,6 +539,8 @@ def save_figure(
     ConfigError
         For an unknown format or a resolution that is not positive.
     """
+    checks.instance(fig, "fig", Figure)
+    checks.path(path, "path")
     res = checks.positive(dpi, "dpi")
     base = Path(path)
     written: list[Path] = []

@@ -13,6 +13,7 @@ from typing import Any
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from robustjump.core import checks
 from robustjump.plots.base import axes_or_new, new_figure
 from robustjump.plots.region import draw_preimage
 from robustjump.plots.style import THETA0, THETADOT0, add_legend, settle_layout, styled
@@ -47,6 +48,9 @@ def plot_arbitrary(
         stay is not empty), ``"annotation"`` (the legend's title), ``"detach"``,
         ``"legend"``, ``"ax"`` and ``"time_in_preimage"`` (the stay).
     """
+    checks.instance(view, "view", SwingView)
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     ax = axes_or_new(ax)
     out: dict[str, Any] = draw_preimage(view.grid, ax=ax)
     stay = view.stay
@@ -103,6 +107,7 @@ def figure_arbitrary(view: SwingView, *, duration: float | None = None) -> Figur
     -------
     Figure
     """
+    checks.instance(view, "view", SwingView)
     fig = new_figure((9.0, 5.0))
     plot_arbitrary(view, duration=duration, ax=fig.subplots())
     settle_layout(fig)

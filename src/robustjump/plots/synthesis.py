@@ -21,7 +21,9 @@ from matplotlib.patches import Polygon as MplPolygon
 from numpy.typing import ArrayLike
 
 from robustjump.climbing.preimage import PreimageGrid
-from robustjump.plots.base import axes_or_new, new_figure, point
+from robustjump.core import checks
+from robustjump.errors import ConfigError, DimensionError
+from robustjump.plots.base import axes_or_new, axes_pair, new_figure, planar_states, point, polygon
 from robustjump.plots.region import draw_preimage
 from robustjump.plots.style import (
     PLAN_COLOURS,
@@ -54,8 +56,10 @@ __all__ = [
 
 def draw_polytope(poly: Any, ax: Axes | None = None, **kw: Any) -> MplPolygon:
     """Draw a 2-D polytope as a closed polygon."""
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     ax = axes_or_new(ax)
-    V = np.asarray(poly.vertices())
+    V = polygon(poly)
     style = {"fill": False, "lw": 1.5, "ec": "k"}
     style.update(kw)
     patch = MplPolygon(V, closed=True, **style)
@@ -68,15 +72,19 @@ def draw_states(
     **kw: Any,
 ) -> Line2D:
     """Draw a trajectory of (theta, thetadot) states as a line with markers."""
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     ax = axes_or_new(ax)
-    s = np.asarray(states, float)
+    s = planar_states(states)
     (line,) = ax.plot(s[:, 0], s[:, 1], marker=marker, ms=3, label=label, **kw)
     return line
 
 
 def zoom_to(ax: Axes, poly: Any, pad: float = 0.25) -> None:
     """Limit ``ax`` to the bounding box of a 2-D polytope, padded by a fraction of its size."""
-    V = np.asarray(poly.vertices())
+    checks.instance(ax, "ax", Axes)
+    V = polygon(poly)
+    pad = checks.finite(pad, "pad")
     lo, hi = V.min(axis=0), V.max(axis=0)
     m = pad * (hi - lo)
     ax.set_xlim(lo[0] - m[0], hi[0] + m[0])
@@ -108,19 +116,30 @@ def plot_most_robust(
     dt : float
         Step, s (for the legend).
     """
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
+    s = planar_states(states)
+    if not s.shape[0]:
+        raise DimensionError("states must hold at least one state")
+    dt = checks.step_length(dt)
+    if isinstance(entry_sets, (str, bytes)) or not hasattr(entry_sets, "__len__"):
+        raise ConfigError(f"entry_sets must be a list of (k, polytope) pairs, got "
+                          f"{type(entry_sets).__name__}")
+    if not all(isinstance(e, tuple) and len(e) == 2 for e in entry_sets):
+        raise ConfigError("entry_sets must be a list of (k, polytope) pairs")
     ax = axes_or_new(ax)
     out: dict[str, Any] = {}
     out["subset"] = draw_polytope(subset, ax, ec="k", label="convex subset")
     cmap = matplotlib.colormaps["Oranges"]
     for j, (k, K) in enumerate(entry_sets):
-        if K is None or K.is_empty():
+        if K is None or checks.protocol(K, f"entry_sets[{j}]", "a polytope",
+                                        ("is_empty", "vertices")).is_empty():
             continue
         shade = cmap(0.25 + 0.6 * j / max(1, len(entry_sets) - 1))
         out[f"entry_{k}"] = draw_polytope(
             K, ax, fill=True, fc=shade, alpha=0.6, ec=shade, lw=0.8,
             label=f"entry set $K_{{{k}}}$: {k * dt:.2f} s in the subset possible",
         )
-    s = np.asarray(states)
     steps = s.shape[0] - 1
     out["traj"] = draw_states(s, ax, color=PLAN_COLOURS["most_robust"],
                               label=f"most-robust window: {steps * dt:.2f} s")
@@ -153,6 +172,7 @@ def figure_most_robust(
     subset, states, entry_sets, nominal, dt
         See :func:`plot_most_robust`.
     """
+    checks.instance(zoom, "zoom", PreimageGrid)
     fig = new_figure((9.0, 5.0))
     ax = fig.subplots()
     draw_preimage(zoom, ax=ax)
@@ -175,14 +195,15 @@ def plot_linear_vs_nonlinear(
     Left: both trajectories in the phase plane (with the subset).  Right: their difference
     against time.
     """
-    if axes is None:
-        axes = new_figure((11, 4.5), layout="constrained").subplots(1, 2)
-    ax0, ax1 = axes
+    lin = planar_states(linear, "linear")
+    non = planar_states(nonlinear, "nonlinear")
+    tl = checks.array(t_linear, "t_linear", (lin.shape[0],))
+    tn = checks.array(t_nonlinear, "t_nonlinear", (non.shape[0],))
+    _, ax0, ax1 = axes_pair(new_figure((11, 4.5), layout="constrained").subplots(1, 2)
+                           if axes is None else axes)
     out: dict[str, Any] = {}
     if subset is not None:
         out["subset"] = draw_polytope(subset, ax0, label="convex subset")
-    lin = np.asarray(linear)
-    non = np.asarray(nonlinear)
     out["linear"] = draw_states(lin, ax0, color="tab:blue", label="linear model")
     out["nonlinear"] = ax0.plot(non[:, 0], non[:, 1], "-", color="tab:red", lw=1,
                                 label="nonlinear model")[0]
@@ -190,8 +211,6 @@ def plot_linear_vs_nonlinear(
     ax0.set_ylabel(THETADOT)
     ax0.set_title("phase plane")
     # deviation at the control instants
-    tl = np.asarray(t_linear)
-    tn = np.asarray(t_nonlinear)
     th = np.interp(tl, tn, non[:, 0]) - lin[:, 0]
     om = np.interp(tl, tn, non[:, 1]) - lin[:, 1]
     out["dtheta"] = ax1.plot(tl, th, label=axis_label(r"$\theta_{nl} - \theta_{lin}$",
@@ -227,16 +246,20 @@ def plot_full_trajectories(
     x0: ArrayLike | None = None, window: ArrayLike | None = None, ax: Axes | None = None,
 ) -> dict[str, Any]:
     """Figure 7: arbitrary and most-robust full swings from the start state."""
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     ax = axes_or_new(ax)
     out: dict[str, Any] = {}
-    a = np.asarray(arbitrary)
-    f = np.asarray(full)
+    a = planar_states(arbitrary, "arbitrary")
+    f = planar_states(full, "full")
+    if not a.shape[0]:
+        raise DimensionError("arbitrary must hold at least one state")
     out["arbitrary"] = ax.plot(a[:, 0], a[:, 1], "-", color=PLAN_COLOURS["arbitrary"], lw=1.5,
                                label="arbitrary (planner) swing")[0]
     out["full"] = ax.plot(f[:, 0], f[:, 1], "-", color="tab:blue", lw=1.2,
                           label="most-robust full swing")[0]
     if window is not None:
-        w = np.asarray(window)
+        w = planar_states(window, "window")
         out["window"] = ax.plot(w[:, 0], w[:, 1], "-", color="tab:orange", lw=3,
                                 label="its robust window")[0]
     out["start"] = ax.plot(*point(a[0]), "ko", label="start state")[0]
@@ -269,6 +292,8 @@ def plot_most_precise(
     gamma: float, dt: float, ax: Axes | None = None,
 ) -> dict[str, Any]:
     """Figure 8: most-precise trajectory and the smallest scaled region that holds it."""
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     ax = axes_or_new(ax)
     out: dict[str, Any] = {}
     out["subset"] = draw_polytope(subset, ax, label="convex subset")
@@ -276,7 +301,8 @@ def plot_most_precise(
         scaled, ax, fill=True, fc="tab:purple", alpha=0.3, ec="tab:purple",
         label=rf"subset scaled by $\gamma$ = {gamma:.3f} about the nominal",
     )
-    s = np.asarray(states)
+    s = planar_states(states)
+    gamma, dt = checks.finite(gamma, "gamma"), checks.step_length(dt)
     out["traj"] = draw_states(s, ax, color=PLAN_COLOURS["most_robust"],
                               label=f"most-precise window, T = {(s.shape[0] - 1) * dt:.2f} s")
     if nominal is not None:
@@ -292,6 +318,7 @@ def figure_most_precise(
     nominal: ArrayLike | None = None, gamma: float, dt: float,
 ) -> Figure:
     """Figure 8: the most-precise window in the scaled subset, over the goal preimage."""
+    checks.instance(zoom, "zoom", PreimageGrid)
     fig = new_figure((9.0, 5.0))
     ax = fig.subplots()
     draw_preimage(zoom, ax=ax)
@@ -309,10 +336,11 @@ def plot_tradeoff(
     axes: Sequence[Axes] | None = None,
 ) -> dict[str, Any]:
     """Figure 9: minimum input norm and minimum gamma against the required window T."""
-    if axes is None:
-        axes = new_figure((11, 4.2), layout="constrained").subplots(1, 2)
-    ax0, ax1 = axes
-    w = np.asarray(window)
+    w = checks.array(window, "window", (None,), finite=False)
+    checks.array(min_input_norm, "min_input_norm", w.shape, finite=False)
+    checks.array(min_gamma, "min_gamma", w.shape, finite=False)
+    _, ax0, ax1 = axes_pair(new_figure((11, 4.2), layout="constrained").subplots(1, 2)
+                           if axes is None else axes)
     out = {
         "norm": ax0.plot(w, min_input_norm, "o-", ms=3, label=r"minimum $\|u\|_2$")[0],
         "gamma": ax1.plot(w, min_gamma, "o-", ms=3, color="tab:purple",

@@ -26,6 +26,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from robustjump.core import checks
 from robustjump.plots.animation import frame_canvas, save_animation
 from robustjump.plots.base import new_figure
 from robustjump.plots.clock import add_clock
@@ -92,6 +93,7 @@ def figure_throw_sections(sections: Sequence[SectionView]) -> Figure:
     -------
     Figure
     """
+    sections = checks.instances(sections, "sections", SectionView)
     n = max(1, len(sections))
     names = list(dict.fromkeys(k for s in sections for k in s.windows))
     entries = 2 + len(names)
@@ -143,6 +145,7 @@ def figure_throw_strobe(view: StrobeView) -> Figure:
     -------
     Figure
     """
+    checks.instance(view, "view", StrobeView)
     scene = view.scene
     arms = view.arms.reshape(-1, 2)
     pts = np.concatenate([arms, *view.arcs, scene.target[None, :] + [[0.0, 0.3]]])
@@ -193,6 +196,7 @@ def figure_throw_torques(curves: ThrowCurves) -> Figure:
     -------
     Figure
     """
+    checks.instance(curves, "curves", ThrowCurves)
     names = list(curves.torques)
     n = max(1, len(names))
     entries = 2 * n + 4
@@ -256,6 +260,7 @@ def figure_throw_failure(curves: ThrowCurves) -> Figure:
     -------
     Figure
     """
+    checks.instance(curves, "curves", ThrowCurves)
     names = list(curves.success)
     n = curves.samples
     big = max((v[3] for v in curves.at_design.values()), default=n)
@@ -320,6 +325,7 @@ def animate_throw(frames: ThrowFrames, *, size: tuple[float, float] = (10.0, 7.2
     -------
     (Figure, FuncAnimation)
     """
+    checks.instance(frames, "frames", ThrowFrames)
     with style_context():
         return _animate(frames, size, dpi)
 
@@ -387,6 +393,8 @@ def write_throw_animation(path: str | Path, frames: ThrowFrames, *, mp4: bool = 
     list of Path
         The files written.
     """
+    checks.path(path, "path")
+    checks.instance(frames, "frames", ThrowFrames)
     fps = max(1, int(round(1.0 / frames.frame_dt)))
     return save_animation(lambda: _animate(frames, (10.0, 7.2), dpi)[1], Path(path), fps, dpi,
                           mp4)

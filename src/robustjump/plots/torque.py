@@ -15,7 +15,9 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import StepPatch
 
+from robustjump.core import checks
 from robustjump.core.plan import Plan
+from robustjump.errors import ConfigError
 from robustjump.plots.base import axes_or_new, new_figure
 from robustjump.plots.style import (
     HANDLERS,
@@ -60,6 +62,9 @@ def plot_torque(
         ``"torque"``, ``"limits"`` (two lines), and ``"window"`` (a shaded span) or
         ``"detach"`` (a line, for a plan without a window).
     """
+    checks.instance(plan, "plan", Plan)
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     ax = axes_or_new(ax)
     u = np.asarray(plan.torque, float)[:, 0]
     edges = np.arange(u.size + 1) * plan.dt
@@ -102,6 +107,10 @@ def figure_torques(plans: Mapping[str, Plan], *, lower: float, upper: float) -> 
     -------
     Figure
     """
+    if not isinstance(plans, Mapping):
+        raise ConfigError(f"plans must be a mapping of names to plans, got {type(plans).__name__}")
+    checks.instances(list(plans.values()), "plans", Plan)
+    lower, upper = checks.finite(lower, "lower"), checks.finite(upper, "upper")
     names = list(plans)
     n = max(1, len(names))
     ncols = 1 if n == 1 else 2

@@ -30,7 +30,9 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
-from robustjump.plots.base import axes_or_new, new_figure
+from robustjump.core import checks
+from robustjump.errors import ConfigError
+from robustjump.plots.base import axes_or_new, data_keys, new_figure
 from robustjump.plots.style import (
     DPI,
     PLAN_NAMES,
@@ -78,6 +80,16 @@ _STYLES = {"open_loop": "--", "closed_loop": "-", "mpc": "-."}
 _MORE_STYLES = (":", (0, (5, 1, 1, 1)), (0, (1, 2)))
 
 
+def _plans(data: Any, *paths: str) -> None:
+    """Refuse ``data`` unless it is a validation file's content: ``plans`` a table of
+    tables, and every dotted key of ``paths`` present."""
+    data_keys(data, "data", "plans", *paths)
+    plans = data["plans"]
+    if not isinstance(plans, Mapping) or not all(isinstance(v, Mapping)
+                                                 for v in plans.values()):
+        raise ConfigError("data: plans must be a table of plan entries")
+
+
 def shown_plans(data: Mapping[str, Any], question: str) -> list[str]:
     """The plans of ``data`` a question shows (all of them when none of its own is there).
 
@@ -87,6 +99,8 @@ def shown_plans(data: Mapping[str, Any], question: str) -> list[str]:
         The content of ``validation.json``.
     question : {"jitter", "noise"}
     """
+    _plans(data)
+    checks.choice(question, "question", tuple(QUESTION_PLANS))
     names = list(data["plans"])
     wanted = QUESTION_PLANS[question]
     own = [n for n in wanted if n in names]
@@ -96,6 +110,8 @@ def shown_plans(data: Mapping[str, Any], question: str) -> list[str]:
 
 def controllers(block: Mapping[str, Any]) -> list[str]:
     """The controllers of one block of a plan's entry: the keys holding success rates."""
+    if not isinstance(block, Mapping):
+        raise ConfigError(f"block must be a mapping, got {type(block).__name__}")
     return [k for k, v in block.items() if isinstance(v, Mapping) and "success_rate" in v]
 
 
@@ -116,6 +132,7 @@ def _samples(data: Mapping[str, Any]) -> int:
 
 def failure_floor(samples: int) -> float:
     """Where points without a failure in ``samples`` are drawn (below the resolution)."""
+    samples = checks.integer(samples, "samples", 1)
     return 0.3 / samples
 
 
@@ -135,6 +152,7 @@ def failure_axis(ax: Axes, samples: int, lowest: int | None = None) -> Line2D:
     Line2D
         The resolution line.
     """
+    checks.instance(ax, "ax", Axes)
     ax.set_yscale("log")
     ax.set_ylim(0.15 / max(samples, lowest or 0), 1.5)
     ax.yaxis.set_major_locator(LogLocator(base=10.0))
@@ -168,6 +186,7 @@ def plot_failure(
     dict
         ``"line"``, ``"band"`` (when drawn) and ``"zero"`` (when a point has no failure).
     """
+    checks.instance(ax, "ax", Axes)
     xs = np.asarray(x, float)
     fail = 1.0 - np.asarray(curve["success_rate"], float)
     floor = failure_floor(samples)
@@ -266,6 +285,7 @@ def figure_jitter(data: Mapping[str, Any]) -> Figure:
     -------
     Figure
     """
+    _plans(data, "settings.samples", "settings.noise")
     fig = new_figure((13.0, 5.6))
     left, right = fig.subplots(1, 2, sharey=True)
     add_legend(left, where="below", ncols=3, handles=_jitter_panel(left, data))
@@ -287,6 +307,9 @@ def figure_controller_rate(data: Mapping[str, Any], ax: Axes | None = None) -> F
     -------
     Figure
     """
+    _plans(data, "settings.samples")
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     own = ax is None
     ax = axes_or_new(ax, (9.0, 5.0))
     n = _samples(data)
@@ -318,6 +341,9 @@ def figure_torque_noise(data: Mapping[str, Any], ax: Axes | None = None) -> Figu
     -------
     Figure
     """
+    _plans(data, "settings.samples")
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     own = ax is None
     ax = axes_or_new(ax, (9.0, 5.0))
     handles, _ = _noisy_panel(ax, data, "torque_noise", "sigma_tau")
@@ -341,6 +367,9 @@ def figure_measurement_noise(data: Mapping[str, Any], ax: Axes | None = None) ->
     -------
     Figure
     """
+    _plans(data, "settings.samples", "settings.noise.measurement_noise")
+    if ax is not None:
+        checks.instance(ax, "ax", Axes)
     own = ax is None
     ax = axes_or_new(ax, (9.0, 5.0))
     handles, _ = _noisy_panel(ax, data, "measurement_noise", "scale")
@@ -370,6 +399,8 @@ def save_validation_figures(
     list of Path
         The files written.
     """
+    _plans(data, "settings.samples", "settings.noise.measurement_noise")
+    checks.path(out_dir, "out_dir")
     out = Path(out_dir)
     fmts = list(formats)
     written: list[Path] = []

@@ -325,7 +325,8 @@ def evaluate_jump(scenario: Scenario, offset: tuple[float, float], end: int,
     t0 = time.perf_counter()
     checks.instance(scenario, "scenario", Scenario)
     rp = checks.instance(RouteParams() if route is None else route, "route", RouteParams)
-    off = checks.vector(offset, "offset", 2)
+    ox, oy = checks.vector(offset, "offset", 2)
+    off = (ox, oy)
     if end not in (1, 2) or isinstance(end, bool):
         raise ConfigError(f"end must be 1 or 2, got {shorten(repr(end))}")
     key = inputs_key(jump_inputs(scenario, off, end, rp))
