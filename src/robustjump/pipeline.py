@@ -225,7 +225,7 @@ class PipelineResult(Record):
 # --------------------------------------------------------------------------- running
 class _Steps:
     def __init__(self, report: Callable[[int, int, str], None] | None):
-        self.report = report
+        self.report = checks.callback(report, "report")
         self.timings: dict[str, float] = {}
         self.i = 0
 

@@ -82,6 +82,10 @@ def check_scenario(
         Naming the key, the estimate and the limit.
     """
     checks.instance(scenario, "scenario", Scenario)
+    planner, synthesis = checks.flag(planner, "planner"), checks.flag(synthesis, "synthesis")
+    non_convex = checks.flag(non_convex, "non_convex")
+    global_mode = checks.flag(global_mode, "global_mode")
+    validate = checks.flag(validate, "validate")
     dt = float(scenario.synthesis.dt)
     if preimage_resolution is not None:
         check_preimage(scenario, preimage_resolution)

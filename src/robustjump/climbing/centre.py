@@ -68,6 +68,8 @@ def end_offset(robot: ClimbingRobot, s: float, th: float, w: float, t: float):
     jac_theta0, jac_thetadot0, jac_t : (float, float)
     """
     checks.instance(robot, "robot", ClimbingRobot)
+    s, th = checks.finite(s, "s"), checks.finite(th, "th")
+    w, t = checks.finite(w, "w"), checks.finite(t, "t")
     h, g = 0.5 * robot.length, robot.gravity
     ct, st = math.cos(th), math.sin(th)
     phi = th + w * t
@@ -109,8 +111,14 @@ def solve_centre_point(
     CentrePoint or None
         ``None`` if Newton does not reach ``tol`` or leaves ``t >= 0``.
     """
-    if free not in ("thetadot0", "theta0"):
-        raise ConfigError(f'free must be "thetadot0" or "theta0", got {free!r}')
+    checks.instance(robot, "robot", ClimbingRobot)
+    theta0 = checks.finite(theta0, "theta0")
+    thetadot0 = checks.finite(thetadot0, "thetadot0")
+    time = checks.finite(time, "time")
+    tol = checks.positive(tol, "tol")
+    max_iter = checks.integer(max_iter, "max_iter", 0, 10**6)
+    if not isinstance(free, str) or free not in ("thetadot0", "theta0"):
+        raise ConfigError(f'free must be "thetadot0" or "theta0", got {free!r:.40}')
     s = end_sign(robot, end)
     th, w, t = float(theta0), float(thetadot0), float(time)
     fx, fy, jth, jw, jt = end_offset(robot, s, th, w, t)

@@ -93,8 +93,8 @@ def end_sign(model: JumpModel, end: int | None = None) -> float:
         If ``model`` is not a :class:`JumpModel` or ``end`` is not 1 or 2.
     """
     e = jump_model(model).catch_end if end is None else end
-    if e not in (1, 2):
-        raise ConfigError(f"end must be 1 or 2, got {e!r}")
+    if isinstance(e, (bool, np.bool_)) or not isinstance(e, (int, np.integer)) or e not in (1, 2):
+        raise ConfigError(f"end must be 1 or 2, got {e!r:.40}")
     return 1.0 if e == 2 else -1.0
 
 

@@ -252,7 +252,7 @@ class PlanResult(Record):
 # --------------------------------------------------------------------------- steering
 # --------------------------------------------------------------------------- planning
 def _check_target(target: ArrayLike, limit: float) -> FloatArray:
-    x = np.asarray(target, float)
+    x = checks.array(target, "target", finite=False)
     if x.shape != (2,):
         raise DimensionError(f"target must have shape (2,), got {x.shape}")
     if not np.all(np.isfinite(x)):

@@ -46,6 +46,8 @@ __all__ = [
     "seed",
     "real_arrays",
     "broadcast",
+    "float_array",
+    "flag",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -326,6 +328,24 @@ def array(
     if finite and not np.all(np.isfinite(out)):
         raise ConfigError(f"{name} must be finite")
     return out
+
+
+def float_array(value: ArrayLike, name: str) -> FloatArray:
+    """``value`` as a float array (not checked for finiteness or shape): a float64 ndarray
+    is returned as it is at once, anything else goes through :func:`array`."""
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        return value
+    return array(value, name, finite=False)
+
+
+def flag(value: Any, name: str) -> bool:
+    """``value`` as a bool: a bool, a numpy bool or the integers 0 and 1."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)) and value in (0, 1):
+        return bool(value)
+    raise ConfigError(f"{name} must be True or False, got {type(value).__name__} "
+                      f"{_show(value)}")
 
 
 def broadcast(names: str, *values: FloatArray) -> list[FloatArray]:

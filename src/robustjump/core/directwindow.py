@@ -85,8 +85,15 @@ def sampled_states(
     ndarray, shape (B, N * (samples + 1) + 1, n)
     """
     checks.maneuver(system, "system")
-    X = np.asarray(x0, dtype=float)
-    U = np.asarray(u, dtype=float)
+    X = checks.array(x0, "x0")
+    if X.ndim != 2 or X.shape[1] != system.state_dim:
+        raise DimensionError(f"x0 must have shape (k, {system.state_dim}), got {X.shape}")
+    U = checks.array(u, "u")
+    if U.ndim != 3 or U.shape[0] != X.shape[0] or U.shape[2] != system.input_dim:
+        raise DimensionError(f"u must have shape ({X.shape[0]}, N, {system.input_dim}), got "
+                             f"{U.shape}")
+    dt = checks.step_length(dt)
+    samples = checks.integer(samples, "samples", 0, 10**4)
     fracs = np.arange(1, samples + 2) / (samples + 1)
     out = [X]
     x = X

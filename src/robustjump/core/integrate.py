@@ -180,14 +180,15 @@ def step(
     """
     checks.maneuver(system)
     n, m = system.state_dim, system.input_dim
-    x = np.asarray(x, dtype=float)
-    u = np.asarray(u, dtype=float)
+    x = checks.float_array(x, "x")
+    u = checks.float_array(u, "u")
     if x.shape[-1:] != (n,):
         raise DimensionError(f"x must have last dimension {n}, got shape {x.shape}")
     if u.shape[-1:] != (m,):
         raise DimensionError(f"u must have last dimension {m}, got shape {u.shape}")
     s = _substeps(substeps)
-    dt_arr = np.asarray(dt, dtype=float)
+    sensitivities = checks.flag(sensitivities, "sensitivities")
+    dt_arr = checks.float_array(dt, "dt")
     lead = x.shape[:-1]
     if dt_arr.ndim or (u.shape[:-1] != lead and u.ndim > 1):  # (a batch's shapes agree)
         lead = np.broadcast_shapes(lead, u.shape[:-1], dt_arr.shape)
@@ -271,13 +272,14 @@ def rollout(
     checks.maneuver(system)
     n, m = system.state_dim, system.input_dim
     dt = checks.step_length(dt)
-    x = np.asarray(x0, dtype=float)
+    sensitivities = checks.flag(sensitivities, "sensitivities")
+    x = checks.float_array(x0, "x0")
     batch = x.ndim == 2
     if x.ndim not in (1, 2) or x.shape[-1] != n:
         raise DimensionError(f"x0 must have shape ({n},) or (k, {n}), got {x.shape}")
     if not np.all(np.isfinite(x)):
         raise ConfigError("x0 must be finite")
-    uu = np.asarray(u, dtype=float)
+    uu = checks.float_array(u, "u")
     if m == 1 and uu.ndim == 1:  # (N,): one input sequence, shared by a batch
         uu = uu[:, None]
     elif m == 1 and batch and uu.ndim == 2 and uu.shape[0] == x.shape[0]:  # (k, N)
@@ -473,10 +475,11 @@ def simulate(
     x = checks.state(x0, n)
     uu = inputs_array(system, u)
     dt = checks.step_length(dt)
+    rtol, atol = checks.positive(rtol, "rtol"), checks.positive(atol, "atol")
     N = uu.shape[0]
     states = np.empty((N + 1, n))
     states[0] = x
-    if dense:
+    if checks.flag(dense, "dense"):
         pieces = []
         for k in range(N):
             sol = interval_solution(system, states[k], uu[k], dt, rtol, atol)

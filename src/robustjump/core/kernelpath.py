@@ -148,8 +148,9 @@ def candidate_inputs(system: Maneuver, levels: int) -> FloatArray:
         The bounds themselves are included.
     """
     checks.maneuver(system, "system")
-    levels = checks.integer(levels, "levels", minimum=2)
     lo, hi = input_bounds(system)
+    levels = checks.integer(levels, "levels", minimum=2,
+                            maximum=max(2, int(1e7 ** (1.0 / max(lo.size, 1)))))
     axes = [np.linspace(lo[i], hi[i], levels) for i in range(lo.size)]
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, lo.size)
 

@@ -176,11 +176,14 @@ def wrap_angles(system: Maneuver, x: ArrayLike, centre: ArrayLike | None = None)
     ``centre`` (shape (n,)) defaults to zero.
     """
     checks.maneuver(system, "system")
-    out = np.array(x, dtype=float, copy=True)
+    out = checks.array(x, "x", finite=False).copy()
+    if out.shape[-1:] != (system.state_dim,):
+        raise DimensionError(f"x must have last dimension {system.state_dim}, got {out.shape}")
     idx = list(system.angle_coordinates)
     if not idx:
         return out
-    c = np.zeros(system.state_dim) if centre is None else np.asarray(centre, dtype=float)
+    c = np.zeros(system.state_dim) if centre is None else checks.state(
+        centre, system.state_dim, "centre")
     out[..., idx] = c[idx] + np.mod(out[..., idx] - c[idx] + np.pi, 2.0 * np.pi) - np.pi
     return out
 
@@ -226,7 +229,7 @@ def check_maneuver(system: object, at: ArrayLike | None = None) -> Maneuver:
     lo, hi = input_bounds(system)
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi)):
         raise ConfigError(f"input bounds must be finite with lower < upper, got {lo}, {hi}")
-    x = np.zeros(n) if at is None else np.asarray(at, dtype=float)
+    x = np.zeros(n) if at is None else checks.state(at, n, "at")
     u = 0.5 * (lo + hi)
     f = np.asarray(system.dynamics(x, u))
     A, B = system.jacobians(x, u)

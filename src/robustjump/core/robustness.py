@@ -83,10 +83,10 @@ class RobustnessSettings(Record):
                 getattr(self, key), f"robustness.{key}", lower=0.0))
         object.__setattr__(self, "samples",
                            checks.integer(self.samples, "robustness.samples", 1))
-        if self.controller not in SCORE_CONTROLLERS:
+        if not isinstance(self.controller, str) or self.controller not in SCORE_CONTROLLERS:
             raise ConfigError(
                 f"robustness.controller must be one of {list(SCORE_CONTROLLERS)}, got "
-                f"{self.controller!r}")
+                f"{self.controller!r:.60}")
 
     def grid(self) -> list[tuple[float, float]]:
         """Every ``(headroom, margin)`` pair, ``(0, 0)`` first (the untightened reference)."""

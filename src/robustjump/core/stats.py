@@ -57,8 +57,8 @@ def binomial_ci(
     if n < 1 or not 0 <= k <= n:
         raise ConfigError(f"need 0 <= successes <= samples and samples >= 1, got {k} of {n}")
     level = checks.in_open_interval(confidence, "confidence", 0.0, 1.0)
-    if method not in CI_METHODS:
-        raise ConfigError(f'ci method must be "wilson" or "clopper-pearson", got {method!r}')
+    if not isinstance(method, str) or method not in CI_METHODS:
+        raise ConfigError(f'ci method must be "wilson" or "clopper-pearson", got {method!r:.60}')
     return _interval(k, n, level, CI_METHODS[method])
 
 

@@ -204,7 +204,7 @@ def linearized_model(system: Maneuver, nominal: ArrayLike, dt: float) -> AffineS
     """The system linearised at ``nominal`` (input at the midpoint of its bounds), ZOH ``dt``."""
     checks.maneuver(system)
     lo, hi = input_bounds(system)
-    x = np.asarray(nominal, dtype=float)
+    x = checks.state(nominal, system.state_dim, "nominal")
     return linearize(system.dynamics, x, 0.5 * (lo + hi), jac=system.jacobians).discretize(dt)
 
 

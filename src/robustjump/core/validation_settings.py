@@ -126,10 +126,9 @@ class ValidationSettings(Record):
             put(key, checks.non_negative(getattr(self, key), f"validate.{key}"))
         put("confidence",
             checks.in_open_interval(self.confidence, "validate.confidence", 0.0, 1.0))
-        if self.ci_method not in CI_METHODS:
-            raise ConfigError(
-                f'validate.ci_method must be "wilson" or "clopper-pearson", got {self.ci_method!r}'
-            )
+        if not isinstance(self.ci_method, str) or self.ci_method not in CI_METHODS:
+            raise ConfigError(f'validate.ci_method must be "wilson" or "clopper-pearson", got '
+                              f'{self.ci_method!r:.60}')
 
     @property
     def noise(self) -> NoiseModel:

@@ -26,10 +26,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robustjump.core import checks, integrate
+from robustjump.core import checks, integrate, limits
 from robustjump.core.maneuver import Maneuver
 from robustjump.core.record import Record
 from robustjump.core.timing import bisect_boundary
+from robustjump.errors import ConfigError
 
 __all__ = [
     "WindowCheck",
@@ -219,6 +220,23 @@ def check_window(
 
 
 # --------------------------------------------------------------------------- adaptive check
+def _sets(sets: Any, n: int, dt: float) -> list[tuple[float, FloatArray | None]]:
+    """Checked ``(window, box)`` pairs: a window > 0, s, and a box of shape (2, n) or None."""
+    if isinstance(sets, (str, bytes, dict)) or not hasattr(sets, "__iter__"):
+        raise ConfigError(f"sets must be a list of (window, box) pairs, got "
+                          f"{type(sets).__name__}")
+    out: list[tuple[float, FloatArray | None]] = []
+    for i, pair in enumerate(sets):
+        if not isinstance(pair, (tuple, list)) or len(pair) != 2:
+            raise ConfigError(f"sets[{i}] must be a (window, box) pair")
+        w = checks.positive(pair[0], f"sets[{i}] window")
+        limits.require(f"sets[{i}] window / dt (steps)", count=w / dt, seconds=w / dt * 2e-4)
+        box = None if pair[1] is None else checks.array(pair[1], f"sets[{i}] box", (2, n),
+                                                        finite=False)
+        out.append((w, box))
+    return out
+
+
 def stays_in_goal(
     system: Maneuver,
     x0: ArrayLike,
@@ -266,6 +284,10 @@ def stays_in_goal(
     x = checks.state(x0, system.state_dim)
     uu = integrate.inputs_array(system, u)
     dt = checks.step_length(dt)
+    resolution = checks.positive(resolution, "resolution")
+    rtol, atol = checks.positive(rtol, "rtol"), checks.positive(atol, "atol")
+    limits.require("resolution (samples per control step)", count=dt / resolution)
+    sets = _sets(sets, system.state_dim, dt)
     n = uu.shape[0]
     last = uu[-1] if n else np.zeros(system.input_dim)
 

@@ -22,7 +22,10 @@ def new_figure(figsize: tuple[float, float] = (6.4, 4.8), **kwargs: Any) -> Figu
 
     It can be saved with ``fig.savefig`` and shown in a notebook; nothing has to close it.
     """
-    return Figure(figsize=figsize, **kwargs)
+    w, h = checks.vector(figsize, "figsize", 2)
+    if not (w > 0 and h > 0):
+        raise ConfigError(f"figsize must be two sizes > 0, in inches, got ({w}, {h})")
+    return Figure(figsize=(w, h), **kwargs)
 
 
 def axes_or_new(ax: Axes | None, figsize: tuple[float, float] = (6.4, 4.8),

@@ -30,7 +30,7 @@ from matplotlib.mathtext import MathTextParser
 from matplotlib.patches import Rectangle
 
 from robustjump.core import checks
-from robustjump.errors import ConfigError, shorten
+from robustjump.errors import ConfigError
 
 __all__ = [
     "DPI",
@@ -496,13 +496,12 @@ def check_formats(formats: Iterable[str]) -> tuple[str, ...]:
         If one is not a known format, or none is given.
     """
     if isinstance(formats, (str, bytes)) or not hasattr(formats, "__iter__"):
-        raise ConfigError(f"formats must be a list of figure formats, got "
-                          f"{shorten(repr(formats))}")
+        raise ConfigError(f"formats must be a list of figure formats, got {formats!r:.60}")
     out: list[str] = []
     for f in formats:
         if not isinstance(f, str):
             raise ConfigError(f"figure format must be one of {', '.join(FORMATS)}, got "
-                              f"{shorten(repr(f))}")
+                              f"{f!r:.60}")
         name = f.lower().lstrip(".")
         if name not in FORMATS:
             raise ConfigError(f"figure format must be one of {', '.join(FORMATS)}, got {f!r}")

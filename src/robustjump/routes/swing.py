@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.steering import steer_arrival
 from robustjump.core import checks, integrate
-from robustjump.errors import PlanningError
+from robustjump.errors import DimensionError, PlanningError
 
 __all__ = ["pump_swing", "swing_energy"]
 
@@ -46,7 +46,9 @@ SUBSTEPS = 4
 def swing_energy(robot: ClimbingRobot, x: ArrayLike) -> FloatArray:
     """``E = I thetadot^2 / 2 + m g L sin(theta)`` of states ``x`` (..., 2), J."""
     checks.instance(robot, "robot", ClimbingRobot)
-    s = np.asarray(x, float)
+    s = checks.array(x, "x", finite=False)
+    if s.shape[-1:] != (2,):
+        raise DimensionError(f"x must have shape (..., 2), got {s.shape}")
     return np.asarray(0.5 * robot.inertia * s[..., 1] ** 2
                       + robot.mass * robot.gravity * robot.length * np.sin(s[..., 0]))
 

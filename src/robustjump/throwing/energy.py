@@ -39,6 +39,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robustjump.core import checks
+from robustjump.errors import DimensionError
 from robustjump.throwing.arm import ThrowingArm
 
 __all__ = ["mechanical_energy", "lowest_potential", "power_constant", "EnergyReach",
@@ -51,10 +52,18 @@ FloatArray = NDArray[np.float64]
 ARRIVAL_ERROR = 1e-4
 
 
+def _states(x: ArrayLike, name: str) -> FloatArray:
+    """Arm states, shape (..., 4) (angles and rates of the two joints)."""
+    arr = checks.array(x, name, finite=False)
+    if arr.shape[-1:] != (4,):
+        raise DimensionError(f"{name} must have shape (..., 4), got {arr.shape}")
+    return arr
+
+
 def mechanical_energy(arm: ThrowingArm, x: ArrayLike) -> FloatArray:
     """Kinetic plus potential energy of arm and ball at states ``x`` (..., 4), J."""
     checks.instance(arm, "arm", ThrowingArm)
-    x = np.asarray(x, float)
+    x = _states(x, "x")
     q1, q2, w1, w2 = (x[..., i] for i in range(4))
     m11, m12, m22 = arm.mass_matrix(q2)
     p = arm.parameters
@@ -140,7 +149,8 @@ def energy_reach(arm: ThrowingArm, start: ArrayLike, duration: float) -> EnergyR
     EnergyReach
     """
     checks.instance(arm, "arm", ThrowingArm)
-    e0 = float(mechanical_energy(arm, start))
+    e0 = float(mechanical_energy(arm, checks.state(start, 4, "start")))
+    duration = checks.non_negative(duration, "duration")
     floor = lowest_potential(arm)
     root = math.sqrt(max(e0 - floor, 0.0))
     gain = power_constant(arm) * float(duration) / math.sqrt(2.0)
@@ -157,7 +167,8 @@ def energy_slack(arm: ThrowingArm, x: ArrayLike, error: float = ARRIVAL_ERROR) -
     bounded over the box, doubled.
     """
     checks.instance(arm, "arm", ThrowingArm)
-    x = np.asarray(x, float)
+    x = checks.state(x, 4, "x")
+    error = checks.non_negative(error, "error")
     w1, w2 = np.abs(x[2:]) + error
     p = arm.parameters
     l1 = arm.link_lengths[0]

@@ -54,7 +54,13 @@ from robustjump.core.synthesis import (
     most_robust,
 )
 from robustjump.core.windowcheck import window_time_in_goal
-from robustjump.errors import CertificationError, ConfigError, InfeasibleError, UnreachableError
+from robustjump.errors import (
+    CertificationError,
+    ConfigError,
+    DimensionError,
+    InfeasibleError,
+    UnreachableError,
+)
 from robustjump.throwing.arm import ThrowingArm
 from robustjump.throwing.release import (
     LONGER_SWINGS,
@@ -118,10 +124,15 @@ def measure_throw(arm: ThrowingArm, start: ArrayLike, torque: ArrayLike, dt: flo
                   window_start_index: int, horizon: float) -> float:
     """Continuous time in the release preimage from the release command (DOP853), s."""
     checks.instance(arm, "arm", ThrowingArm)
-    u = np.asarray(torque, float)
-    k = int(window_start_index)
+    start = checks.state(start, arm.state_dim, "start")
+    u = integrate.inputs_array(arm, torque, "torque")
+    if not u.shape[0]:
+        raise DimensionError("torque must hold at least one step")
+    k = checks.integer(window_start_index, "window_start_index", 0, u.shape[0])
+    dt = checks.step_length(dt)
+    horizon = checks.positive(horizon, "horizon")
     sim = integrate.simulate(arm, start, u[:k], dt) if k else None
-    x = sim.states[-1] if sim is not None else np.asarray(start, float)
+    x = sim.states[-1] if sim is not None else start
     rest = u[k:] if k < u.shape[0] else u[-1:]
     return float(window_time_in_goal(arm, x, rest, dt, horizon)["t_exit"])
 
@@ -253,6 +264,9 @@ def slab_subset(arm: ThrowingArm, nominal: FloatArray, dt: float, max_steps: int
     free-fall direction of motion (in which :math:`x_{cross}` does not change) and short
     across it; shrunk by 0.6 until :func:`robustjump.core.subset.user_subset` certifies it."""
     checks.instance(arm, "arm", ThrowingArm)
+    nominal = checks.state(nominal, arm.state_dim, "nominal")
+    dt = checks.step_length(dt)
+    max_steps = checks.integer(max_steps, "max_steps", 1)
     grad = arm.goal_constraints(nominal[None])[1][0, 0]  # gradient of x_cross
     g_norm = float(np.linalg.norm(grad))
     n = grad / g_norm

@@ -332,8 +332,14 @@ def smoothest_swing(
         message gives the closest arrival and the collocations abandoned by ``patience``).
     """
     checks.instance(arm, "arm", ThrowingArm)
-    x0 = np.asarray(start, float)
-    xg = np.asarray(goal, float)
+    x0 = checks.state(start, arm.state_dim, "start")
+    xg = checks.state(goal, arm.state_dim, "goal")
+    dt = checks.step_length(dt)
+    horizons = list(checks.number_list(horizons, "horizons", lower=0.0, strict=True))
+    longer = list(checks.number_list(longer, "longer", lower=0.0, strict=True, min_length=0))
+    substeps = checks.integer(substeps, "substeps", 1, 10**4)
+    hold = checks.integer(hold, "hold", 1, 10**4)
+    tol = checks.positive(tol, "tol")
     patience = checks.integer(patience, "patience")
     best: Swing | None = None
     closest = np.inf
