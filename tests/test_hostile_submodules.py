@@ -30,7 +30,15 @@ import pytest
 import robustjump
 from robustjump import ClimbingRobot, Scenario
 from robustjump.climbing.preimage import nominal_state
-from robustjump.errors import RobustJumpError
+from robustjump.core import integrate
+from robustjump.errors import (
+    EXIT_INTERNAL,
+    EXIT_NO_ANSWER,
+    RobustJumpError,
+    SolverError,
+    exit_status,
+)
+from robustjump.pipeline import PipelineError
 
 #: Modules not walked, with the reason.
 SKIP_MODULES = {
@@ -241,3 +249,58 @@ def test_misuse_raises_only_package_errors(module, tmp_path, monkeypatch):
         warnings.simplefilter("ignore")
         found = foreign_exceptions(module)
     assert not found, f"{len(found)} foreign exception(s):\n" + "\n".join(found[:40])
+
+
+# --------------------------------------------------------------------------- failures typed
+class BlowUp:
+    """``x' = x^2 + u``: from ``x = 1`` the state leaves every bound at ``t = 1``."""
+
+    state_dim = 1
+    input_dim = 1
+    angle_coordinates = ()
+    input_lower = np.array([-1.0])
+    input_upper = np.array([1.0])
+
+    def dynamics(self, x, u):
+        x = np.asarray(x, float)
+        return x * x + np.asarray(u, float)[..., :1] * 0.0
+
+
+def _blow_up(dense: bool = False):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # scipy warns before it gives up
+        return integrate.simulate(BlowUp(), [1.0], [[0.0]], 2.0, dense=dense)
+
+
+@pytest.mark.parametrize("dense", [False, True])
+def test_an_integration_that_cannot_finish_is_a_solver_error(dense):
+    """DOP853 stopping on valid input is a solver without an answer (exit 3), not a bug."""
+    with pytest.raises(SolverError, match="integration failed") as info:
+        _blow_up(dense)
+    assert info.value.solver == "dop853"
+    assert exit_status(info.value) == EXIT_NO_ANSWER
+    assert exit_status(PipelineError("plan", info.value)) == EXIT_NO_ANSWER
+
+
+def test_a_broken_invariant_stays_an_internal_error():
+    """A step that fails with a non-package error (a bug) exits 1, wrapped or not."""
+    bug = RuntimeError("internal: the most-precise synthesis returned no gamma")
+    assert exit_status(bug) == EXIT_INTERNAL
+    assert exit_status(PipelineError("most_precise", bug)) == EXIT_INTERNAL
+
+
+@pytest.mark.parametrize("failure,status,kind", [
+    (lambda *a, **k: _blow_up(), EXIT_NO_ANSWER, "error: integration failed"),
+    (lambda *a, **k: (_ for _ in ()).throw(RuntimeError("internal: no gamma")), EXIT_INTERNAL,
+     "internal error: RuntimeError: internal: no gamma"),
+])
+def test_the_cli_maps_them_as_documented(tmp_path, monkeypatch, capsys, failure, status, kind):
+    """README exit codes: 3 for a solver without an answer, 1 for an internal error; one line."""
+    import robustjump.climbing.planner as planner
+    from robustjump.cli import main
+
+    monkeypatch.setattr(planner, "plan_swing", failure)
+    code = main(["plan", "--out", str(tmp_path / "out"), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == status
+    assert len(err) == 1 and kind in err[0], err

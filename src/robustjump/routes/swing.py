@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from robustjump.climbing.robot import ClimbingRobot
 from robustjump.climbing.steering import steer_arrival
-from robustjump.core import checks, integrate
+from robustjump.core import checks, integrate, limits
 from robustjump.errors import DimensionError, PlanningError
 
 __all__ = ["pump_swing", "swing_energy"]
@@ -149,8 +149,14 @@ def pump_swing(
         If no such swing of at most ``max_duration`` is found.
     """
     checks.instance(robot, "robot", ClimbingRobot)
-    x0 = np.asarray(start, float).reshape(2)
-    xt = np.asarray(target, float).reshape(2)
+    x0 = checks.state(start, 2, "start")
+    xt = checks.state(target, 2, "target")
+    dt = checks.step_length(dt)
+    pump = checks.in_open_interval(pump, "pump", 0.0, 1.0 + 1e-12)
+    max_duration = checks.positive(max_duration, "max_duration")
+    limits.require("max_duration / dt (swing steps)", count=max_duration / dt)
+    steer_steps = checks.integer(steer_steps, "steer_steps", 1)
+    tol = checks.positive(tol, "tol")
     a = pump * robot.torque_limit
     n_max = int(math.floor(max_duration / dt + 1e-9))
     e_t = float(swing_energy(robot, xt))

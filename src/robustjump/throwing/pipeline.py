@@ -514,6 +514,8 @@ def run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: int
     """
     # SLSQP's small dense QPs and the collocation's Jacobians lose time, and the same
     # answer on every machine, to a multi-threaded BLAS: the whole run uses one BLAS thread
+    checks.instance(scenario, "scenario", ThrowScenario)
+    checks.callback(progress)
     with threadpool_limits(limits=1, user_api="blas"):
         return _run_throw(scenario, samples=samples, samples_at_D=samples_at_D, delays=delays,
                           seed=seed, scp_extra_steps=scp_extra_steps, progress=progress)
