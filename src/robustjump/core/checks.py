@@ -165,6 +165,10 @@ def real_arguments(fn: F) -> F:
     @functools.wraps(fn)
     def checked(*args: Any) -> Any:
         for value, name in zip(args, names, strict=False):
+            kind = type(value)
+            if kind is float or kind is np.float64 or (
+                    kind is np.ndarray and value.dtype.kind == "f"):
+                continue  # the common cases, at once
             real(value, name)
         return fn(*args)
 
@@ -333,8 +337,11 @@ def array(
 def float_array(value: ArrayLike, name: str) -> FloatArray:
     """``value`` as a float array (not checked for finiteness or shape): a float64 ndarray
     is returned as it is at once, anything else goes through :func:`array`."""
-    if type(value) is np.ndarray and value.dtype == np.float64:
-        return value
+    kind = type(value)
+    if kind is np.ndarray and cast(FloatArray, value).dtype == np.float64:
+        return cast(FloatArray, value)
+    if kind is float:
+        return np.asarray(value)
     return array(value, name, finite=False)
 
 
