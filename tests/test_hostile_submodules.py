@@ -30,7 +30,7 @@ import pytest
 import robustjump
 from robustjump import ClimbingRobot, Scenario
 from robustjump.climbing.preimage import nominal_state
-from robustjump.core import integrate
+from robustjump.core import integrate, limits
 from robustjump.errors import (
     EXIT_INTERNAL,
     EXIT_NO_ANSWER,
@@ -245,7 +245,8 @@ def test_the_walk_finds_the_submodules():
 @pytest.mark.parametrize("module", public_modules())
 def test_misuse_raises_only_package_errors(module, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # a bad path such as "x" is created here, if anywhere
-    with warnings.catch_warnings():
+    # limits.set_limits is among the callables: whatever it accepts is undone after
+    with warnings.catch_warnings(), limits.override():
         warnings.simplefilter("ignore")
         found = foreign_exceptions(module)
     assert not found, f"{len(found)} foreign exception(s):\n" + "\n".join(found[:40])

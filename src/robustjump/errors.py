@@ -154,7 +154,8 @@ class UnreachableStateError(UnreachableError, PlanningError):
 
 
 class SolverError(RobustJumpError, RuntimeError):
-    """A numerical solver (HiGHS, DAQP) could not decide a well-posed problem.
+    """A numerical solver (HiGHS, DAQP, the DOP853 integrator) could not decide a well-posed
+    problem.
 
     The question is valid but got no answer: the solver stopped on a limit or on numerical
     trouble, without a solution and without a proof of infeasibility. It is not an
@@ -165,7 +166,7 @@ class SolverError(RobustJumpError, RuntimeError):
     message : str
         Human-readable reason, naming the problem and the solver's status.
     solver : str
-        The solver that failed (``"highs"``, ``"daqp"``).
+        The solver that failed (``"highs"``, ``"daqp"``, ``"dop853"``).
     status : str
         The solver's own status text.
     """
