@@ -39,6 +39,8 @@ from robustjump.errors import (
     exit_status,
 )
 from robustjump.pipeline import PipelineError
+from robustjump.throwing.arm import ThrowingArm
+from robustjump.throwing.scenario import ThrowScenario
 
 #: Modules not walked, with the reason.
 SKIP_MODULES = {
@@ -152,18 +154,29 @@ def _call(f: Callable[..., Any], args: list[Any], kwargs: dict[str, Any],
 @functools.lru_cache(maxsize=1)
 def _good() -> dict[str, Any]:
     scenario = Scenario.paper()
+    throw = ThrowScenario.embedded()
     return {"robot": ClimbingRobot.from_scenario(scenario), "scenario": scenario,
-            "state": nominal_state(scenario)}
+            "state": nominal_state(scenario), "throw": throw,
+            "arm": ThrowingArm.from_scenario(throw)}
 
 
 _NO = object()
 
 
-def good_value(p: inspect.Parameter) -> Any:
-    """A valid value for a parameter, judged by its annotation and name, or ``_NO``."""
+def good_value(p: inspect.Parameter, arm: bool = False) -> Any:
+    """A valid value for a parameter, judged by its annotation and name, or ``_NO``
+    (``arm``: the call is about the throwing arm, whose states have 4 entries)."""
     g = _good()
+    if arm and p.name in ("x0", "x", "state", "start", "nominal", "goal"):
+        return np.array([-1.0, 0.5, 0.0, 0.0])
+    if arm and p.name in ("u", "torque"):
+        return np.zeros((3, 2))
     a = p.annotation if isinstance(p.annotation, str) else ""
     n = p.name
+    if "ThrowingArm" in a or n == "arm":
+        return g["arm"]
+    if "ThrowScenario" in a:
+        return g["throw"]
     if "ClimbingRobot" in a or "JumpModel" in a or "Maneuver" in a or n in ("robot", "model",
                                                                              "system"):
         return g["robot"]
@@ -212,7 +225,8 @@ def foreign_exceptions(module: str) -> list[str]:
                 if why:
                     found.append(f"{qual}(all {bad!r:.30}): {why}")
         required = [p for p in params if p.default is p.empty]
-        good = {p.name: good_value(p) for p in required}
+        arm = any(good_value(p) is _good()["arm"] for p in required)
+        good = {p.name: good_value(p, arm) for p in required}
         if any(v is _NO for v in good.values()):
             continue
         t0 = time.perf_counter()

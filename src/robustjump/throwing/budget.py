@@ -75,6 +75,9 @@ def check_throw(scenario: ThrowScenario, *, samples: int = 2000,
     """
     if not isinstance(scenario, ThrowScenario):
         raise ConfigError(f"scenario must be a ThrowScenario, got {type(scenario).__name__}")
+    samples = checks.integer(samples, "samples", 1)
+    samples_at_delay_max = checks.integer(samples_at_delay_max, "samples_at_delay_max", 1)
+    delays = checks.integer(delays, "delays", 1)
     if not scenario.nominal.automatic:
         x = ThrowingArm.from_scenario(scenario).goal_margin(
             np.asarray(scenario.nominal.release, float))
