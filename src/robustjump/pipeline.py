@@ -223,6 +223,11 @@ class PipelineResult(Record):
 
 
 # --------------------------------------------------------------------------- running
+def _flags(**flags: Any) -> tuple[bool, ...]:
+    """The boolean options of :func:`run_pipeline`, checked by name."""
+    return tuple(checks.flag(v, k) for k, v in flags.items())
+
+
 class _Steps:
     def __init__(self, report: Callable[[int, int, str], None] | None):
         self.report = checks.callback(report, "report")
@@ -318,6 +323,7 @@ def run_pipeline(
     PipelineError
         When a step fails; the message names the step and the cause.
     """
+    non_convex, global_mode = _flags(non_convex=non_convex, global_mode=global_mode)
     steps = _Steps(report)
     robot = ClimbingRobot.from_scenario(scenario)  # the true robot: every plan is measured on it
     # every synthesis works on the scenario tightened by synthesis.headroom / margin

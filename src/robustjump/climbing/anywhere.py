@@ -63,7 +63,7 @@ from robustjump.core.viability import (
     margin_cell_test,
     viability_kernel,
 )
-from robustjump.errors import EmptyBandError, InfeasibleError, ResourceLimitError
+from robustjump.errors import ConfigError, EmptyBandError, InfeasibleError, ResourceLimitError
 
 __all__ = [
     "GlobalWindow",
@@ -127,6 +127,10 @@ def global_bound(
     robot = ClimbingRobot.from_scenario(scenario)
     gm = scenario.global_mode
     dt = scenario.synthesis.dt
+    if resolution is not None and (isinstance(resolution, (str, bytes)) or not hasattr(
+            resolution, "__len__") or len(resolution) != 2):
+        raise ConfigError(f"resolution must be two integers (cells along theta and "
+                          f"thetadot), got {resolution!r:.60}")
     grid = gm.resolution if resolution is None else resolution
     return viability_kernel(
         robot,
