@@ -98,13 +98,7 @@ class StageProblem:
                 checks.array(getattr(self, name), name, shape)))
         object.__setattr__(self, "rho", checks.non_negative(self.rho, "rho"))
         for name in ("u_lo", "u_hi"):
-            value = getattr(self, name)
-            if checks.is_complex(value):
-                raise ConfigError(f"{name} must be real, got complex entries")
-            try:
-                bound = np.asarray(value, dtype=float)
-            except (TypeError, ValueError) as err:
-                raise ConfigError(f"{name} must be an array of numbers") from err
+            bound = checks.array(getattr(self, name), name, finite=False)
             if bound.shape != (m,) or np.any(np.isnan(bound)):
                 raise DimensionError(f"{name} must be {m} numbers (infinite allowed), got "
                                      f"shape {bound.shape}")
