@@ -413,14 +413,12 @@ def _solve_compiled(K: ModuleType, P: StageProblem, lo_i: IntArray, hi_i: IntArr
     r, p = P.Y0.shape
     m, k = P.U.shape[1], P.G.shape[0]
     nlo, nhi = lo_i.size, hi_i.size
-    lo_v, hi_v = np.ascontiguousarray(P.u_lo[lo_i]), np.ascontiguousarray(P.u_hi[hi_i])
-    data = tuple(np.ascontiguousarray(a, dtype=float) for a in (P.Y0, P.Y1, P.U, P.e, P.G,
-                                                                  P.h, P.Q, P.q))
-    Y0, Y1, U, e, G, h, Q, q = data
+    lo_v, hi_v = P.u_lo[lo_i], P.u_hi[hi_i]
+    # StageProblem holds C-contiguous float arrays; y, u and z are fresh ones
+    Y0, Y1, U, e, G, h, Q, q = P.Y0, P.Y1, P.U, P.e, P.G, P.h, P.Q, P.q
     rho = float(P.rho)
-    y, u = np.ascontiguousarray(y, dtype=float), np.ascontiguousarray(u, dtype=float)
     nu = np.zeros((N, r))
-    z0, z1, z2 = (np.ascontiguousarray(v, dtype=float) for v in z)
+    z0, z1, z2 = z
     l0, l1, l2 = np.ones_like(z0), np.ones_like(z1), np.ones_like(z2)
     res = [np.empty((N + 1, p)), np.empty((N, m)), np.empty((N, r)), np.empty((N + 1, k)),
            np.empty((N, nlo)), np.empty((N, nhi))]

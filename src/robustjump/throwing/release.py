@@ -27,7 +27,14 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.core import checks, limits
 from robustjump.errors import ConfigError, DimensionError, UnreachableError
 from robustjump.throwing.arm import ThrowingArm
-from robustjump.throwing.swing import SWING_PATIENCE, Swing, SwingNotFound, smoothest_swing
+from robustjump.throwing.swing import (
+    SWING_PATIENCE,
+    Swing,
+    SwingNotFound,
+    search_detail,
+    smoothest_swing,
+    torque_text,
+)
 
 __all__ = ["LONGER_SWINGS", "release_candidates", "auto_release", "Carry", "carry_states",
            "freefall_carries", "freefall_carry"]
@@ -154,16 +161,13 @@ def auto_release(
     stalled = sum(e.stalled for e in searches)
     closest = min(e.closest for e in searches)
     durations = ", ".join(f"{T:g}" for T in searches[-1].tried)
-    near = (f"closest scaled arrival error {closest:.3g}" if np.isfinite(closest) else "")
-    stop = (f"{stalled} collocations stopped by synthesis.swing_patience = {patience} "
-            "iterations without satisfying the dynamics: raise it, or 0 for no limit, to "
-            "search longer" if stalled else "")
-    torques = ", ".join(f"{v:.4g}" for v in arm.torque_limits)
+    detail = search_detail(closest if np.isfinite(closest) else None, stalled, patience,
+                           "collocations")
     raise SwingNotFound(
         f"no swing found to any of the {len(tried)} slowest release states within "
-        f"arm.torque_limits = [{torques}] N m, a failed search and not a proof "
+        f"arm.torque_limits = [{torque_text(arm)}] N m, a failed search and not a proof "
         f"that none exists (swings of {durations} s; "
-        f"{'; '.join(t for t in (near, stop) if t)})",
+        f"{detail})",
         tried=searches[-1].tried, stalled=stalled, patience=patience, closest=closest)
 
 

@@ -382,16 +382,29 @@ def smoothest_swing(
         raise UnreachableError(_energy_message(arm, x0, xg, goal_energy, excluded))
     if best is None:
         shown = ", ".join(f"{T:g}" for T in tried)
-        near = (f"closest scaled arrival error {closest:.3g}"
-                if stalled < len(tried) - len(excluded) else "")
-        stop = (f"{stalled} stopped by synthesis.swing_patience = {patience} iterations "
-                "without satisfying the dynamics: raise it, or 0 for no limit, to search "
-                "longer" if stalled else "")
-        torques = ", ".join(f"{v:.4g}" for v in arm.torque_limits)
+        detail = search_detail(closest if stalled < len(tried) - len(excluded) else None,
+                               stalled, patience, "")
         raise SwingNotFound(
             f"no swing found from {x0.round(4).tolist()} to {xg.round(4).tolist()} within "
-            f"arm.torque_limits = [{torques}] N m, a failed search and not a "
+            f"arm.torque_limits = [{torque_text(arm)}] N m, a failed search and not a "
             f"proof that none exists: the collocation of swings of {shown} s did not arrive "
-            f"({'; '.join(t for t in (near, stop) if t)})",
+            f"({detail})",
             tried=tried, stalled=stalled, patience=patience, closest=closest)
     return best
+
+
+def torque_text(arm: ThrowingArm) -> str:
+    """The torque limits as a message shows them (4 significant figures)."""
+    return ", ".join(f"{v:.4g}" for v in arm.torque_limits)
+
+
+def search_detail(closest: float | None, stalled: int, patience: int, what: str) -> str:
+    """The end of a failed swing search's message: how close it came (unless ``closest`` is
+    None) and how many of its collocations (``what``: a noun or "") the patience
+    stopped."""
+    near = f"closest scaled arrival error {closest:.3g}" if closest is not None else ""
+    noun = f"{what} " if what else ""
+    stop = (f"{stalled} {noun}stopped by synthesis.swing_patience = {patience} iterations "
+            "without satisfying the dynamics: raise it, or 0 for no limit, to search "
+            "longer" if stalled else "")
+    return "; ".join(t for t in (near, stop) if t)
