@@ -261,6 +261,33 @@ def _complementarity(z: list[FloatArray], lam: list[FloatArray]) -> float:
     return sum(float(np.vdot(a, b)) for a, b in zip(z, lam, strict=True))
 
 
+# ---- the rules both engines follow (tolerances, refinement, centring)
+def _acceptable(res_p: float, res_d: float, mu: float, tol: float) -> bool:
+    """An iterate worth keeping: residuals and duality measure within 10-100 tol."""
+    return res_p <= 1e1 * tol and res_d <= 1e2 * tol and mu <= 1e1 * tol
+
+
+def _converged(res_p: float, res_d: float, mu: float, tol: float) -> bool:
+    return res_p <= tol and res_d <= 1e1 * tol and mu <= 1e-2 * tol
+
+
+def _degraded(res_p: float, tol: float) -> bool:
+    """The iterates lose accuracy after an acceptable one (ill-conditioned Newton matrix)."""
+    return res_p > 1e3 * tol
+
+
+def _refinements(mu: float) -> int:
+    """Refinement passes per direction: the Newton matrix grows ill-conditioned as mu
+    falls, so the late directions are refined against the unregularised matrix (once,
+    then twice)."""
+    return 0 if mu > 1e-6 else (1 if mu > 1e-8 else 2)
+
+
+def _centring(mu_aff: float, mu: float) -> float:
+    """Mehrotra's centring parameter from the predictor's duality measure."""
+    return min(1.0, (mu_aff / mu) ** 3) if mu > 0 else 0.0
+
+
 @lru_cache(maxsize=1)
 def _compiled() -> ModuleType | None:
     """The numba engine (:mod:`robustjump.core.sparse_kernel`), or ``None`` without numba."""
@@ -374,28 +401,24 @@ def solve_stages(
                     float(np.max(np.abs(nu), initial=0.0)) * scale_y)
         res_d = max(np.max(np.abs(rdy), initial=0.0), np.max(np.abs(rdu), initial=0.0)) / (
             scale_d + terms)
-        if res_p <= 1e1 * tol and res_d <= 1e2 * tol and mu <= 1e1 * tol and (
-                best is None or res_p <= best[4]):
+        if _acceptable(res_p, res_d, mu, tol) and (best is None or res_p <= best[4]):
             # acceptable, and the most accurate so far: kept in case rounding wins later
             best = (y.copy(), u.copy(), k, mu, res_p)
-        if res_p <= tol and res_d <= 1e1 * tol and mu <= 1e-2 * tol:
+        if _converged(res_p, res_d, mu, tol):
             converged = True
             break
-        if best is not None and res_p > 1e3 * tol:
-            break  # the iterates degrade (ill-conditioned Newton matrix): keep the best
+        if best is not None and _degraded(res_p, tol):
+            break  # keep the best
         try:
             newton = _Newton(P, lo_i, hi_i, it, [rdy, rdu, re, riy, ril, rih], band)
         except np.linalg.LinAlgError:
             break
         # ---- predictor (affine scaling), then Mehrotra's corrector
-        # the Newton matrix grows ill-conditioned as mu falls: the late directions are
-        # refined against the unregularised matrix (once, then twice)
-        refine = 0 if mu > 1e-6 else (1 if mu > 1e-8 else 2)
+        refine = _refinements(mu)
         aff = newton.direction([zi * li for zi, li in zip(it.z, it.lam, strict=True)], refine)
         a_aff = _max_step(it, aff)
         trial = it.moved(a_aff, aff)
-        mu_aff = _complementarity(trial.z, trial.lam) / n_comp
-        sigma = min(1.0, (mu_aff / mu) ** 3) if mu > 0 else 0.0
+        sigma = _centring(_complementarity(trial.z, trial.lam) / n_comp, mu)
         rc = [zi * li + dz * dl - sigma * mu
               for zi, li, dz, dl in zip(it.z, it.lam, aff.z, aff.lam, strict=True)]
         d = newton.direction(rc, refine)
@@ -443,24 +466,22 @@ def _solve_compiled(K: ModuleType, P: StageProblem, lo_i: IntArray, hi_i: IntArr
                     z0, l0, z1, l1, z2, l2, *res)
         mu, res_p, res_d = K.measures(Y0, Y1, U, e, G, h, q, rho, u, nu, z0, l0, z1, l1, z2,
                                       l2, *res)
-        if res_p <= 1e1 * tol and res_d <= 1e2 * tol and mu <= 1e1 * tol and (
-                best is None or res_p <= best[4]):
+        if _acceptable(res_p, res_d, mu, tol) and (best is None or res_p <= best[4]):
             best = (y.copy(), u.copy(), it, mu, res_p)
-        if res_p <= tol and res_d <= 1e1 * tol and mu <= 1e-2 * tol:
+        if _converged(res_p, res_d, mu, tol):
             converged = True
             break
-        if best is not None and res_p > 1e3 * tol:
+        if best is not None and _degraded(res_p, tol):
             break
         if not K.factor(Y0, Y1, U, G, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, _REG,
                         select, *newton):
             break
-        refine = 0 if mu > 1e-6 else (1 if mu > 1e-8 else 2)
+        refine = _refinements(mu)
         point = (z0, l0, z1, l1, z2, l2)
         K.direction(Y0, Y1, U, G, *newton, lo_i, hi_i, *res, *point, z0 * l0, z1 * l1,
                     z2 * l2, refine, *aff)
         a_aff = K.max_step(*point, *aff[3:])
-        mu_aff = K.trial_complementarity(*point, *aff[3:], a_aff)
-        sigma = min(1.0, (mu_aff / mu) ** 3) if mu > 0 else 0.0
+        sigma = _centring(K.trial_complementarity(*point, *aff[3:], a_aff), mu)
         rc = [zi * li + dz * dl - sigma * mu
               for zi, li, dz, dl in ((z0, l0, aff[3], aff[4]), (z1, l1, aff[5], aff[6]),
                                      (z2, l2, aff[7], aff[8]))]
