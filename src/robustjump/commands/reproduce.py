@@ -89,13 +89,15 @@ def run(args: argparse.Namespace) -> int:
                           non_convex=not args.no_non_convex, global_mode=not args.no_global)
     # the pipeline loads the solvers and numba: imported once the input is checked
     from robustjump.pipeline import STEPS, PipelineError, run_pipeline
-    from robustjump.report import is_paper_scenario, write_outputs
 
     t0 = time.perf_counter()
     result = run_pipeline(scenario, report=step_reporter(args),
                           preimage_resolution=args.resolution,
                           non_convex=not args.no_non_convex,
                           global_mode=not args.no_global)
+    # the report loads matplotlib (about a second): imported once there is a result to write
+    from robustjump.report import is_paper_scenario, write_outputs
+
     with staged_output(out, owner="reproduce", supersedes=None) as stage:
         try:
             write_outputs(result, stage, formats=formats, dpi=dpi)

@@ -43,7 +43,6 @@ def run(args: argparse.Namespace) -> int:
     from robustjump.throwing.budget import check_throw
     from robustjump.throwing.pipeline import run_throw
     from robustjump.throwing.scenario import ThrowScenario
-    from robustjump.throwreport import write_throw_outputs
 
     for flag, attr, default in _CLIMBING_ONLY:
         if getattr(args, attr, default) != default:
@@ -63,6 +62,9 @@ def run(args: argparse.Namespace) -> int:
                   flush=True)
 
     result = run_throw(scenario, progress=say)
+    # the report loads matplotlib (about a second): imported once there is a result to write
+    from robustjump.throwreport import write_throw_outputs
+
     with staged_output(out) as stage:
         summary = write_throw_outputs(result, stage, formats=formats, dpi=dpi)
     tr = summary["trajectories"]

@@ -40,7 +40,6 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import HalfspaceIntersection
 from scipy.special import ndtri
-from scipy.stats import qmc
 
 from robustjump.core import checks
 from robustjump.core.maneuver import Maneuver
@@ -213,6 +212,9 @@ def boundary_samples(poly: Polytope, spacing: float = 2e-3, count: int = 256) ->
     if radius > 0.0 and g.size <= _MAX_VERTEX_FACETS:
         out.append(_polytope_vertices(poly, centre))
     # quasi-random directions: Halton points mapped to the sphere through the normal law
+    # (scipy.stats takes most of a second to import: loaded on the first call)
+    from scipy.stats import qmc
+
     u = qmc.Halton(d=n, scramble=False).random(int(count) + 1)[1:]
     d = ndtri(np.clip(u, 1e-12, 1.0 - 1e-12))
     d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300)
