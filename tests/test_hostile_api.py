@@ -217,3 +217,26 @@ def test_the_catch_kernel_terminates_and_agrees_below_the_cutoff():
         with pytest.raises(ResourceLimitError):
             catch_distance(R, 1.3, big)
         assert time.perf_counter() - t0 < 1.0
+
+
+def test_an_endless_viability_iteration_is_refused_by_its_count():
+    """``max_steps`` beyond the count limit is refused before the grid is built."""
+    from robustjump.climbing.nonconvex import grid_bound
+    from robustjump.climbing.scenario import Scenario
+
+    t0 = time.perf_counter()
+    with pytest.raises(ResourceLimitError, match="max_steps"):
+        grid_bound(Scenario.paper(), max_steps=10**30)
+    assert time.perf_counter() - t0 < 5.0
+    with limits.override(count=10):
+        with pytest.raises(ResourceLimitError, match="max_steps"):
+            grid_bound(Scenario.paper(), max_steps=11)
+
+
+def test_an_interval_too_long_for_dop853_is_a_solver_error_with_its_reason(recwarn):
+    """An interval DOP853 cannot cross raises SolverError naming the cause, without a warning."""
+    from robustjump.errors import SolverError
+
+    with pytest.raises(SolverError, match=r"status -2 \(more than 100000 steps"):
+        integrate.simulate(R, np.array([0.1, 0.0]), np.zeros((2, 1)), 1e30)
+    assert not [w for w in recwarn if issubclass(w.category, UserWarning)]

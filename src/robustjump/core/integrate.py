@@ -20,6 +20,7 @@ time-first: a plan of ``N`` steps has inputs of shape ``(N, m)`` and states of s
 
 from __future__ import annotations
 
+import warnings
 import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -523,19 +524,35 @@ def simulate(
     def stop(_t: float, _y: FloatArray) -> int:
         return -1 if caught else 0
 
-    solver = ode(guarded).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=100000)
+    solver = ode(guarded).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=_MAX_STEPS)
     solver.set_solout(stop)
     for k in range(N):
         held_now[0] = held[k]
         solver.set_initial_value(states[k], 0.0)
-        states[k + 1] = solver.integrate(dt)
+        with warnings.catch_warnings():  # a failure is raised below, with its reason
+            warnings.simplefilter("ignore", UserWarning)
+            states[k + 1] = solver.integrate(dt)
         if caught:
             raise caught[0]
-        if not solver.successful():  # pragma: no cover - smooth bounded dynamics
-            raise SolverError(f"integration failed in control interval {k}: DOP853 "
-                              f"stopped (status {solver.get_return_code()})",
-                              solver="dop853", status=str(solver.get_return_code()))
+        if not solver.successful():
+            code = solver.get_return_code()
+            why = _DOP853_STATUS.get(code, "see scipy.integrate.ode")
+            raise SolverError(f"integration failed in control interval {k} of dt = {dt:g} s: "
+                              f"DOP853 stopped with status {code} ({why})",
+                              solver="dop853", status=str(code))
     return Simulation(dt, uu, states, None)
+
+
+#: Steps DOP853 may take within one control interval.
+_MAX_STEPS = 100_000
+#: DOP853's failure statuses (scipy.integrate.ode), as a user can act on them.
+_DOP853_STATUS = {
+    -1: "the input is not consistent",
+    -2: f"more than {_MAX_STEPS} steps in one interval: the interval is too long for the "
+        "tolerances",
+    -3: "the step size became too small: the dynamics are too stiff or not finite",
+    -4: "the problem is probably stiff",
+}
 
 
 # --------------------------------------------------------------------------- one trajectory, fast

@@ -410,6 +410,7 @@ def viability_kernel(
     n_x, n_y = _resolution(resolution)
     segments = checks.integer(input_segments, "input_segments", minimum=1)
     max_steps = checks.integer(max_steps, "max_steps", minimum=1)
+    limits.require_count("max_steps", max_steps)
     coarse = checks.integer(coarse, "coarse", minimum=1)
     n_interior = checks.integer(interior, "interior", minimum=0)
     dt = checks.step_length(dt)
