@@ -529,30 +529,22 @@ def simulate(
     for k in range(N):
         held_now[0] = held[k]
         solver.set_initial_value(states[k], 0.0)
-        with warnings.catch_warnings():  # a failure is raised below, with its reason
-            warnings.simplefilter("ignore", UserWarning)
+        with warnings.catch_warnings(action="ignore", category=UserWarning):  # raised below
             states[k + 1] = solver.integrate(dt)
         if caught:
             raise caught[0]
         if not solver.successful():
             code = solver.get_return_code()
-            why = _DOP853_STATUS.get(code, "see scipy.integrate.ode")
             raise SolverError(f"integration failed in control interval {k} of dt = {dt:g} s: "
-                              f"DOP853 stopped with status {code} ({why})",
+                              f"DOP853 stopped with status {code} ({_DOP853_STATUS.get(code)})",
                               solver="dop853", status=str(code))
     return Simulation(dt, uu, states, None)
 
 
-#: Steps DOP853 may take within one control interval.
-_MAX_STEPS = 100_000
-#: DOP853's failure statuses (scipy.integrate.ode), as a user can act on them.
-_DOP853_STATUS = {
-    -1: "the input is not consistent",
-    -2: f"more than {_MAX_STEPS} steps in one interval: the interval is too long for the "
-        "tolerances",
-    -3: "the step size became too small: the dynamics are too stiff or not finite",
-    -4: "the problem is probably stiff",
-}
+_MAX_STEPS = 100_000  # DOP853's steps within one control interval; its failures, explained:
+_DOP853_STATUS = {-1: "inconsistent input", -2: f"more than {_MAX_STEPS} steps in one interval: "
+                  "it is too long for the tolerances", -3: "the step size became too small: "
+                  "stiff or not finite dynamics", -4: "the problem is probably stiff"}
 
 
 # --------------------------------------------------------------------------- one trajectory, fast

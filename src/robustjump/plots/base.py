@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from typing import Any
+import functools
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, TypeVar
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -11,10 +12,12 @@ from matplotlib.figure import Figure, SubFigure
 from numpy.typing import ArrayLike
 
 from robustjump.core import checks
-from robustjump.errors import ConfigError, DimensionError
+from robustjump.errors import ConfigError, DimensionError, RobustJumpError, shorten
 
 __all__ = ["axes_or_new", "axes_pair", "new_figure", "point", "planar_states", "polygon",
-           "data_keys"]
+           "data_keys", "reads_table"]
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 
 def new_figure(figsize: tuple[float, float] = (6.4, 4.8), **kwargs: Any) -> Figure:
@@ -104,3 +107,27 @@ def data_keys(data: Any, name: str, *paths: str) -> Any:
             node = node[key]
             done.append(key)
     return data
+
+
+def reads_table(what: str) -> Callable[[F], F]:
+    """Decorate a figure function that draws from a JSON table (``what``, as the user knows
+    it, e.g. ``"validation.json"``): an entry of the wrong kind, or missing, deep in the
+    table raises :class:`~robustjump.errors.ConfigError` naming the function, the table
+    and the entry, in place of the ``KeyError``, ``TypeError`` or ``ValueError`` it meets
+    while drawing.  The original error is chained (``__cause__``).
+    """
+    def decorate(func: F) -> F:
+        @functools.wraps(func)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            try:
+                return func(*args, **kwargs)
+            except RobustJumpError:
+                raise
+            except (KeyError, TypeError, ValueError, IndexError, AttributeError) as err:
+                why = f"missing key {err}" if isinstance(err, KeyError) else str(err)
+                raise ConfigError(f"{func.__name__}: not the content of {what}: "
+                                  f"{shorten(why, 200)}") from err
+
+        return wrapper  # type: ignore[return-value]
+
+    return decorate

@@ -18,7 +18,7 @@ from matplotlib.figure import Figure
 
 from robustjump.core import checks
 from robustjump.errors import ConfigError
-from robustjump.plots.base import axes_or_new, data_keys, new_figure
+from robustjump.plots.base import axes_or_new, data_keys, new_figure, reads_table
 from robustjump.plots.style import (
     DPI,
     add_legend,
@@ -56,6 +56,7 @@ def _by_headroom(data: Mapping[str, Any]) -> dict[float, list[dict[str, Any]]]:
     return {h: sorted(v, key=lambda c: c["margin"]) for h, v in sorted(out.items())}
 
 
+@reads_table("robustness.json")
 def plot_window_tradeoff(data: Mapping[str, Any], ax: Axes | None = None) -> dict[str, Any]:
     """Window length against the margin mu, one line per headroom h; the chosen point ringed."""
     _choice(data)
@@ -79,6 +80,7 @@ def plot_window_tradeoff(data: Mapping[str, Any], ax: Axes | None = None) -> dic
     return drawn
 
 
+@reads_table("robustness.json")
 def plot_catch_tradeoff(data: Mapping[str, Any], ax: Axes | None = None) -> dict[str, Any]:
     """Closed-loop catch probability against mu, one line per h, 95 % intervals as bars."""
     _choice(data)
@@ -111,6 +113,7 @@ def plot_catch_tradeoff(data: Mapping[str, Any], ax: Axes | None = None) -> dict
     return drawn
 
 
+@reads_table("validation.json")
 def plot_controllers(validation: Mapping[str, Any], ax: Axes | None = None) -> dict[str, Any]:
     """Noisy catch probability at the objective jitter, per plan and controller (95 % bars)."""
     data_keys(validation, "validation", "settings")
@@ -147,6 +150,7 @@ def plot_controllers(validation: Mapping[str, Any], ax: Axes | None = None) -> d
 
 
 @styled
+@reads_table("robustness.json / validation.json")
 def figure_robustness(choice: Mapping[str, Any] | None,
                       validation: Mapping[str, Any]) -> Figure:
     """Fig. 14: the (headroom, margin) trade-off (when ``choice`` is given), the controllers.

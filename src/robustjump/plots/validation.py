@@ -32,7 +32,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from robustjump.core import checks
 from robustjump.errors import ConfigError
-from robustjump.plots.base import axes_or_new, data_keys, new_figure
+from robustjump.plots.base import axes_or_new, data_keys, new_figure, reads_table
 from robustjump.plots.style import (
     DPI,
     PLAN_NAMES,
@@ -164,6 +164,7 @@ def failure_axis(ax: Axes, samples: int, lowest: int | None = None) -> Line2D:
                       label=f"resolution: 1 failure in {samples} samples")
 
 
+@reads_table("validation.json (a success-rate curve)")
 def plot_failure(
     ax: Axes,
     x: Sequence[float],
@@ -278,6 +279,7 @@ def _noise_text(data: Mapping[str, Any]) -> str:
 
 
 @styled
+@reads_table("validation.json")
 def figure_jitter(data: Mapping[str, Any]) -> Figure:
     """Failure against the detach jitter: noise-free (left) and under the noise model (right).
 
@@ -300,6 +302,7 @@ def figure_jitter(data: Mapping[str, Any]) -> Figure:
 
 
 @styled
+@reads_table("validation.json")
 def figure_controller_rate(data: Mapping[str, Any], ax: Axes | None = None) -> Figure:
     """Failure, noise-free, when a controller at f Hz commands the detach (``±1/(2f)``).
 
@@ -334,6 +337,7 @@ def figure_controller_rate(data: Mapping[str, Any], ax: Axes | None = None) -> F
 
 
 @styled
+@reads_table("validation.json")
 def figure_torque_noise(data: Mapping[str, Any], ax: Axes | None = None) -> Figure:
     """Failure against the torque-noise level, for every controller of the file.
 
@@ -360,6 +364,7 @@ def figure_torque_noise(data: Mapping[str, Any], ax: Axes | None = None) -> Figu
 
 
 @styled
+@reads_table("validation.json")
 def figure_measurement_noise(data: Mapping[str, Any], ax: Axes | None = None) -> Figure:
     """Failure against the measurement-noise scale; open loop (which measures nothing) level.
 
