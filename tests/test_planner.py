@@ -147,6 +147,8 @@ def test_bad_arguments():
         ({"time_limit": -1.0}, "planner.time_limit"),
         ({"goal_tolerance": [0.05, 0.0]}, "planner.goal_tolerance"),
         ({"goal_tolerance": [0.05]}, "planner.goal_tolerance"),
+        ({"goal_tolerance": [1e-12, 0.2]}, "planner.goal_tolerance must be at least 1e-06"),
+        ({"goal_tolerance": [0.05, 9e-7]}, "planner.goal_tolerance must be at least 1e-06"),
         ({"seed": -2}, "planner.seed"),
         ({"control_steps": [5, 2]}, "planner.control_steps"),
         ({"control_steps": [0, 2]}, r"planner.control_steps\[0\]"),

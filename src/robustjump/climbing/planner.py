@@ -55,7 +55,7 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.climbing.preimage import nominal_state
 from robustjump.climbing.reach import Reachability, decide_reachability, direct_window
 from robustjump.climbing.robot import ClimbingRobot
-from robustjump.climbing.scenario import PlannerParams, Scenario
+from robustjump.climbing.scenario import ARRIVAL_TOLERANCE, PlannerParams, Scenario
 from robustjump.climbing.steering import SteeringResult, steer_arrival
 from robustjump.core import checks, integrate
 from robustjump.core.parallel import deferred_interrupt
@@ -434,9 +434,8 @@ def plan_swing_between(
     steered: list[SteeringResult] = []
     for candidate in candidates:
         goal = target + np.array([_TWO_PI * candidate[2], 0.0])
-        steer = steer_arrival(
-            robot, start, candidate[1], dt, goal, steer_steps=cfg.steer_steps, tol=1e-6
-        )
+        steer = steer_arrival(robot, start, candidate[1], dt, goal,
+                              steer_steps=cfg.steer_steps, tol=ARRIVAL_TOLERANCE)
         steered.append(steer)
         if steer.converged:
             break
@@ -467,7 +466,7 @@ def plan_swing_between(
     ).extended(robot, max_window)
     arrival = float(np.max(np.abs(traj.detach_state - target)))
     max_tau = traj.max_abs_torque()
-    verified = arrival <= 1e-6 and max_tau <= robot.torque_limit * (1 + 1e-12)
+    verified = arrival <= ARRIVAL_TOLERANCE and max_tau <= robot.torque_limit * (1 + 1e-12)
     return PlanResult(
         trajectory=traj,
         algorithm=algorithm,
@@ -480,7 +479,7 @@ def plan_swing_between(
         steering_iterations=steer.iterations,
         steered_steps=steer.steps_modified,
         arrival_error=arrival,
-        arrival_tolerance=1e-6,
+        arrival_tolerance=ARRIVAL_TOLERANCE,
         max_abs_torque=max_tau,
         torque_limit=float(robot.torque_limit),
         verified=verified,

@@ -25,6 +25,7 @@ from robustjump.core.validation import ValidationSettings
 from robustjump.errors import ConfigError
 
 __all__ = [
+    "ARRIVAL_TOLERANCE",
     "RobotParams",
     "JumpParams",
     "NominalParams",
@@ -44,6 +45,9 @@ __all__ = [
 #: Smallest half-width of the convex subset's box (rad, rad/s): the geometric tolerances of
 #: IRIS and of the polytope operations are about 1e-9.
 MIN_HALF_WIDTH = 1e-6
+#: Arrival tolerance of the swing planner's exact-arrival steering (rad, rad/s), and so the
+#: smallest ``planner.goal_tolerance``.
+ARRIVAL_TOLERANCE = 1e-6
 #: Largest aspect ratio of the seed ellipsoids (their squared axes must stay resolvable).
 MAX_STRETCH = 1e4
 
@@ -279,6 +283,7 @@ class PlannerParams:
     goal_tolerance : tuple of float
         Semi-axes (theta rad, thetadot rad/s) of the goal ellipse around the nominal state
         that ends the search; an exact-arrival steering step then removes the remainder.
+        Each is at least :data:`ARRIVAL_TOLERANCE`, the steering's arrival tolerance.
     seed : int
         Seed of OMPL's random generator (same seed, same trajectory).
     thetadot_limit : float
@@ -316,8 +321,15 @@ class PlannerParams:
         put = functools.partial(set_field, self)
         checks.choice(self.algorithm, "planner.algorithm", ("RRT", "KPIECE1", "SST"))
         put("time_limit", checks.positive(self.time_limit, "planner.time_limit"))
-        put("goal_tolerance", _bounded_vector(self.goal_tolerance, "planner.goal_tolerance", 2,
-                                              lower=0.0, strict=True))
+        tol = _bounded_vector(self.goal_tolerance, "planner.goal_tolerance", 2, lower=0.0,
+                              strict=True)
+        if min(tol) < ARRIVAL_TOLERANCE:
+            raise ConfigError(
+                f"planner.goal_tolerance must be at least {ARRIVAL_TOLERANCE:g} (rad, rad/s), "
+                f"the arrival tolerance of the steering that takes over inside the goal "
+                f"ellipse: a smaller ellipse asks the random search to land more precisely "
+                f"than the answer is verified, got {list(tol)}")
+        put("goal_tolerance", tol)
         put("seed", checks.integer(self.seed, "planner.seed", 0, 2**32 - 2))
         put("thetadot_limit", checks.positive(self.thetadot_limit, "planner.thetadot_limit"))
         lo, hi = _integer_pair(self.control_steps, "planner.control_steps", 1)
