@@ -62,6 +62,8 @@ def test_missing_keys_take_embedded_values_and_toml_round_trips(tmp_path: Path) 
         ({"basket": {}}, "[basket]"),
         ({"arm": {"torque_limits": [40.0, -1.0]}}, "arm.torque_limits"),
         ({"arm": {"link_masses": [1.0]}}, "arm.link_masses"),
+        ({"arm": {"torque_limits": [1e300, 1e300]}}, "arm.torque_limits must be within"),
+        ({"arm": {"torque_limits": [40.0, 1e13]}}, "arm.torque_limits must be within"),
         ({"arm": {"gravity": 0.0}}, "arm.gravity"),
         ({"target": {"half_width": 0.0}}, "target.half_width"),
         ({"release": {"delay_max": -0.1}}, "release.delay_max"),
@@ -79,6 +81,17 @@ def test_missing_keys_take_embedded_values_and_toml_round_trips(tmp_path: Path) 
 def test_refusals_name_the_key(data: dict, named: str) -> None:
     with pytest.raises(ConfigError, match=re.escape(named)):
         ThrowScenario.from_dict(data)
+
+
+@pytest.mark.parametrize(("key", "value"), [("torque_limits", (1e300, 20.0)),
+                                            ("link_masses", (2.0, 1e300)),
+                                            ("link_lengths", (1e-9, 0.5)), ("ball_mass", 1e7)])
+def test_the_arm_model_refuses_sizes_its_dynamics_cannot_hold(key: str, value) -> None:
+    """The model checks the scenario's ranges itself, for direct API callers."""
+    from robustjump.throwing.arm import ThrowingArm
+
+    with pytest.raises(ConfigError, match=f"^{key} must be within"):
+        ThrowingArm(**{key: value})
 
 
 def test_dispatcher_picks_the_system() -> None:

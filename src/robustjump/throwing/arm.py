@@ -57,7 +57,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -65,9 +65,7 @@ from numpy.typing import ArrayLike, NDArray
 from robustjump.core import checks
 from robustjump.errors import ConfigError, DimensionError
 from robustjump.throwing.interval import Interval, icos, isin, isqrt, isquare, widen
-
-if TYPE_CHECKING:  # pragma: no cover
-    from robustjump.throwing.scenario import ThrowScenario
+from robustjump.throwing.scenario import ThrowScenario, check_arm_ranges
 
 __all__ = ["ThrowingArm", "ReleaseFlight"]
 
@@ -170,6 +168,7 @@ class ThrowingArm:
                 raise ConfigError(f"{name} must be > 0, got {list(vals)}")
             put(self, name, vals)
         put(self, "ball_mass", checks.non_negative(self.ball_mass, "ball_mass"))
+        check_arm_ranges(self, "")
         put(self, "gravity", checks.positive(self.gravity, "gravity"))
         put(self, "target", checks.vector(self.target, "target", 2))
         put(self, "half_width", checks.positive(self.half_width, "half_width"))

@@ -20,6 +20,8 @@ from robustjump.core import checks
 from robustjump.errors import ConfigError
 
 __all__ = [
+    "ARM_RANGES",
+    "check_arm_ranges",
     "ArmParams",
     "TargetParams",
     "ReleaseParams",
@@ -37,9 +39,22 @@ def _positive_pair(value: Any, name: str) -> tuple[float, float]:
     return out[0], out[1]
 
 
-#: Ranges of the arm's sizes (m, kg) in which its dynamics stay finite in floating point.
-_ARM_RANGES = {"link_lengths": (1e-3, 1e3, "m"), "link_masses": (1e-6, 1e6, "kg"),
-               "ball_mass": (0.0, 1e6, "kg")}
+#: Ranges of the arm's sizes and torques in which its dynamics stay finite in floating
+#: point: beyond them the mass matrix's determinant, or the energy bounds' squared torques,
+#: under- or overflow.
+ARM_RANGES = {"link_lengths": (1e-3, 1e3, "m"), "link_masses": (1e-6, 1e6, "kg"),
+              "ball_mass": (0.0, 1e6, "kg"), "torque_limits": (0.0, 1e12, "N m")}
+
+
+def check_arm_ranges(arm: Any, prefix: str) -> None:
+    """Refuse an arm (any object with the attributes of :data:`ARM_RANGES`) whose values
+    leave those ranges, naming the key as ``prefix + key``."""
+    for key, (lo, hi, unit) in ARM_RANGES.items():
+        values = getattr(arm, key)
+        for v in values if isinstance(values, tuple) else (values,):
+            if not lo <= v <= hi:
+                raise ConfigError(f"{prefix}{key} must be within [{lo:g}, {hi:g}] {unit}, "
+                                  f"got {v:g}")
 
 
 @dataclass(frozen=True)
@@ -73,13 +88,7 @@ class ArmParams:
             set_field(self, key, _positive_pair(getattr(self, key), f"arm.{key}"))
         set_field(self, "ball_mass", checks.non_negative(self.ball_mass, "arm.ball_mass"))
         set_field(self, "gravity", checks.positive(self.gravity, "arm.gravity"))
-        # beyond these the mass matrix's determinant under- or overflows a float
-        for key, (lo, hi, unit) in _ARM_RANGES.items():
-            values = getattr(self, key)
-            for v in values if isinstance(values, tuple) else (values,):
-                if not lo <= v <= hi:
-                    raise ConfigError(f"arm.{key} must be within [{lo:g}, {hi:g}] {unit}, "
-                                      f"got {v:g}")
+        check_arm_ranges(self, "arm.")
 
 
 @dataclass(frozen=True)
