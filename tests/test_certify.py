@@ -9,10 +9,17 @@ import numpy as np
 import pytest
 from fourstate import PointMassTarget
 
-from robustjump.core.certify import Certificate, boundary_samples, bounding_box, certify_polytope
+from robustjump.core.certify import (
+    Certificate,
+    boundary_samples,
+    bounding_box,
+    certify_polytope,
+    polytope_vertices,
+)
 from robustjump.core.maneuver import check_maneuver
 from robustjump.core.polytope import Polytope
 from robustjump.core.subset import ConvexSubsetResult, convex_subset, robust_window
+from robustjump.errors import DimensionError, RegionError
 
 
 class PlanarThrow:
@@ -113,6 +120,19 @@ def test_bounding_box_and_boundary_samples_in_four_dimensions():
     # the vertices are among the samples, and the box is tight around them
     np.testing.assert_allclose(b.min(axis=0), lo, atol=1e-9)
     np.testing.assert_allclose(b.max(axis=0), hi, atol=1e-9)
+
+
+@pytest.mark.parametrize("n", [3, 4, 5])
+def test_vertices_of_boxes_and_a_box_too_elongated_for_qhull(n):
+    box = Polytope(np.vstack([np.eye(n), -np.eye(n)]), np.ones(2 * n))
+    V = polytope_vertices(box, np.zeros(n))
+    assert V.shape == (2**n, n)
+    np.testing.assert_allclose(np.sort(np.abs(V).ravel()), 1.0, atol=1e-12)
+    long = Polytope(box.F, np.r_[1e300, np.ones(n - 1), 1e300, np.ones(n - 1)])
+    with pytest.raises(RegionError, match="too thin or too elongated"):
+        polytope_vertices(long, np.zeros(n))
+    with pytest.raises(DimensionError):
+        polytope_vertices(box, np.zeros(n + 1))
 
 
 def test_small_polytope_inside_the_goal_is_certified():

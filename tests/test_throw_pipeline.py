@@ -61,3 +61,20 @@ def test_outputs(run, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
         assert len(t["start"]) == 4 and np.asarray(t["torque"]).shape[1] == 2
     assert ThrowScenario.from_dict(data["scenario"]) == run.scenario
     assert "tube acceleration" in (tmp_path / "report.md").read_text("utf-8").lower()
+
+
+@pytest.mark.parametrize("half_width", [0.05, 0.5, 10.0, 1e300])
+@pytest.mark.parametrize("x", [2.0, 2.5, 3.0])
+def test_the_slab_subset_is_certified_for_narrow_and_wide_baskets(half_width, x) -> None:
+    """A wide basket's slab is shrunk across the basket too, and stays within half a turn."""
+    from robustjump.core.certify import certify_polytope
+    from robustjump.throwing.arm import ThrowingArm
+    from robustjump.throwing.pipeline import slab_subset
+    from robustjump.throwing.release import release_candidates
+
+    arm = ThrowingArm(half_width=half_width, target=(x, 0.0))
+    nominal = release_candidates(arm, (30.0, 30.0))[0][0]
+    poly, info = slab_subset(arm, nominal, 0.005, 50)
+    assert poly.contains(nominal)
+    assert info["slab_half_width"] <= np.pi
+    assert certify_polytope(arm, poly).certified

@@ -37,8 +37,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
-from scipy.spatial import HalfspaceIntersection
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import HalfspaceIntersection, QhullError
 from scipy.special import ndtri
 
 from robustjump.core import checks
@@ -46,9 +46,10 @@ from robustjump.core.maneuver import Maneuver
 from robustjump.core.polytope import Polytope
 from robustjump.core.record import Record
 from robustjump.core.solvers import solve_lp
-from robustjump.errors import DimensionError, RegionError
+from robustjump.errors import DimensionError, RegionError, shorten
 
-__all__ = ["Certificate", "certify_polytope", "bounding_box", "boundary_samples"]
+__all__ = ["Certificate", "certify_polytope", "bounding_box", "boundary_samples",
+           "polytope_vertices"]
 
 FloatArray = NDArray[np.float64]
 
@@ -170,10 +171,25 @@ def bounding_box(poly: Polytope) -> tuple[FloatArray, FloatArray]:
     return lo, hi
 
 
-def _polytope_vertices(poly: Polytope, centre: FloatArray) -> FloatArray:
-    """Vertices of a bounded full-dimensional polytope with a strictly interior ``centre``."""
+def polytope_vertices(poly: Polytope, centre: ArrayLike) -> FloatArray:
+    """Vertices of a bounded full-dimensional polytope with a strictly interior ``centre``.
+
+    Raises
+    ------
+    RegionError
+        If Qhull cannot compute them: the polytope is too thin or too elongated for its
+        precision.
+    """
+    checks.instance(poly, "poly", Polytope)
+    c = checks.state(centre, poly.dim, "centre")
     F, g = np.asarray(poly.F, float), np.asarray(poly.g, float)
-    hs = HalfspaceIntersection(np.hstack([F, -g[:, None]]), centre)
+    try:
+        hs = HalfspaceIntersection(np.hstack([F, -g[:, None]]), c)
+    except QhullError as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise RegionError(f"the {poly.dim}-D polytope of {g.size} facets is too thin or too "
+                          f"elongated for its vertices to be computed (Qhull: "
+                          f"{shorten(first, 120)})") from err
     return np.asarray(hs.intersections, dtype=float)
 
 
@@ -210,7 +226,7 @@ def boundary_samples(poly: Polytope, spacing: float = 2e-3, count: int = 256) ->
     centre = np.asarray(centre, dtype=float)
     out = []
     if radius > 0.0 and g.size <= _MAX_VERTEX_FACETS:
-        out.append(_polytope_vertices(poly, centre))
+        out.append(polytope_vertices(poly, centre))
     # quasi-random directions: Halton points mapped to the sphere through the normal law
     # (scipy.stats takes most of a second to import: loaded on the first call)
     from scipy.stats import qmc

@@ -34,10 +34,10 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
-from scipy.spatial import ConvexHull, HalfspaceIntersection
+from scipy.spatial import ConvexHull
 
 from robustjump.core import checks
-from robustjump.core.certify import Certificate, bounding_box, certify_polytope
+from robustjump.core.certify import Certificate, bounding_box, certify_polytope, polytope_vertices
 from robustjump.core.io import to_jsonable
 from robustjump.core.iris import ObstacleSample, iris, sample_obstacles
 from robustjump.core.maneuver import Maneuver, input_bounds
@@ -195,9 +195,7 @@ def _size(poly: Polytope) -> float:
     centre, radius = poly.chebyshev_center()
     if radius <= 0.0:
         return 0.0
-    F, g = np.asarray(poly.F, float), np.asarray(poly.g, float)
-    V = HalfspaceIntersection(np.hstack([F, -g[:, None]]), np.asarray(centre, float))
-    return float(ConvexHull(V.intersections).volume)
+    return float(ConvexHull(polytope_vertices(poly, centre)).volume)
 
 
 def linearized_model(system: Maneuver, nominal: ArrayLike, dt: float) -> AffineSystem:

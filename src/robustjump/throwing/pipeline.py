@@ -31,6 +31,7 @@ the last torque (the convention of :mod:`robustjump.core.montecarlo`).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -59,6 +60,7 @@ from robustjump.errors import (
     ConfigError,
     DimensionError,
     InfeasibleError,
+    RegionError,
     UnreachableError,
 )
 from robustjump.throwing.arm import ThrowingArm
@@ -262,7 +264,9 @@ def slab_subset(arm: ThrowingArm, nominal: FloatArray, dt: float, max_steps: int
     """A certified convex subset of the release preimage about ``nominal``: a slab between
     two planes parallel to the tangent plane of :math:`x_{cross} = x_T`, long along the
     free-fall direction of motion (in which :math:`x_{cross}` does not change) and short
-    across it; shrunk by 0.6 until :func:`robustjump.core.subset.user_subset` certifies it."""
+    across it; its length and width shrunk by 0.6 until
+    :func:`robustjump.core.subset.user_subset` certifies it, then, if none was, its
+    half-width across the basket too, from at most half a turn."""
     checks.instance(arm, "arm", ThrowingArm)
     nominal = checks.state(nominal, arm.state_dim, "nominal")
     dt = checks.step_length(dt)
@@ -282,9 +286,12 @@ def slab_subset(arm: ThrowingArm, nominal: FloatArray, dt: float, max_steps: int
     t1, t2 = basis[:, 2], basis[:, 3]
     e = float(arm.flight(nominal[None]).x_cross[0] - arm.target[0])
     last: Exception | None = None
-    for k in range(tries):
-        s = 0.6**k
-        w = fraction * arm.half_width / g_norm
+    # the slab's half-width across x_cross = x_T; no more than half a turn (a wide basket's
+    # slab reaches where x_cross is far from linear: the second pass shrinks it too)
+    w0 = min(fraction * arm.half_width / g_norm, math.pi)
+    for k in range(2 * tries):
+        s = 0.6 ** (k % tries)
+        w = w0 * (1.0 if k < tries else s)
         L = half_steps * speed * dt * s
         r = across * s
         F = np.vstack([n, -n, d, -d, t1, -t1, t2, -t2])
@@ -294,7 +301,7 @@ def slab_subset(arm: ThrowingArm, nominal: FloatArray, dt: float, max_steps: int
             res = user_subset(arm, F, g, nominal, dt, max_steps,
                               certify_options={"initial_cells": 4, "target_fraction": 0.0,
                                                "max_evaluations": 400_000})
-        except CertificationError as err:
+        except (CertificationError, RegionError) as err:  # RegionError: too thin for Qhull
             last = err
             continue
         return res.polytope, {"F": F.tolist(), "g": g.tolist(), "scale": s,
