@@ -49,10 +49,12 @@ ARM_RANGES = {"link_lengths": (1e-3, 1e3, "m"), "link_masses": (1e-6, 1e6, "kg")
 def check_arm_ranges(arm: Any, prefix: str) -> None:
     """Refuse an arm (any object with the attributes of :data:`ARM_RANGES`) whose values
     leave those ranges, naming the key as ``prefix + key``."""
+    checks.protocol(arm, "arm", "an arm (ArmParams or ThrowingArm)", tuple(ARM_RANGES))
+    checks.instance(prefix, "prefix", str)
     for key, (lo, hi, unit) in ARM_RANGES.items():
         values = getattr(arm, key)
         for v in values if isinstance(values, tuple) else (values,):
-            if not lo <= v <= hi:
+            if not lo <= checks.finite(v, prefix + key) <= hi:
                 raise ConfigError(f"{prefix}{key} must be within [{lo:g}, {hi:g}] {unit}, "
                                   f"got {v:g}")
 
