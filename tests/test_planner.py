@@ -273,3 +273,16 @@ def test_plan_command_refuses_a_proven_unreachable_state(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "unreachable: the detach state" in err and "0.05 N m" in err
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("theta", [-np.pi / 2 + 6 * np.pi, -np.pi / 2 - 10 * np.pi, 1e6])
+def test_a_start_whole_turns_away_is_planned_from_its_equivalent_angle(theta):
+    """The start angle counts modulo 2 pi: the plan starts 2 pi turns below it."""
+    res = plan_swing(PAPER.replace(start={"state": [theta, 0.0]}), seed=3)
+    traj = res.trajectory
+    assert res.verified
+    assert np.max(np.abs(traj.detach_state - NOMINAL)) <= 1e-6
+    x0 = traj.states[0]
+    assert x0[0] == pytest.approx(theta - 2 * np.pi * res.turns, abs=1e-6)
+    assert abs(x0[0]) < 4 * np.pi and x0[1] == 0.0
+    assert traj.metadata["turns"] == res.turns

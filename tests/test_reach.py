@@ -161,7 +161,12 @@ def test_the_witness_plans_when_the_search_finds_nothing(case, monkeypatch):
     monkeypatch.setattr(planner, "_search", nothing)
     res = plan_swing(scenario)
     assert res.source == "witness"
-    assert res.turns == res.reachability.turns
+    # the search starts from the start angle brought within half a turn of the target
+    wound = round((scenario.start.state[0] - res.reachability.start[0]) / (2 * math.pi))
+    assert res.reachability.start[0] == pytest.approx(
+        scenario.start.state[0] - 2 * math.pi * wound, abs=1e-12)
+    assert abs(res.reachability.start[0] - res.reachability.target[0]) <= math.pi + 1e-12
+    assert res.turns == res.reachability.turns + wound
     _check_plan(scenario, res)
 
 

@@ -35,7 +35,9 @@ state in three stages.
 
 A swing that ends at :math:`\theta_n + 2\pi k` is shifted by :math:`-2\pi k` (the same
 motion): it detaches at the nominal state itself and starts :math:`2\pi k` below the start
-angle; ``k`` is ``PlanResult.turns``.  The returned trajectory continues past the
+angle; ``k`` is ``PlanResult.turns``.  The start angle counts modulo :math:`2\pi`: the
+search starts from its equivalent within half a turn of the target, and those turns are
+in ``k`` too.  The returned trajectory continues past the
 detach instant with its last torque held, up to ``synthesis.max_window`` (see
 :meth:`robustjump.core.plan.Plan.extended`).
 """
@@ -375,6 +377,11 @@ def plan_swing_between(
     dt = checks.step_length(dt)
     target = _check_target(target, cfg.thetadot_limit)
     start = checks.state(start, 2, "start.state")
+    # the same state a whole number of turns nearer the target: the search's angle window
+    # spans start to target, so a start many turns away would make it as many turns wide;
+    # the turns are given back in PlanResult.turns (the plan starts that far below start)
+    wound = int(round((start[0] - target[0]) / _TWO_PI))
+    start = start - np.array([_TWO_PI * wound, 0.0])
     if abs(start[1]) >= cfg.thetadot_limit:
         raise ConfigError(
             f"start.state thetadot {start[1]} lies outside planner.thetadot_limit = "
@@ -457,7 +464,7 @@ def plan_swing_between(
         "algorithm": algorithm,
         "seed": seed,
         "target": target.tolist(),
-        "turns": turns,
+        "turns": turns + wound,
         "source": source,
     }
     traj = Plan(
@@ -483,7 +490,7 @@ def plan_swing_between(
         max_abs_torque=max_tau,
         torque_limit=float(robot.torque_limit),
         verified=verified,
-        turns=turns,
+        turns=turns + wound,
         source=source,
         reachability=reach,
     )
