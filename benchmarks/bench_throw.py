@@ -98,7 +98,7 @@ def main() -> None:
     run = run_throw(sc, samples_at_D=args.samples_at_d)
     total = time.perf_counter() - t
     s = run.summary()
-    print(f"whole run: {total:.1f} s; stages {s['timings']}")
+    print(f"whole run: {total:.1f} s; stages {run.timing_summary()}")
     for name, tr in s["trajectories"].items():
         e = s["success_at_delay_max"][name]
         print(f"  {name}: window {tr['window_steps']} steps, time in the preimage "

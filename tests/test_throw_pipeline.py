@@ -3,6 +3,7 @@ Monte-Carlo, and the files of ``reproduce --system throw``."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -61,6 +62,22 @@ def test_outputs(run, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
         assert len(t["start"]) == 4 and np.asarray(t["torque"]).shape[1] == 2
     assert ThrowScenario.from_dict(data["scenario"]) == run.scenario
     assert "tube acceleration" in (tmp_path / "report.md").read_text("utf-8").lower()
+    times = json.loads((tmp_path / "timings.json").read_text("utf-8"))
+    assert times["total"] == run.timings["total"]
+    assert set(times["synthesis"]) == {k for k, v in run.synthesis.items() if "solve_time" in v}
+
+
+def test_summary_and_report_do_not_depend_on_the_clock(run) -> None:  # type: ignore[no-untyped-def]
+    """Only timings.json holds wall times: other clocks, the same summary and report."""
+    from robustjump.throwreport import throw_report
+
+    slower = dataclasses.replace(
+        run, timings={k: 2.0 * v + 1.0 for k, v in run.timings.items()},
+        synthesis={k: {**v, **({"solve_time": 9.0} if "solve_time" in v else {})}
+                   for k, v in run.synthesis.items()})
+    assert json.dumps(slower.summary()) == json.dumps(run.summary())
+    assert throw_report(slower) == throw_report(run)
+    assert slower.timing_summary() != run.timing_summary()
 
 
 @pytest.mark.parametrize("half_width", [0.05, 0.5, 10.0, 1e300])

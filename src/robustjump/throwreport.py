@@ -1,5 +1,5 @@
 """The files of ``robustjump reproduce --system throw``: figures, throw.gif, summary.json,
-report.md."""
+timings.json, report.md."""
 
 from __future__ import annotations
 
@@ -63,15 +63,14 @@ def throw_report(run: ThrowRun) -> str:
         "no tracking error, sensor noise or object slip, which the hardware result includes.",
         "",
         "## Problems 2-5 on the linearisation", "",
-        "| problem | steps | objective | solve time (ms) |", "| --- | --- | --- | --- |",
+        "| problem | steps | objective |", "| --- | --- | --- |",
     ]
     for name, r in s["synthesis"].items():
         if "objective" not in r:
-            lines.append(f"| {name} | 0 | {r.get('message', '')} | |")
+            lines.append(f"| {name} | 0 | {r.get('message', '')} |")
             continue
-        lines.append(f"| {name} | {r['steps']} | {r['objective']:.4g} | "
-                     f"{1e3 * r['solve_time']:.2f} |")
-    lines += ["", f"Run time {s['timings']['total']:.1f} s.", ""]
+        lines.append(f"| {name} | {r['steps']} | {r['objective']:.4g} |")
+    lines += ["", "The wall times of the stages and of each solve are in `timings.json`.", ""]
     return "\n".join(lines)
 
 
@@ -124,5 +123,6 @@ def write_throw_outputs(run: ThrowRun, out: Path, gif: bool = True, *,
     run_jobs(jobs, workers)
     summary = run.summary()
     write_json(out / "summary.json", summary)
+    write_json(out / "timings.json", run.timing_summary())
     (out / "report.md").write_text(throw_report(run), "utf-8")
     return summary

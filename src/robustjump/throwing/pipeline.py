@@ -244,7 +244,8 @@ class ThrowRun:
             "best": best.name,
             "ratio_best_to_arbitrary": (best.time_in_preimage_nonlinear / arb
                                         if arb > 0 else None),
-            "synthesis": self.synthesis,
+            "synthesis": {k: {f: x for f, x in v.items() if f != "solve_time"}
+                          for k, v in self.synthesis.items()},
             "subset": self.subset,
             "carry": {"duration": self.carry.duration, "launch": self.carry.launch.tolist(),
                       "elbow": self.carry.elbow,
@@ -254,8 +255,15 @@ class ThrowRun:
                 **{k: [e.to_dict() for e in v] for k, v in self.success.items()},
             },
             "success_at_delay_max": {k: e.to_dict() for k, e in self.success_at_D.items()},
-            "timings": self.timings,
         }
+
+    def timing_summary(self) -> dict[str, Any]:
+        """The ``timings.json`` of a run: the wall time of every stage and of every solve of
+        Problems 2-5, s (apart from :meth:`summary`, so that it does not depend on the
+        clock)."""
+        return {**self.timings, "synthesis": {k: float(v["solve_time"])
+                                              for k, v in self.synthesis.items()
+                                              if "solve_time" in v}}
 
 
 def slab_subset(arm: ThrowingArm, nominal: FloatArray, dt: float, max_steps: int,
