@@ -446,7 +446,7 @@ def _solve_compiled(K: ModuleType, P: StageProblem, lo_i: IntArray, hi_i: IntArr
     res = [np.empty((N + 1, p)), np.empty((N, m)), np.empty((N, r)), np.empty((N + 1, k)),
            np.empty((N, nlo)), np.empty((N, nhi))]
     Phi_y, Phi_u = np.empty((N + 1, p, p)), np.empty((N, m))
-    Py, Pu = np.empty((N + 1, p, p)), np.empty((N, m))
+    Py, Pu = np.empty((p, p, N + 1)), np.empty((N, m))  # Py stage-innermost
     Ld, Ms = np.zeros((max(N, 1), r, r)), np.zeros((max(N, 1), r, r))
     newton = (Phi_y, Phi_u, Py, Pu, Ld, Ms)
 
@@ -456,16 +456,25 @@ def _solve_compiled(K: ModuleType, P: StageProblem, lo_i: IntArray, hi_i: IntArr
                 np.empty((N, nlo)), np.empty((N, nhi)), np.empty((N, nhi))]
 
     aff, d = buffers(), buffers()
+    rc = (np.empty((N + 1, k)), np.empty((N, nlo)), np.empty((N, nhi)))  # complementarity rhs
     select = r <= p and bool(np.array_equal(Y1, np.eye(r, p)))
+    # G by its nonzeros (row a: gv[a, :gn[a]] in the columns gc[a, :gn[a]]), Q by stage
+    nonzero = G != 0.0
+    gn = np.count_nonzero(nonzero, axis=1).astype(np.intp)
+    gc = np.ascontiguousarray(np.argsort(~nonzero, axis=1, kind="stable")[:, : max(p, 1)],
+                              dtype=np.intp)
+    gv = np.ascontiguousarray(np.take_along_axis(G, gc, axis=1))
+    qnz = np.any(Q != 0.0, axis=(1, 2))
+    Gs = (gn, gc, gv)
     converged = False
     mu = float("inf")
     it = 0
     best: tuple[FloatArray, FloatArray, int, float, float] | None = None
     for it in range(1, max_iter + 1):  # noqa: B007 - the count is reported
-        K.residuals(Y0, Y1, U, e, G, h, Q, q, rho, lo_i, lo_v, hi_i, hi_v, y, u, nu,
-                    z0, l0, z1, l1, z2, l2, *res)
-        mu, res_p, res_d = K.measures(Y0, Y1, U, e, G, h, q, rho, u, nu, z0, l0, z1, l1, z2,
-                                      l2, *res)
+        K.residuals(Y0, Y1, U, e, *Gs, h, Q, qnz, q, rho, select, lo_i, lo_v, hi_i, hi_v, y,
+                    u, nu, z0, l0, z1, l1, z2, l2, *res)
+        mu, res_p, res_d = K.measures(Y0, Y1, U, e, *Gs, h, q, rho, u, nu, z0, l0, z1, l1,
+                                      z2, l2, *res)
         if _acceptable(res_p, res_d, mu, tol) and (best is None or res_p <= best[4]):
             best = (y.copy(), u.copy(), it, mu, res_p)
         if _converged(res_p, res_d, mu, tol):
@@ -478,18 +487,15 @@ def _solve_compiled(K: ModuleType, P: StageProblem, lo_i: IntArray, hi_i: IntArr
             break
         refine = _refinements(mu)
         point = (z0, l0, z1, l1, z2, l2)
-        K.direction(Y0, Y1, U, G, *newton, lo_i, hi_i, *res, *point, z0 * l0, z1 * l1,
-                    z2 * l2, refine, *aff)
+        K.products(*point, *rc)
+        K.direction(Y0, Y1, U, *Gs, *newton, select, lo_i, hi_i, *res, *point, *rc, refine,
+                    *aff)
         a_aff = K.max_step(*point, *aff[3:])
         sigma = _centring(K.trial_complementarity(*point, *aff[3:], a_aff), mu)
-        rc = [zi * li + dz * dl - sigma * mu
-              for zi, li, dz, dl in ((z0, l0, aff[3], aff[4]), (z1, l1, aff[5], aff[6]),
-                                     (z2, l2, aff[7], aff[8]))]
-        K.direction(Y0, Y1, U, G, *newton, lo_i, hi_i, *res, *point, *rc, refine, *d)
-        a = 0.995 * K.max_step(*point, *d[3:])
-        for v, dv in zip((y, u, nu, z0, l0, z1, l1, z2, l2),
-                         d, strict=True):
-            v += a * dv
+        K.corrector_rhs(*point, *aff[3:], sigma * mu, *rc)
+        K.direction(Y0, Y1, U, *Gs, *newton, select, lo_i, hi_i, *res, *point, *rc, refine,
+                    *d)
+        K.take_step(0.995 * K.max_step(*point, *d[3:]), y, u, nu, *point, *d)
     if best is not None:
         return StageSolution(True, best[0], best[1], best[2], best[3])
     return StageSolution(converged, y, u, it, mu)
