@@ -261,29 +261,31 @@ def _complementarity(z: list[FloatArray], lam: list[FloatArray]) -> float:
     return sum(float(np.vdot(a, b)) for a, b in zip(z, lam, strict=True))
 
 
-# ---- the rules both engines follow (tolerances, refinement, centring)
-def _acceptable(res_p: float, res_d: float, mu: float, tol: float) -> bool:
+# ---- the rules both engines follow (tolerances, refinement, centring); public for the
+# compiled engine, which compiles these very functions
+def acceptable_iterate(res_p: float, res_d: float, mu: float, tol: float) -> bool:
     """An iterate worth keeping: residuals and duality measure within 10-100 tol."""
     return res_p <= 1e1 * tol and res_d <= 1e2 * tol and mu <= 1e1 * tol
 
 
-def _converged(res_p: float, res_d: float, mu: float, tol: float) -> bool:
+def converged_iterate(res_p: float, res_d: float, mu: float, tol: float) -> bool:
+    """A converged iterate: residuals and duality measure within their tolerances."""
     return res_p <= tol and res_d <= 1e1 * tol and mu <= 1e-2 * tol
 
 
-def _degraded(res_p: float, tol: float) -> bool:
+def degraded_iterate(res_p: float, tol: float) -> bool:
     """The iterates lose accuracy after an acceptable one (ill-conditioned Newton matrix)."""
     return res_p > 1e3 * tol
 
 
-def _refinements(mu: float) -> int:
+def refinement_passes(mu: float) -> int:
     """Refinement passes per direction: the Newton matrix grows ill-conditioned as mu
     falls, so the late directions are refined against the unregularised matrix (once,
     then twice)."""
     return 0 if mu > 1e-6 else (1 if mu > 1e-8 else 2)
 
 
-def _centring(mu_aff: float, mu: float) -> float:
+def centring(mu_aff: float, mu: float) -> float:
     """Mehrotra's centring parameter from the predictor's duality measure."""
     return min(1.0, (mu_aff / mu) ** 3) if mu > 0 else 0.0
 
@@ -401,24 +403,24 @@ def solve_stages(
                     float(np.max(np.abs(nu), initial=0.0)) * scale_y)
         res_d = max(np.max(np.abs(rdy), initial=0.0), np.max(np.abs(rdu), initial=0.0)) / (
             scale_d + terms)
-        if _acceptable(res_p, res_d, mu, tol) and (best is None or res_p <= best[4]):
+        if acceptable_iterate(res_p, res_d, mu, tol) and (best is None or res_p <= best[4]):
             # acceptable, and the most accurate so far: kept in case rounding wins later
             best = (y.copy(), u.copy(), k, mu, res_p)
-        if _converged(res_p, res_d, mu, tol):
+        if converged_iterate(res_p, res_d, mu, tol):
             converged = True
             break
-        if best is not None and _degraded(res_p, tol):
+        if best is not None and degraded_iterate(res_p, tol):
             break  # keep the best
         try:
             newton = _Newton(P, lo_i, hi_i, it, [rdy, rdu, re, riy, ril, rih], band)
         except np.linalg.LinAlgError:
             break
         # ---- predictor (affine scaling), then Mehrotra's corrector
-        refine = _refinements(mu)
+        refine = refinement_passes(mu)
         aff = newton.direction([zi * li for zi, li in zip(it.z, it.lam, strict=True)], refine)
         a_aff = _max_step(it, aff)
         trial = it.moved(a_aff, aff)
-        sigma = _centring(_complementarity(trial.z, trial.lam) / n_comp, mu)
+        sigma = centring(_complementarity(trial.z, trial.lam) / n_comp, mu)
         rc = [zi * li + dz * dl - sigma * mu
               for zi, li, dz, dl in zip(it.z, it.lam, aff.z, aff.lam, strict=True)]
         d = newton.direction(rc, refine)
@@ -431,74 +433,28 @@ def solve_stages(
 def _solve_compiled(K: ModuleType, P: StageProblem, lo_i: IntArray, hi_i: IntArray,
                     y: FloatArray, u: FloatArray, z: list[FloatArray], tol: float,
                     max_iter: int) -> StageSolution:
-    """The iterations of :func:`solve_stages` on the compiled kernels (same rules)."""
+    """The iterations of :func:`solve_stages` on the compiled engine (same rules)."""
     N = P.steps
     r, p = P.Y0.shape
-    m, k = P.U.shape[1], P.G.shape[0]
-    nlo, nhi = lo_i.size, hi_i.size
-    lo_v, hi_v = P.u_lo[lo_i], P.u_hi[hi_i]
     # StageProblem holds C-contiguous float arrays; y, u and z are fresh ones
-    Y0, Y1, U, e, G, h, Q, q = P.Y0, P.Y1, P.U, P.e, P.G, P.h, P.Q, P.q
-    rho = float(P.rho)
-    nu = np.zeros((N, r))
-    z0, z1, z2 = z
-    l0, l1, l2 = np.ones_like(z0), np.ones_like(z1), np.ones_like(z2)
-    res = [np.empty((N + 1, p)), np.empty((N, m)), np.empty((N, r)), np.empty((N + 1, k)),
-           np.empty((N, nlo)), np.empty((N, nhi))]
-    Phi_y, Phi_u = np.empty((N + 1, p, p)), np.empty((N, m))
-    Py, Pu = np.empty((p, p, N + 1)), np.empty((N, m))  # Py stage-innermost
-    Ld, Ms = np.zeros((max(N, 1), r, r)), np.zeros((max(N, 1), r, r))
-    newton = (Phi_y, Phi_u, Py, Pu, Ld, Ms)
-
-    def buffers() -> list[FloatArray]:
-        return [np.empty((N + 1, p)), np.empty((N, m)), np.empty((N, r)),
-                np.empty((N + 1, k)), np.empty((N + 1, k)), np.empty((N, nlo)),
-                np.empty((N, nlo)), np.empty((N, nhi)), np.empty((N, nhi))]
-
-    aff, d = buffers(), buffers()
-    rc = (np.empty((N + 1, k)), np.empty((N, nlo)), np.empty((N, nhi)))  # complementarity rhs
-    select = r <= p and bool(np.array_equal(Y1, np.eye(r, p)))
+    G, Q = P.G, P.Q
+    z0, z1, z2 = (np.ascontiguousarray(v) for v in z)
+    select = r <= p and bool(np.array_equal(P.Y1, np.eye(r, p)))
     # G by its nonzeros (row a: gv[a, :gn[a]] in the columns gc[a, :gn[a]]), Q by stage
     nonzero = G != 0.0
     gn = np.count_nonzero(nonzero, axis=1).astype(np.intp)
-    gc = np.ascontiguousarray(np.argsort(~nonzero, axis=1, kind="stable")[:, : max(p, 1)],
-                              dtype=np.intp)
+    gc = np.ascontiguousarray(np.argsort(~nonzero, axis=1, kind="stable"), dtype=np.intp)
     gv = np.ascontiguousarray(np.take_along_axis(G, gc, axis=1))
     qnz = np.any(Q != 0.0, axis=(1, 2))
-    Gs = (gn, gc, gv)
-    converged = False
-    mu = float("inf")
-    it = 0
-    best: tuple[FloatArray, FloatArray, int, float, float] | None = None
-    for it in range(1, max_iter + 1):  # noqa: B007 - the count is reported
-        K.residuals(Y0, Y1, U, e, *Gs, h, Q, qnz, q, rho, select, lo_i, lo_v, hi_i, hi_v, y,
-                    u, nu, z0, l0, z1, l1, z2, l2, *res)
-        mu, res_p, res_d = K.measures(Y0, Y1, U, e, *Gs, h, q, rho, u, nu, z0, l0, z1, l1,
-                                      z2, l2, *res)
-        if _acceptable(res_p, res_d, mu, tol) and (best is None or res_p <= best[4]):
-            best = (y.copy(), u.copy(), it, mu, res_p)
-        if _converged(res_p, res_d, mu, tol):
-            converged = True
-            break
-        if best is not None and _degraded(res_p, tol):
-            break
-        if not K.factor(Y0, Y1, U, G, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, _REG,
-                        select, *newton):
-            break
-        refine = _refinements(mu)
-        point = (z0, l0, z1, l1, z2, l2)
-        K.products(*point, *rc)
-        K.direction(Y0, Y1, U, *Gs, *newton, select, lo_i, hi_i, *res, *point, *rc, refine,
-                    *aff)
-        a_aff = K.max_step(*point, *aff[3:])
-        sigma = _centring(K.trial_complementarity(*point, *aff[3:], a_aff), mu)
-        K.corrector_rhs(*point, *aff[3:], sigma * mu, *rc)
-        K.direction(Y0, Y1, U, *Gs, *newton, select, lo_i, hi_i, *res, *point, *rc, refine,
-                    *d)
-        K.take_step(0.995 * K.max_step(*point, *d[3:]), y, u, nu, *point, *d)
-    if best is not None:
-        return StageSolution(True, best[0], best[1], best[2], best[3])
-    return StageSolution(converged, y, u, it, mu)
+    y_best, u_best = np.empty_like(y), np.empty_like(u)
+    converged, it, mu, best_it, best_mu = K.solve(
+        P.Y0, P.Y1, P.U, P.e, gn, gc, gv, P.h, Q, qnz, P.q, float(P.rho), select,
+        lo_i, np.ascontiguousarray(P.u_lo[lo_i]), hi_i, np.ascontiguousarray(P.u_hi[hi_i]),
+        _REG, tol, max_iter, y, u, np.zeros((N, r)), z0, np.ones_like(z0), z1,
+        np.ones_like(z1), z2, np.ones_like(z2), y_best, u_best)
+    if best_it:  # the most accurate acceptable iterate
+        return StageSolution(True, y_best, u_best, int(best_it), float(best_mu))
+    return StageSolution(bool(converged), y, u, int(it), float(mu))
 
 
 # --------------------------------------------------------------------------- problems

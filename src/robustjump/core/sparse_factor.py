@@ -68,7 +68,7 @@ _BLOCK = 64
 
 
 @_jit
-def _stage_inverses(G, Q, l0, z0, reg, Phi_y, PyS):  # pragma: no cover - compiled
+def _stage_inverses(gn, gc, gv, Q, l0, z0, reg, Phi_y, PyS):  # pragma: no cover - compiled
     """``Phi_y[t] = Q_t + G^T diag(l0_t / z0_t) G`` and its inverse ``PyS[:, :, t]``.
 
     The inverse is that of the Jacobi-scaled matrix (unit diagonal), for accuracy.  Blocks
@@ -77,7 +77,7 @@ def _stage_inverses(G, Q, l0, z0, reg, Phi_y, PyS):  # pragma: no cover - compil
     Returns False when a stage matrix is not positive definite (numerically).
     """
     N1, p = Q.shape[0], Q.shape[1]
-    k = G.shape[0]
+    k = gn.shape[0]
     B = _BLOCK
     d = np.empty((k, B))
     Ph = np.empty((p, p, B))  # upper triangle of Phi_y
@@ -95,14 +95,12 @@ def _stage_inverses(G, Q, l0, z0, reg, Phi_y, PyS):  # pragma: no cover - compil
                 for s in range(nc):
                     Ph[i, j, s] = Q[c0 + s, i, j]
         for a in range(k):
-            for i in range(p):
-                gi = G[a, i]
-                if gi != 0.0:
-                    for j in range(i, p):
-                        gj = G[a, j]
-                        if gj != 0.0:
-                            for s in range(nc):
-                                Ph[i, j, s] += (d[a, s] * gi) * gj
+            for b in range(gn[a]):
+                i, gi = gc[a, b], gv[a, b]
+                for b2 in range(b, gn[a]):
+                    j, gj = gc[a, b2], gv[a, b2]
+                    for s in range(nc):
+                        Ph[i, j, s] += (d[a, s] * gi) * gj
         for i in range(p):
             for j in range(i, p):
                 for s in range(nc):
@@ -247,19 +245,20 @@ def _schur_blocks(Y0, Y1, U, Pu, PyS, select, Sd, Ss):  # pragma: no cover - com
 
 
 @_jit
-def factor(Y0, Y1, U, G, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, reg, select,
+def factor(Y0, Y1, U, gn, gc, gv, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, reg, select,
            Phi_y, Phi_u, PyS, Pu, Ld, Ms):  # pragma: no cover - compiled
     """Stage Hessians, their inverses and the block Cholesky factor of the Schur complement.
 
     ``select``: ``Y1`` is ``[I 0]`` (it selects the first ``r`` entries of ``y``), so its
-    products are read off instead of multiplied.  The stage inverses ``PyS`` are stored
+    products are read off instead of multiplied; ``G`` is passed by its nonzeros (as in
+    :func:`robustjump.core.sparse_kernel.residuals`).  The stage inverses ``PyS`` are stored
     stage-innermost (shape ``(p, p, N + 1)``), and ``Ld[t]`` holds ``L_t^{-1}``.  Returns
     False when a stage matrix or the Schur complement is not positive definite
     (numerically).
     """
     N = Q.shape[0] - 1
     r, m = Y0.shape[0], U.shape[1]
-    if not _stage_inverses(G, Q, l0, z0, reg, Phi_y, PyS):
+    if not _stage_inverses(gn, gc, gv, Q, l0, z0, reg, Phi_y, PyS):
         return False
     for t in range(N):
         for j in range(m):

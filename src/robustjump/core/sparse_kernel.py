@@ -25,10 +25,95 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from robustjump.core.sparse_factor import factor as factor
-from robustjump.core.sparse_factor import reduced_solve
+from robustjump.core.sparse import (
+    acceptable_iterate,
+    centring,
+    converged_iterate,
+    degraded_iterate,
+    refinement_passes,
+)
+from robustjump.core.sparse_factor import factor, reduced_solve
 
 _jit = njit(cache=True, nogil=True, error_model="numpy", fastmath={"contract", "reassoc"})
+# the rules of both engines, compiled from the functions the numpy engine calls
+_acceptable = _jit(acceptable_iterate)
+_converged = _jit(converged_iterate)
+_degraded = _jit(degraded_iterate)
+_refinements = _jit(refinement_passes)
+_centring = _jit(centring)
+
+
+@_jit
+def solve(Y0, Y1, U, e, gn, gc, gv, h, Q, qnz, q, rho, select, lo_i, lo_v, hi_i, hi_v, reg,
+          tol, max_iter, y, u, nu, z0, l0, z1, l1, z2, l2, y_best,
+          u_best):  # pragma: no cover - compiled
+    """The iterations of :func:`robustjump.core.sparse.solve_stages` from the given point.
+
+    The iterate (``y, u, nu`` and the slacks and multipliers of the three inequality
+    groups) is updated in place; the most accurate acceptable iterate is copied to
+    ``y_best, u_best``.  Returns ``(converged, iterations, mu, best_iteration, best_mu)``,
+    with ``best_iteration`` 0 when no iterate was acceptable.
+    """
+    N1, p = y.shape[0], y.shape[1]
+    N = N1 - 1
+    r, m, k = Y0.shape[0], U.shape[1], h.shape[0]
+    nlo, nhi = lo_i.shape[0], hi_i.shape[0]
+    rdy, rdu, re = np.empty((N1, p)), np.empty((N, m)), np.empty((N, r))
+    riy, ril, rih = np.empty((N1, k)), np.empty((N, nlo)), np.empty((N, nhi))
+    Phi_y, Phi_u = np.empty((N1, p, p)), np.empty((N, m))
+    PyS, Pu = np.empty((p, p, N1)), np.empty((N, m))
+    Ld, Ms = np.zeros((max(N, 1), r, r)), np.zeros((max(N, 1), r, r))
+    rc0, rc1, rc2 = np.empty((N1, k)), np.empty((N, nlo)), np.empty((N, nhi))
+    ay, au, an = np.empty((N1, p)), np.empty((N, m)), np.empty((N, r))
+    az0, al0, az1, al1 = np.empty((N1, k)), np.empty((N1, k)), np.empty((N, nlo)), np.empty(
+        (N, nlo))
+    az2, al2 = np.empty((N, nhi)), np.empty((N, nhi))
+    dy, du, dn = np.empty((N1, p)), np.empty((N, m)), np.empty((N, r))
+    dz0, dl0, dz1, dl1 = np.empty((N1, k)), np.empty((N1, k)), np.empty((N, nlo)), np.empty(
+        (N, nlo))
+    dz2, dl2 = np.empty((N, nhi)), np.empty((N, nhi))
+    converged = False
+    mu = np.inf
+    it = 0
+    best_it = 0
+    best_mu = 0.0
+    best_res = np.inf
+    for k_it in range(1, max_iter + 1):
+        it = k_it
+        residuals(Y0, Y1, U, e, gn, gc, gv, h, Q, qnz, q, rho, select, lo_i, lo_v, hi_i, hi_v,
+                  y, u, nu, z0, l0, z1, l1, z2, l2, rdy, rdu, re, riy, ril, rih)
+        mu, res_p, res_d = measures(Y0, Y1, U, e, gn, gc, gv, h, q, rho, u, nu, z0, l0, z1,
+                                    l1, z2, l2, rdy, rdu, re, riy, ril, rih)
+        if _acceptable(res_p, res_d, mu, tol) and (best_it == 0 or res_p <= best_res):
+            # acceptable, and the most accurate so far: kept in case rounding wins later
+            y_best[:] = y
+            u_best[:] = u
+            best_it, best_mu, best_res = it, mu, res_p
+        if _converged(res_p, res_d, mu, tol):
+            converged = True
+            break
+        if best_it > 0 and _degraded(res_p, tol):
+            break
+        if not factor(Y0, Y1, U, gn, gc, gv, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, reg,
+                      select, Phi_y, Phi_u, PyS, Pu, Ld, Ms):
+            break
+        refine = _refinements(mu)
+        # predictor (affine scaling), then Mehrotra's corrector
+        products(z0, l0, z1, l1, z2, l2, rc0, rc1, rc2)
+        direction(Y0, Y1, U, gn, gc, gv, Phi_y, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i,
+                  rdy, rdu, re, riy, ril, rih, z0, l0, z1, l1, z2, l2, rc0, rc1, rc2, refine,
+                  ay, au, an, az0, al0, az1, al1, az2, al2)
+        a_aff = max_step(z0, l0, z1, l1, z2, l2, az0, al0, az1, al1, az2, al2)
+        sigma = _centring(trial_complementarity(z0, l0, z1, l1, z2, l2, az0, al0, az1, al1,
+                                                az2, al2, a_aff), mu)
+        corrector_rhs(z0, l0, z1, l1, z2, l2, az0, al0, az1, al1, az2, al2, sigma * mu,
+                      rc0, rc1, rc2)
+        direction(Y0, Y1, U, gn, gc, gv, Phi_y, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i,
+                  rdy, rdu, re, riy, ril, rih, z0, l0, z1, l1, z2, l2, rc0, rc1, rc2, refine,
+                  dy, du, dn, dz0, dl0, dz1, dl1, dz2, dl2)
+        take_step(0.995 * max_step(z0, l0, z1, l1, z2, l2, dz0, dl0, dz1, dl1, dz2, dl2),
+                  y, u, nu, z0, l0, z1, l1, z2, l2, dy, du, dn, dz0, dl0, dz1, dl1, dz2, dl2)
+    return converged, it, mu, best_it, best_mu
 
 
 @_jit

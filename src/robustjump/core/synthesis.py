@@ -745,6 +745,26 @@ def _drift_bound(prob: Problem) -> int | None:
     return int(math.floor(best * (1 + 1e-9) + 1e-9))
 
 
+def _rests(prob: Problem) -> bool:
+    """Whether an admissible equilibrium lies in the region (one small LP with HiGHS).
+
+    A state ``x = A x + B u + c`` of the region under an input within the bounds is a
+    window of every length, so the longest window then reaches any ``max_steps``.  The LP
+    answers to its tolerance only: it is a hint, and the search confirms it with a verified
+    trajectory.
+    """
+    sys_ = prob.system
+    nx, nu = sys_.nx, sys_.nu
+    assert sys_.c is not None
+    rows = np.block([[sys_.A - np.eye(nx), sys_.B], [prob.Fn, np.zeros((prob.Fn.shape[0], nu))]])
+    lower = np.concatenate([-sys_.c, np.full(prob.Fn.shape[0], -np.inf)])
+    upper = np.concatenate([-sys_.c, prob.gn])
+    res = solve_lp(np.zeros(nx + nu), rows, lower, upper,
+                   np.concatenate([np.full(nx, -np.inf), prob.u_lo]),
+                   np.concatenate([np.full(nx, np.inf), prob.u_hi]))
+    return res.status == "optimal"
+
+
 def _dense_probe(prob: Problem, ws: _Workspace, n: int, tol: float, warm: _Warm | None,
                  ) -> tuple[bool, FloatArray | None, _Warm | None]:
     """Feasibility of length n by DAQP: (verdict, z, warm start for the next solve).
@@ -784,6 +804,8 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
         pending = min(max(1, int(0.85 * hint)), max_steps)
         if _dense(prob, min(top, max_steps)):
             ws.reserve(min(top, max_steps))
+    elif max_steps > 0 and not _dense(prob, max_steps) and _rests(prob):
+        pending = max_steps  # every length is feasible: one long solve settles the search
     while hi - lo > 1:
         if pending is not None:
             n, pending = pending, None
