@@ -37,11 +37,12 @@ def _chol(A, L):  # pragma: no cover - compiled
             return False
         d = math.sqrt(s)
         L[j, j] = d
+        dinv = 1.0 / d
         for i in range(j + 1, n):
             s = A[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
-            L[i, j] = s / d
+            L[i, j] = s * dinv
         for i in range(j):
             L[i, j] = 0.0
     return True
@@ -68,8 +69,8 @@ _BLOCK = 64
 
 
 @_jit
-def _stage_inverses(gn, gc, gv, Q, l0, z0, reg, Phi_y, PyS):  # pragma: no cover - compiled
-    """``Phi_y[t] = Q_t + G^T diag(l0_t / z0_t) G`` and its inverse ``PyS[:, :, t]``.
+def _stage_inverses(gn, gc, gv, Q, l0, z0, reg, PyS):  # pragma: no cover - compiled
+    """The inverse ``PyS[:, :, t]`` of ``Phi_t = Q_t + G^T diag(l0_t / z0_t) G``.
 
     The inverse is that of the Jacobi-scaled matrix (unit diagonal), for accuracy.  Blocks
     of stages are held stage-innermost (``[i, j, s]``), so that every loop over a block
@@ -80,7 +81,7 @@ def _stage_inverses(gn, gc, gv, Q, l0, z0, reg, Phi_y, PyS):  # pragma: no cover
     k = gn.shape[0]
     B = _BLOCK
     d = np.empty((k, B))
-    Ph = np.empty((p, p, B))  # upper triangle of Phi_y
+    Ph = np.empty((p, p, B))  # upper triangle of Phi_t
     L = np.empty((p, p, B))  # lower triangle: the scaled matrix, then its Cholesky factor
     Li = np.empty((p, p, B))  # lower triangle: the inverse of that factor
     sq = np.empty((p, B))
@@ -101,12 +102,6 @@ def _stage_inverses(gn, gc, gv, Q, l0, z0, reg, Phi_y, PyS):  # pragma: no cover
                     j, gj = gc[a, b2], gv[a, b2]
                     for s in range(nc):
                         Ph[i, j, s] += (d[a, s] * gi) * gj
-        for i in range(p):
-            for j in range(i, p):
-                for s in range(nc):
-                    v = Ph[i, j, s]
-                    Phi_y[c0 + s, i, j] = v
-                    Phi_y[c0 + s, j, i] = v
         for i in range(p):
             for s in range(nc):
                 sq[i, s] = 1.0 / math.sqrt(Ph[i, i, s] + reg)
@@ -171,6 +166,9 @@ def _schur_blocks(Y0, Y1, U, Pu, PyS, select, Sd, Ss):  # pragma: no cover - com
     by blocks of stages held stage-innermost (see :func:`_stage_inverses`)."""
     N = Pu.shape[0]
     r, p, m = Y0.shape[0], Y0.shape[1], U.shape[1]
+    if select:
+        _schur_blocks_select(Y0, U, Pu, PyS, Sd, Ss)
+        return
     B = _BLOCK
     W0 = np.empty((r, p, B))  # Y0 Py_t
     W1 = np.empty((r, p, B))  # Y1 Py_{t+1}
@@ -245,9 +243,31 @@ def _schur_blocks(Y0, Y1, U, Pu, PyS, select, Sd, Ss):  # pragma: no cover - com
 
 
 @_jit
+def _schur_blocks_select(Y0, U, Pu, PyS, Sd, Ss):  # pragma: no cover - compiled
+    """:func:`_schur_blocks` for ``Y1 = [I 0]``: ``Y0 Py_t`` for every stage in one matrix
+    product (``PyS`` is ``(p, p (N + 1))`` stage-innermost), then ``Y0 Py_t Y0^T`` in one
+    product per row."""
+    N = Pu.shape[0]
+    r, p, m = Y0.shape[0], Y0.shape[1], U.shape[1]
+    N1 = PyS.shape[2]
+    W = np.dot(Y0, PyS.reshape((p, p * N1))).reshape((r, p, N1))  # W[i, j, t] = (Y0 Py_t)_ij
+    for i in range(r):
+        Si = np.dot(Y0, W[i])  # Si[j, t] = (Y0 Py_t Y0^T)_ij
+        for t in range(N):
+            for j in range(i + 1):
+                s = PyS[i, j, t + 1] + Si[j, t]
+                for a in range(m):
+                    s += (U[i, a] * Pu[t, a]) * U[j, a]
+                Sd[t, i, j] = s
+            if t > 0:
+                for j in range(r):
+                    Ss[t, i, j] = W[i, j, t]
+
+
+@_jit
 def factor(Y0, Y1, U, gn, gc, gv, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, reg, select,
-           Phi_y, Phi_u, PyS, Pu, Ld, Ms):  # pragma: no cover - compiled
-    """Stage Hessians, their inverses and the block Cholesky factor of the Schur complement.
+           Phi_u, PyS, Pu, Ld, Ms):  # pragma: no cover - compiled
+    """Inverses of the stage Hessians and the block Cholesky factor of the Schur complement.
 
     ``select``: ``Y1`` is ``[I 0]`` (it selects the first ``r`` entries of ``y``), so its
     products are read off instead of multiplied; ``G`` is passed by its nonzeros (as in
@@ -258,7 +278,7 @@ def factor(Y0, Y1, U, gn, gc, gv, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, re
     """
     N = Q.shape[0] - 1
     r, m = Y0.shape[0], U.shape[1]
-    if not _stage_inverses(gn, gc, gv, Q, l0, z0, reg, Phi_y, PyS):
+    if not _stage_inverses(gn, gc, gv, Q, l0, z0, reg, PyS):
         return False
     for t in range(N):
         for j in range(m):

@@ -60,7 +60,7 @@ def solve(Y0, Y1, U, e, gn, gc, gv, h, Q, qnz, q, rho, select, lo_i, lo_v, hi_i,
     nlo, nhi = lo_i.shape[0], hi_i.shape[0]
     rdy, rdu, re = np.empty((N1, p)), np.empty((N, m)), np.empty((N, r))
     riy, ril, rih = np.empty((N1, k)), np.empty((N, nlo)), np.empty((N, nhi))
-    Phi_y, Phi_u = np.empty((N1, p, p)), np.empty((N, m))
+    Phi_u = np.empty((N, m))
     PyS, Pu = np.empty((p, p, N1)), np.empty((N, m))
     Ld, Ms = np.zeros((max(N, 1), r, r)), np.zeros((max(N, 1), r, r))
     rc0, rc1, rc2 = np.empty((N1, k)), np.empty((N, nlo)), np.empty((N, nhi))
@@ -95,12 +95,12 @@ def solve(Y0, Y1, U, e, gn, gc, gv, h, Q, qnz, q, rho, select, lo_i, lo_v, hi_i,
         if best_it > 0 and _degraded(res_p, tol):
             break
         if not factor(Y0, Y1, U, gn, gc, gv, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, reg,
-                      select, Phi_y, Phi_u, PyS, Pu, Ld, Ms):
+                      select, Phi_u, PyS, Pu, Ld, Ms):
             break
         refine = _refinements(mu)
         # predictor (affine scaling), then Mehrotra's corrector
         products(z0, l0, z1, l1, z2, l2, rc0, rc1, rc2)
-        direction(Y0, Y1, U, gn, gc, gv, Phi_y, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i,
+        direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i,
                   rdy, rdu, re, riy, ril, rih, z0, l0, z1, l1, z2, l2, rc0, rc1, rc2, refine,
                   ay, au, an, az0, al0, az1, al1, az2, al2)
         a_aff = max_step(z0, l0, z1, l1, z2, l2, az0, al0, az1, al1, az2, al2)
@@ -108,7 +108,7 @@ def solve(Y0, Y1, U, e, gn, gc, gv, h, Q, qnz, q, rho, select, lo_i, lo_v, hi_i,
                                                 az2, al2, a_aff), mu)
         corrector_rhs(z0, l0, z1, l1, z2, l2, az0, al0, az1, al1, az2, al2, sigma * mu,
                       rc0, rc1, rc2)
-        direction(Y0, Y1, U, gn, gc, gv, Phi_y, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i,
+        direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i,
                   rdy, rdu, re, riy, ril, rih, z0, l0, z1, l1, z2, l2, rc0, rc1, rc2, refine,
                   dy, du, dn, dz0, dl0, dz1, dl1, dz2, dl2)
         take_step(0.995 * max_step(z0, l0, z1, l1, z2, l2, dz0, dl0, dz1, dl1, dz2, dl2),
@@ -199,7 +199,7 @@ def _dynamics_rows(Y0, Y1, U, select, y, u, e, sign, out):  # pragma: no cover -
 
 
 @_jit
-def direction(Y0, Y1, U, gn, gc, gv, Phi_y, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i, rdy,
+def direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i, rdy,
               rdu, re, riy, ril, rih, z0, l0, z1, l1, z2, l2, rc0, rc1, rc2, refine,
               dy, du, dnu, dz0, dl0, dz1, dl1, dz2, dl2):  # pragma: no cover - compiled
     """Newton direction for the complementarity right-hand sides ``rc*`` (``G`` by its
@@ -229,11 +229,22 @@ def direction(Y0, Y1, U, gn, gc, gv, Phi_y, Phi_u, PyS, Pu, Ld, Ms, select, lo_i
         cu = np.empty((N, m))
         cn = np.empty((N, r))
         for _ in range(refine):
-            for t in range(N1):
+            for t in range(N1):  # Phi_t dy_t = Q_t dy_t + G^T D_t G dy_t, D_t = l0_t / z0_t
                 for i in range(p):
                     s = hy[t, i]
-                    for j in range(p):
-                        s += Phi_y[t, i, j] * dy[t, j]
+                    if qnz[t]:
+                        for j in range(p):
+                            s += Q[t, i, j] * dy[t, j]
+                    ry[t, i] = s
+                for a in range(k):
+                    c = 0.0
+                    for b in range(gn[a]):
+                        c += gv[a, b] * dy[t, gc[a, b]]
+                    c *= l0[t, a] / z0[t, a]
+                    for b in range(gn[a]):
+                        ry[t, gc[a, b]] += c * gv[a, b]
+                for i in range(p):
+                    s = ry[t, i]
                     if t < N:
                         for a in range(r):
                             s += dnu[t, a] * Y0[a, i]
@@ -278,7 +289,7 @@ def direction(Y0, Y1, U, gn, gc, gv, Phi_y, Phi_u, PyS, Pu, Ld, Ms, select, lo_i
 def _max_step_part(v, dv, a):  # pragma: no cover - compiled
     for t in range(v.shape[0]):
         for j in range(v.shape[1]):
-            if dv[t, j] < 0.0:
+            if dv[t, j] < 0.0 and v[t, j] + a * dv[t, j] < 0.0:  # the step a is too long
                 b = -v[t, j] / dv[t, j]
                 if b < a:
                     a = b

@@ -746,23 +746,26 @@ def _drift_bound(prob: Problem) -> int | None:
 
 
 def _rests(prob: Problem) -> bool:
-    """Whether an admissible equilibrium lies in the region (one small LP with HiGHS).
+    """Whether an admissible equilibrium lies in the region (one small QP with DAQP).
 
     A state ``x = A x + B u + c`` of the region under an input within the bounds is a
-    window of every length, so the longest window then reaches any ``max_steps``.  The LP
-    answers to its tolerance only: it is a hint, and the search confirms it with a verified
-    trajectory.
+    window of every length, so the longest window then reaches any ``max_steps``.  The QP
+    (the equilibrium nearest ``(x_ref, 0)``, the dynamics as rows with equal bounds)
+    answers to its tolerance only: it is a hint, and the search confirms it with a
+    verified trajectory.
     """
     sys_ = prob.system
     nx, nu = sys_.nx, sys_.nu
+    k = prob.Fn.shape[0]
     assert sys_.c is not None
-    rows = np.block([[sys_.A - np.eye(nx), sys_.B], [prob.Fn, np.zeros((prob.Fn.shape[0], nu))]])
-    lower = np.concatenate([-sys_.c, np.full(prob.Fn.shape[0], -np.inf)])
-    upper = np.concatenate([-sys_.c, prob.gn])
-    res = solve_lp(np.zeros(nx + nu), rows, lower, upper,
-                   np.concatenate([np.full(nx, -np.inf), prob.u_lo]),
-                   np.concatenate([np.full(nx, np.inf), prob.u_hi]))
-    return res.status == "optimal"
+    rows = np.block([[sys_.A - np.eye(nx), sys_.B], [prob.Fn, np.zeros((k, nu))]])
+    upper = np.concatenate([np.full(nx, _BIG), np.minimum(prob.u_hi, _BIG), -sys_.c, prob.gn])
+    lower = np.concatenate([np.full(nx, -_BIG), np.maximum(prob.u_lo, -_BIG), -sys_.c,
+                            np.full(k, -_BIG)])
+    cost = np.concatenate([-prob.x_ref, np.zeros(nu)])
+    flag, _, _ = solve_rows(np.eye(nx + nu), cost, rows, upper, lower, 1e-11,
+                            {"eps_prox": 0.0})
+    return flag in (1, 2)
 
 
 def _dense_probe(prob: Problem, ws: _Workspace, n: int, tol: float, warm: _Warm | None,
