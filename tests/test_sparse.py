@@ -201,9 +201,53 @@ def test_long_probe_goes_to_max_steps_when_the_doubling_would_reach_it_next():
     assert banded.steps == dense.steps == 80
     assert banded.objective == pytest.approx(dense.objective, rel=1e-6)
     free = solve("banded", synthesis.most_robust, system, region, lo, hi, 200)
-    assert [n for n, _ in free.probes] == [1, 2, 4, 8, 16, 32, 64, 200]
+    # with the full bounds an admissible equilibrium lies in the box: one solve at 200
+    assert [n for n, _ in free.probes] == [200]
     assert free.steps == 200 and free.reached_max_steps
     check(free, system, region, lo, hi)
+
+
+def drifting(box_lo):
+    """3 states: x1+ = 1.05 x1 + 0.1 u - 0.2 (equilibria x1 in [2, 6] for |u| <= 1), two
+    stable states; the region is ``box_lo <= x1 <= box_lo + 1.5``, ``|x2|, |x3| <= 1``."""
+    A = np.diag([1.05, 0.5, 0.8])
+    B = np.array([[0.1], [0.3], [-0.2]])
+    c = np.array([-0.2, 0.0, 0.0])
+    region = Polytope.from_box([box_lo, -1.0, -1.0], [box_lo + 1.5, 1.0, 1.0])
+    return AffineSystem(A, B, c), region, -np.ones(1), np.ones(1)
+
+
+@pytest.mark.parametrize(("box_lo", "rests"), [(1.5, True), (-1.0, False), (4.6, True),
+                                               (6.1, False)])
+def test_an_admissible_equilibrium_sends_the_search_to_max_steps_at_once(box_lo, rests):
+    """Every length is feasible exactly when an admissible equilibrium lies in the region
+    (the mean of a long window is one, to within its width over its length); then the
+    long search is one Problem-3 solve at max_steps, else it doubles as before."""
+    system, region, lo, hi = drifting(box_lo)
+    res = synthesis.most_robust(system, region, lo, hi, 250)  # 3 + 250 variables: banded
+    check(res, system, region, lo, hi)
+    if rests:
+        assert res.probes == ((250, True),) and res.reached_max_steps
+        assert res.solver == "ipm"
+        status, ref = cvx_min_norm(system, region, lo, hi, 250)
+        assert status == "optimal" and res.objective == pytest.approx(ref, rel=1e-6)
+        p3 = synthesis.min_norm_trajectory(system, region, lo, hi, 250)
+        assert p3.objective == pytest.approx(res.objective, rel=1e-9) and p3.solver == "ipm"
+    else:  # a short window, where the dense formulation is reliable
+        dense = solve("dense", synthesis.most_robust, system, region, lo, hi, 250)
+        assert res.steps == dense.steps < 250
+        assert res.objective == pytest.approx(dense.objective, rel=1e-6, abs=1e-9)
+        assert res.probes[0] == (1, True) and 250 not in [n for n, _ in res.probes]
+
+
+def test_the_equilibrium_shortcut_on_box_systems_matches_cvxpy():
+    for n, m, N in ((4, 2, 150), (8, 1, 220)):
+        system, region, lo, hi = box_system(n, m, seed=n + m)
+        res = synthesis.most_robust(system, region, lo, hi, N)
+        assert res.probes == ((N, True),) and res.steps == N
+        check(res, system, region, lo, hi)
+        status, ref = cvx_min_norm(system, region, lo, hi, N)
+        assert status == "optimal" and res.objective == pytest.approx(ref, rel=1e-6)
 
 
 # --------------------------------------------------------------------------- the solver

@@ -166,3 +166,47 @@ def test_bad_solver_arguments_are_refused(kwargs):
         sparse.solve_stages(good, **kwargs)
     with pytest.raises(ConfigError, match="StageProblem"):
         sparse.solve_stages("not a problem")
+
+
+@pytest.mark.parametrize(("kind", "seed"), [("min_norm", 0), ("min_norm", 1), ("elastic", 2),
+                                            ("precise", 3)])
+def test_dynamics_rows_premultiplied_give_the_same_solution(kind, seed):
+    """``T Y1 y_{t+1} + T Y0 y_t + T U u_t = T e`` is the same QP for an invertible ``T``.
+
+    ``Y1 = T [I 0]`` no longer selects, so the compiled engine takes its general products
+    (``Y1`` multiplied, not read off); it must give the answer of the selecting form, and
+    so must the numpy engine.
+    """
+    rng = np.random.default_rng(seed)
+    system, region, lo, hi = box_system(int(rng.integers(2, 6)), int(rng.integers(1, 3)), seed)
+    P, y0 = stage_problem(kind, system, region, lo, hi, int(rng.integers(5, 60)))
+    r = P.Y0.shape[0]
+    T = np.eye(r) + 0.3 * rng.normal(size=(r, r))
+    Pt = dataclasses.replace(P, Y0=T @ P.Y0, Y1=T @ P.Y1, U=T @ P.U, e=T @ P.e)
+    ref = sparse.solve_stages(P, y_start=y0, engine="numba")
+    general = sparse.solve_stages(Pt, y_start=y0, engine="numba")
+    numpy = sparse.solve_stages(Pt, y_start=y0, engine="numpy")
+    assert ref.converged and general.converged
+    assert primal_violation(Pt, general) <= 1e-8
+    assert objective(Pt, general) == pytest.approx(objective(P, ref), rel=1e-7, abs=1e-9)
+    if numpy.converged:
+        assert objective(Pt, general) == pytest.approx(objective(Pt, numpy), rel=1e-7,
+                                                       abs=1e-9)
+    if kind == "min_norm":
+        np.testing.assert_allclose(general.u, ref.u, atol=1e-5 * (1 + np.max(np.abs(ref.u))))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_long_horizons_agree_between_engines_and_with_cvxpy(seed):
+    """Problem 3 over 150-250 stages (several blocks of stages), 2-8 states, 1-3 inputs."""
+    rng = np.random.default_rng(50 + seed)
+    n, m = int(rng.integers(2, 9)), int(rng.integers(1, 4))
+    system, region, lo, hi = box_system(n, m, seed)
+    P, y0 = stage_problem("min_norm", system, region, lo, hi, int(rng.integers(150, 251)))
+    a = sparse.solve_stages(P, y_start=y0, engine="numpy")
+    b = sparse.solve_stages(P, y_start=y0, engine="numba")
+    assert b.converged and primal_violation(P, b) <= 1e-8
+    assert objective(P, b) == pytest.approx(cvx_stage(P), rel=1e-6, abs=1e-7)
+    if a.converged:
+        assert objective(P, b) == pytest.approx(objective(P, a), rel=1e-7, abs=1e-9)
+        assert abs(b.iterations - a.iterations) <= 3

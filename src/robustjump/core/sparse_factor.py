@@ -239,7 +239,7 @@ def _schur_blocks(Y0, Y1, U, Pu, PyS, select, Sd, Ss):  # pragma: no cover - com
             t = c0 + s
             for i in range(r):
                 for j in range(r):
-                    Ss[t, i, j] = S[i, j, s]
+                    Ss[t, j, i] = S[i, j, s]
 
 
 @_jit
@@ -261,7 +261,7 @@ def _schur_blocks_select(Y0, U, Pu, PyS, Sd, Ss):  # pragma: no cover - compiled
                 Sd[t, i, j] = s
             if t > 0:
                 for j in range(r):
-                    Ss[t, i, j] = W[i, j, t]
+                    Ss[t, j, i] = W[i, j, t]
 
 
 @_jit
@@ -293,25 +293,26 @@ def factor(Y0, Y1, U, gn, gc, gv, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, re
         return True
     _schur_blocks(Y0, Y1, U, Pu, PyS, select, Ld, Ms)
     # the block Cholesky recursion: M_t = S_{t,t-1} L_{t-1}^{-T}, L_t L_t^T = S_tt - M_t M_t^T;
-    # Ld[t] is overwritten with L_t^{-1} (lower triangular), so that the solves are products
+    # Ms[t] holds S_{t,t-1}^T, then M_t^T (rows contiguous for the products below), and Ld[t]
+    # is overwritten with L_t^{-1} (lower triangular), so that the solves are products
     row = np.empty(r)
     Lt = np.empty((r, r))
     for t in range(N):
         if t > 0:
-            for i in range(r):
-                for j in range(r):  # row <- L_{t-1}^{-1} S_{t,t-1}[i]
-                    s = 0.0
-                    for a in range(j + 1):
-                        s += Ld[t - 1, j, a] * Ms[t, i, a]
-                    row[j] = s
-                for j in range(r):
-                    Ms[t, i, j] = row[j]
-            for i in range(r):
-                for j in range(i + 1):
-                    s = 0.0
-                    for a in range(r):
-                        s += Ms[t, i, a] * Ms[t, j, a]
-                    Ld[t, i, j] -= s
+            for j in range(r - 1, -1, -1):  # row j of M_t^T = L_{t-1}^{-1}[j] S_{t,t-1}^T
+                for i in range(r):
+                    row[i] = 0.0
+                for a in range(j + 1):
+                    c = Ld[t - 1, j, a]
+                    for i in range(r):
+                        row[i] += c * Ms[t, a, i]
+                for i in range(r):
+                    Ms[t, j, i] = row[i]
+            for a in range(r):  # S_tt -= M_t M_t^T (both triangles)
+                for i in range(r):
+                    c = Ms[t, a, i]
+                    for j in range(r):
+                        Ld[t, i, j] -= c * Ms[t, a, j]
         if not _chol(Ld[t], Lt):
             return False
         _lower_inverse(Lt, Ld[t])
@@ -369,10 +370,12 @@ def reduced_solve(Y0, Y1, U, PyS, Pu, Ld, Ms, select, hy, hu, he, dy, du,
     for t in range(N):  # dnu_t <- L_t^{-1} (dnu_t - M_t dnu_{t-1})
         for i in range(r):
             s = dnu[t, i]
-            if t > 0:
-                for a in range(r):
-                    s -= Ms[t, i, a] * dnu[t - 1, a]
             v[i] = s
+        if t > 0:
+            for a in range(r):
+                c = dnu[t - 1, a]
+                for i in range(r):
+                    v[i] -= Ms[t, a, i] * c
         for i in range(r):
             s = 0.0
             for a in range(i + 1):
@@ -382,15 +385,17 @@ def reduced_solve(Y0, Y1, U, PyS, Pu, Ld, Ms, select, hy, hu, he, dy, du,
         for i in range(r):
             v[i] = dnu[t, i]
         if t < N - 1:
-            for a in range(r):
-                c = dnu[t + 1, a]
-                for i in range(r):
-                    v[i] -= Ms[t + 1, a, i] * c
+            for i in range(r):
+                s = v[i]
+                for a in range(r):
+                    s -= Ms[t + 1, i, a] * dnu[t + 1, a]
+                v[i] = s
         for i in range(r):
-            s = 0.0
-            for a in range(i, r):
-                s += Ld[t, a, i] * v[a]
-            dnu[t, i] = s
+            dnu[t, i] = 0.0
+        for a in range(r):
+            c = v[a]
+            for i in range(a + 1):
+                dnu[t, i] += Ld[t, a, i] * c
     # E^T dnu, stage-innermost; dy = -(py + Py E^T dnu)
     ns = np.empty((r, N))
     for t in range(N):

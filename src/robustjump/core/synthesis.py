@@ -576,29 +576,31 @@ def _ipm_probe(prob: Problem, n: int, u_lo: FloatArray, u_hi: FloatArray, tol: f
     return False, None
 
 
-def _ipm_min_norm(prob: Problem, n: int, tol: float, max_iter: int = 80) -> FloatArray | None:
+def _ipm_min_norm(prob: Problem, n: int, tol: float, max_iter: int = 80,
+                  ) -> tuple[FloatArray, _Trajectory] | None:
     """Problem 3 at a feasible length n by the banded interior-point method (None: failed).
 
-    The answer is re-simulated from ``(x0, u)``; through unstable dynamics the solver's
-    rounding can grow into a violation above ``tol``, and then the region is tightened by
-    twice that violation and the problem solved once more.  ``max_iter`` limits each solve.
+    The answer ``z`` is returned with its re-simulation from ``(x0, u)``; through unstable
+    dynamics the solver's rounding can grow into a violation above ``tol``, and then the
+    region is tightened by twice that violation and the problem solved once more.
+    ``max_iter`` limits each solve.
     """
     sys_ = prob.system
     assert sys_.c is not None
     margin = 0.0
-    z: FloatArray | None = None
+    found: tuple[FloatArray, _Trajectory] | None = None
     for _ in range(2):
         P = min_norm_stages(sys_.A, sys_.B, sys_.c, prob.Fn, prob.gn - margin, prob.u_lo,
                             prob.u_hi, n)
         sol = solve_stages(P, y_start=np.tile(prob.x_ref, (n + 1, 1)), max_iter=max_iter)
         if not sol.converged:
-            return z
+            return found
         z = _flat(sol.y[0], sol.u)
-        residual = _trajectory(prob, z, n).residual
-        if residual <= tol:
-            return z
-        margin = 2.0 * residual
-    return z
+        found = z, _trajectory(prob, z, n)
+        if found[1].residual <= tol:
+            return found
+        margin = 2.0 * found[1].residual
+    return found
 
 
 @dataclass(frozen=True)
@@ -626,9 +628,10 @@ def _trajectory(prob: Problem, z: FloatArray, n: int, region: Polytope | None = 
 
 
 def _verified(prob: Problem, ws: _Workspace, n: int, z: FloatArray, solver: str, tol: float,
-              ) -> tuple[_Trajectory, str]:
-    """Re-simulate a Problem-3 answer; re-solve with HiGHS if it violates ``tol``."""
-    traj = _trajectory(prob, z, n)
+              traj: _Trajectory | None = None) -> tuple[_Trajectory, str]:
+    """Re-simulate a Problem-3 answer (unless ``traj`` is its re-simulation); re-solve with
+    DAQP or HiGHS if it violates ``tol``."""
+    traj = _trajectory(prob, z, n) if traj is None else traj
     if traj.residual > tol and solver == "ipm":
         status, z2, _ = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol)
         if status == "optimal":
@@ -676,11 +679,13 @@ def _min_norm(prob: Problem, ws: _Workspace, n: int, tol: float, known_feasible:
         center, _ = prob.region.chebyshev_center()
         return "optimal", _trajectory(prob, center, 0), "highs"
     if not _dense(prob, n):
-        if not known_feasible and not _feasible(prob, ws, n, tol):
+        # an admissible equilibrium in the region makes every length feasible (a hint: the
+        # dense path below decides when the banded solve does not verify)
+        if not known_feasible and not _rests(prob) and not _feasible(prob, ws, n, tol):
             return "infeasible", None, "ipm"
-        z = _ipm_min_norm(prob, n, tol)
-        if z is not None:
-            traj, solver = _verified(prob, ws, n, z, "ipm", tol)
+        found = _ipm_min_norm(prob, n, tol)
+        if found is not None:
+            traj, solver = _verified(prob, ws, n, found[0], "ipm", tol, found[1])
             return "optimal", traj, solver
         start = warm = None  # the dense path below is the fallback
     status, z, _ = _qp_daqp(ws, n, prob.u_lo, prob.u_hi, 1e-2 * tol, start=start, warm=warm)
@@ -799,7 +804,8 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
     lo, hi = 0, max_steps + 1  # lo feasible; hi infeasible, or max_steps + 1 (not needed)
     z_lo: FloatArray | None = None
     warm: _Warm | None = None  # answer and active rows of the dense probe at lo
-    z_final: FloatArray | None = None  # Problem 3's answer at lo, when already solved
+    # Problem 3's answer at lo and its re-simulation, when already solved
+    z_final: tuple[FloatArray, _Trajectory] | None = None
     top: int | None = None  # upper end of the current bracket (tentative while > hi - 1)
     pending: int | None = None
     if hint is not None and max_steps > 0:
@@ -824,15 +830,15 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
                 # ends the search)
                 n = max_steps
         out: _Warm | None = None
-        solved = None  # Problem 3's verified answer at n, when the probe gave it
+        solved: tuple[FloatArray, _Trajectory] | None = None  # Problem 3's answer at n
         if _dense(prob, n):
             ok, z, out = _dense_probe(prob, ws, n, tol, warm)
         else:  # long horizon: the banded elastic probe, Problem 3 once at the end
             if n == max_steps:  # Problem 3 first: its verified answer would end the search
                 solved = _ipm_min_norm(prob, n, tol, _IPM_FIRST_ITERATIONS)
-                if solved is not None and _trajectory(prob, solved, n).residual > tol:
+                if solved is not None and solved[1].residual > tol:
                     solved = None
-            verdict, z = (True, solved) if solved is not None else _ipm_probe(
+            verdict, z = (True, solved[0]) if solved is not None else _ipm_probe(
                 prob, n, prob.u_lo, prob.u_hi, tol)
             if verdict is None:  # not converged: the dense formulation decides
                 ok, z, out = _dense_probe(prob, ws, n, tol, None)
@@ -850,7 +856,7 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
     if lo == 0:
         return 0, None, "none", probes
     if z_final is not None:
-        verified, solver = _verified(prob, ws, lo, z_final, "ipm", tol)
+        verified, solver = _verified(prob, ws, lo, z_final[0], "ipm", tol, z_final[1])
         return lo, verified, solver, probes
     _, traj, solver = _min_norm(prob, ws, lo, tol, known_feasible=True, start=z_lo, warm=warm)
     return lo, traj, solver, probes
