@@ -69,8 +69,9 @@ _BLOCK = 64
 
 
 @_jit
-def _stage_inverses(gn, gc, gv, Q, l0, z0, reg, PyS):  # pragma: no cover - compiled
-    """The inverse ``PyS[:, :, t]`` of ``Phi_t = Q_t + G^T diag(l0_t / z0_t) G``.
+def _stage_inverses(gn, gc, gv, Q, l0, rz0, reg, PyS):  # pragma: no cover - compiled
+    """The inverse ``PyS[:, :, t]`` of ``Phi_t = Q_t + G^T diag(l0_t rz0_t) G`` (``rz0`` the
+    reciprocals of the slacks ``z0``).
 
     The inverse is that of the Jacobi-scaled matrix (unit diagonal), for accuracy.  Blocks
     of stages are held stage-innermost (``[i, j, s]``), so that every loop over a block
@@ -90,7 +91,7 @@ def _stage_inverses(gn, gc, gv, Q, l0, z0, reg, PyS):  # pragma: no cover - comp
         nc = min(B, N1 - c0)
         for a in range(k):
             for s in range(nc):
-                d[a, s] = l0[c0 + s, a] / z0[c0 + s, a]
+                d[a, s] = l0[c0 + s, a] * rz0[c0 + s, a]
         for i in range(p):
             for j in range(i, p):
                 for s in range(nc):
@@ -265,12 +266,13 @@ def _schur_blocks_select(Y0, U, Pu, PyS, Sd, Ss):  # pragma: no cover - compiled
 
 
 @_jit
-def factor(Y0, Y1, U, gn, gc, gv, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, reg, select,
+def factor(Y0, Y1, U, gn, gc, gv, Q, rho, lo_i, hi_i, rz0, l0, rz1, l1, rz2, l2, reg, select,
            Phi_u, PyS, Pu, Ld, Ms):  # pragma: no cover - compiled
     """Inverses of the stage Hessians and the block Cholesky factor of the Schur complement.
 
     ``select``: ``Y1`` is ``[I 0]`` (it selects the first ``r`` entries of ``y``), so its
-    products are read off instead of multiplied; ``G`` is passed by its nonzeros (as in
+    products are read off instead of multiplied; ``rz*`` are the reciprocals of the slacks
+    and ``G`` is passed by its nonzeros (as in
     :func:`robustjump.core.sparse_kernel.residuals`).  The stage inverses ``PyS`` are stored
     stage-innermost (shape ``(p, p, N + 1)``), and ``Ld[t]`` holds ``L_t^{-1}``.  Returns
     False when a stage matrix or the Schur complement is not positive definite
@@ -278,15 +280,15 @@ def factor(Y0, Y1, U, gn, gc, gv, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, re
     """
     N = Q.shape[0] - 1
     r, m = Y0.shape[0], U.shape[1]
-    if not _stage_inverses(gn, gc, gv, Q, l0, z0, reg, PyS):
+    if not _stage_inverses(gn, gc, gv, Q, l0, rz0, reg, PyS):
         return False
     for t in range(N):
         for j in range(m):
             Phi_u[t, j] = rho
         for a in range(lo_i.shape[0]):
-            Phi_u[t, lo_i[a]] += l1[t, a] / z1[t, a]
+            Phi_u[t, lo_i[a]] += l1[t, a] * rz1[t, a]
         for a in range(hi_i.shape[0]):
-            Phi_u[t, hi_i[a]] += l2[t, a] / z2[t, a]
+            Phi_u[t, hi_i[a]] += l2[t, a] * rz2[t, a]
         for j in range(m):
             Pu[t, j] = 1.0 / (Phi_u[t, j] + reg)
     if N == 0:

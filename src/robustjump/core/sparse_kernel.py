@@ -64,6 +64,7 @@ def solve(Y0, Y1, U, e, gn, gc, gv, h, Q, qnz, q, rho, select, lo_i, lo_v, hi_i,
     PyS, Pu = np.empty((p, p, N1)), np.empty((N, m))
     Ld, Ms = np.zeros((max(N, 1), r, r)), np.zeros((max(N, 1), r, r))
     rc0, rc1, rc2 = np.empty((N1, k)), np.empty((N, nlo)), np.empty((N, nhi))
+    rz0, rz1, rz2 = np.empty((N1, k)), np.empty((N, nlo)), np.empty((N, nhi))  # 1 / z
     ay, au, an = np.empty((N1, p)), np.empty((N, m)), np.empty((N, r))
     az0, al0, az1, al1 = np.empty((N1, k)), np.empty((N1, k)), np.empty((N, nlo)), np.empty(
         (N, nlo))
@@ -94,14 +95,17 @@ def solve(Y0, Y1, U, e, gn, gc, gv, h, Q, qnz, q, rho, select, lo_i, lo_v, hi_i,
             break
         if best_it > 0 and _degraded(res_p, tol):
             break
-        if not factor(Y0, Y1, U, gn, gc, gv, Q, rho, lo_i, hi_i, z0, l0, z1, l1, z2, l2, reg,
-                      select, Phi_u, PyS, Pu, Ld, Ms):
+        _reciprocal(z0, rz0)
+        _reciprocal(z1, rz1)
+        _reciprocal(z2, rz2)
+        if not factor(Y0, Y1, U, gn, gc, gv, Q, rho, lo_i, hi_i, rz0, l0, rz1, l1, rz2, l2,
+                      reg, select, Phi_u, PyS, Pu, Ld, Ms):
             break
         refine = _refinements(mu)
         # predictor (affine scaling), then Mehrotra's corrector
         products(z0, l0, z1, l1, z2, l2, rc0, rc1, rc2)
         direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i,
-                  rdy, rdu, re, riy, ril, rih, z0, l0, z1, l1, z2, l2, rc0, rc1, rc2, refine,
+                  rdy, rdu, re, riy, ril, rih, rz0, l0, rz1, l1, rz2, l2, rc0, rc1, rc2, refine,
                   ay, au, an, az0, al0, az1, al1, az2, al2)
         a_aff = max_step(z0, l0, z1, l1, z2, l2, az0, al0, az1, al1, az2, al2)
         sigma = _centring(trial_complementarity(z0, l0, z1, l1, z2, l2, az0, al0, az1, al1,
@@ -109,7 +113,7 @@ def solve(Y0, Y1, U, e, gn, gc, gv, h, Q, qnz, q, rho, select, lo_i, lo_v, hi_i,
         corrector_rhs(z0, l0, z1, l1, z2, l2, az0, al0, az1, al1, az2, al2, sigma * mu,
                       rc0, rc1, rc2)
         direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i,
-                  rdy, rdu, re, riy, ril, rih, z0, l0, z1, l1, z2, l2, rc0, rc1, rc2, refine,
+                  rdy, rdu, re, riy, ril, rih, rz0, l0, rz1, l1, rz2, l2, rc0, rc1, rc2, refine,
                   dy, du, dn, dz0, dl0, dz1, dl1, dz2, dl2)
         take_step(0.995 * max_step(z0, l0, z1, l1, z2, l2, dz0, dl0, dz1, dl1, dz2, dl2),
                   y, u, nu, z0, l0, z1, l1, z2, l2, dy, du, dn, dz0, dl0, dz1, dl1, dz2, dl2)
@@ -200,10 +204,10 @@ def _dynamics_rows(Y0, Y1, U, select, y, u, e, sign, out):  # pragma: no cover -
 
 @_jit
 def direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i, rdy,
-              rdu, re, riy, ril, rih, z0, l0, z1, l1, z2, l2, rc0, rc1, rc2, refine,
+              rdu, re, riy, ril, rih, rz0, l0, rz1, l1, rz2, l2, rc0, rc1, rc2, refine,
               dy, du, dnu, dz0, dl0, dz1, dl1, dz2, dl2):  # pragma: no cover - compiled
     """Newton direction for the complementarity right-hand sides ``rc*`` (``G`` by its
-    nonzeros, as in :func:`residuals`)."""
+    nonzeros, as in :func:`residuals`; ``rz*`` are the reciprocals of the slacks)."""
     N1, p = dy.shape[0], dy.shape[1]
     N = N1 - 1
     r, m, k = Y0.shape[0], U.shape[1], gn.shape[0]
@@ -211,15 +215,15 @@ def direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_
     hy = rdy.copy()
     for t in range(N1):
         for a in range(k):
-            w = (l0[t, a] * riy[t, a] - rc0[t, a]) / z0[t, a]
+            w = (l0[t, a] * riy[t, a] - rc0[t, a]) * rz0[t, a]
             for b in range(gn[a]):
                 hy[t, gc[a, b]] += w * gv[a, b]
     hu = rdu.copy()
     for t in range(N):
         for a in range(nlo):
-            hu[t, lo_i[a]] -= (l1[t, a] * ril[t, a] - rc1[t, a]) / z1[t, a]
+            hu[t, lo_i[a]] -= (l1[t, a] * ril[t, a] - rc1[t, a]) * rz1[t, a]
         for a in range(nhi):
-            hu[t, hi_i[a]] += (l2[t, a] * rih[t, a] - rc2[t, a]) / z2[t, a]
+            hu[t, hi_i[a]] += (l2[t, a] * rih[t, a] - rc2[t, a]) * rz2[t, a]
     reduced_solve(Y0, Y1, U, PyS, Pu, Ld, Ms, select, hy, hu, re, dy, du, dnu)
     if refine > 0:
         ry = np.empty((N1, p))
@@ -229,7 +233,7 @@ def direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_
         cu = np.empty((N, m))
         cn = np.empty((N, r))
         for _ in range(refine):
-            for t in range(N1):  # Phi_t dy_t = Q_t dy_t + G^T D_t G dy_t, D_t = l0_t / z0_t
+            for t in range(N1):  # Phi_t dy_t = Q_t dy_t + G^T D_t G dy_t, D_t = l0_t rz0_t
                 for i in range(p):
                     s = hy[t, i]
                     if qnz[t]:
@@ -240,7 +244,7 @@ def direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_
                     c = 0.0
                     for b in range(gn[a]):
                         c += gv[a, b] * dy[t, gc[a, b]]
-                    c *= l0[t, a] / z0[t, a]
+                    c *= l0[t, a] * rz0[t, a]
                     for b in range(gn[a]):
                         ry[t, gc[a, b]] += c * gv[a, b]
                 for i in range(p):
@@ -273,16 +277,16 @@ def direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_
             for b in range(gn[a]):
                 c += gv[a, b] * dy[t, gc[a, b]]
             dz0[t, a] = -riy[t, a] - c
-            dl0[t, a] = (l0[t, a] * (riy[t, a] + c) - rc0[t, a]) / z0[t, a]
+            dl0[t, a] = (l0[t, a] * (riy[t, a] + c) - rc0[t, a]) * rz0[t, a]
     for t in range(N):
         for a in range(nlo):
             c = -du[t, lo_i[a]]
             dz1[t, a] = -ril[t, a] - c
-            dl1[t, a] = (l1[t, a] * (ril[t, a] + c) - rc1[t, a]) / z1[t, a]
+            dl1[t, a] = (l1[t, a] * (ril[t, a] + c) - rc1[t, a]) * rz1[t, a]
         for a in range(nhi):
             c = du[t, hi_i[a]]
             dz2[t, a] = -rih[t, a] - c
-            dl2[t, a] = (l2[t, a] * (rih[t, a] + c) - rc2[t, a]) / z2[t, a]
+            dl2[t, a] = (l2[t, a] * (rih[t, a] + c) - rc2[t, a]) * rz2[t, a]
 
 
 @_jit
@@ -398,6 +402,13 @@ def products(z0, l0, z1, l1, z2, l2, rc0, rc1, rc2):  # pragma: no cover - compi
     _product_part(z0, l0, rc0)
     _product_part(z1, l1, rc1)
     _product_part(z2, l2, rc2)
+
+
+@_jit
+def _reciprocal(z, out):  # pragma: no cover - compiled
+    for t in range(z.shape[0]):
+        for j in range(z.shape[1]):
+            out[t, j] = 1.0 / z[t, j]
 
 
 @_jit
