@@ -4,8 +4,8 @@ The compiled engine runs the iterations of the numpy engine of :mod:`robustjump.
 (Mehrotra's predictor-corrector from an infeasible start, the Jacobi-scaled inverse of each
 stage's Hessian, the block-tridiagonal Schur complement of the dynamics, refinement passes
 against the unregularised matrix once the duality measure is small, the same tolerances and
-the same choice of the returned iterate); the loop over the iterations stays in Python, and
-every loop over the stages runs here:
+the same choice of the returned iterate, the rules compiled from the numpy engine's own
+functions).  ``solve`` runs the whole loop over the iterations, on these kernels:
 
 * ``residuals`` and ``measures``: the rows of the optimality conditions and their
   scaled norms (the region rows ``G`` by their nonzeros, zero stage Hessians skipped);
@@ -16,8 +16,8 @@ every loop over the stages runs here:
 * ``max_step``, ``trial_complementarity``, ``corrector_rhs`` and ``take_step``: the step to
   the boundary, Mehrotra's centring measure and corrector, and the update of the iterate.
 
-So an iteration costs ``O(N r^3)`` flops and a few calls from Python, whatever ``N``.  Every
-function is cached on disk (``cache=True``), so a second process compiles nothing.
+So an iteration costs ``O(N r^3)`` flops and a solve one call from Python, whatever ``N``.
+Every function is cached on disk (``cache=True``), so a second process compiles nothing.
 """
 
 from __future__ import annotations

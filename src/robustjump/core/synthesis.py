@@ -48,7 +48,10 @@ with the states kept as variables, by the banded interior-point method of
 stage, an exact penalty of the strictly convex probe) decides feasibility, Problem 3 is
 solved once at the length found (at ``max_steps`` it is tried first: a converged, verified
 answer proves that length feasible and ends the search), Problem 5 carries gamma as a
-constant extra state.  Its
+constant extra state.  Windows of every length exist exactly when an admissible equilibrium
+lies in the region (the mean of a long window is one, to within the region's width over its
+length); a small QP looks for one first, and when it finds one the search starts at a long
+``max_steps`` (and a long Problem 3 skips its feasibility probe).  Its
 answers are re-simulated and checked like every other; when the method does not converge,
 or its answer misses the tolerance, the dense path decides (solver ``"daqp"``/``"highs"``).
 """
@@ -795,7 +798,8 @@ def _longest(prob: Problem, ws: _Workspace, max_steps: int, tol: float, hint: in
     probe) starts the search at 85 % of its value and brackets it; without a hint, or when
     the hint proves wrong, the search doubles upwards; a doubling that would reach a long
     (banded) ``max_steps`` at the next step goes there at once, where Problem 3 is tried
-    first.
+    first.  A long ``max_steps`` is tried first of all when an admissible equilibrium lies in
+    the region (:func:`_rests`).
     Then it bisects.  Every dense probe starts from the answer of the longest feasible probe
     so far and the rows active there, and Problem 3 is solved once, at the length found,
     from the last feasible probe.
