@@ -65,14 +65,11 @@ def solve(Y0, Y1, U, e, gn, gc, gv, h, Q, qnz, q, rho, select, lo_i, lo_v, hi_i,
     Ld, Ms = np.zeros((max(N, 1), r, r)), np.zeros((max(N, 1), r, r))
     rc0, rc1, rc2 = np.empty((N1, k)), np.empty((N, nlo)), np.empty((N, nhi))
     rz0, rz1, rz2 = np.empty((N1, k)), np.empty((N, nlo)), np.empty((N, nhi))  # 1 / z
-    ay, au, an = np.empty((N1, p)), np.empty((N, m)), np.empty((N, r))
-    az0, al0, az1, al1 = np.empty((N1, k)), np.empty((N1, k)), np.empty((N, nlo)), np.empty(
-        (N, nlo))
-    az2, al2 = np.empty((N, nhi)), np.empty((N, nhi))
-    dy, du, dn = np.empty((N1, p)), np.empty((N, m)), np.empty((N, r))
-    dz0, dl0, dz1, dl1 = np.empty((N1, k)), np.empty((N1, k)), np.empty((N, nlo)), np.empty(
-        (N, nlo))
-    dz2, dl2 = np.empty((N, nhi)), np.empty((N, nhi))
+    # the predictor's direction in [0], the corrector's in [1] (one call site each)
+    Dy, Du, Dn = np.empty((2, N1, p)), np.empty((2, N, m)), np.empty((2, N, r))
+    Dz0, Dl0 = np.empty((2, N1, k)), np.empty((2, N1, k))
+    Dz1, Dl1 = np.empty((2, N, nlo)), np.empty((2, N, nlo))
+    Dz2, Dl2 = np.empty((2, N, nhi)), np.empty((2, N, nhi))
     converged = False
     mu = np.inf
     it = 0
@@ -104,19 +101,21 @@ def solve(Y0, Y1, U, e, gn, gc, gv, h, Q, qnz, q, rho, select, lo_i, lo_v, hi_i,
         refine = _refinements(mu)
         # predictor (affine scaling), then Mehrotra's corrector
         products(z0, l0, z1, l1, z2, l2, rc0, rc1, rc2)
-        direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i,
-                  rdy, rdu, re, riy, ril, rih, rz0, l0, rz1, l1, rz2, l2, rc0, rc1, rc2, refine,
-                  ay, au, an, az0, al0, az1, al1, az2, al2)
-        a_aff = max_step(z0, l0, z1, l1, z2, l2, az0, al0, az1, al1, az2, al2)
-        sigma = _centring(trial_complementarity(z0, l0, z1, l1, z2, l2, az0, al0, az1, al1,
-                                                az2, al2, a_aff), mu)
-        corrector_rhs(z0, l0, z1, l1, z2, l2, az0, al0, az1, al1, az2, al2, sigma * mu,
-                      rc0, rc1, rc2)
-        direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_i, hi_i,
-                  rdy, rdu, re, riy, ril, rih, rz0, l0, rz1, l1, rz2, l2, rc0, rc1, rc2, refine,
-                  dy, du, dn, dz0, dl0, dz1, dl1, dz2, dl2)
-        take_step(0.995 * max_step(z0, l0, z1, l1, z2, l2, dz0, dl0, dz1, dl1, dz2, dl2),
-                  y, u, nu, z0, l0, z1, l1, z2, l2, dy, du, dn, dz0, dl0, dz1, dl1, dz2, dl2)
+        a = 1.0
+        for ph in range(2):
+            direction(Y0, Y1, U, gn, gc, gv, Q, qnz, Phi_u, PyS, Pu, Ld, Ms, select, lo_i,
+                      hi_i, rdy, rdu, re, riy, ril, rih, rz0, l0, rz1, l1, rz2, l2, rc0, rc1,
+                      rc2, refine, Dy[ph], Du[ph], Dn[ph], Dz0[ph], Dl0[ph], Dz1[ph], Dl1[ph],
+                      Dz2[ph], Dl2[ph])
+            a = max_step(z0, l0, z1, l1, z2, l2, Dz0[ph], Dl0[ph], Dz1[ph], Dl1[ph], Dz2[ph],
+                         Dl2[ph])
+            if ph == 0:
+                sigma = _centring(trial_complementarity(z0, l0, z1, l1, z2, l2, Dz0[0], Dl0[0],
+                                                        Dz1[0], Dl1[0], Dz2[0], Dl2[0], a), mu)
+                corrector_rhs(z0, l0, z1, l1, z2, l2, Dz0[0], Dl0[0], Dz1[0], Dl1[0], Dz2[0],
+                              Dl2[0], sigma * mu, rc0, rc1, rc2)
+        take_step(0.995 * a, y, u, nu, z0, l0, z1, l1, z2, l2, Dy[1], Du[1], Dn[1], Dz0[1],
+                  Dl0[1], Dz1[1], Dl1[1], Dz2[1], Dl2[1])
     return converged, it, mu, best_it, best_mu
 
 
