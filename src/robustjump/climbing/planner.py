@@ -381,7 +381,7 @@ def plan_swing_between(
     # spans start to target, so a start many turns away would make it as many turns wide;
     # the turns are given back in PlanResult.turns (the plan starts that far below start)
     wound = int(round((start[0] - target[0]) / _TWO_PI))
-    start = start - np.array([_TWO_PI * wound, 0.0])
+    start = checks.state(start - np.array([_TWO_PI * wound, 0.0]), 2, "start.state")
     if abs(start[1]) >= cfg.thetadot_limit:
         raise ConfigError(
             f"start.state thetadot {start[1]} lies outside planner.thetadot_limit = "
