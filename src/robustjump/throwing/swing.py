@@ -24,6 +24,21 @@ heavy ball) stayed at defects of 0.1 to 1 through all 300 iterations, at up to 3
 Abandoning them is a failed search, not a proof: ``patience = 0`` runs every collocation
 to its end.
 
+A collocation that satisfies the dynamics but ends too far from the goal for the polish
+(its rollout's scaled arrival error above 1e-2) is not the end of the search: when no
+horizon arrives, the torques of each such collocation within :data:`SHOOTING_START` of the
+goal are corrected by shooting (:func:`shooting_correction`): damped minimum-norm
+Gauss-Newton steps of *all* the torques on the RK4 rollout itself, those at a limit held
+there while the step pushes them outwards.  The collocation's Hermite-Simpson segments of
+``hold`` steps and its iterate, stopped by SLSQP's iteration limit, are only
+approximately the rollout, and over a long, fast swing the arm's open-loop sensitivity
+turns that approximation into an arrival error of 0.01 to 1, beyond the reach of the
+polish, which moves only the last torques.  The correction then arrives to the rounding
+error in a few iterations (measured: 12 of 12 collocations of a moving start, g = 12,
+with errors 0.009 to 0.3), and the polish and the adaptive re-simulation verify it as any
+other swing.  It runs only when no horizon arrived, so every swing found without it is
+unchanged.
+
 A horizon whose length cannot change the energy from the start's to the goal's under the
 torque limits (:func:`robustjump.throwing.energy.energy_reach`, with the arrival tolerance
 as slack) is not tried: no torques within the limits arrive there in that time, so the
@@ -53,7 +68,7 @@ from robustjump.throwing.energy import (
 )
 
 __all__ = ["Swing", "SwingNotFound", "smoothest_swing", "arrival_jacobian", "FEASIBLE_DEFECT",
-           "SWING_PATIENCE"]
+           "SWING_PATIENCE", "SHOOTING_START", "shooting_correction"]
 
 FloatArray = NDArray[np.float64]
 
@@ -63,6 +78,11 @@ FEASIBLE_DEFECT = 1e-2
 #: SLSQP iterations a collocation is given to satisfy the dynamics (the default of
 #: ``synthesis.swing_patience``).
 SWING_PATIENCE = 15
+#: Largest scaled arrival error (rad and 0.1 s times rad/s) of a collocation's rollout from
+#: which :func:`shooting_correction` is tried when no horizon arrives.
+SHOOTING_START = 1.0
+#: Scale of the arrival error: rad for the angles, 0.1 s times rad/s for the rates.
+_SCALE = np.array([1.0, 1.0, 10.0, 10.0])
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,7 +164,7 @@ def _collocation(arm: ThrowingArm, start: FloatArray, goal: FloatArray, K: int,
     lo, hi = input_bounds(arm)
     n, m = 4, 2
     h = hold * dt
-    scale = np.array([1.0, 1.0, 10.0, 10.0])
+    scale = _SCALE
     nu, ns = K * m, (K - 1) * n
 
     def split(z: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -272,6 +292,95 @@ def _polish_adaptive(arm: ThrowingArm, start: FloatArray, goal: FloatArray, u: F
     return u, err
 
 
+def shooting_correction(arm: ThrowingArm, start: ArrayLike, goal: ArrayLike, u: ArrayLike,
+                        dt: float, substeps: int = 4, iterations: int = 30
+                        ) -> tuple[FloatArray, float]:
+    """Torques near ``u`` whose RK4 rollout from ``start`` arrives at ``goal`` (module notes).
+
+    Each iteration linearises the arrival on the rollout (its exact sensitivities),
+    takes the minimum-norm change of the free torques that removes the scaled arrival
+    error, with the torques at a limit held where the step pushes them outwards, and
+    halves it until the error decreases (the torques clipped to the limits).  It stops at
+    an error of 1e-12, when no step decreases it (every torque held at a limit, or a
+    local minimum of the error), or after ``iterations``.
+
+    Parameters
+    ----------
+    arm : ThrowingArm
+    start, goal : array_like, shape (4,)
+    u : array_like, shape (N, 2)
+        Initial torques, N m (clipped to the limits).
+    dt : float
+        Control step, s.
+    substeps : int
+        RK4 steps per control step.
+    iterations : int
+        Gauss-Newton iterations at most.
+
+    Returns
+    -------
+    torque : ndarray, shape (N, 2)
+        Within the torque limits.
+    error : float
+        Largest scaled arrival error of its rollout (rad, 0.1 s times rad/s).
+    """
+    checks.instance(arm, "arm", ThrowingArm)
+    x0 = checks.state(start, arm.state_dim, "start")
+    xg = checks.state(goal, arm.state_dim, "goal")
+    u0 = checks.array(u, "u")
+    if u0.ndim != 2 or u0.shape[1] != arm.input_dim or u0.shape[0] < 1:
+        raise DimensionError(f"u must have shape (N, {arm.input_dim}) with N >= 1, "
+                             f"got {u0.shape}")
+    dt = checks.step_length(dt)
+    substeps = checks.integer(substeps, "substeps", 1, 10**4)
+    iterations = checks.integer(iterations, "iterations", 0, 10**4)
+    lo, hi = input_bounds(arm)
+    tq: FloatArray = np.clip(u0, lo, hi)
+    X, A, B = integrate.rollout(arm, x0, tq, dt, substeps, sensitivities=True)
+    r = (xg - X[-1]) / _SCALE
+    err = float(np.max(np.abs(r)))
+    for _ in range(iterations):
+        if not err >= 1e-12:  # arrived (or the rollout overflowed)
+            break
+        J = arrival_jacobian(A, B) / _SCALE[:, None]
+        push = (J.T @ r).reshape(tq.shape)  # the direction that decreases the error
+        free = ((tq > lo) | (push > 0)) & ((tq < hi) | (push < 0))
+        Jf = J * free.reshape(1, -1)
+        gram = Jf @ Jf.T
+        if not 0.0 < np.trace(gram) < np.inf:  # every torque held at a limit
+            break
+        step = Jf.T @ np.linalg.solve(gram + 1e-12 * np.trace(gram) * np.eye(4), r)
+        alpha = 1.0
+        while alpha >= 1.0 / 64:  # the trial's sensitivities serve the next iteration
+            un = np.clip(tq + alpha * step.reshape(tq.shape), lo, hi)
+            Xn, An, Bn = integrate.rollout(arm, x0, un, dt, substeps, sensitivities=True)
+            rn = (xg - Xn[-1]) / _SCALE
+            en = float(np.max(np.abs(rn)))
+            if en < err:
+                break
+            alpha *= 0.5
+        else:  # no step decreases the error
+            break
+        tq, err, A, B, r = un, en, An, Bn, rn
+    return tq, err
+
+
+def _verified(arm: ThrowingArm, x0: FloatArray, xg: FloatArray, u: FloatArray, dt: float,
+              substeps: int, tol: float) -> tuple[Swing | None, float]:
+    """The swing of torques ``u`` (N, 2) polished onto ``xg`` and verified by the adaptive
+    re-simulation, or None, and its last arrival error."""
+    u, err = _polish(arm, x0, xg, u, dt, substeps)
+    if err > tol:
+        return None, err
+    u, arr = _polish_adaptive(arm, x0, xg, u, dt, substeps, tol)
+    if arr > tol:
+        return None, arr
+    X = integrate.rollout(arm, x0, u, dt, substeps)
+    assert isinstance(X, np.ndarray)
+    return Swing(start=x0, torque=u, states=X, dt=dt, cost=float(np.sum(u**2) * dt),
+                 arrival_error=arr), arr
+
+
 def _energy_message(arm: ThrowingArm, x0: FloatArray, xg: FloatArray, goal_energy: float,
                     excluded: Sequence[EnergyReach]) -> str:
     """Why no swing of the lengths tried reaches ``xg``: the energies, J."""
@@ -348,6 +457,8 @@ def smoothest_swing(
     goal_energy = float(mechanical_energy(arm, xg))
     slack = energy_slack(arm, xg, max(ARRIVAL_ERROR, 100.0 * tol))
     excluded: list[EnergyReach] = []
+    # collocations within SHOOTING_START of the goal: (error, order, torques (N, 2))
+    near: list[tuple[float, int, FloatArray]] = []
     for i, T in enumerate([*horizons, *longer]):
         if i >= len(horizons):
             if best is not None:
@@ -362,22 +473,26 @@ def smoothest_swing(
         if stall:  # the dynamics were never satisfied: abandoned
             stalled += 1
             continue
+        u = np.repeat(uk, hold, axis=0)
+        if err <= SHOOTING_START:
+            near.append((err, len(near), u))
         if err > 1e-2:
             closest = min(closest, err)
             continue
-        u, err = _polish(arm, x0, xg, np.repeat(uk, hold, axis=0), dt, substeps)
-        if err > tol:
+        found, err = _verified(arm, x0, xg, u, dt, substeps, tol)
+        closest = min(closest, err)
+        if found is not None and (best is None or found.cost < best.cost):
+            best = found
+    if best is None:  # no collocation arrived: their torques corrected by shooting
+        for _, _, u in sorted(near, key=lambda c: c[:2]):
+            u, err = shooting_correction(arm, x0, xg, u, dt, substeps)
+            if err > 1e-2:
+                closest = min(closest, err)
+                continue
+            found, err = _verified(arm, x0, xg, u, dt, substeps, tol)
             closest = min(closest, err)
-            continue
-        u, arr = _polish_adaptive(arm, x0, xg, u, dt, substeps, tol)
-        if arr > tol:
-            closest = min(closest, arr)
-            continue
-        X = integrate.rollout(arm, x0, u, dt, substeps)
-        assert isinstance(X, np.ndarray)
-        cost = float(np.sum(u**2) * dt)
-        if best is None or cost < best.cost:
-            best = Swing(start=x0, torque=u, states=X, dt=dt, cost=cost, arrival_error=arr)
+            if found is not None and (best is None or found.cost < best.cost):
+                best = found
     if best is None and len(excluded) == len(tried):
         raise UnreachableError(_energy_message(arm, x0, xg, goal_energy, excluded))
     if best is None:
