@@ -20,7 +20,7 @@ KEYS = {
     "target": {"x", "y", "half_width"},
     "release": {"delay_max"},
     "start": {"state"},
-    "synthesis": {"dt", "max_window", "swing_patience"},
+    "synthesis": {"dt", "max_window", "swing_patience", "swing_pumping"},
     "nominal": {"release"},
 }
 

@@ -393,7 +393,8 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
                      rates: ArrayLike, dt: float, D: float, *, max_steps: int,
                      horizon: float, extra_steps: int = 4, max_swings: int = 5,
                      carries: Sequence[Carry] | None = None,
-                     patience: int = SWING_PATIENCE) -> tuple[Carry, Throw]:
+                     patience: int = SWING_PATIENCE, pumping: float = 0.0
+                     ) -> tuple[Carry, Throw]:
     """The non-convex throw: the SCP window from a carry that a swing from ``start``
     reaches.
 
@@ -427,8 +428,8 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
     carries : sequence of Carry, optional
         :func:`~robustjump.throwing.release.freefall_carries` of the arm at a sample of
         half ``dt`` (computed when not given).
-    patience : int
-        That of :func:`~robustjump.throwing.swing.smoothest_swing`.
+    patience, pumping : int, float
+        Those of :func:`~robustjump.throwing.swing.smoothest_swing`.
 
     Returns
     -------
@@ -458,7 +459,7 @@ def non_convex_throw(arm: ThrowingArm, start: ArrayLike, path: FloatArray,
         swings += 1
         try:
             swn = smoothest_swing(arm, start, res.x0, dt, longer=LONGER_SWINGS,
-                                  patience=patience)
+                                  patience=patience, pumping=pumping)
         except UnreachableError as err:
             last = err
             return -1.0
@@ -551,6 +552,7 @@ def _run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: in
     max_steps = scenario.synthesis.max_steps
     D = scenario.release.delay_max
     patience = scenario.synthesis.swing_patience
+    pumping = scenario.synthesis.swing_pumping
 
     say("arbitrary")
     if scenario.nominal.automatic and not release_candidates(arm, rates)[0].shape[0]:
@@ -563,11 +565,12 @@ def _run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: in
         raise _no_carry(arm, rates)
     t_carries = time.perf_counter() - t_carries
     if scenario.nominal.automatic:
-        nominal, swing = auto_release(arm, start, rates, dt, patience=patience)
+        nominal, swing = auto_release(arm, start, rates, dt, patience=patience,
+                                      pumping=pumping)
     else:
         nominal = np.asarray(scenario.nominal.release, float)
         swing = smoothest_swing(arm, start, nominal, dt, longer=LONGER_SWINGS,
-                                patience=patience)
+                                patience=patience, pumping=pumping)
     n_sw = swing.torque.shape[0]
     t_arb = measure_throw(arm, start, swing.torque, dt, n_sw, horizon)
     throws = {"arbitrary": Throw("arbitrary", start, swing.torque, dt, n_sw,
@@ -599,7 +602,7 @@ def _run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: in
                                      ("most_precise", p5))}
         try:
             sw4 = smoothest_swing(arm, start, p4.x0, dt, longer=LONGER_SWINGS,
-                                  patience=patience)
+                                  patience=patience, pumping=pumping)
         except UnreachableError as err:  # the window's first state is out of reach
             synthesis["most_robust"].update(swing="unreachable", message=str(err))
             sw4, u4, window4 = swing, swing.torque, 0
@@ -615,7 +618,7 @@ def _run_throw(scenario: ThrowScenario, *, samples: int = 2000, samples_at_D: in
     t2 = time.perf_counter()
     carry, throws["non_convex"] = non_convex_throw(
         arm, start, swing.states, rates, dt, D, max_steps=max_steps, horizon=horizon,
-        extra_steps=scp_extra_steps, carries=carries, patience=patience)
+        extra_steps=scp_extra_steps, carries=carries, patience=patience, pumping=pumping)
     timings["non_convex"] = time.perf_counter() - t2 + t_carries
 
     say("monte_carlo")

@@ -31,6 +31,7 @@ from robustjump.throwing.swing import (
     SWING_PATIENCE,
     Swing,
     SwingNotFound,
+    pumping_hint,
     search_detail,
     smoothest_swing,
     torque_text,
@@ -116,11 +117,12 @@ def release_candidates(
 
 def auto_release(
     arm: ThrowingArm, start: ArrayLike, rate_limits: ArrayLike, dt: float,
-    tries: int = 4, *, patience: int = SWING_PATIENCE,
+    tries: int = 4, *, patience: int = SWING_PATIENCE, pumping: float = 0.0,
 ) -> tuple[FloatArray, Swing]:
     """The slowest release candidate a swing from ``start`` reaches, and that swing.
 
-    ``patience`` is that of :func:`~robustjump.throwing.swing.smoothest_swing`.
+    ``patience`` and ``pumping`` are those of
+    :func:`~robustjump.throwing.swing.smoothest_swing`.
 
     Raises
     ------
@@ -148,7 +150,7 @@ def auto_release(
         tried.append(x)
         try:
             return x, smoothest_swing(arm, start, x, dt, longer=LONGER_SWINGS,
-                                      patience=patience)
+                                      patience=patience, pumping=pumping)
         except UnreachableError as err:
             failed.append(err)
         if len(tried) >= tries:
@@ -167,7 +169,7 @@ def auto_release(
         f"no swing found to any of the {len(tried)} slowest release states within "
         f"arm.torque_limits = [{torque_text(arm)}] N m, a failed search and not a proof "
         f"that none exists (swings of {durations} s; "
-        f"{detail})",
+        f"{'; '.join(t for t in (detail, pumping_hint(pumping)) if t)})",
         tried=searches[-1].tried, stalled=stalled, patience=patience, closest=closest)
 
 

@@ -29,7 +29,11 @@ __all__ = [
     "ThrowSynthesisParams",
     "ThrowNominalParams",
     "ThrowScenario",
+    "MAX_PUMPING",
 ]
+
+#: Longest ``synthesis.swing_pumping``, s.
+MAX_PUMPING = 10.0
 
 
 def _positive_pair(value: Any, name: str) -> tuple[float, float]:
@@ -132,11 +136,14 @@ class ThrowSynthesisParams:
     """Discretisation: control step ``dt`` and longest window ``max_window``, s; and
     ``swing_patience``, the SLSQP iterations a swing's collocation is given to satisfy the
     arm's dynamics before it is abandoned (0: never;
-    :func:`robustjump.throwing.swing.smoothest_swing`)."""
+    :func:`robustjump.throwing.swing.smoothest_swing`); ``swing_pumping``, the longest swing
+    started from an energy-pumping guess when no other swing arrives, s (0: none;
+    :mod:`robustjump.throwing.pumping`)."""
 
     dt: float = 0.005
     max_window: float = 0.5
     swing_patience: int = 15
+    swing_pumping: float = 0.0
 
     def __post_init__(self) -> None:
         set_field(self, "dt", checks.positive(self.dt, "synthesis.dt"))
@@ -144,6 +151,11 @@ class ThrowSynthesisParams:
         set_field(self, "swing_patience", checks.integer(self.swing_patience,
                                                          "synthesis.swing_patience",
                                                          maximum=300))
+        pumping = checks.non_negative(self.swing_pumping, "synthesis.swing_pumping")
+        if pumping > MAX_PUMPING:
+            raise ConfigError(f"synthesis.swing_pumping must be <= {MAX_PUMPING:g} s, got "
+                              f"{pumping}")
+        set_field(self, "swing_pumping", pumping)
         if self.max_window < self.dt:
             raise ConfigError(f"synthesis.max_window must be at least synthesis.dt = "
                               f"{self.dt}, got {self.max_window}")

@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
-from robustjump.core import checks, integrate
+from robustjump.core import checks, integrate, limits
 from robustjump.core.maneuver import input_bounds
 from robustjump.errors import DimensionError, UnreachableError
 from robustjump.throwing.arm import ThrowingArm
@@ -66,9 +66,11 @@ from robustjump.throwing.energy import (
     energy_slack,
     mechanical_energy,
 )
+from robustjump.throwing.pumping import pumping_guesses
 
 __all__ = ["Swing", "SwingNotFound", "smoothest_swing", "arrival_jacobian", "FEASIBLE_DEFECT",
-           "SWING_PATIENCE", "SHOOTING_START", "shooting_correction"]
+           "SWING_PATIENCE", "SHOOTING_START", "PUMPING_HORIZON", "shooting_correction",
+           "pumping_hint"]
 
 FloatArray = NDArray[np.float64]
 
@@ -81,6 +83,14 @@ SWING_PATIENCE = 15
 #: Largest scaled arrival error (rad and 0.1 s times rad/s) of a collocation's rollout from
 #: which :func:`shooting_correction` is tried when no horizon arrives.
 SHOOTING_START = 1.0
+#: A swing length to suggest for ``synthesis.swing_pumping`` when none is given, s.
+PUMPING_HORIZON = 3.0
+#: Segments at most of a collocation started from a pumping guess (its ``hold`` grows).
+_PUMPING_SEGMENTS = 60
+#: SLSQP iterations at most of a collocation started from a pumping guess.
+_PUMPING_ITERATIONS = 100
+#: Scaled arrival error at which the shooting hands over to the polish.
+_SHOT = 1e-3
 #: Scale of the arrival error: rad for the angles, 0.1 s times rad/s for the rates.
 _SCALE = np.array([1.0, 1.0, 10.0, 10.0])
 
@@ -157,10 +167,13 @@ def arrival_jacobian(A: FloatArray, B: FloatArray) -> FloatArray:
 
 
 def _collocation(arm: ThrowingArm, start: FloatArray, goal: FloatArray, K: int,
-                 hold: int, dt: float, substeps: int, patience: int = 0
+                 hold: int, dt: float, substeps: int, patience: int = 0,
+                 guess: tuple[FloatArray, FloatArray] | None = None, maxiter: int = 300
                  ) -> tuple[FloatArray, float, bool]:
     """Torques (K, 2), each held ``hold`` steps, of the cheapest arrival, its scaled arrival
-    error, and whether it was abandoned by ``patience`` (module notes)."""
+    error, and whether it was abandoned by ``patience`` (module notes).  ``guess``: the
+    initial torques (K, 2) and joint states (K - 1, 4) (default: none and the straight
+    line); ``maxiter``: SLSQP's iterations at most."""
     lo, hi = input_bounds(arm)
     n, m = 4, 2
     h = hold * dt
@@ -209,8 +222,11 @@ def _collocation(arm: ThrowingArm, start: FloatArray, goal: FloatArray, K: int,
         return cache[key]
 
     # initial guess: straight line in state space, zero torque
-    s = np.linspace(0.0, 1.0, K + 1)[1:-1, None]
-    z0 = np.concatenate([np.zeros(nu), (start + s * (goal - start)).ravel()])
+    if guess is None:
+        s = np.linspace(0.0, 1.0, K + 1)[1:-1, None]
+        z0 = np.concatenate([np.zeros(nu), (start + s * (goal - start)).ravel()])
+    else:
+        z0 = np.concatenate([np.clip(guess[0], lo, hi).ravel(), guess[1].ravel()])
     w = np.concatenate([np.full(nu, h / 1e3), np.zeros(ns)])
     bounds = list(zip(np.tile(lo, K), np.tile(hi, K), strict=True)) + [(None, None)] * ns
     # patience: the smallest largest defect of the iterates, watched over the first ones
@@ -231,7 +247,7 @@ def _collocation(arm: ThrowingArm, start: FloatArray, goal: FloatArray, K: int,
         bounds=bounds,
         constraints=[{"type": "eq", "fun": lambda z: defects(z)[0],
                       "jac": lambda z: defects(z)[1]}],
-        options={"maxiter": 300, "ftol": 1e-14}, callback=watch if patience > 0 else None,
+        options={"maxiter": maxiter, "ftol": 1e-14}, callback=watch if patience > 0 else None,
     )
     z = res.x.copy()
     z[:nu] = np.clip(z[:nu], np.tile(lo, K), np.tile(hi, K))
@@ -293,15 +309,15 @@ def _polish_adaptive(arm: ThrowingArm, start: FloatArray, goal: FloatArray, u: F
 
 
 def shooting_correction(arm: ThrowingArm, start: ArrayLike, goal: ArrayLike, u: ArrayLike,
-                        dt: float, substeps: int = 4, iterations: int = 30
-                        ) -> tuple[FloatArray, float]:
+                        dt: float, substeps: int = 4, iterations: int = 30,
+                        target: float = 1e-12) -> tuple[FloatArray, float]:
     """Torques near ``u`` whose RK4 rollout from ``start`` arrives at ``goal`` (module notes).
 
     Each iteration linearises the arrival on the rollout (its exact sensitivities),
     takes the minimum-norm change of the free torques that removes the scaled arrival
     error, with the torques at a limit held where the step pushes them outwards, and
     halves it until the error decreases (the torques clipped to the limits).  It stops at
-    an error of 1e-12, when no step decreases it (every torque held at a limit, or a
+    an error of ``target``, when no step decreases it (every torque held at a limit, or a
     local minimum of the error), or after ``iterations``.
 
     Parameters
@@ -316,6 +332,8 @@ def shooting_correction(arm: ThrowingArm, start: ArrayLike, goal: ArrayLike, u: 
         RK4 steps per control step.
     iterations : int
         Gauss-Newton iterations at most.
+    target : float
+        Scaled arrival error at which it stops.
 
     Returns
     -------
@@ -334,13 +352,14 @@ def shooting_correction(arm: ThrowingArm, start: ArrayLike, goal: ArrayLike, u: 
     dt = checks.step_length(dt)
     substeps = checks.integer(substeps, "substeps", 1, 10**4)
     iterations = checks.integer(iterations, "iterations", 0, 10**4)
+    target = checks.positive(target, "target")
     lo, hi = input_bounds(arm)
     tq: FloatArray = np.clip(u0, lo, hi)
     X, A, B = integrate.rollout(arm, x0, tq, dt, substeps, sensitivities=True)
     r = (xg - X[-1]) / _SCALE
     err = float(np.max(np.abs(r)))
     for _ in range(iterations):
-        if not err >= 1e-12:  # arrived (or the rollout overflowed)
+        if not err >= target:  # arrived (or the rollout overflowed)
             break
         J = arrival_jacobian(A, B) / _SCALE[:, None]
         push = (J.T @ r).reshape(tq.shape)  # the direction that decreases the error
@@ -381,6 +400,23 @@ def _verified(arm: ThrowingArm, x0: FloatArray, xg: FloatArray, u: FloatArray, d
                  arrival_error=arr), arr
 
 
+def _arrive(arm: ThrowingArm, x0: FloatArray, xg: FloatArray, u: FloatArray, err: float,
+            dt: float, substeps: int, tol: float) -> tuple[Swing | None, float]:
+    """The swing of a collocation's torques ``u`` (N, 2), of scaled arrival error ``err``:
+    verified at once when within 1e-2, else (or when that fails) corrected by shooting
+    first when within :data:`SHOOTING_START`; and the last arrival error."""
+    if err <= 1e-2:
+        found, last = _verified(arm, x0, xg, u, dt, substeps, tol)
+        if found is not None:
+            return found, last
+    if err > SHOOTING_START:
+        return None, err
+    u, err = shooting_correction(arm, x0, xg, u, dt, substeps, target=_SHOT)
+    if err > 1e-2:
+        return None, err
+    return _verified(arm, x0, xg, u, dt, substeps, tol)
+
+
 def _energy_message(arm: ThrowingArm, x0: FloatArray, xg: FloatArray, goal_energy: float,
                     excluded: Sequence[EnergyReach]) -> str:
     """Why no swing of the lengths tried reaches ``xg``: the energies, J."""
@@ -407,6 +443,7 @@ def smoothest_swing(
     hold: int = 4,
     tol: float = 1e-6,
     patience: int = SWING_PATIENCE,
+    pumping: float = 0.0,
 ) -> Swing:
     """The cheapest swing (least :math:`\\int\\tau^2`) from ``start`` to ``goal`` (module notes).
 
@@ -430,6 +467,9 @@ def smoothest_swing(
     patience : int
         SLSQP iterations a collocation is given to satisfy the dynamics before it is
         abandoned (module notes); 0 runs every collocation to its end.
+    pumping : float
+        Longest swing started from a pumping guess
+        (:mod:`robustjump.throwing.pumping`) when nothing else arrives, s; 0: none.
 
     Raises
     ------
@@ -450,6 +490,9 @@ def smoothest_swing(
     hold = checks.integer(hold, "hold", 1, 10**4)
     tol = checks.positive(tol, "tol")
     patience = checks.integer(patience, "patience")
+    pumping = checks.non_negative(pumping, "pumping")
+    limits.require("pumping / dt (the pumping guesses' rollouts)", count=pumping / dt,
+                   seconds=pumping / dt * 2e-4)
     best: Swing | None = None
     closest = np.inf
     stalled = 0
@@ -485,7 +528,7 @@ def smoothest_swing(
             best = found
     if best is None:  # no collocation arrived: their torques corrected by shooting
         for _, _, u in sorted(near, key=lambda c: c[:2]):
-            u, err = shooting_correction(arm, x0, xg, u, dt, substeps)
+            u, err = shooting_correction(arm, x0, xg, u, dt, substeps, target=_SHOT)
             if err > 1e-2:
                 closest = min(closest, err)
                 continue
@@ -493,6 +536,26 @@ def smoothest_swing(
             closest = min(closest, err)
             if found is not None and (best is None or found.cost < best.cost):
                 best = found
+    if best is None and pumping > 0:  # a swing that must pump energy: guesses that swing
+        hp = max(hold, -(-int(pumping / dt + 1e-9) // _PUMPING_SEGMENTS))
+        for guess in pumping_guesses(arm, x0, xg, dt, pumping, hold=hp, tries=1):
+            K = guess.torque.shape[0] // hp
+            reach = energy_reach(arm, x0, K * hp * dt)
+            if K < 2 or reach.excludes(goal_energy, slack):
+                continue
+            tried.append(K * hp * dt)
+            uk, err, stall = _collocation(
+                arm, x0, xg, K, hp, dt, substeps, patience,
+                guess=(guess.torque.reshape(K, hp, 2).mean(axis=1), guess.states[hp:-1:hp]),
+                maxiter=_PUMPING_ITERATIONS)
+            if stall:
+                stalled += 1
+                continue
+            best, err = _arrive(arm, x0, xg, np.repeat(uk, hp, axis=0), err, dt, substeps,
+                                tol)
+            closest = min(closest, err)
+            if best is not None:
+                break
     if best is None and len(excluded) == len(tried):
         raise UnreachableError(_energy_message(arm, x0, xg, goal_energy, excluded))
     if best is None:
@@ -503,9 +566,15 @@ def smoothest_swing(
             f"no swing found from {x0.round(4).tolist()} to {xg.round(4).tolist()} within "
             f"arm.torque_limits = [{torque_text(arm)}] N m, a failed search and not a "
             f"proof that none exists: the collocation of swings of {shown} s did not arrive "
-            f"({detail})",
+            f"({'; '.join(t for t in (detail, pumping_hint(pumping)) if t)})",
             tried=tried, stalled=stalled, patience=patience, closest=closest)
     return best
+
+
+def pumping_hint(pumping: float) -> str:
+    """The end of a failed swing search's message when no pumping guess was tried."""
+    return ("" if pumping > 0 else f"synthesis.swing_pumping = {PUMPING_HORIZON:g} also "
+            "tries swings that pump energy, up to that many s")
 
 
 def torque_text(arm: ThrowingArm) -> str:
