@@ -87,10 +87,14 @@ SHOOTING_START = 1.0
 PUMPING_HORIZON = 3.0
 #: Segments at most of a collocation started from a pumping guess (its ``hold`` grows).
 _PUMPING_SEGMENTS = 60
+#: Pumping guesses tried at most per goal.
+_PUMPING_TRIES = 3
 #: SLSQP iterations at most of a collocation started from a pumping guess.
 _PUMPING_ITERATIONS = 100
 #: Scaled arrival error at which the shooting hands over to the polish.
 _SHOT = 1e-3
+#: Step fractions of the shooting correction's line search.
+_HALVINGS = 0.5 ** np.arange(7)
 #: Scale of the arrival error: rad for the angles, 0.1 s times rad/s for the rates.
 _SCALE = np.array([1.0, 1.0, 10.0, 10.0])
 
@@ -313,10 +317,12 @@ def shooting_correction(arm: ThrowingArm, start: ArrayLike, goal: ArrayLike, u: 
                         target: float = 1e-12) -> tuple[FloatArray, float]:
     """Torques near ``u`` whose RK4 rollout from ``start`` arrives at ``goal`` (module notes).
 
-    Each iteration linearises the arrival on the rollout (its exact sensitivities),
-    takes the minimum-norm change of the free torques that removes the scaled arrival
-    error, with the torques at a limit held where the step pushes them outwards, and
-    halves it until the error decreases (the torques clipped to the limits).  It stops at
+    Each iteration linearises the arrival on the rollout (the sensitivities of one RK4
+    step per control step), takes the minimum-norm change of the free torques that
+    removes the scaled arrival error, with the torques at a limit held where the step
+    pushes them outwards, and the longest of the step halved up to six times that
+    decreases the error (the torques clipped to the limits; the halvings rolled out as one
+    batch).  It stops at
     an error of ``target``, when no step decreases it (every torque held at a limit, or a
     local minimum of the error), or after ``iterations``.
 
@@ -355,12 +361,17 @@ def shooting_correction(arm: ThrowingArm, start: ArrayLike, goal: ArrayLike, u: 
     target = checks.positive(target, "target")
     lo, hi = input_bounds(arm)
     tq: FloatArray = np.clip(u0, lo, hi)
-    X, A, B = integrate.rollout(arm, x0, tq, dt, substeps, sensitivities=True)
+
+    X = integrate.rollout(arm, x0, tq, dt, substeps)
+    assert isinstance(X, np.ndarray)
     r = (xg - X[-1]) / _SCALE
     err = float(np.max(np.abs(r)))
     for _ in range(iterations):
         if not err >= target:  # arrived (or the rollout overflowed)
             break
+        # the Jacobian from one RK4 step per control step (a few times cheaper; the error
+        # itself is always that of the rollout)
+        _, A, B = integrate.rollout(arm, x0, tq, dt, 1, sensitivities=True)
         J = arrival_jacobian(A, B) / _SCALE[:, None]
         push = (J.T @ r).reshape(tq.shape)  # the direction that decreases the error
         free = ((tq > lo) | (push > 0)) & ((tq < hi) | (push < 0))
@@ -369,18 +380,19 @@ def shooting_correction(arm: ThrowingArm, start: ArrayLike, goal: ArrayLike, u: 
         if not 0.0 < np.trace(gram) < np.inf:  # every torque held at a limit
             break
         step = Jf.T @ np.linalg.solve(gram + 1e-12 * np.trace(gram) * np.eye(4), r)
-        alpha = 1.0
-        while alpha >= 1.0 / 64:  # the trial's sensitivities serve the next iteration
-            un = np.clip(tq + alpha * step.reshape(tq.shape), lo, hi)
-            Xn, An, Bn = integrate.rollout(arm, x0, un, dt, substeps, sensitivities=True)
-            rn = (xg - Xn[-1]) / _SCALE
-            en = float(np.max(np.abs(rn)))
-            if en < err:
-                break
-            alpha *= 0.5
-        else:  # no step decreases the error
+        # the halved steps 1, 1/2, ..., 1/64 rolled out at once (one batch): the longest
+        # that decreases the error is taken
+        trial = np.clip(tq + _HALVINGS[:, None, None] * step.reshape(tq.shape), lo, hi)
+        Xt = integrate.rollout(arm, np.broadcast_to(x0, (_HALVINGS.size, 4)), trial, dt,
+                               substeps)
+        assert isinstance(Xt, np.ndarray)
+        rt = (xg - Xt[:, -1]) / _SCALE
+        et = np.max(np.abs(rt), axis=1)
+        better = np.flatnonzero(et < err)
+        if not better.size:  # no step decreases the error
             break
-        tq, err, A, B, r = un, en, An, Bn, rn
+        k = int(better[0])
+        tq, err, r = trial[k], float(et[k]), rt[k]
     return tq, err
 
 
@@ -414,7 +426,11 @@ def _arrive(arm: ThrowingArm, x0: FloatArray, xg: FloatArray, u: FloatArray, err
     u, err = shooting_correction(arm, x0, xg, u, dt, substeps, target=_SHOT)
     if err > 1e-2:
         return None, err
-    return _verified(arm, x0, xg, u, dt, substeps, tol)
+    found, last = _verified(arm, x0, xg, u, dt, substeps, tol)
+    if found is None:  # the polish of the last torques did not do: shooting to the end
+        u, err = shooting_correction(arm, x0, xg, u, dt, substeps, target=1e-10)
+        found, last = _verified(arm, x0, xg, u, dt, substeps, tol)
+    return found, last
 
 
 def _energy_message(arm: ThrowingArm, x0: FloatArray, xg: FloatArray, goal_energy: float,
@@ -538,14 +554,15 @@ def smoothest_swing(
                 best = found
     if best is None and pumping > 0:  # a swing that must pump energy: guesses that swing
         hp = max(hold, -(-int(pumping / dt + 1e-9) // _PUMPING_SEGMENTS))
-        for guess in pumping_guesses(arm, x0, xg, dt, pumping, hold=hp, tries=1):
+        for guess in pumping_guesses(arm, x0, xg, dt, pumping, hold=hp, tries=_PUMPING_TRIES):
             K = guess.torque.shape[0] // hp
             reach = energy_reach(arm, x0, K * hp * dt)
             if K < 2 or reach.excludes(goal_energy, slack):
                 continue
             tried.append(K * hp * dt)
+            # a guess that swings starts with defects at its joint: not held to patience
             uk, err, stall = _collocation(
-                arm, x0, xg, K, hp, dt, substeps, patience,
+                arm, x0, xg, K, hp, dt, substeps, 0,
                 guess=(guess.torque.reshape(K, hp, 2).mean(axis=1), guess.states[hp:-1:hp]),
                 maxiter=_PUMPING_ITERATIONS)
             if stall:
