@@ -39,6 +39,12 @@ with errors 0.009 to 0.3), and the polish and the adaptive re-simulation verify 
 other swing.  It runs only when no horizon arrived, so every swing found without it is
 unchanged.
 
+With ``pumping`` > 0 (``synthesis.swing_pumping``), a search in which still nothing
+arrives tries swings that pump energy, up to ``pumping`` s long, each started from a guess
+of :func:`robustjump.throwing.pumping.pumping_guesses` (rollouts of an energy-pumping law
+forwards from the start and backwards from the goal, joined where they come closest), by a
+collocation of at most 60 segments and 100 SLSQP iterations, then the shooting correction.
+
 A horizon whose length cannot change the energy from the start's to the goal's under the
 torque limits (:func:`robustjump.throwing.energy.energy_reach`, with the arrival tolerance
 as slack) is not tried: no torques within the limits arrive there in that time, so the
