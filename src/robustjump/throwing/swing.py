@@ -595,7 +595,9 @@ def smoothest_swing(
 
 
 def pumping_hint(pumping: float) -> str:
-    """The end of a failed swing search's message when no pumping guess was tried."""
+    """The end of a failed swing search's message when no pumping guess was tried
+    (``pumping``: that of :func:`smoothest_swing`)."""
+    pumping = checks.non_negative(pumping, "pumping")
     return ("" if pumping > 0 else f"synthesis.swing_pumping = {PUMPING_HORIZON:g} also "
             "tries swings that pump energy, up to that many s")
 
