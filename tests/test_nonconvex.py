@@ -269,6 +269,20 @@ def test_a_window_the_final_resimulation_rejects_is_never_returned(paper, box, m
     assert dmax <= robot.catch_radius and in_box
 
 
+def test_the_adaptive_check_of_a_zero_step_window_checks_the_first_state(paper, box):
+    """A window of no steps (a verified first state alone, as the SCP's final check may fall
+    back to) is measured, not refused."""
+    from robustjump.core.windowcheck import stays_in_goal
+
+    robot = ClimbingRobot.from_scenario(paper)
+    x0 = nominal_state(paper)
+    (in_box, free), states = stays_in_goal(robot, x0, np.zeros((0, 1)), DT,
+                                           [(0.0, box), (0.3, None)])
+    assert in_box["t_exit"] >= 0.0  # the SCP's test of a 0-step window: t_exit >= 0 * dt
+    assert 0.0 < free["t_exit"] <= 0.3
+    np.testing.assert_allclose(states[0], x0)
+
+
 # --------------------------------------------------------------------------- goal constraints
 def test_goal_constraints_are_the_band_boundaries_near_each_state(paper):
     """The two linear constraints at x: tangent to the boundaries s = +-eps, gradients of s."""

@@ -221,7 +221,8 @@ def check_window(
 
 # --------------------------------------------------------------------------- adaptive check
 def _sets(sets: Any, n: int, dt: float) -> list[tuple[float, FloatArray | None]]:
-    """Checked ``(window, box)`` pairs: a window > 0, s, and a box of shape (2, n) or None."""
+    """Checked ``(window, box)`` pairs: a window >= 0, s (0: the first state alone), and a
+    box of shape (2, n) or None."""
     if isinstance(sets, (str, bytes, dict)) or not hasattr(sets, "__iter__"):
         raise ConfigError(f"sets must be a list of (window, box) pairs, got "
                           f"{type(sets).__name__}")
@@ -229,7 +230,7 @@ def _sets(sets: Any, n: int, dt: float) -> list[tuple[float, FloatArray | None]]
     for i, pair in enumerate(sets):
         if not isinstance(pair, (tuple, list)) or len(pair) != 2:
             raise ConfigError(f"sets[{i}] must be a (window, box) pair")
-        w = checks.positive(pair[0], f"sets[{i}] window")
+        w = checks.non_negative(pair[0], f"sets[{i}] window")
         limits.require(f"sets[{i}] window / dt (steps)", count=w / dt, seconds=w / dt * 2e-4)
         box = None if pair[1] is None else checks.array(pair[1], f"sets[{i}] box", (2, n),
                                                         finite=False)
@@ -263,7 +264,7 @@ def stays_in_goal(
     dt : float
         Control step, s.
     sets : sequence of (max_window, box)
-        For each set: the longest stay measured, s, and the box (shape (2, n), rows lower
+        For each set: the longest stay measured, s (0 checks the first state alone), and the box (shape (2, n), rows lower
         and upper corner) the state must also stay in, or ``None`` for the goal preimage
         alone.
     resolution : float
