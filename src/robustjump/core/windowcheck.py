@@ -264,9 +264,9 @@ def stays_in_goal(
     dt : float
         Control step, s.
     sets : sequence of (max_window, box)
-        For each set: the longest stay measured, s (0 checks the first state alone), and the box (shape (2, n), rows lower
-        and upper corner) the state must also stay in, or ``None`` for the goal preimage
-        alone.
+        For each set: the longest stay measured, s (0 checks the first state alone), and
+        the box (shape (2, n), rows lower and upper corner) the state must also stay in, or
+        ``None`` for the goal preimage alone.
     resolution : float
         Sampling step, s.
     rtol, atol : float
