@@ -186,7 +186,8 @@ def polytope_vertices(poly: Polytope, centre: ArrayLike) -> FloatArray:
     try:
         hs = HalfspaceIntersection(np.hstack([F, -g[:, None]]), c)
     except QhullError as err:
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        lines = str(err).strip().splitlines()
+        first = lines[0] if lines else type(err).__name__
         raise RegionError(f"the {poly.dim}-D polytope of {g.size} facets is too thin or too "
                           f"elongated for its vertices to be computed (Qhull: "
                           f"{shorten(first, 120)})") from err
