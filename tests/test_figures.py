@@ -266,7 +266,7 @@ def test_no_figure_module_imports_anything_that_simulates_or_solves():
                "ConvexSubsetResult", "NonConvexResult", "ViabilityResult", "checks",
                "ConfigError", "DimensionError", "Field", "TraverseFrames", "JumpResult",
                "Route", "ArmScene", "SectionView", "StrobeView", "ThrowCurves", "ThrowFrames",
-               "RobustJumpError", "shorten"}
+               "RobustJumpError", "data_error"}
     plots = pathlib.Path(__file__).resolve().parents[1] / "src" / "robustjump" / "plots"
     for path in sorted(plots.glob("*.py")):
         for node in ast.walk(ast.parse(path.read_text("utf-8"))):

@@ -31,6 +31,7 @@ __all__ = [
     "EXIT_INTERRUPTED",
     "exit_status",
     "shorten",
+    "data_error",
 ]
 
 #: Exit status of a command that succeeded.
@@ -63,6 +64,14 @@ class RobustJumpError(Exception):
 
 class ConfigError(RobustJumpError, ValueError):
     """A scenario parameter or configuration file is invalid; the message names the field."""
+
+
+def data_error(context: str, err: BaseException, limit: int | None = 200) -> ConfigError:
+    """The ConfigError ``"{context}: {why}"`` for ``err``, met while reading bad data (a
+    ``KeyError`` reads "missing key 'k'"); ``why`` is :func:`shorten` to ``limit``
+    characters (``None``: as it is).  Raise it ``from err``."""
+    why = f"missing key {err}" if isinstance(err, KeyError) else str(err)
+    return ConfigError(f"{context}: {why if limit is None else shorten(why, limit)}")
 
 
 class DimensionError(RobustJumpError, ValueError):

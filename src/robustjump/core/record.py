@@ -46,7 +46,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, TypeVar, cast
 
 from robustjump.core import checks
 from robustjump.core.io import read_json_file, to_jsonable
-from robustjump.errors import ConfigError, RobustJumpError, shorten
+from robustjump.errors import ConfigError, RobustJumpError, data_error
 
 __all__ = ["Record", "atomic_write", "record_format"]
 
@@ -118,10 +118,7 @@ def _guarded_from_dict(func: Callable[..., Any]) -> Callable[..., Any]:
             raise
         except (KeyError, TypeError, ValueError, IndexError, AttributeError,
                 ArithmeticError) as err:
-            what = f"missing key {err}" if isinstance(err, KeyError) else str(err)
-            raise ConfigError(
-                f"{cls.__name__}.from_dict: not a valid record: {shorten(what, 200)}"
-            ) from err
+            raise data_error(f"{cls.__name__}.from_dict: not a valid record", err) from err
 
     from_dict.__dict__["_guarded"] = True
     return from_dict
@@ -213,8 +210,7 @@ class Record:
         try:
             return cast(R, cls.from_dict(data))
         except (KeyError, TypeError, ValueError, IndexError, RobustJumpError) as err:
-            what = f"missing key {err}" if isinstance(err, KeyError) else str(err)
-            raise ConfigError(f"{where}: not a valid {fmt} record: {what}") from err
+            raise data_error(f"{where}: not a valid {fmt} record", err, limit=None) from err
 
     # ------------------------------------------------------------------ files
     @classmethod

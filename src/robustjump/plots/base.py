@@ -12,7 +12,7 @@ from matplotlib.figure import Figure, SubFigure
 from numpy.typing import ArrayLike
 
 from robustjump.core import checks
-from robustjump.errors import ConfigError, DimensionError, RobustJumpError, shorten
+from robustjump.errors import ConfigError, DimensionError, RobustJumpError, data_error
 
 __all__ = ["axes_or_new", "axes_pair", "new_figure", "point", "planar_states", "polygon",
            "data_keys", "reads_table"]
@@ -124,9 +124,7 @@ def reads_table(what: str) -> Callable[[F], F]:
             except RobustJumpError:
                 raise
             except (KeyError, TypeError, ValueError, IndexError, AttributeError) as err:
-                why = f"missing key {err}" if isinstance(err, KeyError) else str(err)
-                raise ConfigError(f"{func.__name__}: not the content of {what}: "
-                                  f"{shorten(why, 200)}") from err
+                raise data_error(f"{func.__name__}: not the content of {what}", err) from err
 
         return wrapper  # type: ignore[return-value]
 
